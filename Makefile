@@ -1,0 +1,27 @@
+# Two entry points for a fresh machine; each creates .venv and installs what it needs.
+#   make demo   the main job: the paper's finger tracking eq. (10) in MuJoCo, writing a recording
+#   make test   the whole test suite
+PYTHON ?= python3
+VENV := .venv
+STAMP := $(VENV)/.installed
+
+.PHONY: demo test bench clean
+
+$(STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(VENV)/bin/pip install --quiet --upgrade pip
+	$(VENV)/bin/pip install --quiet -e '.[test]'
+	touch $(STAMP)
+
+demo: $(STAMP)
+	$(VENV)/bin/handsim curve
+
+test: $(STAMP)
+	$(VENV)/bin/python -m pytest -q
+
+bench: $(STAMP)
+	$(VENV)/bin/pip install --quiet -e '.[test,bench]'
+	$(VENV)/bin/python benchmarks/bench_ik.py
+
+clean:
+	rm -rf $(VENV) runs .pytest_cache

@@ -1,0 +1,104 @@
+"""Forward kinematics of a planar three-joint finger, eqs. (1)-(3) of the paper.
+
+All functions broadcast: ``lengths`` is (..., 3) [m], ``coupling`` is (...) [-], joint arrays are
+(..., 3) or (..., 2) [rad]. They know nothing about limits; see :class:`ik.Finger` for those.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import numpy.typing as npt
+
+__all__ = ["forward", "coupled_forward", "coupled_jacobian", "tip_distance_sq", "tip_distance_sq_derivative"]
+
+
+def forward(lengths: npt.ArrayLike, theta: npt.ArrayLike) -> np.ndarray:
+    """Eqs. (1)-(3): fingertip pose for independent joint angles.
+
+    Args:
+        lengths: link lengths (l1, l2, l3), shape (..., 3) [m].
+        theta: joint angles (θ1, θ2, θ3), shape (..., 3) [rad].
+
+    Returns:
+        (..., 3) array of (x_f, y_f, θ_f) [m, m, rad].
+    """
+    l = np.asarray(lengths, dtype=float)
+    t = np.asarray(theta, dtype=float)
+    a1 = t[..., 0]
+    a12 = a1 + t[..., 1]
+    a123 = a12 + t[..., 2]
+    x = l[..., 0] * np.cos(a1) + l[..., 1] * np.cos(a12) + l[..., 2] * np.cos(a123)
+    y = l[..., 0] * np.sin(a1) + l[..., 1] * np.sin(a12) + l[..., 2] * np.sin(a123)
+    return np.stack(np.broadcast_arrays(x, y, a123), axis=-1)
+
+
+def coupled_forward(lengths: npt.ArrayLike, coupling: npt.ArrayLike, theta12: npt.ArrayLike) -> np.ndarray:
+    """Fingertip position (x_f, y_f) with θ3 = λ·θ2.
+
+    Args:
+        lengths: (..., 3) [m].
+        coupling: λ, shape (...) [-].
+        theta12: (θ1, θ2), shape (..., 2) [rad].
+
+    Returns:
+        (..., 2) fingertip position [m].
+    """
+    l = np.asarray(lengths, dtype=float)
+    lam = np.asarray(coupling, dtype=float)
+    t = np.asarray(theta12, dtype=float)
+    a1 = t[..., 0]
+    a12 = a1 + t[..., 1]
+    a123 = a12 + lam * t[..., 1]
+    x = l[..., 0] * np.cos(a1) + l[..., 1] * np.cos(a12) + l[..., 2] * np.cos(a123)
+    y = l[..., 0] * np.sin(a1) + l[..., 1] * np.sin(a12) + l[..., 2] * np.sin(a123)
+    return np.stack([x, y], axis=-1)
+
+
+def coupled_jacobian(lengths: npt.ArrayLike, coupling: npt.ArrayLike, theta12: npt.ArrayLike) -> np.ndarray:
+    """Jacobian d(x_f, y_f)/d(θ1, θ2) with θ3 = λ·θ2.
+
+    Returns:
+        (..., 2, 2) array; [..., i, j] = d p_i / d θ_j [m/rad].
+    """
+    l = np.asarray(lengths, dtype=float)
+    lam = np.asarray(coupling, dtype=float)
+    t = np.asarray(theta12, dtype=float)
+    a1 = t[..., 0]
+    a12 = a1 + t[..., 1]
+    a123 = a12 + lam * t[..., 1]
+    s1, s12, s123 = l[..., 0] * np.sin(a1), l[..., 1] * np.sin(a12), l[..., 2] * np.sin(a123)
+    c1, c12, c123 = l[..., 0] * np.cos(a1), l[..., 1] * np.cos(a12), l[..., 2] * np.cos(a123)
+    g = 1.0 + lam
+    jac = np.empty(np.broadcast_shapes(a1.shape, lam.shape) + (2, 2))
+    jac[..., 0, 0] = -(s1 + s12 + s123)
+    jac[..., 0, 1] = -(s12 + g * s123)
+    jac[..., 1, 0] = c1 + c12 + c123
+    jac[..., 1, 1] = c12 + g * c123
+    return jac
+
+
+def tip_distance_sq(lengths: npt.ArrayLike, coupling: npt.ArrayLike, theta2: npt.ArrayLike) -> np.ndarray:
+    """Squared MCP-to-tip distance r² [m²]; with θ3 = λθ2 it depends on θ2 alone."""
+    l = np.asarray(lengths, dtype=float)
+    lam = np.asarray(coupling, dtype=float)
+    t2 = np.asarray(theta2, dtype=float)
+    l1, l2, l3 = l[..., 0], l[..., 1], l[..., 2]
+    return (
+        l1 * l1
+        + l2 * l2
+        + l3 * l3
+        + 2 * l1 * l2 * np.cos(t2)
+        + 2 * l1 * l3 * np.cos((1 + lam) * t2)
+        + 2 * l2 * l3 * np.cos(lam * t2)
+    )
+
+
+def tip_distance_sq_derivative(lengths: npt.ArrayLike, coupling: npt.ArrayLike, theta2: npt.ArrayLike) -> np.ndarray:
+    """d(r²)/dθ2 [m²/rad]."""
+    l = np.asarray(lengths, dtype=float)
+    lam = np.asarray(coupling, dtype=float)
+    t2 = np.asarray(theta2, dtype=float)
+    l1, l2, l3 = l[..., 0], l[..., 1], l[..., 2]
+    return -2 * (
+        l1 * l2 * np.sin(t2) + l1 * l3 * (1 + lam) * np.sin((1 + lam) * t2) + l2 * l3 * lam * np.sin(lam * t2)
+    )

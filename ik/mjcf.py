@@ -1,0 +1,121 @@
+"""Read a Finger from an MJCF model: the model file is the single source of truth.
+
+This is the one module of :mod:`ik` that touches MuJoCo, and only when called: reading the
+*compiled* body offsets needs MuJoCo's compiler (includes, defaults and frames resolved as
+MuJoCo resolves them). ``import ik`` and every solver work with numpy alone.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from ik.errors import ModelError
+from ik.finger import Finger
+
+__all__ = ["finger_from_mjcf", "finger_from_model", "finger_names"]
+
+_PARALLEL = 1e-9  # |a x b| below which two unit joint axes count as parallel
+_IN_LINE = 1e-9  # [m] offset below which the straight finger counts as a straight line
+
+
+def _compile(path: str | Path):  # -> mujoco.MjModel
+    try:
+        import mujoco
+    except ImportError as exc:  # pragma: no cover - mujoco is a dependency of the package
+        raise ModelError("reading MJCF needs MuJoCo: pip install 'mujoco>=4.0.1'") from exc
+    p = Path(path)
+    if not p.is_file():
+        raise ModelError(f"model file {str(p)!r} does not exist")
+    try:
+        return mujoco.MjModel.from_xml_path(str(p))
+    except ValueError as exc:
+        raise ModelError(f"model file {str(p)!r} does not compile: {str(exc).strip().splitlines()[0]}") from exc
+
+
+def finger_names(model) -> list[str]:  # noqa: ANN001 - a mujoco.MjModel
+    """Names of the fingers in a compiled model: '' for joints mcp/pip/dip, else the prefixes."""
+    names = [model.joint(i).name for i in range(model.njnt)]
+    out = []
+    for n in names:
+        if n == "mcp":
+            out.append("")
+        elif n.endswith("_mcp"):
+            out.append(n[: -len("_mcp")])
+    return out
+
+
+def finger_from_model(model, finger: str | None = None, source: str = "model") -> Finger:  # noqa: ANN001
+    """Build a Finger from a compiled ``mujoco.MjModel`` (duck-typed, no import needed)."""
+    import mujoco
+
+    prefix = "" if not finger else f"{finger}_"
+    available = finger_names(model)
+    if (finger or "") not in available:
+        listed = ", ".join(repr(n) if n else "None (joints mcp/pip/dip)" for n in available) or "none"
+        raise ModelError(f"{source}: no finger {finger!r}; fingers are: {listed}")
+
+    def jid(name: str) -> int:
+        i = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)
+        if i < 0:
+            raise ModelError(f"{source}: finger {finger!r} has no joint {name!r}")
+        if model.jnt_type[i] != mujoco.mjtJoint.mjJNT_HINGE:
+            raise ModelError(f"{source}: joint {name!r} must be a hinge")
+        return int(i)
+
+    j = [jid(prefix + n) for n in ("mcp", "pip", "dip")]
+    sid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, prefix + "tip")
+    if sid < 0:
+        raise ModelError(f"{source}: finger {finger!r} has no fingertip site {prefix + 'tip'!r}")
+
+    # Coupling: a joint equality dip = a0 + a1*pip with a0 = a2 = a3 = a4 = 0.
+    lam = None
+    for e in range(model.neq):
+        if model.eq_type[e] == mujoco.mjtEq.mjEQ_JOINT and model.eq_obj1id[e] == j[2] and model.eq_obj2id[e] == j[1]:
+            c = np.asarray(model.eq_data[e][:5])
+            if np.any(c[[0, 2, 3, 4]] != 0):
+                raise ModelError(f"{source}: coupling of {prefix}dip to {prefix}pip must be polycoef='0 λ 0 0 0', got {c}")
+            lam = float(c[1])
+    if lam is None:
+        raise ModelError(f"{source}: no joint equality with joint1={prefix + 'dip'!r} and joint2={prefix + 'pip'!r}")
+
+    for i, n in zip(j, ("mcp", "pip", "dip")):
+        if not model.jnt_limited[i]:
+            raise ModelError(f"{source}: joint {prefix + n!r} must have a range")
+        if model.qpos0[model.jnt_qposadr[i]] != 0:
+            raise ModelError(f"{source}: joint {prefix + n!r} must have ref 0 (the straight finger)")
+    limits = tuple((float(model.jnt_range[i, 0]), float(model.jnt_range[i, 1])) for i in j)
+
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)  # qpos0: the straight finger
+    anchors = np.array([data.xanchor[i] for i in j])  # (3, 3) [m]
+    axes = np.array([data.xaxis[i] for i in j])  # (3, 3) unit
+    tip = np.array(data.site_xpos[sid])
+    for k in (1, 2):
+        if np.linalg.norm(np.cross(axes[0], axes[k])) > _PARALLEL or axes[0] @ axes[k] < 0:
+            raise ModelError(f"{source}: finger {finger!r} is not planar: joint axes of mcp and joint {k} differ")
+    points = np.vstack([anchors, tip])  # MCP, PIP, DIP, tip
+    seg = np.diff(points, axis=0)
+    lengths = np.linalg.norm(seg, axis=1)
+    ex = seg[0] / lengths[0]
+    ez = axes[0]
+    if abs(ex @ ez) > _PARALLEL:
+        raise ModelError(f"{source}: finger {finger!r}: the proximal link is not perpendicular to the joint axis")
+    ey = np.cross(ez, ex)
+    offsets = (points - points[0]) - np.outer((points - points[0]) @ ex, ex)
+    if np.max(np.linalg.norm(offsets, axis=1)) > _IN_LINE:
+        raise ModelError(f"{source}: finger {finger!r} is not straight at zero angles (MCP, PIP, DIP and tip must be in line)")
+    return Finger(
+        lengths=(float(lengths[0]), float(lengths[1]), float(lengths[2])),
+        coupling=lam,
+        limits=limits,
+        name=finger or "finger",
+        origin=points[0],
+        rotation=np.column_stack([ex, ey, ez]),
+    )
+
+
+def finger_from_mjcf(path: str | Path, finger: str | None = None) -> Finger:
+    """Compile an MJCF file and read one finger from it; see :func:`finger_from_model`."""
+    return finger_from_model(_compile(path), finger, source=str(path))

@@ -1,0 +1,36 @@
+"""Shared fixtures: the repository's models and the fingers read from them."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pytest
+
+from ik import Finger
+
+ROOT = Path(__file__).resolve().parents[1]
+MODELS = ROOT / "models"
+FINGER_SCENE = MODELS / "finger" / "scene.xml"
+
+
+@pytest.fixture(scope="session")
+def finger_scene() -> Path:
+    return FINGER_SCENE
+
+
+@pytest.fixture(scope="session")
+def paper_finger() -> Finger:
+    return Finger.from_mjcf(FINGER_SCENE)
+
+
+@pytest.fixture()
+def finger_model() -> mujoco.MjModel:
+    return mujoco.MjModel.from_xml_path(str(FINGER_SCENE))
+
+
+def random_theta12(finger: Finger, n: int, rng: np.random.Generator) -> np.ndarray:
+    """(n, 2) (θ1, θ2) drawn uniformly inside the coupled limits [rad]."""
+    lim = finger.coupled_limits
+    return rng.uniform(lim[:, 0], lim[:, 1], size=(n, 2))

@@ -1,0 +1,84 @@
+"""The exact reference solver: round trips, refusals, best effort."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from ik import Finger, UnreachableTargetError, solve_exact
+from tests.conftest import random_theta12
+
+ROUND_TRIP_ATOL = 1e-9  # [m], the foundation's requirement; the solver reaches ~1e-16
+
+
+@pytest.mark.parametrize(
+    "finger",
+    [
+        Finger((0.050, 0.030, 0.025), 0.62),
+        Finger((0.045, 0.025, 0.020), 0.75, name="short"),
+        Finger((0.060, 0.035, 0.022), 0.45, name="long"),
+    ],
+    ids=lambda f: f.name,
+)
+def test_exact_ik_round_trips_forward_kinematics(finger: Finger) -> None:
+    rng = np.random.default_rng(10)
+    theta12 = random_theta12(finger, 5000, rng)
+    targets = finger.tip(theta12)
+    res = solve_exact(finger, targets)
+    assert res.converged.all()
+    assert res.error.max() <= ROUND_TRIP_ATOL
+    np.testing.assert_allclose(finger.tip(res.theta[:, :2]), targets, atol=ROUND_TRIP_ATOL)
+    # The solution is unique inside the limits, so the angles come back too.
+    np.testing.assert_allclose(res.theta[:, :2], theta12, atol=1e-6)
+    np.testing.assert_array_equal(res.theta[:, 2], finger.coupling * res.theta[:, 1])
+    assert finger.within_limits(res.theta).all()
+
+
+def test_exact_ik_solves_the_workspace_boundary(paper_finger: Finger) -> None:
+    lim = paper_finger.coupled_limits
+    corners = np.array([[a, b] for a in lim[0] for b in lim[1]])
+    res = solve_exact(paper_finger, paper_finger.tip(corners))
+    # At θ2 = 0 the distance r(θ2) has a maximum (a double root): a target rounded to 1 ulp pins
+    # θ2 only to ~sqrt(eps) ~ 2e-8 rad, and with θ1 clipped to its limit the tip can be off by
+    # ~2e-9 m at that one corner. 1e-8 m is the honest bound there; elsewhere 1e-9 m holds.
+    assert res.converged[1:].all()
+    assert res.error.max() <= 1e-8
+    assert paper_finger.within_limits(res.theta).all()
+
+
+def test_target_beyond_reach_is_refused_with_index_distance_and_range(paper_finger: Finger) -> None:
+    targets = [[0.07, 0.05], [0.2, 0.0]]
+    expected = r"target 1 .* 0\.2 m from the MCP axis; reachable distances are 0\.0325\d* \.\. 0\.105 m"
+    with pytest.raises(UnreachableTargetError, match=expected) as ei:
+        solve_exact(paper_finger, targets)
+    assert ei.value.index == 1
+    assert isinstance(ei.value, ValueError)
+
+
+def test_target_too_close_is_refused(paper_finger: Finger) -> None:
+    with pytest.raises(UnreachableTargetError, match="reachable distances"):
+        solve_exact(paper_finger, [[0.01, 0.01]])
+
+
+def test_target_outside_the_mcp_range_is_refused(paper_finger: Finger) -> None:
+    # In reach by distance, but straight "up" (negative y) needs θ1 far below -20 degrees.
+    with pytest.raises(UnreachableTargetError, match="MCP angle outside its range"):
+        solve_exact(paper_finger, [[0.0, -0.09]])
+
+
+@pytest.mark.parametrize("bad", [[np.nan, 0.05], [0.05, np.inf], [-np.inf, 0.0]])
+def test_non_finite_targets_are_refused(paper_finger: Finger, bad) -> None:
+    with pytest.raises(ValueError, match="finite"):
+        solve_exact(paper_finger, [bad])
+
+
+def test_best_effort_reports_unreachable_targets_as_not_converged(paper_finger: Finger) -> None:
+    res = solve_exact(paper_finger, [[0.2, 0.0], [0.07, 0.04]], best_effort=True)
+    assert res.converged.tolist() == [False, True]
+    assert res.error[0] == pytest.approx(0.2 - 0.105, abs=1e-9)  # nearest point: the stretched finger
+    assert paper_finger.within_limits(res.theta).all()
+
+
+def test_badly_shaped_targets_are_refused(paper_finger: Finger) -> None:
+    with pytest.raises(ValueError, match=r"shape \(N, 2\)"):
+        solve_exact(paper_finger, [[0.1, 0.0, 0.0]])

@@ -1,0 +1,69 @@
+"""Analytic kinematics (eqs. 1-3) against MuJoCo and against finite differences."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+from ik import Finger
+from tests.conftest import random_theta12
+
+FK_ATOL = 1e-9  # [m]: double-precision FK of a 0.1 m chain agrees to ~1e-16; 1e-9 leaves room, catches 1 nm
+
+
+def test_mujoco_fingertip_matches_analytic_fk(paper_finger: Finger, finger_model: mujoco.MjModel) -> None:
+    rng = np.random.default_rng(0)
+    theta = paper_finger.coupled(random_theta12(paper_finger, 1000, rng))  # (1000, 3) [rad]
+    data = mujoco.MjData(finger_model)
+    site = finger_model.site("tip").id
+    distal = finger_model.body("distal").id
+    qadr = [finger_model.joint(n).qposadr[0] for n in ("mcp", "pip", "dip")]
+    sim_tip = np.empty((len(theta), 3))
+    sim_heading = np.empty((len(theta), 2))
+    for k, t in enumerate(theta):
+        data.qpos[qadr] = t
+        mujoco.mj_kinematics(finger_model, data)
+        sim_tip[k] = data.site_xpos[site]
+        sim_heading[k] = paper_finger.rotation[:, :2].T @ data.xmat[distal].reshape(3, 3)[:, 0]
+    fk = paper_finger.forward(theta)  # (1000, 3): x, y, θf
+    np.testing.assert_allclose(paper_finger.to_world(fk[:, :2]), sim_tip, rtol=0, atol=FK_ATOL)
+    # Eq. (3): the distal link points along θf = θ1 + θ2 + θ3 in the finger plane.
+    np.testing.assert_allclose(sim_heading, np.stack([np.cos(fk[:, 2]), np.sin(fk[:, 2])], axis=1), atol=1e-12)
+
+
+def test_fingertip_stays_in_the_finger_plane(paper_finger: Finger, finger_model: mujoco.MjModel) -> None:
+    rng = np.random.default_rng(1)
+    data = mujoco.MjData(finger_model)
+    normal = paper_finger.rotation[:, 2]
+    for t in paper_finger.coupled(random_theta12(paper_finger, 100, rng)):
+        data.qpos[:3] = t
+        mujoco.mj_kinematics(finger_model, data)
+        assert abs((data.site_xpos[finger_model.site("tip").id] - paper_finger.origin) @ normal) < 1e-12
+
+
+def test_forward_broadcasts_over_leading_axes(paper_finger: Finger) -> None:
+    rng = np.random.default_rng(2)
+    theta = paper_finger.coupled(random_theta12(paper_finger, 24, rng)).reshape(2, 3, 4, 3)
+    out = paper_finger.forward(theta)
+    assert out.shape == (2, 3, 4, 3)
+    np.testing.assert_array_equal(out.reshape(24, 3), paper_finger.forward(theta.reshape(24, 3)))
+
+
+def test_coupled_jacobian_matches_finite_differences(paper_finger: Finger) -> None:
+    rng = np.random.default_rng(3)
+    t = random_theta12(paper_finger, 200, rng)
+    jac = paper_finger.jacobian(t)  # (200, 2, 2)
+    h = 1e-6
+    for j in range(2):
+        dt = np.zeros(2)
+        dt[j] = h
+        fd = (paper_finger.tip(t + dt) - paper_finger.tip(t - dt)) / (2 * h)
+        # central differences: truncation ~h² * |p'''| ~ 1e-13, round-off ~ eps*0.1/h ~ 1e-11 [m/rad]
+        np.testing.assert_allclose(jac[:, :, j], fd, atol=1e-9)
+
+
+def test_tip_under_coupling_equals_fk_with_theta3_equal_lambda_theta2(paper_finger: Finger) -> None:
+    rng = np.random.default_rng(4)
+    t = random_theta12(paper_finger, 50, rng)
+    full = np.column_stack([t, 0.62 * t[:, 1]])
+    np.testing.assert_allclose(paper_finger.tip(t), paper_finger.forward(full)[:, :2], atol=1e-15)
