@@ -3,15 +3,24 @@
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from collections.abc import Sequence
 
 from handsim.errors import HandsimError
+from handsim.paths import PAPER_FINGER_SCENE
 from ik import IKError
 
 __all__ = ["main"]
 
-DEFAULT_MODEL = "models/finger/scene.xml"
+DEFAULT_MODEL = str(PAPER_FINGER_SCENE)
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line errors (exit 2), like every other handsim error."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        self.exit(2, f"{self.prog}: error: {message} (see '{self.prog} --help')\n")
 
 
 def _curve(args: argparse.Namespace) -> int:
@@ -27,14 +36,68 @@ def _curve(args: argparse.Namespace) -> int:
     return 0
 
 
+def _ik(args: argparse.Namespace) -> int:
+    import json
+
+    from ik import Finger, NeuralIK
+
+    finger = Finger.from_mjcf(args.model, args.finger)
+    res = NeuralIK(finger, tolerance=args.tolerance, seed=args.seed).solve([[args.x, args.y]])
+    theta = res.theta[0]
+    out = {
+        "model": args.model,
+        "finger": finger.name,
+        "target_m": [args.x, args.y],
+        "theta_rad": theta.tolist(),
+        "error_m": float(res.error[0]),
+        "iterations": int(res.iterations[0]),
+        "converged": bool(res.converged[0]),
+    }
+    if args.json:
+        print(json.dumps(out))
+    else:
+        print(f"finger {finger.name!r} target ({args.x:.6g}, {args.y:.6g}) m")
+        print(f"  θ1 = {theta[0]:.6f} rad   θ2 = {theta[1]:.6f} rad   θ3 = λ·θ2 = {theta[2]:.6f} rad")
+        print(f"  error {res.error[0] * 1e3:.4f} mm after {res.iterations[0]} iterations"
+              f" ({'converged' if res.converged[0] else 'NOT converged'})")
+    return 0 if res.converged[0] else 1
+
+
+def _finite(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"{text!r} is not finite; give a coordinate in metres")
+    return value
+
+
+def _positive(text: str) -> float:
+    value = _finite(text)
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"{text!r} must be > 0")
+    return value
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="handsim", description=__doc__)
-    sub = parser.add_subparsers(dest="command", required=True)
+    parser = _Parser(prog="handsim", description=__doc__)
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     p = sub.add_parser("curve", help="solve the points of the paper's eq. (10) with the exact IK and print them")
     p.add_argument("--model", default=DEFAULT_MODEL, help="MJCF model (default: %(default)s)")
     p.add_argument("--finger", default=None, help="finger name in a hand model")
     p.add_argument("--points", type=int, default=21, help="number of points (default: %(default)s)")
     p.set_defaults(func=_curve)
+
+    p = sub.add_parser("ik", help="solve one fingertip target with the neural IK")
+    p.add_argument("x", type=_finite, help="target x_f in the finger plane [m]")
+    p.add_argument("y", type=_finite, help="target y_f in the finger plane [m]")
+    p.add_argument("--model", default=DEFAULT_MODEL, help="MJCF model (default: %(default)s)")
+    p.add_argument("--finger", default=None, help="finger name in a hand model")
+    p.add_argument("--tolerance", type=_positive, default=5e-4, help="fingertip tolerance [m] (default: %(default)s)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the network initialisation (default: %(default)s)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=_ik)
     return parser
 
 

@@ -4,9 +4,11 @@ The paper's neural IK, an exact reference solver and baselines, sharing one inte
 (``solver.solve(targets) -> IKResult``) and one result type.
 """
 
+from ik.dls import DLSIK
 from ik.errors import IKError, ModelError, UnreachableTargetError
 from ik.exact import ExactIK, solve_exact
 from ik.finger import HUMAN_LIMITS, Finger
+from ik.neural import NeuralIK
 from ik.result import IKResult
 
 __all__ = [
@@ -18,4 +20,6 @@ __all__ = [
     "UnreachableTargetError",
     "ExactIK",
     "solve_exact",
+    "NeuralIK",
+    "DLSIK",
 ]

@@ -20,8 +20,8 @@ from ik.result import IKResult
 
 __all__ = ["ExactIK", "solve_exact", "check_targets", "exact_theta12"]
 
-_BISECTIONS = 20  # bracket width (θ2 range) / 2**20 < 2e-6 rad before Newton
-_NEWTON = 6  # guarded Newton steps: quadratic convergence to machine precision
+_BISECTIONS = 20  # bracket width (θ2 range) / 2**20 < 2e-6 rad before Newton (mixed fingers)
+_NEWTON = 4  # guarded Newton steps from a bracket of <= 2e-3 rad: 1e-3 -> 1e-6 -> 1e-12 -> eps
 _SLACK = 1e-12  # [m] round-off admitted at the workspace boundary
 # [rad] admitted on the MCP range: at full extension r(θ2) has a maximum, so θ2 (and with it the
 # bearing θ1) is only determined to ~sqrt(eps) ~ 1e-8 rad there; 1e-7 rad moves the tip < 1e-8 m.
@@ -62,20 +62,29 @@ def exact_theta12(fa: FingerArrays, targets: np.ndarray) -> tuple[np.ndarray, np
     r_target = np.sqrt(r2_target)
     in_annulus = (r_target <= np.sqrt(r2_max) + _SLACK) & (r_target >= np.sqrt(r2_min) - _SLACK)
     goal = np.clip(r2_target, r2_min, r2_max)
-    # Bisection: f(θ2) = r² - goal is decreasing, f(lo) >= 0 >= f(hi).
-    for _ in range(_BISECTIONS):
-        mid = 0.5 * (lo + hi)
-        above = kinematics.tip_distance_sq(lengths, lam, mid) > goal
-        lo = np.where(above, mid, lo)
-        hi = np.where(above, hi, mid)
+    # f(θ2) = r² - goal is decreasing, f(lo) >= 0 >= f(hi). Bracket it: from the finger's table
+    # when all rows share one finger, else by bisection.
+    if len(set(map(id, fa.fingers))) == 1 and fa.fingers:
+        lo, hi = fa.fingers[0].theta2_bracket(goal)
+    else:
+        for _ in range(_BISECTIONS):
+            mid = 0.5 * (lo + hi)
+            above = kinematics.tip_distance_sq(lengths, lam, mid) > goal
+            lo = np.where(above, mid, lo)
+            hi = np.where(above, hi, mid)
+    # Guarded Newton on h(θ2) = sqrt(D(θ2)) - sqrt(D_goal), D(θ2) = r²(θ2_lo) - r²(θ2) >= 0: h is
+    # nearly linear even at θ2_lo, where r² has its maximum and Newton on r² would crawl.
+    t2_lo = lim[:, 1, 0]
+    goal_drop = np.sqrt(np.maximum(r2_max - goal, 0.0))
     t2 = 0.5 * (lo + hi)
     for _ in range(_NEWTON):
-        f = kinematics.tip_distance_sq(lengths, lam, t2) - goal
-        df = kinematics.tip_distance_sq_derivative(lengths, lam, t2)
-        lo = np.where(f > 0, t2, lo)
-        hi = np.where(f > 0, hi, t2)
+        drop, ddrop = kinematics.tip_distance_drop(lengths, lam, t2_lo, t2)
+        root = np.sqrt(np.maximum(drop, 0.0))
+        f = root - goal_drop  # increasing in θ2
+        lo = np.where(f < 0, t2, lo)
+        hi = np.where(f < 0, hi, t2)
         with np.errstate(divide="ignore", invalid="ignore"):
-            step = t2 - f / df
+            step = t2 - f * 2 * root / ddrop
         ok = np.isfinite(step) & (step >= lo) & (step <= hi)
         t2 = np.where(ok, step, 0.5 * (lo + hi))
     # θ1: bearing of the target minus bearing of the tip with θ1 = 0.

@@ -68,6 +68,7 @@ class Finger:
             )
         grid = np.linspace(lo2, hi2, _GRID)
         r2 = kinematics.tip_distance_sq(self.lengths, lam, grid)
+        object.__setattr__(self, "_r2_table", (grid, r2))
         if not np.all(np.diff(r2) < 0):
             raise ValueError(
                 f"finger {self.name!r}: the tip distance is not monotone over θ2 in [{lo2:.3f}, {hi2:.3f}] rad; "
@@ -95,6 +96,13 @@ class Finger:
         (_, _), (plo, phi), (dlo, dhi) = self.limits
         lam = self.coupling
         return max(plo, dlo / lam), min(phi, dhi / lam)
+
+    def theta2_bracket(self, r2: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(lo, hi) θ2 [rad] bracketing r(θ2)² = r2 (r2 clipped to the reach), from a table."""
+        grid, table = self._r2_table  # table decreases along grid
+        k = np.searchsorted(-table, -r2)  # first index with table <= r2
+        k = np.clip(k, 1, len(grid) - 1)
+        return grid[k - 1], grid[k]
 
     @property
     def reach_range(self) -> tuple[float, float]:

@@ -9,7 +9,15 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
-__all__ = ["forward", "coupled_forward", "coupled_jacobian", "tip_distance_sq", "tip_distance_sq_derivative"]
+__all__ = [
+    "forward",
+    "coupled_forward",
+    "coupled_jacobian",
+    "coupled_forward_and_jacobian",
+    "tip_distance_sq",
+    "tip_distance_sq_derivative",
+    "tip_distance_drop",
+]
 
 
 def forward(lengths: npt.ArrayLike, theta: npt.ArrayLike) -> np.ndarray:
@@ -60,6 +68,14 @@ def coupled_jacobian(lengths: npt.ArrayLike, coupling: npt.ArrayLike, theta12: n
     Returns:
         (..., 2, 2) array; [..., i, j] = d p_i / d θ_j [m/rad].
     """
+    return coupled_forward_and_jacobian(lengths, coupling, theta12)[1]
+
+
+def coupled_forward_and_jacobian(
+    lengths: npt.ArrayLike, coupling: npt.ArrayLike, theta12: npt.ArrayLike
+) -> tuple[np.ndarray, np.ndarray]:
+    """Tip position (..., 2) [m] and Jacobian (..., 2, 2) [m/rad] from one set of sines and cosines
+    (the inner loop of the iterative solvers)."""
     l = np.asarray(lengths, dtype=float)
     lam = np.asarray(coupling, dtype=float)
     t = np.asarray(theta12, dtype=float)
@@ -74,7 +90,7 @@ def coupled_jacobian(lengths: npt.ArrayLike, coupling: npt.ArrayLike, theta12: n
     jac[..., 0, 1] = -(s12 + g * s123)
     jac[..., 1, 0] = c1 + c12 + c123
     jac[..., 1, 1] = c12 + g * c123
-    return jac
+    return np.stack([jac[..., 1, 0], -jac[..., 0, 0]], axis=-1), jac
 
 
 def tip_distance_sq(lengths: npt.ArrayLike, coupling: npt.ArrayLike, theta2: npt.ArrayLike) -> np.ndarray:
@@ -102,3 +118,21 @@ def tip_distance_sq_derivative(lengths: npt.ArrayLike, coupling: npt.ArrayLike, 
     return -2 * (
         l1 * l2 * np.sin(t2) + l1 * l3 * (1 + lam) * np.sin((1 + lam) * t2) + l2 * l3 * lam * np.sin(lam * t2)
     )
+
+
+def tip_distance_drop(lengths: npt.ArrayLike, coupling: npt.ArrayLike, theta2_ref: npt.ArrayLike,
+                      theta2: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+    """D = r²(θ2_ref) - r²(θ2) [m²] and dD/dθ2, without the cancellation of subtracting r².
+
+    Uses cos a - cos b = 2 sin((a+b)/2) sin((b-a)/2), so D is accurate to relative eps even where
+    θ2 is close to θ2_ref (where r² has its maximum and a plain difference loses all digits).
+    """
+    l = np.asarray(lengths, dtype=float)
+    lam = np.asarray(coupling, dtype=float)
+    a = np.asarray(theta2_ref, dtype=float)
+    b = np.asarray(theta2, dtype=float)
+    l1, l2, l3 = l[..., 0], l[..., 1], l[..., 2]
+    drop = 0.0
+    for w, k in ((l1 * l2, 1.0), (l1 * l3, 1.0 + lam), (l2 * l3, lam)):
+        drop = drop + 4 * w * np.sin(k * (a + b) / 2) * np.sin(k * (b - a) / 2)
+    return drop, -tip_distance_sq_derivative(l, lam, b)

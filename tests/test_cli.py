@@ -1,0 +1,45 @@
+"""The command line: results on stdout, one-line errors with exit code 2, never a traceback."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from ik import Finger
+
+
+def handsim(*args: str, cwd=None) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "handsim.cli", *args], capture_output=True, text=True, cwd=cwd)
+
+
+def test_ik_prints_angles_error_and_iterations_as_json(tmp_path, paper_finger: Finger) -> None:
+    out = handsim("ik", "0.08", "0.04", "--json", cwd=tmp_path)  # from another directory: default model still found
+    assert out.returncode == 0, out.stderr
+    res = json.loads(out.stdout)
+    assert res["converged"] and res["error_m"] <= 5e-4 and res["iterations"] >= 1
+    tip = paper_finger.forward([res["theta_rad"]])[0, :2]
+    assert abs(tip[0] - 0.08) <= 5e-4 and abs(tip[1] - 0.04) <= 5e-4
+    assert res["theta_rad"][2] == pytest.approx(0.62 * res["theta_rad"][1], abs=1e-15)
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (("ik", "0.3", "0.0"), "reachable distances are"),
+        (("ik", "nan", "0.0"), "not finite"),
+        (("ik", "abc", "0.0"), "not a number"),
+        (("ik", "0.08", "0.04", "--model", "missing.xml"), "does not exist"),
+        (("ik", "0.08", "0.04", "--finger", "index"), "no finger 'index'; fingers are"),
+        (("ik", "0.08", "0.04", "--tolerance", "-1"), "must be > 0"),
+        (("frobnicate",), "invalid choice"),
+    ],
+)
+def test_bad_input_exits_2_with_one_line(args, message, tmp_path) -> None:
+    out = handsim(*args, cwd=tmp_path)
+    assert out.returncode == 2
+    assert "Traceback" not in out.stderr
+    lines = out.stderr.strip().splitlines()
+    assert len(lines) == 1 and message in lines[0], out.stderr
