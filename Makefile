@@ -14,7 +14,7 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 demo: $(STAMP)
-	$(VENV)/bin/handsim curve
+	$(VENV)/bin/handsim run scenarios/paper_curve.toml --out runs/paper_curve-$$(date +%Y%m%d-%H%M%S)
 
 test: $(STAMP)
 	$(VENV)/bin/python -m pytest -q

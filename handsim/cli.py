@@ -63,6 +63,38 @@ def _ik(args: argparse.Namespace) -> int:
     return 0 if res.converged[0] else 1
 
 
+def _run(args: argparse.Namespace) -> int:
+    from handsim.runner import run_scenario
+
+    outcome = run_scenario(args.scenario, args.out, force=args.force, camera=True if args.camera else None)
+    s = outcome.summary
+    state = "interrupted" if s["interrupted"] else ("ok" if s["ok"] else "FAILED")
+    print(f"{s['scenario']}: {state}; {len(s['targets'])} targets, simulated {s['timing']['sim_s']:.2f} s "
+          f"in {s['timing']['wall_s']:.2f} s")
+    for reason in s["reasons"][:10]:
+        print(f"  {reason}")
+    print(f"recording: {outcome.recording}   (play back: rerun {outcome.recording})")
+    print(f"summary:   {outcome.out_dir / 'summary.json'}")
+    return outcome.exit_code
+
+
+def _view(args: argparse.Namespace) -> int:
+    import os
+    import shutil
+    from pathlib import Path
+
+    path = Path(args.recording)
+    if path.is_dir():
+        path = path / "recording.rrd"
+    if not path.is_file():
+        raise HandsimError(f"recording {str(path)!r} does not exist")
+    viewer = shutil.which("rerun")
+    if viewer is None:
+        raise HandsimError("the rerun viewer is not on PATH; install rerun-sdk (pip install 'rerun-sdk>=0.41,<0.42')")
+    os.execv(viewer, [viewer, str(path)])
+    return 0  # pragma: no cover - execv does not return
+
+
 def _finite(text: str) -> float:
     try:
         value = float(text)
@@ -98,6 +130,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0, help="seed of the network initialisation (default: %(default)s)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=_ik)
+
+    p = sub.add_parser("run", help="run a scenario headless, writing DIR/recording.rrd and DIR/summary.json")
+    p.add_argument("scenario", help="scenario file (TOML), e.g. scenarios/paper_curve.toml")
+    p.add_argument("--out", required=True, help="output directory")
+    p.add_argument("--force", action="store_true", help="overwrite the results in an existing output directory")
+    p.add_argument("--camera", action="store_true", help="log MuJoCo-rendered frames into the recording (needs OSMesa or EGL)")
+    p.set_defaults(func=_run)
+
+    p = sub.add_parser("view", help="play a recording back in the rerun viewer")
+    p.add_argument("recording", help="a recording.rrd, or the run directory holding one")
+    p.set_defaults(func=_view)
     return parser
 
 

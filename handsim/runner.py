@@ -1,0 +1,206 @@
+"""Running a scenario headless: output directory, recording, summary, interrupts, divergence.
+
+    outcome = run_scenario("scenarios/paper_curve.toml", "runs/paper", force=False)
+    outcome.exit_code   # 0 success criteria met, 1 not met (or physics diverged), 130/143 interrupted
+
+The task (what the scenario does) is chosen by ``[scenario] kind``; every task is built, and its
+input validated, before anything is written.
+"""
+
+from __future__ import annotations
+
+import platform
+import signal
+import time
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Protocol
+
+import mujoco
+import numpy as np
+import rerun as rr
+import rerun.blueprint as rrb
+
+from handsim.errors import SimulationError
+from handsim.output import atomic_replace, atomic_write_json, prepare_output
+from handsim.progress import Progress
+from handsim.recording import Recorder
+from handsim.scenario import Scenario, load_scenario
+from handsim.sim import Simulation
+
+__all__ = ["RunContext", "RunOutcome", "Interrupted", "run_scenario", "Task", "TASKS"]
+
+RECORDING = "recording.rrd"
+SUMMARY = "summary.json"
+EXIT_INTERRUPTED = {signal.SIGINT: 130, signal.SIGTERM: 143}
+
+
+class Interrupted(Exception):
+    """A SIGINT or SIGTERM arrived; the run stops at the next safe point."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signal.Signals(signum).name)
+        self.signum = signum
+
+
+@dataclass
+class Timing:
+    """Wall time [s] spent in each part of a run."""
+
+    step: float = 0.0
+    ik: float = 0.0
+    log: float = 0.0
+
+    @contextmanager
+    def measure(self, part: str) -> Iterator[None]:
+        t0 = time.perf_counter()
+        try:
+            yield
+        finally:
+            setattr(self, part, getattr(self, part) + time.perf_counter() - t0)
+
+
+@dataclass
+class RunContext:
+    """What a task sees of the run: the recorder, timing, progress, and the interrupt check."""
+
+    recorder: Recorder
+    timing: Timing
+    progress: Progress
+    camera: Callable[[float], None] | None = None
+    _signal: list[int] = field(default_factory=list)
+
+    def check(self) -> None:
+        """Raise Interrupted if a signal arrived since the last check."""
+        if self._signal:
+            raise Interrupted(self._signal[0])
+
+
+class Task(Protocol):
+    """What a scenario kind provides to the runner."""
+
+    sim: Simulation
+    results: list[dict[str, Any]]
+
+    def blueprint(self) -> rrb.Blueprint: ...
+
+    def total(self) -> int: ...
+
+    def execute(self, ctx: RunContext) -> tuple[bool, list[str]]: ...
+
+    def summary_extra(self) -> dict[str, Any]: ...
+
+
+def _finger_path(scenario: Scenario) -> Task:
+    from handsim.finger_path import FingerPathTask
+
+    return FingerPathTask(scenario)
+
+
+TASKS: dict[str, Callable[[Scenario], Task]] = {"finger_path": _finger_path}
+
+
+@dataclass(frozen=True)
+class RunOutcome:
+    summary: dict[str, Any]
+    exit_code: int
+    out_dir: Path
+
+    @property
+    def recording(self) -> Path:
+        return self.out_dir / RECORDING
+
+
+@contextmanager
+def _catch_signals(flag: list[int]) -> Iterator[None]:
+    def handler(signum: int, _frame: object) -> None:
+        flag.append(signum)
+
+    previous = {s: signal.signal(s, handler) for s in EXIT_INTERRUPTED}
+    try:
+        yield
+    finally:
+        for s, h in previous.items():
+            signal.signal(s, h)
+
+
+def _versions() -> dict[str, str]:
+    return {"python": platform.python_version(), "mujoco": mujoco.__version__, "numpy": np.__version__,
+            "rerun": rr.__version__}
+
+
+def run_scenario(
+    path: str | Path,
+    out_dir: str | Path,
+    force: bool = False,
+    camera: bool | None = None,
+    show_progress: bool | None = None,
+) -> RunOutcome:
+    """Run a scenario headless; writes ``out_dir/recording.rrd`` and ``out_dir/summary.json``.
+
+    Raises:
+        ScenarioError, OutputExistsError: bad input, before anything is written.
+    """
+    scenario = load_scenario(path)
+    task = TASKS[scenario.kind](scenario)
+    if camera is not None:
+        scenario["recording"]["camera"] = camera
+    out = prepare_output(out_dir, force)
+    partial = out / f".{RECORDING}.partial"
+    wall0 = time.perf_counter()
+    timing = Timing()
+    with timing.measure("log"):
+        recorder = Recorder(partial, task.sim, task.blueprint())
+    flag: list[int] = []
+    progress = Progress(task.total(), scenario.name, enabled=show_progress)
+    renderer = None
+    ctx = RunContext(recorder, timing, progress, _signal=flag)
+    if scenario["recording"]["camera"]:
+        from handsim.render import CameraLogger
+
+        renderer = CameraLogger(task.sim, recorder, scenario["recording"]["camera_rate"])
+        ctx.camera = renderer
+    ok, reasons, interrupted, exit_code = False, [], False, 1
+    try:
+        with _catch_signals(flag):
+            ok, reasons = task.execute(ctx)
+            exit_code = 0 if ok else 1
+    except Interrupted as exc:
+        interrupted, ok = True, False
+        reasons = [f"interrupted by {exc} at t = {task.sim.time:.4f} s"]
+        exit_code = EXIT_INTERRUPTED[signal.Signals(exc.signum)]
+    except SimulationError as exc:
+        ok, reasons, exit_code = False, [str(exc)], exc.exit_code
+    finally:
+        progress.close()
+        if renderer is not None:
+            renderer.close()
+        with timing.measure("log"):
+            recorder.close()
+        atomic_replace(partial, out / RECORDING)
+    wall = time.perf_counter() - wall0
+    sim_s = task.sim.time
+    summary = {
+        "scenario": scenario.name,
+        "scenario_file": str(scenario.path),
+        "model": str(scenario.model),
+        "seed": scenario.seed,
+        "ok": bool(ok),
+        "interrupted": interrupted,
+        "reasons": reasons,
+        **task.summary_extra(),
+        "targets": task.results,
+        "timing": {
+            "wall_s": wall,
+            "sim_s": sim_s,
+            "real_time_factor": sim_s / wall if wall > 0 else None,
+            "step_s": timing.step,
+            "ik_s": timing.ik,
+            "log_s": timing.log,
+        },
+        "versions": _versions(),
+    }
+    atomic_write_json(out / SUMMARY, summary)
+    return RunOutcome(summary, exit_code, out)

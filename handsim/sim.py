@@ -1,0 +1,213 @@
+"""The simulation core: a compiled scene, its fingers as ik.Finger, stepping and reading back.
+
+The MJCF file stays the single source of truth: a scenario may override a finger's lengths or λ,
+or the timestep, through ``mujoco.MjSpec`` before compiling, and the fingers handed to the IK are
+then read from the compiled, overridden model.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from handsim.errors import ScenarioError, SimulationError
+from ik import Finger, ModelError
+from ik.mjcf import finger_from_model, finger_names
+
+__all__ = ["FingerOverride", "Simulation", "load_spec"]
+
+
+@dataclass(frozen=True)
+class FingerOverride:
+    """Parameters a scenario may override on one finger of the model."""
+
+    lengths: tuple[float, float, float] | None = None  # (l1, l2, l3) [m]
+    coupling: float | None = None  # λ
+
+
+def _prefix(finger: str | None) -> str:
+    return f"{finger}_" if finger else ""
+
+
+def _scale_link(spec: mujoco.MjSpec, body: mujoco.MjsBody, child_pos: np.ndarray, new_length: float) -> np.ndarray:
+    """New offset of a link's child (body or site) of the given length; the link's capsules stretch with it."""
+    old_length = float(np.linalg.norm(child_pos))
+    ratio = new_length / old_length
+    for geom in body.geoms:
+        if geom.type == mujoco.mjtGeom.mjGEOM_CAPSULE and not np.isnan(geom.fromto[0]):
+            geom.fromto = np.asarray(geom.fromto) * ratio
+    return np.asarray(child_pos) * ratio
+
+
+def apply_override(spec: mujoco.MjSpec, finger: str | None, override: FingerOverride, source: str) -> None:
+    """Change a finger's link lengths and coupling in a spec, before compiling."""
+    p = _prefix(finger)
+    try:
+        joints = [spec.joint(p + n) for n in ("mcp", "pip", "dip")]
+        site = spec.site(p + "tip")
+    except (KeyError, ValueError) as exc:
+        raise ScenarioError(f"{source}: model has no finger {finger!r} to override") from exc
+    if any(j is None for j in joints) or site is None:
+        raise ScenarioError(f"{source}: model has no finger {finger!r} to override")
+    if override.lengths is not None:
+        l1, l2, l3 = override.lengths
+        prox, mid, dist = (j.parent for j in joints)
+        mid.pos = _scale_link(spec, prox, mid.pos, l1)
+        dist.pos = _scale_link(spec, mid, dist.pos, l2)
+        site.pos = _scale_link(spec, dist, site.pos, l3)
+    if override.coupling is not None:
+        for eq in spec.equalities:
+            if eq.type == mujoco.mjtEq.mjEQ_JOINT and eq.name1 == p + "dip" and eq.name2 == p + "pip":
+                data = np.array(eq.data)
+                data[1] = override.coupling
+                eq.data = data
+                break
+        else:
+            raise ScenarioError(f"{source}: finger {finger!r} has no DIP/PIP equality to set λ on")
+
+
+def load_spec(path: str | Path) -> mujoco.MjSpec:
+    p = Path(path)
+    if not p.is_file():
+        raise ScenarioError(f"model file {str(p)!r} does not exist")
+    try:
+        return mujoco.MjSpec.from_file(str(p))
+    except ValueError as exc:
+        raise ScenarioError(f"model file {str(p)!r} does not load: {str(exc).strip().splitlines()[0]}") from exc
+
+
+class Simulation:
+    """A compiled scene with its fingers.
+
+    Args:
+        path: the MJCF scene.
+        fingers: names of the fingers to drive (None: every finger in the model).
+        overrides: per-finger parameter overrides (keys: finger names, '' for a single finger).
+        timestep: override of the model's timestep [s].
+        spec: an already edited spec to compile instead of loading ``path`` (the grasp scenes
+            add their object this way).
+    """
+
+    def __init__(
+        self,
+        path: str | Path,
+        fingers: Sequence[str] | None = None,
+        overrides: Mapping[str, FingerOverride] | None = None,
+        timestep: float | None = None,
+        spec: mujoco.MjSpec | None = None,
+    ) -> None:
+        self.path = Path(path)
+        spec = spec if spec is not None else load_spec(self.path)
+        for name, override in (overrides or {}).items():
+            apply_override(spec, name or None, override, str(self.path))
+        if timestep is not None:
+            spec.option.timestep = timestep
+        try:
+            self.model: mujoco.MjModel = spec.compile()
+        except ValueError as exc:
+            raise ScenarioError(f"model {str(self.path)!r} does not compile: {str(exc).strip().splitlines()[0]}") from exc
+        self.spec = spec
+        self.data = mujoco.MjData(self.model)
+        available = finger_names(self.model)
+        names = list(available) if fingers is None else list(fingers)
+        for n in names:
+            if n not in available:
+                listed = ", ".join(repr(a) for a in available)
+                raise ScenarioError(f"{self.path}: no finger {n!r}; fingers are: {listed}")
+        try:
+            self.fingers: list[Finger] = [finger_from_model(self.model, n or None, str(self.path)) for n in names]
+        except ModelError as exc:
+            raise ScenarioError(str(exc)) from exc
+        self.finger_names = names
+        m = self.model
+        self._qadr = np.array(
+            [[m.joint(_prefix(n) + j).qposadr[0] for j in ("mcp", "pip", "dip")] for n in names], dtype=int
+        )  # (F, 3)
+        self._site = np.array([m.site(_prefix(n) + "tip").id for n in names], dtype=int)  # (F,)
+        act_of_joint = {int(m.actuator_trnid[i, 0]): i for i in range(m.nu) if m.actuator_trntype[i] == mujoco.mjtTrn.mjTRN_JOINT}
+        try:
+            self._act = np.array(
+                [[act_of_joint[m.joint(_prefix(n) + j).id] for j in ("mcp", "pip")] for n in names], dtype=int
+            )  # (F, 2)
+        except KeyError as exc:
+            raise ScenarioError(f"{self.path}: every driven finger needs position actuators on its MCP and PIP") from exc
+        self._dadr = np.array(
+            [[m.joint(_prefix(n) + j).dofadr[0] for j in ("mcp", "pip", "dip")] for n in names], dtype=int
+        )  # (F, 3)
+        # Each finger's plane frame, fixed in the body that carries its MCP (the palm or base),
+        # so that it follows the hand when the hand moves. Computed at qpos0, where Finger was read.
+        d0 = mujoco.MjData(m)
+        mujoco.mj_forward(m, d0)
+        self._base = np.array([m.body_parentid[m.jnt_bodyid[m.joint(_prefix(n) + "mcp").id]] for n in names], dtype=int)
+        r_body = d0.xmat[self._base].reshape(-1, 3, 3)  # (F, 3, 3) world-from-body
+        self._rot_local = np.einsum("fji,fjk->fik", r_body, np.array([f.rotation[:, :2] for f in self.fingers]))  # (F, 3, 2)
+        self._origin_local = np.einsum("fji,fj->fi", r_body, np.array([f.origin for f in self.fingers]) - d0.xpos[self._base])
+        mujoco.mj_forward(self.model, self.data)
+
+    @property
+    def time(self) -> float:
+        return float(self.data.time)
+
+    @property
+    def timestep(self) -> float:
+        return float(self.model.opt.timestep)
+
+    def reset(self, keyframe: str | None = None) -> None:
+        if keyframe is None:
+            mujoco.mj_resetData(self.model, self.data)
+        else:
+            mujoco.mj_resetDataKeyframe(self.model, self.data, self.model.key(keyframe).id)
+        mujoco.mj_forward(self.model, self.data)
+
+    def command(self, theta12: np.ndarray) -> None:
+        """Write (F, 2) MCP and PIP position targets [rad]; each DIP follows through its coupling."""
+        self.data.ctrl[self._act.ravel()] = np.asarray(theta12, dtype=float).ravel()
+
+    def step(self, n: int = 1) -> None:
+        """Advance n steps, then check the state: NaN/inf or a MuJoCo warning ends the run.
+
+        mj_step leaves positions (xpos, site_xpos) computed *before* its last integration, one
+        step behind qpos; mj_kinematics brings them level so that what is read matches qpos.
+        """
+        mujoco.mj_step(self.model, self.data, nstep=n)
+        mujoco.mj_kinematics(self.model, self.data)
+        if not np.isfinite(self.data.qpos).all() or not np.isfinite(self.data.qvel).all():
+            raise SimulationError(f"physics diverged at t = {self.time:.4f} s: non-finite state")
+        counts = self.data.warning.number
+        if counts.any():
+            names = [mujoco.mjtWarning(i).name for i in np.flatnonzero(counts)]
+            raise SimulationError(f"physics diverged at t = {self.time:.4f} s: MuJoCo warning {', '.join(names)}")
+
+    def joint_angles(self) -> np.ndarray:
+        """(F, 3) MCP, PIP, DIP angles [rad]."""
+        return self.data.qpos[self._qadr]
+
+    def tips_world(self) -> np.ndarray:
+        """(F, 3) fingertip sites in the world [m]."""
+        return self.data.site_xpos[self._site]
+
+    def plane_frames(self) -> tuple[np.ndarray, np.ndarray]:
+        """Current plane frames: origins (F, 3) [m] and world-from-plane axes (F, 3, 2)."""
+        r_body = self.data.xmat[self._base].reshape(-1, 3, 3)
+        origin = self.data.xpos[self._base] + np.einsum("fij,fj->fi", r_body, self._origin_local)
+        return origin, np.einsum("fij,fjk->fik", r_body, self._rot_local)
+
+    def to_world(self, points: np.ndarray) -> np.ndarray:
+        """(F, ..., 2) points in each finger's current plane -> (F, ..., 3) world points [m]."""
+        origin, rot = self.plane_frames()
+        p = np.asarray(points, dtype=float)
+        shape = (p.shape[0],) + (1,) * (p.ndim - 2) + (3,)
+        return origin.reshape(shape) + np.einsum("fij,f...j->f...i", rot, p)
+
+    def tips_plane(self) -> np.ndarray:
+        """(F, 2) fingertips in each finger's current plane frame [m] (the frame of eqs. 1-2)."""
+        origin, rot = self.plane_frames()
+        return np.einsum("fij,fi->fj", rot, self.tips_world() - origin)
+
+    def joint_speed(self) -> float:
+        """Largest joint speed of the driven fingers [rad/s]."""
+        return float(np.abs(self.data.qvel[self._dadr.ravel()]).max())

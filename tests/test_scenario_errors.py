@@ -1,0 +1,78 @@
+"""Bad scenario input ends in exit code 2 and one line naming what is wrong; nothing is written."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from handsim.cli import main
+from tests.conftest import ROOT
+
+PAPER = (ROOT / "scenarios" / "paper_curve.toml").read_text()
+MODEL_LINE = 'model = "../models/finger/scene.xml"'
+
+
+def scenario(tmp_path: Path, text: str, name: str = "s.toml") -> Path:
+    p = tmp_path / name
+    p.write_text(text.replace(MODEL_LINE, f'model = "{ROOT / "models" / "finger" / "scene.xml"}"'))
+    return p
+
+
+def run(path: Path | str, out: Path, capsys) -> tuple[int, str]:
+    """In-process (fast): an escaping exception would fail the test, as a traceback would."""
+    code = main(["run", str(path), "--out", str(out)])
+    return code, capsys.readouterr().err
+
+
+def edit(old: str, new: str) -> str:
+    assert old in PAPER, old
+    return PAPER.replace(old, new)
+
+
+CASES = {
+    "missing file": (None, "does not exist"),
+    "empty file": ("", "is empty"),
+    "binary file": ("\x00\x01binary\xff", "is not UTF-8 text (TOML expected)"),
+    "prose, not TOML": ("These are my notes about the finger.\n", "is not valid TOML"),
+    "TOML syntax error names the line": (
+        edit("points = 21", "points = = 21"),
+        f"at line {PAPER.splitlines().index(next(x for x in PAPER.splitlines() if x.startswith('points'))) + 1}",
+    ),
+    "misspelt key suggests the nearest": (edit("tolerance = 5e-4 ", "tolerence = 5e-4 "), "did you mean 'tolerance'?"),
+    "unknown table": (PAPER + "\n[physics]\ngravity = 1\n", "unknown key 'physics'"),
+    "wrong type": (edit("points = 21", 'points = "many"'), "[path] points must be an integer, got a string 'many'"),
+    "zero tolerance": (edit("tolerance = 5e-4 ", "tolerance = 0.0 "), "[ik] tolerance must be in"),
+    "negative length": (PAPER + '\n[finger]\nlengths = [0.05, -0.03, 0.025]\n', "[finger] lengths must all be > 0"),
+    "coupling outside (0, 1.5]": (PAPER + "\n[finger]\ncoupling = 1.7\n", "[finger] coupling must be in (0, 1.5]"),
+    "model missing": (edit(MODEL_LINE, 'model = "nowhere.xml"'), "model 'nowhere.xml' does not exist"),
+    "unknown finger lists the valid ones": (PAPER + '\n[finger]\nname = "index"\n', "no finger 'index'; fingers are: ''"),
+    "unreachable target": (edit("x_start = 0.100 ", "x_start = 0.150 "), "reachable distances are"),
+    "NaN in a target": (edit("x_start = 0.100 ", "x_start = nan "), "[path] x_start must be a finite number"),
+    "missing required key": (edit('name = "paper_curve"', ""), "[scenario] name is missing"),
+    "unknown kind": (edit('kind = "finger_path"', 'kind = "dance"'), "kind must be one of"),
+}
+
+
+@pytest.mark.parametrize("case", list(CASES), ids=list(CASES))
+def test_bad_scenario_exits_2_with_one_line_and_writes_nothing(case: str, tmp_path: Path, capsys) -> None:
+    text, message = CASES[case]
+    if text is None:
+        path = tmp_path / "nope.toml"
+    elif isinstance(text, str) and "\x00" in text:
+        path = tmp_path / "bin.toml"
+        path.write_bytes(text.encode("latin-1"))
+    else:
+        path = scenario(tmp_path, text)
+    out = tmp_path / "out"
+    code, err = run(path, out, capsys)
+    assert code == 2, (code, err)
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, err
+    assert message in lines[0], lines[0]
+    assert not out.exists()
+
+
+def test_scenario_file_that_is_a_directory_is_refused(tmp_path: Path, capsys) -> None:
+    code, err = run(tmp_path, tmp_path / "out", capsys)
+    assert code == 2 and "is not a file" in err
