@@ -5,7 +5,7 @@ PYTHON ?= python3
 VENV := .venv
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test bench clean
+.PHONY: demo test bench figures clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -22,6 +22,11 @@ test: $(STAMP)
 bench: $(STAMP)
 	$(VENV)/bin/pip install --quiet -e '.[test,bench]'
 	$(VENV)/bin/python benchmarks/bench_ik.py
+	$(VENV)/bin/python benchmarks/bench_run.py
+
+figures: $(STAMP)
+	$(VENV)/bin/pip install --quiet -e '.[docs]'
+	$(VENV)/bin/python docs/make_figures.py
 
 clean:
 	rm -rf $(VENV) runs .pytest_cache

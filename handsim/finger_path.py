@@ -107,21 +107,32 @@ class FingerPathTask:
         rec.style("/plots/ik/error_mm", rr.SeriesPoints(colors=[(200, 40, 40)], markers=["cross"], marker_sizes=[4],
                                                         names=["error [mm]"]))
 
-    def _frame(self, ctx: RunContext, desired: np.ndarray, desired_world: np.ndarray) -> None:
-        sim, rec = self.sim, ctx.recorder
-        t = sim.time
-        tip_world = sim.tips_world()[0]
-        tip = self.finger.to_plane(tip_world)  # the single finger's base does not move
-        q = sim.joint_angles()[0]
-        rec.frame()
-        rec.point("/world/desired/tip", t, desired_world)
-        rec.point("/world/actual/tip", t, tip_world)
-        rec.scalar("/plots/fig4/x_desired", t, desired[0])
-        rec.scalar("/plots/fig4/y_desired", t, desired[1])
-        rec.scalar("/plots/fig4/x_actual", t, tip[0])
-        rec.scalar("/plots/fig4/y_actual", t, tip[1])
+    def _frame(self, ctx: RunContext, target: int) -> None:
+        """Buffer the raw state of one frame; the plotted series are derived at flush."""
+        d = self.sim.data
+        self._buf_t.append(d.time)
+        self._buf_target.append(target)
+        self._buf_tip.append(d.site_xpos[self.sim._site[0]].copy())
+        self._buf_q.append(d.qpos[self.sim._qadr[0]].copy())
+        ctx.recorder.frame()
+
+    def _send_frames(self) -> None:
+        if not self._buf_t:
+            return
+        rec = self._recorder
+        t = np.array(self._buf_t)
+        desired = self.targets[np.array(self._buf_target)]  # (T, 2)
+        tip_world = np.array(self._buf_tip)  # (T, 3)
+        tip = self.finger.to_plane(tip_world)  # (T, 2); the single finger's base does not move
+        q = np.array(self._buf_q)  # (T, 3)
+        rec.send_points("/world/desired/tip", t, self._targets_world[np.array(self._buf_target)])
+        rec.send_points("/world/actual/tip", t, tip_world)
+        for k, axis in enumerate("xy"):
+            rec.send_scalars(f"/plots/fig4/{axis}_desired", t, desired[:, k])
+            rec.send_scalars(f"/plots/fig4/{axis}_actual", t, tip[:, k])
         for k in range(3):
-            rec.scalar(f"/plots/fig5/theta{k + 1}", t, q[k])
+            rec.send_scalars(f"/plots/fig5/theta{k + 1}", t, q[:, k])
+        self._buf_t, self._buf_target, self._buf_tip, self._buf_q = [], [], [], []
 
     def execute(self, ctx: RunContext) -> tuple[bool, list[str]]:
         sim, rec, ctl = self.sim, ctx.recorder, self.scenario["control"]
@@ -130,15 +141,19 @@ class FingerPathTask:
         max_err = self.scenario["success"]["max_sim_error"]
         reasons: list[str] = []
         trail: list[np.ndarray] = []
-        targets_world = self.sim.to_world(self.targets[None])[0]  # (N, 3)
+        self._targets_world = self.sim.to_world(self.targets[None])[0]  # (N, 3)
+        self._buf_t, self._buf_target, self._buf_tip, self._buf_q = [], [], [], []
+        self._recorder = rec
+        rec.on_flush(self._send_frames)
         with ctx.timing.measure("log"):
-            self._frame(ctx, self.targets[0], targets_world[0])
+            self._frame(ctx, 0)
         for i, desired in enumerate(self.targets):
             ctx.check()
             with ctx.timing.measure("ik"):
                 res = self.solver.solve_path(desired[None])  # warm: continues from the last target's weights
             theta = res.theta[0]
             ik_tip = self.finger.tip(theta[None, :2])[0]
+            ik_tip_world = self.finger.to_world(ik_tip)  # the plane frame is rigid: compare in the world
             t_assigned = sim.time
             sim.command(theta[None, :2])
             with ctx.timing.measure("log"):
@@ -153,12 +168,12 @@ class FingerPathTask:
                 with ctx.timing.measure("step"):
                     sim.step(self.steps_per_frame)
                 with ctx.timing.measure("log"):
-                    self._frame(ctx, desired, targets_world[i])
+                    self._frame(ctx, i)
                     if ctx.camera is not None:
                         ctx.camera(sim.time)
                 ctx.check()
                 held = sim.time - t_assigned
-                if (held >= ctl["min_hold"] and np.linalg.norm(sim.tips_plane()[0] - ik_tip) <= ctl["settle_tolerance"]
+                if (held >= ctl["min_hold"] and np.linalg.norm(sim.tips_world()[0] - ik_tip_world) <= ctl["settle_tolerance"]
                         and sim.joint_speed() <= ctl["settle_speed"]):
                     settled = True
                     break

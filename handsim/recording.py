@@ -48,6 +48,7 @@ class Recorder:
         self._frames_t: list[float] = []
         self._frames_pos: list[np.ndarray] = []
         self._frames_quat: list[np.ndarray] = []
+        self._flush_hooks: list = []
         self.meshes = body_meshes(sim.model)
         self._mesh_bodies = np.array([m.body_id for m in self.meshes], dtype=int)
         self.rec.log("/world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
@@ -76,6 +77,20 @@ class Recorder:
         ts.append(t)
         ps.append(np.asarray(xyz, dtype=float))
 
+    def on_flush(self, hook) -> None:  # noqa: ANN001 - a callable taking no argument
+        """Register a task's own buffers, sent (with ``send_scalars``/``send_points``) at each flush."""
+        self._flush_hooks.append(hook)
+
+    def send_scalars(self, entity: str, t: np.ndarray, values: np.ndarray) -> None:
+        """Send a whole series now: t (T,) [s], values (T,)."""
+        self.rec.send_columns(entity, indexes=[rr.TimeColumn(TIMELINE, duration=t)],
+                              columns=rr.Scalars.columns(scalars=values))
+
+    def send_points(self, entity: str, t: np.ndarray, xyz: np.ndarray) -> None:
+        """Send one point per time: t (T,) [s], xyz (T, 3) [m]."""
+        self.rec.send_columns(entity, indexes=[rr.TimeColumn(TIMELINE, duration=t)],
+                              columns=rr.Points3D.columns(positions=xyz))
+
     # -- direct logging -----------------------------------------------------------------------
     def style(self, entity: str, *parts: object) -> None:
         self.rec.log(entity, *parts, static=True)
@@ -96,6 +111,8 @@ class Recorder:
     def flush(self) -> None:
         """Send everything buffered since the last flush (non-blocking; ``close`` waits for it)."""
         self._last_flush = time.perf_counter()
+        for hook in self._flush_hooks:
+            hook()
         if self._frames_t:
             t = np.array(self._frames_t)
             pos = np.stack(self._frames_pos, axis=1)  # (B, T, 3)
@@ -109,13 +126,11 @@ class Recorder:
             self._frames_t, self._frames_pos, self._frames_quat = [], [], []
         for entity, (ts, vs) in self._scalars.items():
             if ts:
-                self.rec.send_columns(entity, indexes=[rr.TimeColumn(TIMELINE, duration=np.array(ts))],
-                                      columns=rr.Scalars.columns(scalars=np.array(vs)))
+                self.send_scalars(entity, np.array(ts), np.array(vs))
         self._scalars.clear()
         for entity, (ts, ps) in self._points.items():
             if ts:
-                self.rec.send_columns(entity, indexes=[rr.TimeColumn(TIMELINE, duration=np.array(ts))],
-                                      columns=rr.Points3D.columns(positions=np.array(ps)))
+                self.send_points(entity, np.array(ts), np.array(ps))
         self._points.clear()
 
     def close(self) -> None:
@@ -135,11 +150,13 @@ def read_recording(path: str | Path) -> dict[str, dict[str, tuple[np.ndarray, li
 
     out: dict[str, dict[str, tuple[list, list]]] = defaultdict(lambda: defaultdict(lambda: ([], [])))
     for chunk in RrdReader(str(path)).stream().collect().stream().to_chunks():
+        if str(chunk.entity_path).startswith("/__"):  # recording properties, not data
+            continue
         batch = chunk.to_record_batch()
         names = batch.schema.names
         times = batch.column(TIMELINE).cast("int64").to_pylist() if TIMELINE in names else None  # [ns]
         for name in names:
-            if name in (TIMELINE, "rerun.controls.RowId"):
+            if name in (TIMELINE, "rerun.controls.RowId", "log_time", "log_tick"):  # rerun's own timelines
                 continue
             ts, vs = out[str(chunk.entity_path)][name]
             vs.extend(batch.column(name).to_pylist())

@@ -1,0 +1,116 @@
+"""Scenario-run benchmark: where a run's wall time goes, against a bare mj_step loop.
+
+    python benchmarks/bench_run.py [--points 21 201]
+
+For each variant of the paper scenario (eq. 10 with N targets) it runs the scenario headless with
+its recording, then a bare ``mj_step`` loop of the same model for the same simulated duration, and
+prints stepping / IK / logging shares and the ratio to the bare loop. It then compares handsim's
+buffered logging (numpy buffers sent with ``send_columns``) against ``rr.log`` called frame by
+frame for the same data. All rows are measured in this one run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import tempfile
+import time
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import rerun as rr
+
+from handsim.paths import SCENARIOS_DIR
+from handsim.runner import run_scenario
+
+PAPER = SCENARIOS_DIR / "paper_curve.toml"
+
+
+def bare_loop(model_path: str, sim_s: float) -> float:
+    model = mujoco.MjModel.from_xml_path(model_path)
+    data = mujoco.MjData(model)
+    data.ctrl[:] = [0.5, 1.0]
+    n = round(sim_s / model.opt.timestep)
+    t0 = time.perf_counter()
+    for _ in range(n):
+        mujoco.mj_step(model, data)
+    return time.perf_counter() - t0
+
+
+def variant(points: int, tmp: Path) -> Path:
+    text = PAPER.read_text().replace("points = 21", f"points = {points}")
+    text = text.replace('model = "../models/finger/scene.xml"', f'model = "{(PAPER.parent / "../models/finger/scene.xml").resolve()}"')
+    p = tmp / f"paper_{points}.toml"
+    p.write_text(text)
+    return p
+
+
+def log_frame_by_frame(frames: int, entities: int, path: Path) -> float:
+    rec = rr.RecordingStream("bench", recording_id="frame-by-frame")
+    rec.save(str(path))
+    rng = np.random.default_rng(0)
+    values = rng.normal(size=(frames, entities))
+    t0 = time.perf_counter()
+    for i in range(frames):
+        rec.set_time("sim_time", duration=i * 0.01)
+        for e in range(entities):
+            rec.log(f"/plots/s{e}", rr.Scalars(values[i, e]))
+    rec.flush()
+    dt = time.perf_counter() - t0
+    rec.disconnect()
+    return dt
+
+
+def log_buffered(frames: int, entities: int, path: Path) -> float:
+    rec = rr.RecordingStream("bench", recording_id="buffered")
+    rec.save(str(path))
+    rng = np.random.default_rng(0)
+    values = rng.normal(size=(frames, entities))
+    t0 = time.perf_counter()
+    bufs: list[list[float]] = [[] for _ in range(entities)]
+    times: list[float] = []
+    for i in range(frames):  # what the runner does per frame: append to buffers
+        times.append(i * 0.01)
+        for e in range(entities):
+            bufs[e].append(values[i, e])
+    t = np.array(times)
+    for e in range(entities):
+        rec.send_columns(f"/plots/s{e}", indexes=[rr.TimeColumn("sim_time", duration=t)],
+                         columns=rr.Scalars.columns(scalars=np.array(bufs[e])))
+    rec.flush()
+    dt = time.perf_counter() - t0
+    rec.disconnect()
+    return dt
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--points", type=int, nargs="+", default=[21, 201])
+    args = ap.parse_args()
+    with tempfile.TemporaryDirectory() as tmpdir:
+        tmp = Path(tmpdir)
+        print("Paper scenario with its recording vs a bare mj_step loop of the same model and simulated duration")
+        print(f"| {'targets':>7} | {'sim [s]':>7} | {'wall [s]':>8} | {'RTF':>6} | {'step':>6} | {'IK':>6} | {'logging':>7} | "
+              f"{'other':>6} | {'bare loop [s]':>13} | {'run / bare':>10} |")
+        print(f"|{'-' * 9}|{'-' * 9}|{'-' * 10}|{'-' * 8}|{'-' * 8}|{'-' * 8}|{'-' * 9}|{'-' * 8}|{'-' * 15}|{'-' * 12}|")
+        for n in args.points:
+            out = run_scenario(variant(n, tmp), tmp / f"run{n}", show_progress=False)
+            tm = out.summary["timing"]
+            wall = tm["wall_s"]
+            bare = bare_loop(out.summary["model"], tm["sim_s"])
+            other = wall - tm["step_s"] - tm["ik_s"] - tm["log_s"]
+            print(f"| {n:>7} | {tm['sim_s']:>7.2f} | {wall:>8.3f} | {tm['real_time_factor']:>6.1f} | "
+                  f"{tm['step_s'] / wall:>6.1%} | {tm['ik_s'] / wall:>6.1%} | {tm['log_s'] / wall:>7.1%} | {other / wall:>6.1%} | "
+                  f"{bare:>13.4f} | {wall / bare:>10.1f} |")
+        frames, entities = 2000, 14
+        fb = log_frame_by_frame(frames, entities, tmp / "a.rrd")
+        bu = log_buffered(frames, entities, tmp / "b.rrd")
+        print(f"\nLogging {frames} frames x {entities} scalar entities")
+        print(f"| {'method':<32} | {'µs per frame':>12} | {'ratio':>6} |")
+        print(f"|{'-' * 34}|{'-' * 14}|{'-' * 8}|")
+        print(f"| {'rr.log frame by frame':<32} | {fb / frames * 1e6:>12.1f} | {1.0:>6.2f} |")
+        print(f"| {'buffered + send_columns (ours)':<32} | {bu / frames * 1e6:>12.1f} | {bu / fb:>6.2f} |")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,95 @@
+"""Make the README's pictures from real runs: ``make figures`` (needs the 'docs' extra).
+
+    python docs/make_figures.py [--out docs/img]
+
+Runs the paper scenario headless, plots the equivalents of the paper's Fig. 4 (fingertip x, y:
+desired and simulated) and Fig. 5 (joint angles) from its recording, and renders frames of the
+finger with MuJoCo's offscreen renderer (OSMesa on a headless machine).
+"""
+
+from __future__ import annotations
+
+import argparse
+import tempfile
+from pathlib import Path
+
+import matplotlib
+
+import handsim  # noqa: F401  (first: selects headless OpenGL before MuJoCo is imported)
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import mujoco  # noqa: E402
+import numpy as np  # noqa: E402
+
+from handsim.paths import SCENARIOS_DIR  # noqa: E402
+from handsim.recording import read_recording  # noqa: E402
+from handsim.render import Camera  # noqa: E402
+from handsim.runner import run_scenario  # noqa: E402
+from handsim.sim import Simulation  # noqa: E402
+
+
+def series(rec: dict, entity: str) -> tuple[np.ndarray, np.ndarray]:
+    t, v = rec[entity]["Scalars:scalars"]
+    return t, np.array([x[0] for x in v])
+
+
+def paper_figures(out: Path) -> None:
+    with tempfile.TemporaryDirectory() as tmp:
+        outcome = run_scenario(SCENARIOS_DIR / "paper_curve.toml", Path(tmp) / "run", show_progress=False)
+        rec = read_recording(outcome.recording)
+    summary = outcome.summary
+    t_ik = [t["t_assigned_s"] for t in summary["targets"]]
+
+    fig, ax = plt.subplots(figsize=(7, 3.6))
+    for name, style, label in (("x_desired", "--", "(i) $x_f^d$"), ("x_actual", "-", "(ii) $x_f^a$ (MuJoCo)"),
+                               ("y_desired", "--", "(iii) $y_f^d$"), ("y_actual", "-", "(iv) $y_f^a$ (MuJoCo)")):
+        t, v = series(rec, f"/plots/fig4/{name}")
+        ax.plot(t, v * 1e3, style, label=label, lw=1.4)
+    for axis in ("x", "y"):
+        t, v = series(rec, f"/plots/fig4/{axis}_ik_done")
+        ax.plot(t, v * 1e3, "o", mfc="none", mec="k", ms=5, label="IK completed" if axis == "x" else None)
+    ax.set_xlabel("simulated time [s]")
+    ax.set_ylabel("fingertip position [mm]")
+    ax.set_title("Fig. 4 equivalent: eq. (10) tracked by the simulated finger")
+    ax.legend(fontsize=8, ncol=2)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(out / "paper_fig4.png", dpi=110)
+    plt.close(fig)
+
+    fig, ax = plt.subplots(figsize=(7, 3.6))
+    for k, label in enumerate(("(i) $\\theta_1$ MCP", "(ii) $\\theta_2$ PIP", "(iii) $\\theta_3$ DIP")):
+        t, v = series(rec, f"/plots/fig5/theta{k + 1}")
+        line, = ax.plot(t, v, label=label, lw=1.4)
+        ax.plot(t_ik, [tg["theta"][k] for tg in summary["targets"]], "o", mfc="none", mec=line.get_color(), ms=5)
+    ax.set_xlabel("simulated time [s]")
+    ax.set_ylabel("joint angle [rad]")
+    ax.set_title("Fig. 5 equivalent: joint angles (circles: the neural IK's solutions)")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(out / "paper_fig5.png", dpi=110)
+    plt.close(fig)
+
+    sim = Simulation(summary["model"])
+    frames = []
+    with Camera(sim.model, 320, 240, camera="side") as cam:
+        for i in (0, 10, 20):
+            sim.data.qpos[sim._qadr[0]] = summary["targets"][i]["sim_joint_angles"]
+            mujoco.mj_forward(sim.model, sim.data)
+            frames.append(cam.render(sim.data))
+    plt.imsave(out / "paper_finger_frames.png", np.concatenate(frames, axis=1))
+    print(f"wrote {out / 'paper_fig4.png'}, {out / 'paper_fig5.png'}, {out / 'paper_finger_frames.png'}")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--out", type=Path, default=Path(__file__).parent / "img")
+    args = ap.parse_args()
+    args.out.mkdir(parents=True, exist_ok=True)
+    paper_figures(args.out)
+
+
+if __name__ == "__main__":
+    main()
