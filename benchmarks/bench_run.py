@@ -39,7 +39,8 @@ def bare_loop(model_path: str, sim_s: float) -> float:
 
 def variant(points: int, tmp: Path) -> Path:
     text = PAPER.read_text().replace("points = 21", f"points = {points}")
-    text = text.replace('model = "../models/finger/scene.xml"', f'model = "{(PAPER.parent / "../models/finger/scene.xml").resolve()}"')
+    model = (PAPER.parent / "../models/finger/scene.xml").resolve()
+    text = text.replace('model = "../models/finger/scene.xml"', f'model = "{model}"')
     p = tmp / f"paper_{points}.toml"
     p.write_text(text)
     return p
@@ -90,8 +91,8 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmpdir:
         tmp = Path(tmpdir)
         print("Paper scenario with its recording vs a bare mj_step loop of the same model and simulated duration")
-        print(f"| {'targets':>7} | {'sim [s]':>7} | {'wall [s]':>8} | {'RTF':>6} | {'step':>6} | {'IK':>6} | {'logging':>7} | "
-              f"{'other':>6} | {'bare loop [s]':>13} | {'run / bare':>10} |")
+        print(f"| {'targets':>7} | {'sim [s]':>7} | {'wall [s]':>8} | {'RTF':>6} | {'step':>6} | {'IK':>6} | "
+              f"{'logging':>7} | {'other':>6} | {'bare loop [s]':>13} | {'run / bare':>10} |")
         print(f"|{'-' * 9}|{'-' * 9}|{'-' * 10}|{'-' * 8}|{'-' * 8}|{'-' * 8}|{'-' * 9}|{'-' * 8}|{'-' * 15}|{'-' * 12}|")
         for n in args.points:
             out = run_scenario(variant(n, tmp), tmp / f"run{n}", show_progress=False)

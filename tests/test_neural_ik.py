@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from handsim.curves import paper_curve
@@ -141,7 +141,10 @@ def test_nan_target_is_refused() -> None:
     lam=st.floats(0.1, 1.5),
 )
 def test_no_input_yields_nan_and_unreachable_is_never_converged(xy, l1, l2, l3, lam) -> None:
-    finger = Finger((l1, l2, l3), lam)
+    try:
+        finger = Finger((l1, l2, l3), lam)
+    except ValueError:  # a non-unique coupled IK is refused at construction (tested below)
+        assume(False)
     targets = np.array(xy)
     reachable = solve_exact(finger, targets, best_effort=True).converged
     res = NeuralIK(finger, max_iterations=300).solve(targets, best_effort=True)
@@ -152,3 +155,10 @@ def test_no_input_yields_nan_and_unreachable_is_never_converged(xy, l1, l2, l3, 
     if not reachable.all():
         with pytest.raises(UnreachableTargetError):
             NeuralIK(finger).solve(targets)
+
+
+def test_finger_whose_tip_distance_is_not_monotone_is_refused() -> None:
+    # Found by hypothesis: a short middle and long distal link, λ = 0.81 and 110° of PIP fold the
+    # tip back towards the MCP and away again, so two θ2 give the same distance.
+    with pytest.raises(ValueError, match="not monotone"):
+        Finger((0.0625, 0.01171875, 0.03125), 0.8125)
