@@ -101,8 +101,8 @@ def main() -> None:
             bare = bare_loop(out.summary["model"], tm["sim_s"])
             other = wall - tm["step_s"] - tm["ik_s"] - tm["log_s"]
             print(f"| {n:>7} | {tm['sim_s']:>7.2f} | {wall:>8.3f} | {tm['real_time_factor']:>6.1f} | "
-                  f"{tm['step_s'] / wall:>6.1%} | {tm['ik_s'] / wall:>6.1%} | {tm['log_s'] / wall:>7.1%} | {other / wall:>6.1%} | "
-                  f"{bare:>13.4f} | {wall / bare:>10.1f} |")
+                  f"{tm['step_s'] / wall:>6.1%} | {tm['ik_s'] / wall:>6.1%} | {tm['log_s'] / wall:>7.1%} | "
+                  f"{other / wall:>6.1%} | {bare:>13.4f} | {wall / bare:>10.1f} |")
         frames, entities = 2000, 14
         fb = log_frame_by_frame(frames, entities, tmp / "a.rrd")
         bu = log_buffered(frames, entities, tmp / "b.rrd")
