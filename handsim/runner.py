@@ -99,7 +99,13 @@ def _finger_path(scenario: Scenario) -> Task:
     return FingerPathTask(scenario)
 
 
-TASKS: dict[str, Callable[[Scenario], Task]] = {"finger_path": _finger_path}
+def _grasp(scenario: Scenario) -> Task:
+    from handsim.grasp import GraspTask
+
+    return GraspTask(scenario)
+
+
+TASKS: dict[str, Callable[[Scenario], Task]] = {"finger_path": _finger_path, "grasp": _grasp}
 
 
 @dataclass(frozen=True)

@@ -26,7 +26,7 @@ class Field:
     """One key of a scenario table.
 
     Args:
-        kind: "number", "integer", "string", "bool", "numbers" (a list of numbers) or "table".
+        kind: "number", "integer", "string", "bool", "numbers" (a list of numbers) or "strings".
         default: value when absent; leave out for a required key.
         check: returns None if the value is plausible, else a phrase saying what is allowed.
         length: required length of a "numbers" list (None: any).
@@ -115,7 +115,57 @@ FINGER_PATH: Schema = {
     },
 }
 
-SCHEMAS: dict[str, Schema] = {"finger_path": FINGER_PATH}
+HAND_FINGERS = ("index", "middle", "ring", "little", "thumb")
+
+
+def fingers_of_hand(v: list) -> str | None:
+    bad = [f for f in v if f not in HAND_FINGERS]
+    if bad or not v or len(set(v)) != len(v):
+        return "must list distinct fingers of " + ", ".join(repr(f) for f in HAND_FINGERS)
+    return None
+
+
+def pair(v: list[float]) -> str | None:
+    return None if v[0] < v[1] and v[0] >= 0 else "must be [min, max] with 0 <= min < max"
+
+
+GRASP: Schema = {
+    **_COMMON,
+    "object": {
+        "shape": Field("string", check=one_of("cylinder", "sphere", "box"), doc="object shape"),
+        "size": Field("numbers", check=all_positive,
+                      doc="[radius, half_length] (cylinder, axis along y), [radius] (sphere), [hx, hy, hz] (box) [m]"),
+        "mass": Field("number", check=positive, doc="[kg]"),
+        "friction": Field("number", 1.0, check=non_negative, doc="sliding friction coefficient"),
+        "position": Field("numbers", [0.0, 0.0], length=2, doc="(x, y) of its centre on the table [m]"),
+    },
+    "grasp": {
+        "fingers": Field("strings", list(HAND_FINGERS), check=fingers_of_hand, doc="fingers that close on the object"),
+        "grip_force": Field("number", 2.0, check=between(0, 50, lo_open=True), doc="normal force of each finger [N]"),
+        "clearance": Field("number", 0.01, check=between(0, 0.05), doc="pre-contact distance from the surface [m]"),
+        "gap": Field("numbers", [0.003, 0.03], length=2, check=pair, doc="palm height above the object, searched [m]"),
+        "palm_offset": Field("number", 0.03, check=between(0, 0.1), doc="palm x offset over the object, searched ± [m]"),
+        "contact_angle_max": Field("number", 1.0, check=between(0, 1.4), doc="contact below the equator up to [rad]"),
+    },
+    "motion": {
+        "approach_height": Field("number", 0.08, check=between(0, 0.3), doc="palm starts this high above the grasp [m]"),
+        "settle": Field("number", 0.2, check=non_negative, doc="[s]"),
+        "descend": Field("number", 0.6, check=positive, doc="[s]"),
+        "close": Field("number", 0.8, check=positive, doc="[s]"),
+        "squeeze": Field("number", 0.4, check=positive, doc="[s]"),
+        "lift_height": Field("number", 0.12, check=between(0, 0.3), doc="[m]"),
+        "lift": Field("number", 1.0, check=positive, doc="[s]"),
+        "hold": Field("number", 2.0, check=non_negative, doc="[s]"),
+        "control_rate": Field("number", 100.0, check=between(1, 1000), doc="IK and servo targets per second [Hz]"),
+    },
+    "success": {
+        "min_lift": Field("number", 0.10, check=non_negative, doc="object raised at least [m]"),
+        "max_slip": Field("number", 0.005, check=positive, doc="object moves relative to the palm during the hold at most [m]"),
+        "max_penetration": Field("number", 0.002, check=positive, doc="deepest contact penetration [m]"),
+    },
+}
+
+SCHEMAS: dict[str, Schema] = {"finger_path": FINGER_PATH, "grasp": GRASP}
 
 
 def _type_name(v: Any) -> str:
@@ -151,7 +201,10 @@ def _coerce(where: str, f: Field, v: Any) -> Any:
             raise ScenarioError(f"{where} must hold finite numbers, got {v!r}")
         if f.length is not None and len(v) != f.length:
             raise ScenarioError(f"{where} must hold {f.length} numbers, got {len(v)}")
-    if f.check is not None:
+    elif f.kind == "strings":
+        if not isinstance(v, list) or not all(isinstance(x, str) for x in v):
+            raise bad("a list of strings")
+    if f.check is not None and v is not None:
         problem = f.check(v)
         if problem:
             raise ScenarioError(f"{where} {problem}, got {v!r}")

@@ -87,6 +87,9 @@ def exact_theta12(fa: FingerArrays, targets: np.ndarray) -> tuple[np.ndarray, np
             step = t2 - f * 2 * root / ddrop
         ok = np.isfinite(step) & (step >= lo) & (step <= hi)
         t2 = np.where(ok, step, 0.5 * (lo + hi))
+    # At full extension the root is the bracket's end, where Newton lands a hair outside and the
+    # guard would fall back to bisection: take the end itself.
+    t2 = np.where(goal_drop <= 0.0, t2_lo, t2)
     # θ1: bearing of the target minus bearing of the tip with θ1 = 0.
     tip0 = kinematics.coupled_forward(lengths, lam, np.stack([np.zeros_like(t2), t2], axis=-1))
     t1 = np.arctan2(targets[:, 1], targets[:, 0]) - np.arctan2(tip0[:, 1], tip0[:, 0])

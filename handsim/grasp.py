@@ -1,0 +1,325 @@
+"""The grasp task: the hand descends onto an object, closes its fingers through the neural IK,
+squeezes, lifts and holds.
+
+Phases (durations from ``[motion]``): settle, descend (palm from ``approach_height`` above the
+grasp pose to it, fingers open), close (each active fingertip along its planned approach path),
+squeeze (to the squeeze targets), lift (palm up by ``lift_height``), hold. At every control tick
+the neural IK solves all active fingers at once in batched mode, warm-started from the previous
+tick, and its (θ1, θ2) become the MCP and PIP servo targets.
+
+Success is computed in the run: the object rises by at least ``min_lift``, moves at most
+``max_slip`` relative to the palm during the hold, no contact penetrates deeper than
+``max_penetration``, and MuJoCo raises no warning.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import mujoco
+import numpy as np
+import rerun as rr
+import rerun.blueprint as rrb
+
+from handsim.errors import ScenarioError
+from handsim.grasp_planner import GraspPlan, open_pose, plan_grasp
+from handsim.objects import OBJECT_BODY, GraspObject, insert_object
+from handsim.runner import RunContext
+from handsim.scenario import Scenario
+from handsim.sim import Simulation, load_spec
+from ik import NeuralIK
+
+__all__ = ["GraspTask", "min_jerk"]
+
+FINGER_COLOURS = {"index": (220, 60, 60), "middle": (60, 170, 60), "ring": (60, 90, 220), "little": (200, 150, 30),
+                  "thumb": (170, 60, 200)}
+
+
+def min_jerk(s: float) -> float:
+    """Minimum-jerk profile 0 -> 1 over s in [0, 1]."""
+    s = min(max(s, 0.0), 1.0)
+    return s * s * s * (10 - 15 * s + 6 * s * s)
+
+
+def _along(path: np.ndarray, s: float) -> np.ndarray:
+    """Point at fraction s of a polyline's arc length."""
+    seg = np.linalg.norm(np.diff(path, axis=0), axis=1)
+    cum = np.concatenate([[0.0], np.cumsum(seg)])
+    if cum[-1] == 0:
+        return path[-1]
+    d = s * cum[-1]
+    k = min(int(np.searchsorted(cum, d, side="right")) - 1, len(seg) - 1)
+    u = (d - cum[k]) / seg[k] if seg[k] > 0 else 0.0
+    return path[k] + u * (path[k + 1] - path[k])
+
+
+class GraspTask:
+    def __init__(self, scenario: Scenario) -> None:
+        self.scenario = scenario
+        o = scenario["object"]
+        try:
+            self.obj = GraspObject(o["shape"], tuple(o["size"]), o["mass"], o["friction"], tuple(o["position"]))
+        except ScenarioError as exc:
+            raise ScenarioError(f"{scenario.path}: [object] {exc}") from exc
+        spec = load_spec(scenario.model)
+        insert_object(spec, self.obj)
+        timestep = scenario["scenario"]["timestep"] or None
+        self.sim = Simulation(scenario.model, spec=spec, timestep=timestep)
+        g = scenario["grasp"]
+        self.active = list(g["fingers"])
+        self.plan: GraspPlan = plan_grasp(self.sim, self.obj, self.active, g["grip_force"], g["clearance"], tuple(g["gap"]),
+                                          g["palm_offset"], g["contact_angle_max"], str(scenario.path))
+        self._active_idx = np.array([self.sim.finger_names.index(f) for f in self.active])
+        ik = scenario["ik"]
+        self.solver = NeuralIK([self.sim.fingers[k] for k in self._active_idx], tolerance=ik["tolerance"],
+                               seed=scenario.seed, max_iterations=ik["max_iterations"])
+        m = self.motion = scenario["motion"]
+        self.steps_per_tick = max(1, round(1.0 / (m["control_rate"] * self.sim.timestep)))
+        self.phases = [("settle", m["settle"]), ("descend", m["descend"]), ("close", m["close"]),
+                       ("squeeze", m["squeeze"]), ("lift", m["lift"]), ("hold", m["hold"])]
+        self.results: list[dict[str, Any]] = []
+        self._open = np.array([open_pose(f) for f in self.sim.fingers])  # (5, 2)
+        model = self.sim.model
+        self._object_body = model.body(OBJECT_BODY).id
+        self._object_geom = model.geom(OBJECT_BODY).id
+        body_finger = {}
+        for k, name in enumerate(self.sim.finger_names):
+            for part in ("proximal", "middle", "distal"):
+                body_finger[model.body(f"{name}_{part}").id] = k
+        self._geom_finger = np.array([body_finger.get(int(model.geom_bodyid[g]), -1) for g in range(model.ngeom)])
+        self._palm_geom = model.geom("palm_collision").id
+        self._palm_body = model.body("palm").id
+        self._lam = np.array([f.coupling for f in self.sim.fingers])
+        self.ik_ticks: list[float] = []  # wall time of each tick's IK [s]
+
+    def total(self) -> int:
+        return len(self.phases)
+
+    def blueprint(self) -> rrb.Blueprint:
+        return rrb.Blueprint(
+            rrb.Horizontal(
+                rrb.Spatial3DView(name="hand", origin="/world"),
+                rrb.Vertical(
+                    rrb.TimeSeriesView(name="contact normal force [N]", origin="/plots/contact"),
+                    rrb.TimeSeriesView(name="object height [m]", origin="/plots/object"),
+                    rrb.TimeSeriesView(name="joint angles [rad]", origin="/plots/joints"),
+                ),
+                column_shares=[3, 2],
+            ),
+            collapse_panels=True,
+        )
+
+    def summary_extra(self) -> dict[str, Any]:
+        o = self.obj
+        return {
+            "object": {"shape": o.shape, "size_m": list(o.size), "mass_kg": o.mass, "friction": o.friction,
+                       "position_m": list(o.position)},
+            "plan": {
+                "palm_m": self.plan.palm.tolist(),
+                "contact_angle_rad": self.plan.contact_angle,
+                "joint_margin_rad": self.plan.margin,
+                "fingers": {f: {"contact_world_m": fp.contact_world.tolist(), "squeeze_target_m": fp.squeeze.tolist(),
+                                "theta_squeeze_rad": fp.theta_squeeze.tolist(), "approach": fp.path_kind,
+                                "planned_force_N": fp.force}
+                            for f, fp in self.plan.fingers.items()},
+            },
+            "metrics": getattr(self, "metrics", {}),
+        }
+
+    # -- per tick ---------------------------------------------------------------------------------
+    def _desired(self, phase: str, s: float) -> np.ndarray:
+        """(A, 2) desired fingertips of the active fingers in their planes."""
+        out = np.empty((len(self.active), 2))
+        for a, f in enumerate(self.active):
+            fp = self.plan.fingers[f]
+            if phase in ("settle", "descend"):
+                out[a] = fp.approach[0]
+            elif phase == "close":
+                out[a] = _along(fp.approach, min_jerk(s))
+            elif phase == "squeeze":
+                out[a] = fp.approach[-1] + min_jerk(s) * (fp.squeeze - fp.approach[-1])
+            else:
+                out[a] = fp.squeeze
+        return out
+
+    def _palm(self, phase: str, s: float) -> np.ndarray:
+        up = np.array([0.0, 0.0, self.motion["approach_height"]])
+        lift = np.array([0.0, 0.0, self.motion["lift_height"]])
+        grasp = self.plan.palm
+        if phase == "settle":
+            return grasp + up
+        if phase == "descend":
+            return grasp + up * (1 - min_jerk(s))
+        if phase in ("close", "squeeze"):
+            return grasp
+        if phase == "lift":
+            return grasp + lift * min_jerk(s)
+        return grasp + lift
+
+    def _contacts(self) -> tuple[np.ndarray, float, float]:
+        """Normal force on the object per finger (5,) and from the palm [N], and the deepest
+        penetration of any contact with the object [m]."""
+        m, d = self.sim.model, self.sim.data
+        forces = np.zeros(len(self.sim.finger_names))
+        palm = 0.0
+        deepest = 0.0
+        f6 = np.zeros(6)
+        for i in range(d.ncon):
+            c = d.contact[i]
+            g1, g2 = c.geom1, c.geom2
+            if self._object_geom not in (g1, g2):
+                continue
+            deepest = max(deepest, -c.dist)
+            other = g2 if g1 == self._object_geom else g1
+            mujoco.mj_contactForce(m, d, i, f6)
+            k = self._geom_finger[other]
+            if k >= 0:
+                forces[k] += f6[0]
+            elif other == self._palm_geom:
+                palm += f6[0]
+        return forces, palm, deepest
+
+    def execute(self, ctx: RunContext) -> tuple[bool, list[str]]:
+        sim, rec = self.sim, ctx.recorder
+        d = sim.data
+        names = sim.finger_names
+        for name in names:
+            rec.style(f"/world/actual/{name}/tip", rr.Points3D.from_fields(colors=[FINGER_COLOURS[name]], radii=[0.002]))
+            rec.style(f"/world/desired/{name}/tip", rr.Points3D.from_fields(colors=[(240, 140, 20)], radii=[0.0025]))
+            rec.style(f"/plots/contact/{name}", rr.SeriesLines(colors=[FINGER_COLOURS[name]], names=[name]))
+        # desired paths at the grasp pose, in the world
+        origin0, rot = sim.plane_frames()
+        shift = self.plan.palm - d.xpos[self._palm_body]
+        for f, fp in self.plan.fingers.items():
+            k = names.index(f)
+            pts = np.vstack([fp.approach, fp.squeeze[None]])
+            world = origin0[k] + shift + pts @ rot[k].T
+            rec.static(f"/world/desired/{f}/path", rr.LineStrips3D([world], colors=[(240, 140, 20)], radii=[0.0005]))
+
+        d.mocap_pos[0] = self._palm("settle", 0.0)
+        theta = self._open.copy()
+        sim.command(theta)
+        mujoco.mj_forward(sim.model, d)
+        z0 = float(d.xpos[self._object_body][2])
+        trails: dict[str, list[np.ndarray]] = {f: [] for f in self.active}
+        coupling_err = np.zeros(len(names))
+        deepest = 0.0
+        hold_ref = None
+        slip = 0.0
+        lift_ref_rel = None
+        rel_at_lift_end = None
+        warm = False
+        unconverged = 0
+        buf: dict[str, list] = {"t": [], "q": [], "tips": [], "desired": [], "forces": [], "palm_force": [], "z": []}
+
+        def flush_hook() -> None:
+            if not buf["t"]:
+                return
+            t = np.array(buf["t"])
+            q = np.array(buf["q"])  # (T, 5, 3)
+            tips = np.array(buf["tips"])  # (T, 5, 3)
+            desired = np.array(buf["desired"])  # (T, A, 3)
+            forces = np.array(buf["forces"])  # (T, 5)
+            for k, name in enumerate(names):
+                rec.send_points(f"/world/actual/{name}/tip", t, tips[:, k])
+                rec.send_scalars(f"/plots/contact/{name}", t, forces[:, k])
+                for j in range(3):
+                    rec.send_scalars(f"/plots/joints/{name}/theta{j + 1}", t, q[:, k, j])
+            for a, f in enumerate(self.active):
+                rec.send_points(f"/world/desired/{f}/tip", t, desired[:, a])
+            rec.send_scalars("/plots/contact/palm", t, np.array(buf["palm_force"]))
+            rec.send_scalars("/plots/contact/total", t, forces.sum(axis=1) + np.array(buf["palm_force"]))
+            rec.send_scalars("/plots/object/height", t, np.array(buf["z"]))
+            for key in buf:
+                buf[key] = []
+
+        rec.on_flush(flush_hook)
+        for p_i, (phase, duration) in enumerate(self.phases):
+            n_ticks = max(1, round(duration / (self.steps_per_tick * sim.timestep))) if duration > 0 else 0
+            rec.log_at("/events", d.time, rr.TextLog(f"phase {phase}"))
+            for tick in range(n_ticks):
+                ctx.check()
+                s = (tick + 1) / n_ticks
+                d.mocap_pos[0] = self._palm(phase, s)
+                desired = self._desired(phase, s)
+                if phase in ("settle", "descend"):
+                    theta = self._open.copy()
+                else:
+                    t0 = time.perf_counter()
+                    with ctx.timing.measure("ik"):
+                        # best effort: the planner checked every path point, but a chord between two
+                        # points on the workspace boundary can bulge microns outside it
+                        res = self.solver.solve(desired, best_effort=True, warm_start=warm)
+                    unconverged += int((~res.converged).sum())
+                    self.ik_ticks.append(time.perf_counter() - t0)
+                    warm = True
+                    theta = self._open.copy()
+                    theta[self._active_idx] = res.theta[:, :2]
+                sim.command(theta)
+                with ctx.timing.measure("step"):
+                    sim.step(self.steps_per_tick)
+                with ctx.timing.measure("log"):
+                    forces, palm_force, deep = self._contacts()
+                    deepest = max(deepest, deep)
+                    q = sim.joint_angles()
+                    coupling_err = np.maximum(coupling_err, np.abs(q[:, 2] - self._lam * q[:, 1]))
+                    tips = sim.tips_world()
+                    obj = d.xpos[self._object_body].copy()
+                    origin, rot_now = sim.plane_frames()
+                    desired_world = origin[self._active_idx] + np.einsum("aij,aj->ai", rot_now[self._active_idx], desired)
+                    buf["t"].append(d.time)
+                    buf["q"].append(q.copy())
+                    buf["tips"].append(tips.copy())
+                    buf["desired"].append(desired_world)
+                    buf["forces"].append(forces)
+                    buf["palm_force"].append(palm_force)
+                    buf["z"].append(obj[2])
+                    rec.frame()
+                    if ctx.camera is not None:
+                        ctx.camera(d.time)
+                    for a, f in enumerate(self.active):
+                        if phase != "settle" and tick % 5 == 0:
+                            trails[f].append(tips[self._active_idx[a]].copy())
+                rel = obj - d.xpos[self._palm_body]
+                if phase == "lift" and lift_ref_rel is None:
+                    lift_ref_rel = rel.copy()
+                if phase == "hold":
+                    if hold_ref is None:
+                        hold_ref = rel.copy()
+                    slip = max(slip, float(np.linalg.norm(rel - hold_ref)))
+                if phase == "lift" and tick == n_ticks - 1:
+                    rel_at_lift_end = rel.copy()
+            with ctx.timing.measure("log"):
+                rec.maybe_flush()
+            ctx.progress.update(p_i + 1, phase)
+            self.results.append({"phase": phase, "t_end_s": d.time, "object_m": d.xpos[self._object_body].tolist(),
+                                 "palm_m": d.xpos[self._palm_body].tolist(), "palm_target_m": d.mocap_pos[0].tolist()})
+        for f, pts in trails.items():
+            if pts:
+                rec.static(f"/world/actual/{f}/path", rr.LineStrips3D([np.array(pts)], colors=[FINGER_COLOURS[f]],
+                                                                      radii=[0.0005]))
+        lift = float(d.xpos[self._object_body][2] - z0)
+        succ = self.scenario["success"]
+        lift_slip = float(np.linalg.norm(rel_at_lift_end - lift_ref_rel)) if rel_at_lift_end is not None else None
+        self.metrics = {
+            "lift_m": lift,
+            "slip_during_hold_m": slip,
+            "slip_during_lift_m": lift_slip,
+            "max_penetration_m": deepest,
+            "coupling_max_error_rad": {n: float(e) for n, e in zip(names, coupling_err)},
+            "ik_unconverged": unconverged,
+            "ik_per_tick_us": {"mean": 1e6 * float(np.mean(self.ik_ticks)) if self.ik_ticks else None,
+                               "max": 1e6 * float(np.max(self.ik_ticks)) if self.ik_ticks else None,
+                               "ticks": len(self.ik_ticks)},
+        }
+        reasons = []
+        if lift < succ["min_lift"]:
+            reasons.append(f"object rose {lift * 1e3:.1f} mm, less than min_lift = {succ['min_lift'] * 1e3:.0f} mm "
+                           "(it slipped out of the hand)")
+        if self.motion["hold"] > 0 and slip > succ["max_slip"]:
+            reasons.append(f"object slipped {slip * 1e3:.1f} mm relative to the palm during the hold "
+                           f"(allowed {succ['max_slip'] * 1e3:.1f} mm)")
+        if deepest > succ["max_penetration"]:
+            reasons.append(f"a contact penetrated {deepest * 1e3:.2f} mm (allowed {succ['max_penetration'] * 1e3:.1f} mm)")
+        return not reasons, reasons

@@ -1,0 +1,129 @@
+"""Graspable objects built with trimesh and written into a scene as mesh assets.
+
+Shapes and the meaning of ``size`` [m] (the scenario's ``[object]`` table):
+
+    cylinder  [radius, half_length]   lying on the table, its axis along the world y axis
+                                      (across the fingers)
+    sphere    [radius]
+    box       [half_x, half_y, half_z] axis-aligned
+
+The body's mass is the scenario's; its centre of mass and inertia tensor are the mesh's (trimesh,
+uniform density), set explicitly so MuJoCo does not recompute them. The object geom has
+``priority`` 1, so its own friction applies at every contact (MuJoCo would otherwise take the
+larger of the two geoms' frictions, and a "frictionless" object would not be).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+import trimesh
+
+from handsim.errors import ScenarioError
+
+__all__ = ["GraspObject", "insert_object", "OBJECT_BODY"]
+
+OBJECT_BODY = "object"
+# [s] contact time constant of the object (MuJoCo's default 0.02 lets a 10 N grip sink ~4 mm);
+# 2.5 timesteps of the grasp scene, the stiffest that stays stable at its 2 ms step.
+CONTACT_TIMECONST = 0.005
+SIZES = {"cylinder": 2, "sphere": 1, "box": 3}
+
+
+@dataclass(frozen=True)
+class GraspObject:
+    """An object of the grasp scenarios.
+
+    Args:
+        shape: "cylinder", "sphere" or "box".
+        size: see the module docstring [m].
+        mass: [kg].
+        friction: sliding friction coefficient [-] (torsional and rolling use MuJoCo's defaults
+            scaled by it).
+        position: (x, y) of its centre on the table [m]; it rests on the table top (z = 0).
+        rgba: colour.
+    """
+
+    shape: str
+    size: tuple[float, ...]
+    mass: float
+    friction: float
+    position: tuple[float, float] = (0.0, 0.0)
+    rgba: tuple[float, float, float, float] = (0.2, 0.6, 0.3, 1.0)
+
+    def __post_init__(self) -> None:
+        if self.shape not in SIZES:
+            raise ScenarioError(f"object shape must be one of {', '.join(map(repr, SIZES))}, got {self.shape!r}")
+        if len(self.size) != SIZES[self.shape]:
+            raise ScenarioError(f"a {self.shape} needs {SIZES[self.shape]} size values [m], got {len(self.size)}")
+
+    @property
+    def half_height(self) -> float:
+        """Half its extent along z [m]: its centre rests this high above the table."""
+        return float(self.size[2] if self.shape == "box" else self.size[0])
+
+    @property
+    def centre(self) -> np.ndarray:
+        """(3,) centre when resting on the table [m]."""
+        return np.array([self.position[0], self.position[1], self.half_height])
+
+    def mesh(self) -> trimesh.Trimesh:
+        """The object's surface in its body frame (centred at the origin)."""
+        if self.shape == "cylinder":
+            r, h = self.size
+            m = trimesh.creation.cylinder(radius=r, height=2 * h, sections=48)
+            m.apply_transform(trimesh.transformations.rotation_matrix(np.pi / 2, [1, 0, 0]))  # axis z -> y
+        elif self.shape == "sphere":
+            m = trimesh.creation.icosphere(subdivisions=3, radius=self.size[0])
+        else:
+            m = trimesh.creation.box(extents=2 * np.asarray(self.size))
+        return m
+
+    def section(self, y: float) -> tuple[str, np.ndarray, np.ndarray] | None:
+        """The cross-section by the vertical plane at world y, in world (x, z).
+
+        Returns:
+            ("circle", centre (2,), [radius]) or ("box", centre (2,), half extents (2,)), or None
+            where the plane misses the object.
+        """
+        c = self.centre
+        dy = y - c[1]
+        if self.shape == "cylinder":
+            r, h = self.size
+            return ("circle", c[[0, 2]], np.array([r])) if abs(dy) < h else None
+        if self.shape == "sphere":
+            r = self.size[0]
+            return ("circle", c[[0, 2]], np.array([np.sqrt(r * r - dy * dy)])) if abs(dy) < r else None
+        hx, hy, hz = self.size
+        return ("box", c[[0, 2]], np.array([hx, hz])) if abs(dy) < hy else None
+
+
+def insert_object(spec: mujoco.MjSpec, obj: GraspObject) -> None:
+    """Replace the scene's body ``object`` (if any) by ``obj`` as a trimesh-built mesh asset."""
+    old = spec.body(OBJECT_BODY)
+    if old is not None:
+        spec.delete(old)
+    for name in ("object_mesh",):
+        m = spec.mesh(name)
+        if m is not None:
+            spec.delete(m)
+    mesh = obj.mesh()
+    spec.add_mesh(name="object_mesh", uservert=np.asarray(mesh.vertices, dtype=float).ravel().tolist(),
+                  userface=np.asarray(mesh.faces, dtype=int).ravel().tolist())
+    body = spec.worldbody.add_body(name=OBJECT_BODY, pos=obj.centre.tolist())
+    body.add_freejoint(name="object_free")
+    # The mesh's own inertia, scaled to the scenario's mass (uniform density).
+    density = obj.mass / mesh.volume
+    inertia = np.asarray(mesh.moment_inertia) * density  # (3, 3) [kg m^2] about the centre of mass
+    body.explicitinertial = True
+    body.mass = obj.mass
+    body.ipos = np.asarray(mesh.center_mass, dtype=float)
+    body.fullinertia = [inertia[0, 0], inertia[1, 1], inertia[2, 2], inertia[0, 1], inertia[0, 2], inertia[1, 2]]
+    body.add_geom(
+        name=OBJECT_BODY, type=mujoco.mjtGeom.mjGEOM_MESH, meshname="object_mesh", contype=1, conaffinity=3,
+        priority=1, condim=4, friction=[obj.friction, 0.005 * obj.friction, 0.0001 * obj.friction],
+        solref=[CONTACT_TIMECONST, 1.0],
+        rgba=list(obj.rgba), mass=0, density=0,
+    )
