@@ -209,7 +209,6 @@ class GraspTask:
         slip = 0.0
         lift_ref_rel = None
         rel_at_lift_end = None
-        warm = False
         unconverged = 0
         buf: dict[str, list] = {"t": [], "q": [], "tips": [], "desired": [], "forces": [], "palm_force": [], "z": []}
 
@@ -248,12 +247,10 @@ class GraspTask:
                 else:
                     t0 = time.perf_counter()
                     with ctx.timing.measure("ik"):
-                        # best effort: the planner checked every path point, but a chord between two
-                        # points on the workspace boundary can bulge microns outside it
-                        res = self.solver.solve(desired, best_effort=True, warm_start=warm)
+                        # the planner validated every path point; track() skips the per-call check
+                        res = self.solver.track(desired)
                     unconverged += int((~res.converged).sum())
                     self.ik_ticks.append(time.perf_counter() - t0)
-                    warm = True
                     theta = self._open.copy()
                     theta[self._active_idx] = res.theta[:, :2]
                 sim.command(theta)

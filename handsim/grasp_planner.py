@@ -114,12 +114,19 @@ def _margin(finger: Finger, theta: np.ndarray) -> float:
 TABLE_CLEARANCE = 0.003  # [m] the fingertip pad keeps this far above the table top
 
 
+OPEN_FLEXION = 0.15  # [rad] PIP flexion of the relaxed open hand
+OPEN_MARGIN = 0.1  # [rad] the open pose keeps this far inside the MCP range
+
+
 def open_pose(finger: Finger) -> np.ndarray:
-    """(2,) the open finger before a grasp [rad]: straight; a finger whose base points downwards
-    (the thumb) extended to its limit, so that it starts level or higher."""
+    """(2,) the relaxed open finger before a grasp [rad]: nearly straight, slightly flexed and
+    strictly inside the limits (the neural IK is slowest at θ2 = 0, where eq. (5)'s θ2 = u2²
+    has no gradient, and on a limit); a finger whose base points downwards (the thumb) is extended
+    towards its MCP limit, so that it starts level rather than reaching for the table."""
     lo1 = finger.limits[0][0]
     pointing_down = finger.rotation[2, 0] < -1e-6  # the plane's x axis has a downward component
-    return np.array([lo1 if pointing_down else 0.0, 0.0])
+    lo2 = finger.theta2_range[0]
+    return np.array([lo1 + OPEN_MARGIN if pointing_down else 0.0, lo2 + OPEN_FLEXION])
 
 
 def _finger_plan(finger: Finger, origin: np.ndarray, rot: np.ndarray, obj: GraspObject, phi: float, force: float,
@@ -176,13 +183,14 @@ def _finger_plan(finger: Finger, origin: np.ndarray, rot: np.ndarray, obj: Grasp
         ("joint sweep", finger.tip(theta_open + s * (goal - theta_open)), False),
         ("curl, then swing", finger.tip(curl_then_swing), False),
     ]
-    for kind, path, needs_ik in candidates:
-        if needs_ik and not solve_exact(finger, path, best_effort=True).converged.all():
-            continue
-        if clear(path[:-1], 0.5 * r_tip):
-            break
-    else:
+    def usable(path: np.ndarray, needs_ik: bool) -> bool:
+        reachable = not needs_ik or bool(solve_exact(finger, path, best_effort=True).converged.all())
+        return reachable and clear(path[:-1], 0.5 * r_tip)
+
+    chosen = next(((kind, path) for kind, path, needs_ik in candidates if usable(path, needs_ik)), None)
+    if chosen is None:
         return None
+    kind, path = chosen
     contact_world = np.array([p[0], y, p[1]])
     normal_world = np.array([n[0], 0.0, n[1]])
     return FingerPlan(finger.name, contact_world, normal_world, path, sq, ends.theta[1], kind, float(force)), margin

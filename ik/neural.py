@@ -298,6 +298,7 @@ class NeuralIK:
         self._rng = np.random.default_rng(seed)
         self._nets: Networks | None = None  # weights left by the last solve (warm start)
         self._rho: np.ndarray | None = None
+        self._track_rows: _Rows | None = None
 
     # -- initialisation -------------------------------------------------------------------------
     def _init(self, rows: _Rows) -> Networks:
@@ -357,6 +358,34 @@ class NeuralIK:
             theta[i], error[i], iters[i], conv[i] = r.theta[0], r.error[0], r.iterations[0], r.converged[0]
         self._nets, self._rho = nets, rho
         return IKResult(theta, error, iters, conv & reachable, self.name)
+
+    def track(self, targets: npt.ArrayLike, max_iterations: int = 200) -> IKResult:
+        """Control-loop IK: one target per network, each continuing from its last weights.
+
+        Unlike ``solve``, it does not check the targets against the workspace on every call (that
+        check costs more than a tick's learning): the caller guarantees they are finite and come
+        from a validated plan (``check_targets``/``solve_exact``). An unreachable target is then
+        simply not converged; learning per call stops at ``max_iterations`` and the next call goes
+        on from there.
+
+        Args:
+            targets: (N, 2) fingertip targets [m], N fixed across calls.
+        """
+        t = np.asarray(targets, dtype=float)
+        if self._track_rows is None or self._track_rows.target.shape != t.shape:
+            from ik.finger import finger_arrays
+
+            self._track_rows = _rows(finger_arrays(self.finger, t.shape[0]), t.copy())
+        rows = self._track_rows
+        rows.target = t
+        if self._nets is None or len(self._nets) != t.shape[0]:
+            self._nets, self._rho = self._init(rows), np.full(t.shape[0], self.rho0)
+        cap, self.max_iterations = self.max_iterations, max_iterations
+        try:
+            res, self._nets, self._rho = self._learn(self._nets, self._rho, rows)
+        finally:
+            self.max_iterations = cap
+        return res
 
     def _learn(self, nets: Networks, rho: np.ndarray, rows: _Rows) -> tuple[IKResult, Networks, np.ndarray]:
         n = rows.target.shape[0]

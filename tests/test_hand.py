@@ -1,0 +1,125 @@
+"""The five-finger hand: its fingers are the paper's finger five times, and its grasps work."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pytest
+
+from handsim.errors import ScenarioError
+from handsim.runner import run_scenario
+from handsim.scenario import load_scenario
+from ik import Finger
+from tests.conftest import MODELS, ROOT, random_theta12
+
+HAND = MODELS / "hand" / "scene_grasp.xml"
+FINGERS = ("index", "middle", "ring", "little", "thumb")
+GRASPS = ("power_grasp_cylinder", "pinch_sphere", "box_grasp")
+
+
+@pytest.mark.parametrize("name", FINGERS)
+def test_hand_finger_fk_matches_mujoco_sites(name: str) -> None:
+    finger = Finger.from_mjcf(HAND, name)
+    model = mujoco.MjModel.from_xml_path(str(HAND))
+    data = mujoco.MjData(model)
+    qadr = [model.joint(f"{name}_{j}").qposadr[0] for j in ("mcp", "pip", "dip")]
+    site = model.site(f"{name}_tip").id
+    rng = np.random.default_rng(30)
+    for t in finger.coupled(random_theta12(finger, 300, rng)):
+        data.qpos[qadr] = t
+        mujoco.mj_kinematics(model, data)
+        np.testing.assert_allclose(finger.to_world(finger.forward(t)[:2]), data.site_xpos[site], rtol=0, atol=1e-9)
+
+
+def test_hand_fingers_have_anthropometric_lengths_and_their_own_coupling() -> None:
+    fingers = {n: Finger.from_mjcf(HAND, n) for n in FINGERS}
+    for n in ("index", "middle", "ring", "little"):
+        assert fingers[n].coupling == 0.62
+    assert fingers["thumb"].coupling == 0.8
+    total = {n: sum(f.lengths) for n, f in fingers.items()}
+    assert total["middle"] > total["ring"] > total["index"] > total["little"]  # human ordering
+    for f in fingers.values():  # the thumb opposes the fingers: its plane's x axis points backwards
+        assert (f.rotation[0, 0] < 0) == (f.name == "thumb")
+
+
+@pytest.fixture(scope="module", params=GRASPS)
+def grasp_run(request, tmp_path_factory) -> dict:
+    out = tmp_path_factory.mktemp(request.param) / "run"
+    outcome = run_scenario(ROOT / "scenarios" / f"{request.param}.toml", out, show_progress=False)
+    return {"name": request.param, "exit_code": outcome.exit_code, "summary": outcome.summary, "out": out}
+
+
+def test_each_grasp_lifts_and_holds_its_object(grasp_run) -> None:
+    s = grasp_run["summary"]
+    assert grasp_run["exit_code"] == 0 and s["ok"], s["reasons"]
+    m = s["metrics"]
+    assert m["lift_m"] >= 0.10  # the success criteria, checked here independently of "ok"
+    assert m["slip_during_hold_m"] <= 0.005
+    assert m["max_penetration_m"] <= 0.002
+
+
+def test_coupling_holds_in_every_finger_during_the_grasps(grasp_run) -> None:
+    errs = grasp_run["summary"]["metrics"]["coupling_max_error_rad"]
+    assert set(errs) == set(FINGERS)
+    assert max(errs.values()) <= 5e-3
+
+
+def test_recording_holds_meshes_paths_contacts_and_height(grasp_run) -> None:
+    from handsim.recording import read_recording
+
+    rec = read_recording(grasp_run["out"] / "recording.rrd")
+    assert "Mesh3D:vertex_positions" in rec["/world/bodies/object"]
+    assert "Transform3D:translation" in rec["/world/bodies/palm"]
+    active = grasp_run["summary"]["plan"]["fingers"]
+    for f in active:
+        assert f"/world/desired/{f}/path" in rec and f"/world/actual/{f}/tip" in rec
+        assert f"/plots/joints/{f}/theta3" in rec
+    t, force = rec["/plots/contact/total"]["Scalars:scalars"]
+    assert max(v[0] for v in force) > 0.5  # [N] the fingers did press
+    t, z = rec["/plots/object/height"]["Scalars:scalars"]
+    assert z[-1][0] == pytest.approx(grasp_run["summary"]["targets"][-1]["object_m"][2], abs=1e-12)  # end of hold
+    assert z[-1][0] - z[0][0] >= 0.10  # the logged height shows the lift
+
+
+def test_frictionless_object_is_dropped_and_reported(tmp_path: Path) -> None:
+    text = (ROOT / "scenarios" / "power_grasp_cylinder.toml").read_text().replace("friction = 1.0", "friction = 0.0")
+    path = tmp_path / "frictionless.toml"
+    path.write_text(text.replace('model = "../models', f'model = "{MODELS}').replace(f"{MODELS}/hand", f"{MODELS}/hand"))
+    outcome = run_scenario(path, tmp_path / "run", show_progress=False)
+    s = outcome.summary
+    assert outcome.exit_code == 1 and s["ok"] is False
+    assert any("less than min_lift" in r for r in s["reasons"]), s["reasons"]
+
+
+def test_seeded_grasp_runs_are_deterministic(tmp_path: Path) -> None:
+    path = ROOT / "scenarios" / "pinch_sphere.toml"
+    a = run_scenario(path, tmp_path / "a", show_progress=False).summary
+    b = run_scenario(path, tmp_path / "b", show_progress=False).summary
+    for s in (a, b):
+        s.pop("timing")
+        s["metrics"].pop("ik_per_tick_us")
+    assert json.dumps(a, sort_keys=True) == json.dumps(b, sort_keys=True)
+
+
+@pytest.mark.parametrize(("size", "message"), [("[0.08, 0.06]", "out of the hand's grasp range"),
+                                               ("[0.03, 0.01]", "is missed by the plane of finger")])
+def test_object_the_hand_cannot_grasp_is_refused_before_the_run(tmp_path: Path, size: str, message: str) -> None:
+    text = (ROOT / "scenarios" / "power_grasp_cylinder.toml").read_text().replace("size = [0.03, 0.06]", f"size = {size}")
+    path = tmp_path / "big.toml"
+    path.write_text(text.replace('model = "../models', f'model = "{MODELS}'))
+    with pytest.raises(ScenarioError, match=message):
+        run_scenario(path, tmp_path / "run", show_progress=False)
+    assert not (tmp_path / "run").exists()
+
+
+def test_changing_size_and_mass_within_range_still_grasps(tmp_path: Path) -> None:
+    text = (ROOT / "scenarios" / "power_grasp_cylinder.toml").read_text()
+    text = text.replace("size = [0.03, 0.06]", "size = [0.026, 0.07]").replace("mass = 0.2 ", "mass = 0.3 ")
+    path = tmp_path / "other.toml"
+    path.write_text(text.replace('model = "../models', f'model = "{MODELS}'))
+    assert load_scenario(path)["object"]["mass"] == 0.3
+    outcome = run_scenario(path, tmp_path / "run", show_progress=False)
+    assert outcome.exit_code == 0, outcome.summary["reasons"]
