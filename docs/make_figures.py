@@ -83,12 +83,36 @@ def paper_figures(out: Path) -> None:
     print(f"wrote {out / 'paper_fig4.png'}, {out / 'paper_fig5.png'}, {out / 'paper_finger_frames.png'}")
 
 
+def grasp_figures(out: Path) -> None:
+    """Approach, closed and lifted frames of each grasp, rendered by MuJoCo during the run."""
+    import io
+
+    from PIL import Image
+
+    rows = []
+    for name in ("power_grasp_cylinder", "pinch_sphere", "box_grasp"):
+        with tempfile.TemporaryDirectory() as tmp:
+            outcome = run_scenario(SCENARIOS_DIR / f"{name}.toml", Path(tmp) / "run", camera=True, show_progress=False)
+            rec = read_recording(outcome.recording)
+        ends = {r["phase"]: r["t_end_s"] for r in outcome.summary["targets"]}
+        t, blobs = rec["/camera"]["EncodedImage:blob"]
+        frames = []
+        for phase in ("descend", "squeeze", "hold"):
+            i = int(np.argmin(np.abs(t - ends[phase] + 1e-9)))
+            frames.append(np.array(Image.open(io.BytesIO(bytes(blobs[i][0])))))
+        rows.append(np.concatenate(frames, axis=1))
+        print(f"{name}: ok={outcome.summary['ok']} lift {outcome.summary['metrics']['lift_m'] * 1e3:.1f} mm")
+    plt.imsave(out / "grasps.png", np.concatenate(rows, axis=0))
+    print(f"wrote {out / 'grasps.png'}")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--out", type=Path, default=Path(__file__).parent / "img")
     args = ap.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
     paper_figures(args.out)
+    grasp_figures(args.out)
 
 
 if __name__ == "__main__":

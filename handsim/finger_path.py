@@ -56,7 +56,7 @@ class FingerPathTask:
             raise ScenarioError(f"{scenario.path}: [path] {exc}") from exc
         ik = scenario["ik"]
         self.solver = NeuralIK(self.finger, tolerance=ik["tolerance"], seed=scenario.seed,
-                               max_iterations=ik["max_iterations"])
+                               max_iterations=ik["max_iterations"], error=ik["error"])
         self.results: list[dict[str, Any]] = []
         rate = scenario["recording"]["rate"]
         self.steps_per_frame = max(1, round(1.0 / (rate * self.sim.timestep)))

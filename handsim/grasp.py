@@ -72,7 +72,7 @@ class GraspTask:
                                           g["palm_offset"], g["contact_angle_max"], str(scenario.path))
         self._active_idx = np.array([self.sim.finger_names.index(f) for f in self.active])
         ik = scenario["ik"]
-        self.solver = NeuralIK([self.sim.fingers[k] for k in self._active_idx], tolerance=ik["tolerance"],
+        self.solver = NeuralIK([self.sim.fingers[k] for k in self._active_idx], tolerance=ik["tolerance"], error=ik["error"],
                                seed=scenario.seed, max_iterations=ik["max_iterations"])
         m = self.motion = scenario["motion"]
         self.steps_per_tick = max(1, round(1.0 / (m["control_rate"] * self.sim.timestep)))
@@ -92,6 +92,7 @@ class GraspTask:
         self._palm_body = model.body("palm").id
         self._lam = np.array([f.coupling for f in self.sim.fingers])
         self.ik_ticks: list[float] = []  # wall time of each tick's IK [s]
+        self.inputs: list[tuple[np.ndarray, np.ndarray]] = []  # (mocap_pos, ctrl) per tick, for replays
 
     def total(self) -> int:
         return len(self.phases)
@@ -254,6 +255,7 @@ class GraspTask:
                     theta = self._open.copy()
                     theta[self._active_idx] = res.theta[:, :2]
                 sim.command(theta)
+                self.inputs.append((d.mocap_pos[0].copy(), d.ctrl.copy()))
                 with ctx.timing.measure("step"):
                     sim.step(self.steps_per_tick)
                 with ctx.timing.measure("log"):
@@ -307,6 +309,7 @@ class GraspTask:
             "coupling_max_error_rad": {n: float(e) for n, e in zip(names, coupling_err)},
             "ik_unconverged": unconverged,
             "ik_per_tick_us": {"mean": 1e6 * float(np.mean(self.ik_ticks)) if self.ik_ticks else None,
+                               "median": 1e6 * float(np.median(self.ik_ticks)) if self.ik_ticks else None,
                                "max": 1e6 * float(np.max(self.ik_ticks)) if self.ik_ticks else None,
                                "ticks": len(self.ik_ticks)},
         }

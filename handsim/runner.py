@@ -113,6 +113,7 @@ class RunOutcome:
     summary: dict[str, Any]
     exit_code: int
     out_dir: Path
+    task: Any = field(default=None, repr=False, compare=False)  # for benchmarks: the task as it ran
 
     @property
     def recording(self) -> Path:
@@ -209,4 +210,4 @@ def run_scenario(
         "versions": _versions(),
     }
     atomic_write_json(out / SUMMARY, summary)
-    return RunOutcome(summary, exit_code, out)
+    return RunOutcome(summary, exit_code, out, task)

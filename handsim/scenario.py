@@ -81,6 +81,8 @@ _COMMON: dict[str, Mapping[str, Field]] = {
     "ik": {
         "tolerance": Field("number", 5e-4, check=between(1e-6, 0.01), doc="fingertip tolerance [m]"),
         "max_iterations": Field("integer", 2000, check=between(1, 1e6), doc="learning iterations per target"),
+        "error": Field("string", "plain", check=one_of("plain", "modified"),
+                       doc="back-propagate the plain error (the gradient) or the modified error (Gauss-Newton)"),
     },
     "recording": {
         "rate": Field("number", 100.0, check=between(1, 10000), doc="logging rate [Hz]"),

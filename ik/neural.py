@@ -170,10 +170,9 @@ def _dr_dtheta(p: _Pass, fa: _Rows) -> np.ndarray:
     return d
 
 
-def _backward(net: Networks, z: np.ndarray, slopes: tuple[np.ndarray, np.ndarray], p: _Pass, fa: _Rows) -> Networks:
-    """∇_w J by back-propagation through the kinematics (eqs. 7-9)."""
+def _backprop(net: Networks, z: np.ndarray, slopes: tuple[np.ndarray, np.ndarray], p: _Pass, dth: np.ndarray) -> Networks:
+    """Back-propagate a cotangent on the outputs (θ1, θ2), (N, 2), to all weights (eqs. 7-9)."""
     n = z.shape[0]
-    dth = np.einsum("nri,nr->ni", _dr_dtheta(p, fa), p.residual)  # dJ/dθ (N, 2)
     du = np.stack([dth[:, 0], 2.0 * p.u[:, 1] * dth[:, 1]], axis=1)  # δ_o
     h2p = p.h2
     g3 = du[:, :, None] * h2p[:, None, :]
@@ -185,6 +184,60 @@ def _backward(net: Networks, z: np.ndarray, slopes: tuple[np.ndarray, np.ndarray
     d1 = np.einsum("nkj,nk->nj", net.w2[:, :, 1:], d2) * h1 * (1.0 - h1) * slopes[0]  # δ_h1
     g1 = d1[:, :, None] * z[:, None, :]
     return Networks(np.concatenate([g1.reshape(n, -1), g2.reshape(n, -1), g3.reshape(n, -1)], axis=1))
+
+
+def _backward(net: Networks, z: np.ndarray, slopes: tuple[np.ndarray, np.ndarray], p: _Pass, fa: _Rows) -> Networks:
+    """∇_w J by back-propagation through the kinematics (eqs. 7-9)."""
+    return _backprop(net, z, slopes, p, np.einsum("nri,nr->ni", _dr_dtheta(p, fa), p.residual))
+
+
+def _output_jacobian(net: Networks, z: np.ndarray, slopes: tuple[np.ndarray, np.ndarray], p: _Pass) -> np.ndarray:
+    """(N, 2, 41) ∂(θ1, θ2)/∂w: both outputs back-propagated at once."""
+    n = z.shape[0]
+    du = np.zeros((n, 2, 2))  # [row, output θ_l, output sum u_m]
+    du[:, 0, 0] = 1.0
+    du[:, 1, 1] = 2.0 * p.u[:, 1]
+    h2p, h1p = p.h2, p.h1
+    g3 = du[:, :, :, None] * h2p[:, None, None, :]  # (N, 2, 2, 4)
+    h2 = h2p[:, 1:]
+    d2 = np.einsum("nmk,nlm->nlk", net.w3[:, :, 1:], du) * (h2 * (1.0 - h2) * slopes[1])[:, None, :]  # (N, 2, 3)
+    g2 = d2[:, :, :, None] * h1p[:, None, None, :]  # (N, 2, 3, 6)
+    h1 = h1p[:, 1:]
+    d1 = np.einsum("nkj,nlk->nlj", net.w2[:, :, 1:], d2) * (h1 * (1.0 - h1) * slopes[0])[:, None, :]  # (N, 2, 5)
+    g1 = d1[:, :, :, None] * z[:, None, None, :]  # (N, 2, 5, 3)
+    return np.concatenate([g1.reshape(n, 2, -1), g2.reshape(n, 2, -1), g3.reshape(n, 2, -1)], axis=2)
+
+
+def _inv2(m: np.ndarray) -> np.ndarray:
+    """Inverse of (N, 2, 2) matrices, in closed form."""
+    det = m[:, 0, 0] * m[:, 1, 1] - m[:, 0, 1] * m[:, 1, 0]
+    inv = np.empty_like(m)
+    inv[:, 0, 0], inv[:, 1, 1] = m[:, 1, 1], m[:, 0, 0]
+    inv[:, 0, 1], inv[:, 1, 0] = -m[:, 0, 1], -m[:, 1, 0]
+    return inv / det[:, None, None]
+
+
+def _modified_error_step(net: Networks, z: np.ndarray, slopes: tuple[np.ndarray, np.ndarray], p: _Pass,
+                         fa: _Rows) -> Networks:
+    """Back-propagation of the modified error: the minimum-norm Gauss-Newton direction.
+
+    In joint space, Δθ = -(RᵀR + μI)⁻¹ Rᵀ r (R = ∂r/∂θ, the FK Jacobian and the limit penalty);
+    the weight change that realises Δθ with the least norm is Bᵀ K⁻¹ Δθ, with B = ∂θ/∂w and
+    K = B Bᵀ the network's 2x2 tangent kernel. Returned with the sign of a gradient (the caller
+    steps along its negative), so the dynamic rate and the trust radius apply unchanged. μ is
+    1e-9 of the trace, relative: it only guards singular poses.
+    """
+    r_mat = _dr_dtheta(p, fa)  # (N, 4, 2)
+    b = _output_jacobian(net, z, slopes, p)  # (N, 2, 41)
+    rtr = np.einsum("nri,nrj->nij", r_mat, r_mat)
+    mu = 1e-9 * (rtr[:, 0, 0] + rtr[:, 1, 1]) + 1e-18
+    rtr[:, 0, 0] += mu
+    rtr[:, 1, 1] += mu
+    dth = np.einsum("nij,nj->ni", _inv2(rtr), np.einsum("nri,nr->ni", r_mat, p.residual))  # = -Δθ
+    kern = np.einsum("niw,njw->nij", b, b)
+    kern[:, 0, 0] += 1e-12
+    kern[:, 1, 1] += 1e-12
+    return Networks(np.einsum("niw,ni->nw", b, np.einsum("nij,nj->ni", _inv2(kern), dth)))
 
 
 def _tangent(net: Networks, d: Networks, z: np.ndarray, slopes: tuple[np.ndarray, np.ndarray], p: _Pass, fa: _Rows) -> np.ndarray:
@@ -265,6 +318,12 @@ class NeuralIK:
         beta, sigma, P, Q: parameters of the dynamic rule (paper: 0.0015, 0.5, 3, 5); β and the
             initial radius ``rho0`` in metres.
         slope: the sigmoid slope s_j of every hidden neuron.
+        error: "plain" back-propagates the fingertip error itself (the gradient of J, the
+            paper's scheme as written); "modified" back-propagates e' = (A Aᵀ + μI)⁻¹ e, our
+            reading of the paper's "modified error back propagation" (its ref. [10]): the same
+            network, learning rule and stopping test, with the minimum-norm Gauss-Newton step
+            as the direction. It needs two extra back-propagations per iteration and far fewer
+            iterations where plain gradient descent zig-zags (tracking, ill-conditioned poses).
     """
 
     name = "neural"
@@ -282,11 +341,15 @@ class NeuralIK:
         Q: int = 5,
         rho0: float = 0.02,
         slope: float = 1.0,
+        error: str = "plain",
     ) -> None:
         if not (np.isfinite(tolerance) and tolerance > 0):
             raise ValueError(f"tolerance must be a positive number of metres, got {tolerance}")
         if learning_rate != "dynamic" and not (isinstance(learning_rate, int | float) and learning_rate > 0):
             raise ValueError(f"learning_rate must be 'dynamic' or a positive number, got {learning_rate!r}")
+        if error not in ("plain", "modified"):
+            raise ValueError(f"error must be 'plain' or 'modified', got {error!r}")
+        self.modified = error == "modified"
         if not (0 < sigma < 1 and beta > 0 and P >= 1 and Q >= 1 and rho0 > 0):
             raise ValueError("need 0 < sigma < 1, beta > 0, P >= 1, Q >= 1, rho0 > 0")
         self.finger = finger
@@ -432,7 +495,7 @@ class NeuralIK:
                     idx, nets, rho, z, wr, p = idx[keep], nets.take(keep), rho[keep], z[keep], wr.take(keep), _Pass(p.s[keep])
                     ups, downs, diverged, frozen = ups[keep], downs[keep], diverged[keep], frozen[keep]
             it += 1
-            g = _backward(nets, z, slopes, p, wr)
+            g = _modified_error_step(nets, z, slopes, p, wr) if self.modified else _backward(nets, z, slopes, p, wr)
             if not dynamic:  # the fixed-rate comparison: no safeguard, only divergence detection
                 eta = np.where(frozen, 0.0, float(self.learning_rate))
                 with np.errstate(all="ignore"):
@@ -445,10 +508,10 @@ class NeuralIK:
                 continue
             v = _tangent(nets, g, z, slopes, p, wr)  # residual change per unit step along +g
             vv = np.einsum("nr,nr->n", v, v)
-            gg = np.einsum("nw,nw->n", g.w, g.w)
+            rv = np.einsum("nr,nr->n", p.residual, v)  # = |g|² for the plain gradient
             vnorm = np.sqrt(vv)
             with np.errstate(divide="ignore", invalid="ignore"):
-                eta = np.where((vv > 0) & ~frozen, np.minimum(gg / vv, rho / vnorm), 0.0)
+                eta = np.where((vv > 0) & (rv > 0) & ~frozen, np.minimum(rv / vv, rho / vnorm), 0.0)
             trial = Networks(nets.w - eta[:, None] * g.w)
             q = _forward(trial, z, slopes, wr)
             better = (q.J < p.J) & ~frozen

@@ -1,0 +1,64 @@
+"""Grasp benchmark: real-time factor, IK per control tick, and cost against a bare mj_step loop.
+
+    python benchmarks/bench_grasp.py
+
+For each grasp scenario: the headless run with its recording (timing split from summary.json),
+then a bare ``mj_step`` loop of the same compiled scene that replays the run's own inputs (the
+hand's mocap target and the servo targets of every control tick) for the same simulated duration:
+the same physics, contacts included, without IK, checks or logging. All in this one run.
+"""
+
+from __future__ import annotations
+
+import tempfile
+import time
+from pathlib import Path
+
+import mujoco
+
+from handsim.grasp import GraspTask
+from handsim.paths import SCENARIOS_DIR
+from handsim.runner import run_scenario
+from handsim.scenario import load_scenario
+
+GRASPS = ("power_grasp_cylinder", "pinch_sphere", "box_grasp")
+
+
+def bare_loop(name: str, inputs: list, steps_per_tick: int) -> tuple[float, float]:
+    """Replay a run's inputs in a fresh copy of its scene; returns (wall [s], final object z [m])."""
+    task = GraspTask(load_scenario(SCENARIOS_DIR / f"{name}.toml"))
+    m, d = task.sim.model, task.sim.data
+    d.mocap_pos[0] = inputs[0][0]
+    mujoco.mj_forward(m, d)
+    t0 = time.perf_counter()
+    for mocap, ctrl in inputs:
+        d.mocap_pos[0] = mocap
+        d.ctrl[:] = ctrl
+        mujoco.mj_step(m, d, nstep=steps_per_tick)
+    return time.perf_counter() - t0, float(d.xpos[task._object_body][2])
+
+
+def main() -> None:
+    print("Grasp scenarios with their recordings vs a bare mj_step loop of the same scene and simulated duration")
+    print(f"| {'scenario':<21} | {'ok':<3} | {'sim [s]':>7} | {'wall [s]':>8} | {'RTF':>5} | {'step':>5} | {'IK':>5} | "
+          f"{'log':>5} | {'IK/tick [µs] mean, median':>25} | {'bare [s]':>8} | {'bare RTF':>8} | {'run/bare':>8} |")
+    print(f"|{'-' * 23}|{'-' * 5}|{'-' * 9}|{'-' * 10}|{'-' * 7}|{'-' * 7}|{'-' * 7}|{'-' * 7}|{'-' * 27}|{'-' * 10}|{'-' * 10}|{'-' * 10}|")
+    with tempfile.TemporaryDirectory() as tmp:
+        for name in GRASPS:
+            out = run_scenario(SCENARIOS_DIR / f"{name}.toml", Path(tmp) / name, show_progress=False)
+            s = out.summary
+            tm = s["timing"]
+            ik = s["metrics"]["ik_per_tick_us"]
+            bare, z = bare_loop(name, out.task.inputs, out.task.steps_per_tick)
+            # the replay reproduces the run (to round-off: the run also calls mj_kinematics each tick)
+            assert abs(z - s["targets"][-1]["object_m"][2]) < 1e-4, "the replay must reproduce the run"
+            wall = tm["wall_s"]
+            print(f"| {name:<21} | {'yes' if s['ok'] else 'NO':<3} | {tm['sim_s']:>7.2f} | {wall:>8.3f} | "
+                  f"{tm['real_time_factor']:>5.1f} | {tm['step_s'] / wall:>5.0%} | {tm['ik_s'] / wall:>5.0%} | "
+                  f"{tm['log_s'] / wall:>5.0%} | {ik['mean']:>12.0f}, {ik['median']:>10.0f} | {bare:>8.3f} | "
+                  f"{tm['sim_s'] / bare:>8.0f} | {wall / bare:>8.1f} |")
+    print("\nGoals (issue 5): RTF >= 50, IK <= 200 µs per tick, run <= 1.3 x bare loop")
+
+
+if __name__ == "__main__":
+    main()
