@@ -42,7 +42,8 @@ def main() -> None:
     print("Grasp scenarios with their recordings vs a bare mj_step loop of the same scene and simulated duration")
     print(f"| {'scenario':<21} | {'ok':<3} | {'sim [s]':>7} | {'wall [s]':>8} | {'RTF':>5} | {'step':>5} | {'IK':>5} | "
           f"{'log':>5} | {'IK/tick [µs] mean, median':>25} | {'bare [s]':>8} | {'bare RTF':>8} | {'run/bare':>8} |")
-    print(f"|{'-' * 23}|{'-' * 5}|{'-' * 9}|{'-' * 10}|{'-' * 7}|{'-' * 7}|{'-' * 7}|{'-' * 7}|{'-' * 27}|{'-' * 10}|{'-' * 10}|{'-' * 10}|")
+    widths = (23, 5, 9, 10, 7, 7, 7, 7, 27, 10, 10, 10)
+    print("|" + "|".join("-" * w for w in widths) + "|")
     with tempfile.TemporaryDirectory() as tmp:
         for name in GRASPS:
             out = run_scenario(SCENARIOS_DIR / f"{name}.toml", Path(tmp) / name, show_progress=False)
