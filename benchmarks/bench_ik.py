@@ -2,6 +2,8 @@
 
     python benchmarks/bench_ik.py [--targets 10000] [--seed 0]
 
+Solvers: "neural" back-propagates the plain fingertip error (the paper's scheme as written),
+"neural-m" the modified error (the minimum-norm Gauss-Newton direction, see ik/neural.py).
 Prints one table: µs per target, the ratio to the per-target DLS loop, mean iterations, % solved
 and max fingertip error; then the neural IK's dynamic learning rate against fixed rates, and the
 goals of issue 3. Per-target rows (a Python loop of one-target solves) run on the first targets of
@@ -73,6 +75,10 @@ def main() -> None:
     add("neural", "batched cold", lambda: NeuralIK(finger, tol, seed=0).solve(targets), len(targets))
     add("neural", "per target cold", lambda: loop(NeuralIK(finger, tol, seed=0).solve, few), len(few))
     warm = add("neural", "warm along eq. (10)", lambda: NeuralIK(finger, tol, seed=0).solve_path(curve), len(curve))
+    add("neural-m", "batched cold", lambda: NeuralIK(finger, tol, seed=0, error="modified").solve(targets), len(targets))
+    add("neural-m", "per target cold", lambda: loop(NeuralIK(finger, tol, seed=0, error="modified").solve, few), len(few))
+    add("neural-m", "warm along eq. (10)",
+        lambda: NeuralIK(finger, tol, seed=0, error="modified").solve_path(curve), len(curve))
     add("dls", "batched", lambda: DLSIK(finger, tol).solve(targets), len(targets))
     add("dls", "per target", lambda: loop(DLSIK(finger, tol).solve, few), len(few))
     try:
@@ -86,11 +92,11 @@ def main() -> None:
     ref = next(r for r in rows if r[0] == "dls" and r[1] == "per target")[3]
     print(f"\nIK on the paper finger, tolerance {tol * 1e3:.1f} mm, {platform.processor() or platform.machine()}, "
           f"numpy {np.__version__}; ratio = µs per target / DLS per-target loop")
-    print(f"| {'solver':<7}| {'mode':<20}| {'targets':>7} | {'µs/target':>9} | {'ratio':>6} | {'mean iter':>9} | "
+    print(f"| {'solver':<9}| {'mode':<20}| {'targets':>7} | {'µs/target':>9} | {'ratio':>6} | {'mean iter':>9} | "
           f"{'solved':>7} | {'max err [mm]':>12} |")
-    print(f"|{'-' * 8}|{'-' * 21}|{'-' * 9}|{'-' * 11}|{'-' * 8}|{'-' * 11}|{'-' * 9}|{'-' * 14}|")
+    print(f"|{'-' * 10}|{'-' * 21}|{'-' * 9}|{'-' * 11}|{'-' * 8}|{'-' * 11}|{'-' * 9}|{'-' * 14}|")
     for name, mode, n, us, res in rows:
-        print(f"| {name:<7}| {mode:<20}| {n:>7} | {us:>9.1f} | {us / ref:>6.3f} | {res.iterations.mean():>9.1f} | "
+        print(f"| {name:<9}| {mode:<20}| {n:>7} | {us:>9.1f} | {us / ref:>6.3f} | {res.iterations.mean():>9.1f} | "
               f"{100 * res.converged.mean():>6.1f}% | {res.error.max() * 1e3:>12.4f} |")
 
     # Dynamic learning rate against fixed ones, on the same first targets.
@@ -104,7 +110,7 @@ def main() -> None:
         print(f"| {label:<22}| {dt / len(sub) * 1e6:>9.1f} | {res.iterations.mean():>9.1f} | {res.iterations.max():>8d} | "
               f"{100 * res.converged.mean():>6.1f}% |")
 
-    cold = next(r for r in rows if r[1] == "batched cold")
+    cold = next(r for r in rows if r[0] == "neural" and r[1] == "batched cold")
     print("\nGoals (issue 3)")
     print(f"  batched cold ≤ 50 µs/target:            {cold[3]:.1f} µs  {'met' if cold[3] <= 50 else 'NOT met'}")
     print(f"  batched cold ≤ 0.5 × DLS per-target:    {cold[3] / ref:.3f}  {'met' if cold[3] <= 0.5 * ref else 'NOT met'}")

@@ -82,17 +82,15 @@ def coupled_forward_and_jacobian(
     a1 = t[..., 0]
     a12 = a1 + t[..., 1]
     a123 = a12 + lam * t[..., 1]
-    angles = np.stack(np.broadcast_arrays(a1, a12, a123), axis=-1)  # (..., 3)
-    ls = l * np.sin(angles)
-    lc = l * np.cos(angles)
+    s1, s12, s123 = l[..., 0] * np.sin(a1), l[..., 1] * np.sin(a12), l[..., 2] * np.sin(a123)
+    c1, c12, c123 = l[..., 0] * np.cos(a1), l[..., 1] * np.cos(a12), l[..., 2] * np.cos(a123)
     g = 1.0 + lam
-    tip = np.stack([lc.sum(axis=-1), ls.sum(axis=-1)], axis=-1)
-    jac = np.empty(tip.shape[:-1] + (2, 2))
-    jac[..., 0, 0] = -tip[..., 1]
-    jac[..., 0, 1] = -(ls[..., 1] + g * ls[..., 2])
-    jac[..., 1, 0] = tip[..., 0]
-    jac[..., 1, 1] = lc[..., 1] + g * lc[..., 2]
-    return tip, jac
+    jac = np.empty(np.broadcast_shapes(a1.shape, lam.shape) + (2, 2))
+    jac[..., 0, 0] = -(s1 + s12 + s123)
+    jac[..., 0, 1] = -(s12 + g * s123)
+    jac[..., 1, 0] = c1 + c12 + c123
+    jac[..., 1, 1] = c12 + g * c123
+    return np.stack([jac[..., 1, 0], -jac[..., 0, 0]], axis=-1), jac
 
 
 def tip_distance_sq(lengths: npt.ArrayLike, coupling: npt.ArrayLike, theta2: npt.ArrayLike) -> np.ndarray:
