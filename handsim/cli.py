@@ -7,7 +7,7 @@ import math
 import sys
 from collections.abc import Sequence
 
-from handsim.errors import HandsimError
+from handsim.errors import EXIT_INTERRUPTED, HandsimError, Interrupted
 from handsim.paths import PAPER_FINGER_SCENE
 from ik import IKError
 
@@ -68,7 +68,7 @@ def _run(args: argparse.Namespace) -> int:
 
     outcome = run_scenario(args.scenario, args.out, force=args.force, camera=True if args.camera else None)
     s = outcome.summary
-    state = "interrupted" if s["interrupted"] else ("ok" if s["ok"] else "FAILED")
+    state = "INTERRUPTED" if s["interrupted"] else ("ok" if s["ok"] else "FAILED")
     print(f"{s['scenario']}: {state}; {len(s['targets'])} targets, simulated {s['timing']['sim_s']:.2f} s "
           f"in {s['timing']['wall_s']:.2f} s")
     for reason in s["reasons"][:10]:
@@ -152,6 +152,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     except HandsimError as exc:
         print(f"handsim: error: {exc}", file=sys.stderr)
         return exc.exit_code
+    except Interrupted as exc:  # before a run started: nothing was written
+        print(f"handsim: interrupted by {exc} before the run started; nothing written", file=sys.stderr)
+        return EXIT_INTERRUPTED[exc.signum]
+    except KeyboardInterrupt:
+        print("handsim: interrupted", file=sys.stderr)
+        return 130
     except (IKError, ValueError) as exc:
         print(f"handsim: error: {exc}", file=sys.stderr)
         return 2

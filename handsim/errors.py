@@ -2,7 +2,12 @@
 
 from __future__ import annotations
 
-__all__ = ["HandsimError", "ScenarioError", "SimulationError", "OutputExistsError"]
+import signal
+
+__all__ = ["HandsimError", "ScenarioError", "SimulationError", "OutputExistsError", "Interrupted", "EXIT_INTERRUPTED"]
+
+#: Exit codes of a run stopped by a signal (the shell's 128 + signal number).
+EXIT_INTERRUPTED = {signal.SIGINT: 130, signal.SIGTERM: 143}
 
 
 class HandsimError(Exception):
@@ -23,3 +28,11 @@ class SimulationError(HandsimError):
     """The physics diverged or warned during a run."""
 
     exit_code = 1
+
+
+class Interrupted(Exception):
+    """A SIGINT or SIGTERM arrived; the run stops at the next safe point."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signal.Signals(signum).name)
+        self.signum = signum

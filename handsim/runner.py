@@ -23,7 +23,7 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
-from handsim.errors import SimulationError
+from handsim.errors import EXIT_INTERRUPTED, Interrupted, SimulationError
 from handsim.output import atomic_replace, atomic_write_json, prepare_output
 from handsim.progress import Progress
 from handsim.recording import Recorder
@@ -34,15 +34,6 @@ __all__ = ["RunContext", "RunOutcome", "Interrupted", "run_scenario", "Task", "T
 
 RECORDING = "recording.rrd"
 SUMMARY = "summary.json"
-EXIT_INTERRUPTED = {signal.SIGINT: 130, signal.SIGTERM: 143}
-
-
-class Interrupted(Exception):
-    """A SIGINT or SIGTERM arrived; the run stops at the next safe point."""
-
-    def __init__(self, signum: int) -> None:
-        super().__init__(signal.Signals(signum).name)
-        self.signum = signum
 
 
 @dataclass
@@ -150,30 +141,40 @@ def run_scenario(
     Raises:
         ScenarioError, OutputExistsError: bad input, before anything is written.
     """
+    flag: list[int] = []
+    with _catch_signals(flag):  # from the first line: a Ctrl-C anywhere ends cleanly
+        return _run(path, out_dir, force, camera, show_progress, flag)
+
+
+def _run(path: str | Path, out_dir: str | Path, force: bool, camera: bool | None, show_progress: bool | None,
+         flag: list[int]) -> RunOutcome:
+    def check() -> None:
+        if flag:
+            raise Interrupted(flag[0])
+
     scenario = load_scenario(path)
     task = TASKS[scenario.kind](scenario)
     if camera is not None:
         scenario["recording"]["camera"] = camera
+    check()  # interrupted while planning: nothing written yet
     out = prepare_output(out_dir, force)
     partial = out / f".{RECORDING}.partial"
     wall0 = time.perf_counter()
     timing = Timing()
     with timing.measure("log"):
         recorder = Recorder(partial, task.sim, task.blueprint())
-    flag: list[int] = []
     progress = Progress(task.total(), scenario.name, enabled=show_progress)
     renderer = None
     ctx = RunContext(recorder, timing, progress, _signal=flag)
-    if scenario["recording"]["camera"]:
-        from handsim.render import CameraLogger
-
-        renderer = CameraLogger(task.sim, recorder, scenario["recording"]["camera_rate"])
-        ctx.camera = renderer
     ok, reasons, interrupted, exit_code = False, [], False, 1
     try:
-        with _catch_signals(flag):
-            ok, reasons = task.execute(ctx)
-            exit_code = 0 if ok else 1
+        if scenario["recording"]["camera"]:
+            from handsim.render import CameraLogger
+
+            renderer = CameraLogger(task.sim, recorder, scenario["recording"]["camera_rate"])
+            ctx.camera = renderer
+        ok, reasons = task.execute(ctx)
+        exit_code = 0 if ok else 1
     except Interrupted as exc:
         interrupted, ok = True, False
         reasons = [f"interrupted by {exc} at t = {task.sim.time:.4f} s"]
@@ -187,6 +188,10 @@ def run_scenario(
         with timing.measure("log"):
             recorder.close()
         atomic_replace(partial, out / RECORDING)
+    if flag and not interrupted:  # a signal after the last step: the run is complete, say so anyway
+        interrupted, ok = True, False
+        reasons = reasons + [f"interrupted by {signal.Signals(flag[0]).name} while finishing"]
+        exit_code = EXIT_INTERRUPTED[signal.Signals(flag[0])]
     wall = time.perf_counter() - wall0
     sim_s = task.sim.time
     summary = {

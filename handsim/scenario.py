@@ -76,7 +76,7 @@ _COMMON: dict[str, Mapping[str, Field]] = {
         "description": Field("string", "", doc="one line for people"),
         "model": Field("string", doc="MJCF scene, relative to the scenario file"),
         "seed": Field("integer", 0, check=non_negative, doc="seed of the IK and of any noise"),
-        "timestep": Field("number", 0.0, check=non_negative, doc="physics timestep [s]; 0 keeps the model's"),
+        "timestep": Field("number", 0.0, check=between(0, 0.05), doc="physics timestep [s]; 0 keeps the model's"),
     },
     "ik": {
         "tolerance": Field("number", 5e-4, check=between(1e-6, 0.01), doc="fingertip tolerance [m]"),

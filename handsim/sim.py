@@ -20,6 +20,16 @@ from ik.mjcf import finger_from_model, finger_names
 
 __all__ = ["FingerOverride", "Simulation", "load_spec"]
 
+_last_warning: list[str] = []
+
+
+def _keep_warning(message: str) -> None:
+    """MuJoCo's warnings go into our one-line error instead of a second line on stderr."""
+    _last_warning[:] = [message.strip()]
+
+
+mujoco.set_mju_user_warning(_keep_warning)
+
 
 @dataclass(frozen=True)
 class FingerOverride:
@@ -90,6 +100,7 @@ class Simulation:
         timestep: override of the model's timestep [s].
         spec: an already edited spec to compile instead of loading ``path`` (the grasp scenes
             add their object this way).
+        max_penetration: a contact deeper than this [m] means the physics has broken down.
     """
 
     def __init__(
@@ -99,8 +110,10 @@ class Simulation:
         overrides: Mapping[str, FingerOverride] | None = None,
         timestep: float | None = None,
         spec: mujoco.MjSpec | None = None,
+        max_penetration: float = 0.02,
     ) -> None:
         self.path = Path(path)
+        self.max_penetration = float(max_penetration)
         spec = spec if spec is not None else load_spec(self.path)
         for name, override in (overrides or {}).items():
             apply_override(spec, name or None, override, str(self.path))
@@ -173,14 +186,24 @@ class Simulation:
         mj_step leaves positions (xpos, site_xpos) computed *before* its last integration, one
         step behind qpos; mj_kinematics brings them level so that what is read matches qpos.
         """
+        t0 = self.data.time
         mujoco.mj_step(self.model, self.data, nstep=n)
         mujoco.mj_kinematics(self.model, self.data)
-        if not np.isfinite(self.data.qpos).all() or not np.isfinite(self.data.qvel).all():
-            raise SimulationError(f"physics diverged at t = {self.time:.4f} s: non-finite state")
+        when = f"t = {t0:.4f}..{t0 + n * self.timestep:.4f} s" if n > 1 else f"t = {t0 + self.timestep:.4f} s"
         counts = self.data.warning.number
         if counts.any():
+            # MuJoCo resets mjData on a bad acceleration (time included): keep the clock that was reached
+            self.data.time = t0 + n * self.timestep
             names = [mujoco.mjtWarning(i).name for i in np.flatnonzero(counts)]
-            raise SimulationError(f"physics diverged at t = {self.time:.4f} s: MuJoCo warning {', '.join(names)}")
+            text = f" ({_last_warning[0]})" if _last_warning else ""
+            raise SimulationError(f"physics diverged at {when}: MuJoCo warning {', '.join(names)}{text}")
+        if not np.isfinite(self.data.qpos).all() or not np.isfinite(self.data.qvel).all():
+            raise SimulationError(f"physics diverged at {when}: non-finite state")
+        if self.data.ncon:
+            deepest = -float(self.data.contact.dist.min())
+            if deepest > self.max_penetration:
+                raise SimulationError(f"physics diverged at {when}: a contact penetrates {deepest * 1e3:.1f} mm "
+                                      f"(bound {self.max_penetration * 1e3:.0f} mm)")
 
     def joint_angles(self) -> np.ndarray:
         """(F, 3) MCP, PIP, DIP angles [rad]."""

@@ -1,0 +1,217 @@
+"""Reliability: interrupted runs keep their data, divergence is caught, bad input is refused,
+results are reproducible. Fault injection and fuzzing."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from handsim.cli import main
+from handsim.errors import ScenarioError, SimulationError
+from handsim.recording import read_recording
+from handsim.runner import run_scenario
+from handsim.scenario import SCHEMAS, load_scenario
+from handsim.sim import Simulation
+from tests.conftest import FINGER_SCENE, MODELS, ROOT
+
+PAPER = ROOT / "scenarios" / "paper_curve.toml"
+PINCH = ROOT / "scenarios" / "pinch_sphere.toml"
+
+
+def absolute(text: str) -> str:
+    return text.replace('model = "../models', f'model = "{MODELS}')
+
+
+def rrd_verify(path: Path) -> subprocess.CompletedProcess:
+    rerun = shutil.which("rerun", path=str(Path(sys.executable).parent)) or shutil.which("rerun")
+    return subprocess.run([rerun, "rrd", "verify", str(path)], capture_output=True, text=True)
+
+
+# -- interrupts --------------------------------------------------------------------------------
+@pytest.mark.parametrize(("sig", "code"), [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_signal_mid_run_leaves_a_verified_recording_and_an_interrupted_summary(tmp_path: Path, sig, code) -> None:
+    long = tmp_path / "long.toml"
+    long.write_text(absolute(PINCH.read_text()).replace("hold = 2.0 ", "hold = 60.0 "))
+    out = tmp_path / "run"
+    proc = subprocess.Popen([sys.executable, "-m", "handsim.cli", "run", str(long), "--out", str(out)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 60
+    while not (out / ".recording.rrd.partial").exists():  # the run has started writing
+        assert proc.poll() is None and time.monotonic() < deadline, proc.communicate()
+        time.sleep(0.05)
+    time.sleep(1.0)
+    proc.send_signal(sig)
+    stdout, stderr = proc.communicate(timeout=60)
+    assert proc.returncode == code, (stdout, stderr)
+    assert "Traceback" not in stderr
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["interrupted"] is True and summary["ok"] is False
+    assert any(signal.Signals(sig).name in r for r in summary["reasons"])
+    assert summary["targets"], "what was done so far is kept"
+    assert 0 < summary["timing"]["sim_s"] < 60
+    assert not (out / ".recording.rrd.partial").exists()
+    assert rrd_verify(out / "recording.rrd").returncode == 0
+    assert "INTERRUPTED" in stdout
+
+
+# -- divergence ----------------------------------------------------------------------------------
+def test_non_finite_state_is_caught_with_its_time(paper_finger) -> None:
+    sim = Simulation(FINGER_SCENE)
+    sim.step(10)
+    sim.data.qvel[0] = np.inf
+    with pytest.raises(SimulationError, match=r"physics diverged at t = 0\.0220 s: MuJoCo warning mjWARN_BADQVEL"):
+        sim.step(1)
+    assert sim.time == pytest.approx(0.022)  # the clock reached, although MuJoCo reset the state
+
+
+def test_injected_blow_up_stops_the_run_with_exit_1_and_keeps_the_recording(tmp_path: Path, monkeypatch) -> None:
+    calls = {"n": 0}
+    original = Simulation.step
+
+    def faulty(self, n=1):  # noqa: ANN001 - fault injection: a state blow-up after 200 ticks
+        calls["n"] += 1
+        if calls["n"] == 200:
+            self.data.qvel[:] = 1e12
+        return original(self, n)
+
+    monkeypatch.setattr(Simulation, "step", faulty)
+    outcome = run_scenario(PAPER, tmp_path / "run", show_progress=False)
+    s = outcome.summary
+    assert outcome.exit_code == 1 and s["ok"] is False
+    assert len(s["reasons"]) == 1 and s["reasons"][0].startswith("physics diverged at t = ")
+    assert "MuJoCo warning" in s["reasons"][0] or "non-finite" in s["reasons"][0]
+    assert rrd_verify(outcome.recording).returncode == 0
+    rec = read_recording(outcome.recording)
+    t, _ = rec["/plots/fig4/x_actual"]["Scalars:scalars"]
+    assert t[-1] == pytest.approx(s["timing"]["sim_s"], abs=0.011)  # logged up to the stop
+
+
+def test_penetration_beyond_the_bound_stops_the_run(tmp_path: Path, monkeypatch) -> None:
+    original = Simulation.__init__
+
+    def strict(self, *a, **kw):  # noqa: ANN001 - a bound every grasp contact exceeds
+        kw["max_penetration"] = 1e-9
+        original(self, *a, **kw)
+
+    monkeypatch.setattr(Simulation, "__init__", strict)
+    outcome = run_scenario(PINCH, tmp_path / "run", show_progress=False)
+    assert outcome.exit_code == 1
+    assert "penetrates" in outcome.summary["reasons"][0]
+
+
+# -- bad input, grasp-specific (the finger-path cases are in test_scenario_errors.py) -------------
+GRASP_CASES = {
+    "negative mass": ("mass = 0.05 ", "mass = -0.05 ", "[object] mass must be > 0"),
+    "zero size": ("size = [0.02]", "size = [0.0]", "[object] size must all be > 0"),
+    "size of the wrong length": ("size = [0.02]", "size = [0.02, 0.03]", "a sphere needs 1 size values"),
+    "unknown shape": ('shape = "sphere"', 'shape = "torus"', "[object] shape must be one of"),
+    "unknown finger": ('fingers = ["index", "thumb"]', 'fingers = ["index", "pinky"]', "must list distinct fingers"),
+    "negative friction": ("friction = 1.0", "friction = -1.0", "[object] friction must be >= 0"),
+    "misspelt table": ("[grasp]", "[grap]", "did you mean 'grasp'?"),
+}
+
+
+@pytest.mark.parametrize("case", list(GRASP_CASES), ids=list(GRASP_CASES))
+def test_bad_grasp_scenario_exits_2_with_one_line(case: str, tmp_path: Path, capsys) -> None:
+    old, new, message = GRASP_CASES[case]
+    text = absolute(PINCH.read_text())
+    assert old in text
+    path = tmp_path / "bad.toml"
+    path.write_text(text.replace(old, new, 1))
+    code = main(["run", str(path), "--out", str(tmp_path / "out")])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and message in err[0], err
+    assert not (tmp_path / "out").exists()
+
+
+# -- determinism ---------------------------------------------------------------------------------
+def test_same_seed_gives_identical_summary_and_logged_trajectories(tmp_path: Path) -> None:
+    a = run_scenario(PAPER, tmp_path / "a", show_progress=False)
+    b = run_scenario(PAPER, tmp_path / "b", show_progress=False)
+    sa, sb = dict(a.summary), dict(b.summary)
+    for s in (sa, sb):
+        s.pop("timing")
+    assert json.dumps(sa, sort_keys=True) == json.dumps(sb, sort_keys=True)
+    ra, rb = read_recording(a.recording), read_recording(b.recording)
+    assert ra.keys() == rb.keys()
+    for entity in ra:
+        for comp in ra[entity]:
+            ta, va = ra[entity][comp]
+            tb, vb = rb[entity][comp]
+            np.testing.assert_array_equal(ta, tb, err_msg=f"{entity} {comp}")
+            assert va == vb, f"{entity} {comp}"
+
+
+def test_a_different_seed_changes_the_learning(tmp_path: Path) -> None:
+    other = tmp_path / "seed1.toml"
+    other.write_text(absolute(PAPER.read_text()).replace("seed = 0", "seed = 1"))
+    a = run_scenario(PAPER, tmp_path / "a", show_progress=False).summary
+    b = run_scenario(other, tmp_path / "b", show_progress=False).summary
+    assert [t["ik_iterations"] for t in a["targets"]] != [t["ik_iterations"] for t in b["targets"]]
+
+
+# -- fuzzing the scenario loader -----------------------------------------------------------------
+def toml_value(v) -> str:  # noqa: ANN001
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, float):
+        return "nan" if math.isnan(v) else ("inf" if v == math.inf else ("-inf" if v == -math.inf else repr(v)))
+    if isinstance(v, int):
+        return str(v)
+    if isinstance(v, str):
+        return json.dumps(v)
+    return "[" + ", ".join(toml_value(x) for x in v) + "]"
+
+
+KNOWN = sorted({(t, k) for schema in SCHEMAS.values() for t, fields in schema.items() for k in fields})
+values = st.one_of(st.booleans(), st.integers(-10, 10**6), st.floats(allow_nan=True, allow_infinity=True),
+                   st.text(max_size=12), st.lists(st.floats(-1, 1), max_size=4), st.sampled_from(["paper", "grasp",
+                   "finger_path", "cylinder", "index", "../models/finger/scene.xml"]))
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(entries=st.lists(st.tuples(st.one_of(st.sampled_from(KNOWN), st.tuples(st.text("abcxyz_", min_size=1, max_size=6),
+                                                                              st.text("abcxyz_", min_size=1, max_size=6))),
+                                  values), max_size=12),
+       kind=st.sampled_from(["finger_path", "grasp", "dance"]))
+def test_loader_on_random_documents_returns_a_scenario_or_a_scenario_error(tmp_path_factory, entries, kind) -> None:
+    tables: dict[str, dict[str, object]] = {"scenario": {"kind": kind}}
+    for (table, key), value in entries:
+        tables.setdefault(table, {})[key] = value
+    text = "\n".join(f"[{t}]\n" + "\n".join(f"{json.dumps(k)} = {toml_value(v)}" for k, v in kv.items())
+                     for t, kv in tables.items())
+    path = tmp_path_factory.mktemp("fuzz") / "s.toml"
+    path.write_text(text)
+    try:
+        load_scenario(path)
+    except ScenarioError as exc:
+        assert str(exc) and "\n" not in str(exc)
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(data=st.binary(max_size=200))
+def test_loader_on_random_bytes_returns_a_scenario_error(tmp_path_factory, data: bytes) -> None:
+    path = tmp_path_factory.mktemp("bytes") / "s.toml"
+    path.write_bytes(data)
+    with pytest.raises(ScenarioError):
+        load_scenario(path)
+
+
+def test_output_is_never_half_written(tmp_path: Path) -> None:
+    """Only complete files carry the final names: the summary and the recording are renamed into place."""
+    out = tmp_path / "run"
+    run_scenario(PAPER, out, show_progress=False)
+    assert sorted(p.name for p in out.iterdir()) == ["recording.rrd", "summary.json"]
+    assert os.stat(out / "summary.json").st_mode & 0o444 == 0o444
