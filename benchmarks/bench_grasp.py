@@ -41,8 +41,8 @@ def bare_loop(name: str, inputs: list, steps_per_tick: int) -> tuple[float, floa
 def main() -> None:
     print("Grasp scenarios with their recordings vs a bare mj_step loop of the same scene and simulated duration")
     print(f"| {'scenario':<21} | {'ok':<3} | {'sim [s]':>7} | {'wall [s]':>8} | {'RTF':>5} | {'step':>5} | {'IK':>5} | "
-          f"{'log':>5} | {'IK/tick [µs] mean, median':>25} | {'bare [s]':>8} | {'bare RTF':>8} | {'run/bare':>8} |")
-    widths = (23, 5, 9, 10, 7, 7, 7, 7, 27, 10, 10, 10)
+          f"{'log':>5} | {'IK/tick [µs] all, moving':>25} | {'setup [s]':>9} | {'bare [s]':>8} | {'bare RTF':>8} | {'run/bare':>8} |")
+    widths = (23, 5, 9, 10, 7, 7, 7, 7, 27, 11, 10, 10, 10)
     print("|" + "|".join("-" * w for w in widths) + "|")
     with tempfile.TemporaryDirectory() as tmp:
         for name in GRASPS:
@@ -56,9 +56,12 @@ def main() -> None:
             wall = tm["wall_s"]
             print(f"| {name:<21} | {'yes' if s['ok'] else 'NO':<3} | {tm['sim_s']:>7.2f} | {wall:>8.3f} | "
                   f"{tm['real_time_factor']:>5.1f} | {tm['step_s'] / wall:>5.0%} | {tm['ik_s'] / wall:>5.0%} | "
-                  f"{tm['log_s'] / wall:>5.0%} | {ik['mean']:>12.0f}, {ik['median']:>10.0f} | {bare:>8.3f} | "
+                  f"{tm['log_s'] / wall:>5.0%} | {ik['mean']:>12.0f}, {ik['mean_moving_targets']:>10.0f} | "
+                  f"{tm['setup_s']:>9.2f} | {bare:>8.3f} | "
                   f"{tm['sim_s'] / bare:>8.0f} | {wall / bare:>8.1f} |")
-    print("\nGoals (issue 5): RTF >= 50, IK <= 200 µs per tick, run <= 1.3 x bare loop")
+    print("\nIK/tick: mean over all control ticks, and over the ticks whose targets moved (the others reuse the last")
+    print("solution). setup: loading, compiling and grasp planning, before the timed run (wall).")
+    print("Goals (issue 5): RTF >= 50, IK <= 200 µs per tick, run <= 1.3 x bare loop")
 
 
 if __name__ == "__main__":

@@ -76,6 +76,7 @@ class GraspTask:
                                seed=scenario.seed, max_iterations=ik["max_iterations"])
         m = self.motion = scenario["motion"]
         self.steps_per_tick = max(1, round(1.0 / (m["control_rate"] * self.sim.timestep)))
+        self.ticks_per_frame = max(1, round(m["control_rate"] / scenario["recording"]["rate"]))
         self.phases = [("settle", m["settle"]), ("descend", m["descend"]), ("close", m["close"]),
                        ("squeeze", m["squeeze"]), ("lift", m["lift"]), ("hold", m["hold"])]
         self.results: list[dict[str, Any]] = []
@@ -92,6 +93,7 @@ class GraspTask:
         self._palm_body = model.body("palm").id
         self._lam = np.array([f.coupling for f in self.sim.fingers])
         self.ik_ticks: list[float] = []  # wall time of each tick's IK [s]
+        self.ik_moving: list[bool] = []  # whether that tick's targets had moved
         self.inputs: list[tuple[np.ndarray, np.ndarray]] = []  # (mocap_pos, ctrl) per tick, for replays
 
     def total(self) -> int:
@@ -161,25 +163,22 @@ class GraspTask:
     def _contacts(self) -> tuple[np.ndarray, float, float]:
         """Normal force on the object per finger (5,) and from the palm [N], and the deepest
         penetration of any contact with the object [m]."""
-        m, d = self.sim.model, self.sim.data
+        d = self.sim.data
         forces = np.zeros(len(self.sim.finger_names))
-        palm = 0.0
-        deepest = 0.0
-        f6 = np.zeros(6)
-        for i in range(d.ncon):
-            c = d.contact[i]
-            g1, g2 = c.geom1, c.geom2
-            if self._object_geom not in (g1, g2):
-                continue
-            deepest = max(deepest, -c.dist)
-            other = g2 if g1 == self._object_geom else g1
-            mujoco.mj_contactForce(m, d, i, f6)
-            k = self._geom_finger[other]
-            if k >= 0:
-                forces[k] += f6[0]
-            elif other == self._palm_geom:
-                palm += f6[0]
-        return forces, palm, deepest
+        if d.ncon == 0:
+            return forces, 0.0, 0.0
+        con = d.contact
+        geoms = con.geom  # (ncon, 2)
+        mine = (geoms == self._object_geom).any(axis=1)
+        if not mine.any():
+            return forces, 0.0, 0.0
+        other = np.where(geoms[mine, 0] == self._object_geom, geoms[mine, 1], geoms[mine, 0])
+        # elliptic cones: the first constraint row of a contact is its normal force
+        normal = d.efc_force[con.efc_address[mine]]
+        fingers = self._geom_finger[other]
+        np.add.at(forces, fingers[fingers >= 0], normal[fingers >= 0])
+        palm = float(normal[other == self._palm_geom].sum())
+        return forces, palm, float(-con.dist[mine].min())
 
     def execute(self, ctx: RunContext) -> tuple[bool, list[str]]:
         sim, rec = self.sim, ctx.recorder
@@ -211,6 +210,7 @@ class GraspTask:
         lift_ref_rel = None
         rel_at_lift_end = None
         unconverged = 0
+        last_desired = None
         buf: dict[str, list] = {"t": [], "q": [], "tips": [], "desired": [], "forces": [], "palm_force": [], "z": []}
 
         def flush_hook() -> None:
@@ -235,6 +235,24 @@ class GraspTask:
                 buf[key] = []
 
         rec.on_flush(flush_hook)
+
+        def log_frame(phase: str, tick: int, desired: np.ndarray, q: np.ndarray, forces: np.ndarray,
+                      palm_force: float, obj: np.ndarray) -> None:
+            tips = sim.tips_world()
+            origin, rot_now = sim.plane_frames()
+            buf["t"].append(d.time)
+            buf["q"].append(q.copy())
+            buf["tips"].append(tips.copy())
+            buf["desired"].append(origin[self._active_idx] + np.einsum("aij,aj->ai", rot_now[self._active_idx], desired))
+            buf["forces"].append(forces)
+            buf["palm_force"].append(palm_force)
+            buf["z"].append(obj[2])
+            rec.frame()
+            if ctx.camera is not None:
+                ctx.camera(d.time)
+            if phase != "settle" and tick % (5 * self.ticks_per_frame) == 0:
+                for a, f in enumerate(self.active):
+                    trails[f].append(tips[self._active_idx[a]].copy())
         for p_i, (phase, duration) in enumerate(self.phases):
             n_ticks = max(1, round(duration / (self.steps_per_tick * sim.timestep))) if duration > 0 else 0
             rec.log_at("/events", d.time, rr.TextLog(f"phase {phase}"))
@@ -246,40 +264,29 @@ class GraspTask:
                 if phase in ("settle", "descend"):
                     theta = self._open.copy()
                 else:
+                    moving = not np.array_equal(desired, last_desired)
+                    last_desired = desired
                     t0 = time.perf_counter()
                     with ctx.timing.measure("ik"):
                         # the planner validated every path point; track() skips the per-call check
                         res = self.solver.track(desired)
                     unconverged += int((~res.converged).sum())
                     self.ik_ticks.append(time.perf_counter() - t0)
+                    self.ik_moving.append(moving)
                     theta = self._open.copy()
                     theta[self._active_idx] = res.theta[:, :2]
                 sim.command(theta)
                 self.inputs.append((d.mocap_pos[0].copy(), d.ctrl.copy()))
                 with ctx.timing.measure("step"):
                     sim.step(self.steps_per_tick)
-                with ctx.timing.measure("log"):
-                    forces, palm_force, deep = self._contacts()
-                    deepest = max(deepest, deep)
-                    q = sim.joint_angles()
-                    coupling_err = np.maximum(coupling_err, np.abs(q[:, 2] - self._lam * q[:, 1]))
-                    tips = sim.tips_world()
-                    obj = d.xpos[self._object_body].copy()
-                    origin, rot_now = sim.plane_frames()
-                    desired_world = origin[self._active_idx] + np.einsum("aij,aj->ai", rot_now[self._active_idx], desired)
-                    buf["t"].append(d.time)
-                    buf["q"].append(q.copy())
-                    buf["tips"].append(tips.copy())
-                    buf["desired"].append(desired_world)
-                    buf["forces"].append(forces)
-                    buf["palm_force"].append(palm_force)
-                    buf["z"].append(obj[2])
-                    rec.frame()
-                    if ctx.camera is not None:
-                        ctx.camera(d.time)
-                    for a, f in enumerate(self.active):
-                        if phase != "settle" and tick % 5 == 0:
-                            trails[f].append(tips[self._active_idx[a]].copy())
+                forces, palm_force, deep = self._contacts()  # metrics: every tick
+                deepest = max(deepest, deep)
+                q = sim.joint_angles()
+                coupling_err = np.maximum(coupling_err, np.abs(q[:, 2] - self._lam * q[:, 1]))
+                obj = d.xpos[self._object_body].copy()
+                if tick % self.ticks_per_frame == self.ticks_per_frame - 1:
+                    with ctx.timing.measure("log"):
+                        log_frame(phase, tick, desired, q, forces, palm_force, obj)
                 rel = obj - d.xpos[self._palm_body]
                 if phase == "lift" and lift_ref_rel is None:
                     lift_ref_rel = rel.copy()
@@ -311,7 +318,10 @@ class GraspTask:
             "ik_per_tick_us": {"mean": 1e6 * float(np.mean(self.ik_ticks)) if self.ik_ticks else None,
                                "median": 1e6 * float(np.median(self.ik_ticks)) if self.ik_ticks else None,
                                "max": 1e6 * float(np.max(self.ik_ticks)) if self.ik_ticks else None,
-                               "ticks": len(self.ik_ticks)},
+                               "ticks": len(self.ik_ticks),
+                               "mean_moving_targets": 1e6 * float(np.mean(np.array(self.ik_ticks)[self.ik_moving]))
+                               if any(self.ik_moving) else None,
+                               "ticks_moving_targets": int(sum(self.ik_moving))},
         }
         reasons = []
         if lift < succ["min_lift"]:

@@ -152,8 +152,10 @@ def _run(path: str | Path, out_dir: str | Path, force: bool, camera: bool | None
         if flag:
             raise Interrupted(flag[0])
 
+    setup0 = time.perf_counter()
     scenario = load_scenario(path)
-    task = TASKS[scenario.kind](scenario)
+    task = TASKS[scenario.kind](scenario)  # compiles the model; a grasp plans here
+    setup_s = time.perf_counter() - setup0
     if camera is not None:
         scenario["recording"]["camera"] = camera
     check()  # interrupted while planning: nothing written yet
@@ -211,6 +213,7 @@ def _run(path: str | Path, out_dir: str | Path, force: bool, camera: bool | None
             "step_s": timing.step,
             "ik_s": timing.ik,
             "log_s": timing.log,
+            "setup_s": setup_s,  # before wall_s: loading, compiling, planning
         },
         "versions": _versions(),
     }

@@ -218,7 +218,7 @@ def _inv2(m: np.ndarray) -> np.ndarray:
 
 
 def _modified_error_step(net: Networks, z: np.ndarray, slopes: tuple[np.ndarray, np.ndarray], p: _Pass,
-                         fa: _Rows) -> Networks:
+                         fa: _Rows) -> tuple[Networks, np.ndarray]:
     """Back-propagation of the modified error: the minimum-norm Gauss-Newton direction.
 
     In joint space, Δθ = -(RᵀR + μI)⁻¹ Rᵀ r (R = ∂r/∂θ, the FK Jacobian and the limit penalty);
@@ -226,6 +226,10 @@ def _modified_error_step(net: Networks, z: np.ndarray, slopes: tuple[np.ndarray,
     K = B Bᵀ the network's 2x2 tangent kernel. Returned with the sign of a gradient (the caller
     steps along its negative), so the dynamic rate and the trust radius apply unchanged. μ is
     1e-9 of the trace, relative: it only guards singular poses.
+
+    Returns:
+        the direction g (N, 41) and v (N, 4), the residual change per unit step along +g: since
+        B g = B Bᵀ K⁻¹ (-Δθ) = -Δθ, v = R (-Δθ), with no forward-mode pass needed.
     """
     r_mat = _dr_dtheta(p, fa)  # (N, 4, 2)
     b = _output_jacobian(net, z, slopes, p)  # (N, 2, 41)
@@ -237,7 +241,8 @@ def _modified_error_step(net: Networks, z: np.ndarray, slopes: tuple[np.ndarray,
     kern = np.einsum("niw,njw->nij", b, b)
     kern[:, 0, 0] += 1e-12
     kern[:, 1, 1] += 1e-12
-    return Networks(np.einsum("niw,ni->nw", b, np.einsum("nij,nj->ni", _inv2(kern), dth)))
+    g = Networks(np.einsum("niw,ni->nw", b, np.einsum("nij,nj->ni", _inv2(kern), dth)))
+    return g, np.einsum("nri,ni->nr", r_mat, dth)
 
 
 def _tangent(net: Networks, d: Networks, z: np.ndarray, slopes: tuple[np.ndarray, np.ndarray], p: _Pass, fa: _Rows) -> np.ndarray:
@@ -362,6 +367,7 @@ class NeuralIK:
         self._nets: Networks | None = None  # weights left by the last solve (warm start)
         self._rho: np.ndarray | None = None
         self._track_rows: _Rows | None = None
+        self._track_last: IKResult | None = None
 
     # -- initialisation -------------------------------------------------------------------------
     def _init(self, rows: _Rows) -> Networks:
@@ -429,18 +435,20 @@ class NeuralIK:
         check costs more than a tick's learning): the caller guarantees they are finite and come
         from a validated plan (``check_targets``/``solve_exact``). An unreachable target is then
         simply not converged; learning per call stops at ``max_iterations`` and the next call goes
-        on from there.
+        on from there. Targets equal to the last call's return its result without learning.
 
         Args:
             targets: (N, 2) fingertip targets [m], N fixed across calls.
         """
         t = np.asarray(targets, dtype=float)
+        if self._track_last is not None and np.array_equal(t, self._track_rows.target):
+            return self._track_last  # same targets as the last tick: the same solution, no learning
         if self._track_rows is None or self._track_rows.target.shape != t.shape:
             from ik.finger import finger_arrays
 
             self._track_rows = _rows(finger_arrays(self.finger, t.shape[0]), t.copy())
         rows = self._track_rows
-        rows.target = t
+        rows.target = t.copy()
         if self._nets is None or len(self._nets) != t.shape[0]:
             self._nets, self._rho = self._init(rows), np.full(t.shape[0], self.rho0)
         cap, self.max_iterations = self.max_iterations, max_iterations
@@ -448,6 +456,7 @@ class NeuralIK:
             res, self._nets, self._rho = self._learn(self._nets, self._rho, rows)
         finally:
             self.max_iterations = cap
+        self._track_last = res
         return res
 
     def _learn(self, nets: Networks, rho: np.ndarray, rows: _Rows) -> tuple[IKResult, Networks, np.ndarray]:
@@ -495,7 +504,10 @@ class NeuralIK:
                     idx, nets, rho, z, wr, p = idx[keep], nets.take(keep), rho[keep], z[keep], wr.take(keep), _Pass(p.s[keep])
                     ups, downs, diverged, frozen = ups[keep], downs[keep], diverged[keep], frozen[keep]
             it += 1
-            g = _modified_error_step(nets, z, slopes, p, wr) if self.modified else _backward(nets, z, slopes, p, wr)
+            if self.modified:
+                g, v = _modified_error_step(nets, z, slopes, p, wr)
+            else:
+                g, v = _backward(nets, z, slopes, p, wr), None
             if not dynamic:  # the fixed-rate comparison: no safeguard, only divergence detection
                 eta = np.where(frozen, 0.0, float(self.learning_rate))
                 with np.errstate(all="ignore"):
@@ -506,7 +518,8 @@ class NeuralIK:
                 nets = Networks(np.where(fine[:, None], trial.w, nets.w))
                 p = _Pass(np.where(fine[:, None], q.s, p.s))
                 continue
-            v = _tangent(nets, g, z, slopes, p, wr)  # residual change per unit step along +g
+            if v is None:
+                v = _tangent(nets, g, z, slopes, p, wr)  # residual change per unit step along +g
             vv = np.einsum("nr,nr->n", v, v)
             rv = np.einsum("nr,nr->n", p.residual, v)  # = |g|² for the plain gradient
             vnorm = np.sqrt(vv)

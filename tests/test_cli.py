@@ -35,6 +35,7 @@ def test_ik_prints_angles_error_and_iterations_as_json(tmp_path, paper_finger: F
         (("ik", "0.08", "0.04", "--finger", "index"), "no finger 'index'; fingers are"),
         (("ik", "0.08", "0.04", "--tolerance", "-1"), "must be > 0"),
         (("frobnicate",), "invalid choice"),
+        (("view", "missing/recording.rrd"), "does not exist"),
     ],
 )
 def test_bad_input_exits_2_with_one_line(args, message, tmp_path) -> None:
