@@ -41,7 +41,8 @@ def bare_loop(name: str, inputs: list, steps_per_tick: int) -> tuple[float, floa
 def main() -> None:
     print("Grasp scenarios with their recordings vs a bare mj_step loop of the same scene and simulated duration")
     print(f"| {'scenario':<21} | {'ok':<3} | {'sim [s]':>7} | {'wall [s]':>8} | {'RTF':>5} | {'step':>5} | {'IK':>5} | "
-          f"{'log':>5} | {'IK/tick [µs] all, moving':>25} | {'setup [s]':>9} | {'bare [s]':>8} | {'bare RTF':>8} | {'run/bare':>8} |")
+          f"{'log':>5} | {'IK/tick [µs] all, moving':>25} | {'setup [s]':>9} | {'bare [s]':>8} | "
+          f"{'bare RTF':>8} | {'run/bare':>8} |")
     widths = (23, 5, 9, 10, 7, 7, 7, 7, 27, 11, 10, 10, 10)
     print("|" + "|".join("-" * w for w in widths) + "|")
     with tempfile.TemporaryDirectory() as tmp:
