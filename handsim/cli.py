@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import signal
 import sys
 from collections.abc import Sequence
 
@@ -154,7 +155,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return exc.exit_code
     except Interrupted as exc:  # before a run started: nothing was written
         print(f"handsim: interrupted by {exc} before the run started; nothing written", file=sys.stderr)
-        return EXIT_INTERRUPTED[exc.signum]
+        return EXIT_INTERRUPTED[signal.Signals(exc.signum)]
     except KeyboardInterrupt:
         print("handsim: interrupted", file=sys.stderr)
         return 130

@@ -17,6 +17,7 @@ import rerun.blueprint as rrb
 
 from handsim.curves import paper_curve
 from handsim.errors import ScenarioError
+from handsim.recording import Recorder
 from handsim.runner import RunContext
 from handsim.scenario import Scenario
 from handsim.sim import FingerOverride, Simulation
@@ -60,6 +61,13 @@ class FingerPathTask:
         self.results: list[dict[str, Any]] = []
         rate = scenario["recording"]["rate"]
         self.steps_per_frame = max(1, round(1.0 / (rate * self.sim.timestep)))
+        self._targets_world = self.sim.to_world(self.targets[None])[0]  # (N, 3)
+        # raw per-frame state, sent at each flush
+        self._buf_t: list[float] = []
+        self._buf_target: list[int] = []
+        self._buf_tip: list[np.ndarray] = []
+        self._buf_q: list[np.ndarray] = []
+        self._recorder: Recorder | None = None
 
     def total(self) -> int:
         return len(self.targets)
@@ -86,7 +94,7 @@ class FingerPathTask:
             "frame": "finger plane: origin at the MCP axis, x_f along the straight finger, y_f the flexion direction",
         }
 
-    def _style(self, rec) -> None:  # noqa: ANN001
+    def _style(self, rec: Recorder) -> None:
         desired_world = self.sim.to_world(self.targets[None])[0]  # (N, 3)
         rec.static("/world/desired/path", rr.LineStrips3D([desired_world], colors=[DESIRED], radii=[0.0004]))
         rec.static("/world/desired/targets", rr.Points3D(desired_world, colors=[DESIRED], radii=[0.0012]))
@@ -117,9 +125,9 @@ class FingerPathTask:
         ctx.recorder.frame()
 
     def _send_frames(self) -> None:
-        if not self._buf_t:
-            return
         rec = self._recorder
+        if not self._buf_t or rec is None:
+            return
         t = np.array(self._buf_t)
         desired = self.targets[np.array(self._buf_target)]  # (T, 2)
         tip_world = np.array(self._buf_tip)  # (T, 3)
@@ -141,8 +149,6 @@ class FingerPathTask:
         max_err = self.scenario["success"]["max_sim_error"]
         reasons: list[str] = []
         trail: list[np.ndarray] = []
-        self._targets_world = self.sim.to_world(self.targets[None])[0]  # (N, 3)
-        self._buf_t, self._buf_target, self._buf_tip, self._buf_q = [], [], [], []
         self._recorder = rec
         rec.on_flush(self._send_frames)
         with ctx.timing.measure("log"):

@@ -210,7 +210,7 @@ class GraspTask:
         lift_ref_rel = None
         rel_at_lift_end = None
         unconverged = 0
-        last_desired = None
+        last_desired: np.ndarray | None = None
         buf: dict[str, list] = {"t": [], "q": [], "tips": [], "desired": [], "forces": [], "palm_force": [], "z": []}
 
         def flush_hook() -> None:
@@ -264,7 +264,7 @@ class GraspTask:
                 if phase in ("settle", "descend"):
                     theta = self._open.copy()
                 else:
-                    moving = not np.array_equal(desired, last_desired)
+                    moving = last_desired is None or not np.array_equal(desired, last_desired)
                     last_desired = desired
                     t0 = time.perf_counter()
                     with ctx.timing.measure("ik"):
@@ -301,9 +301,9 @@ class GraspTask:
             ctx.progress.update(p_i + 1, phase)
             self.results.append({"phase": phase, "t_end_s": d.time, "object_m": d.xpos[self._object_body].tolist(),
                                  "palm_m": d.xpos[self._palm_body].tolist(), "palm_target_m": d.mocap_pos[0].tolist()})
-        for f, pts in trails.items():
-            if pts:
-                rec.static(f"/world/actual/{f}/path", rr.LineStrips3D([np.array(pts)], colors=[FINGER_COLOURS[f]],
+        for f, trail in trails.items():
+            if trail:
+                rec.static(f"/world/actual/{f}/path", rr.LineStrips3D([np.array(trail)], colors=[FINGER_COLOURS[f]],
                                                                       radii=[0.0005]))
         lift = float(d.xpos[self._object_body][2] - z0)
         succ = self.scenario["success"]

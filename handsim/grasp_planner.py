@@ -95,13 +95,14 @@ def _similarity_path(p0: np.ndarray, p1: np.ndarray, n: int) -> np.ndarray:
     curve = paper_curve(n)
     z = curve[:, 0] + 1j * curve[:, 1]
     w0, w1 = p0[0] + 1j * p0[1], p1[0] + 1j * p1[1]
-    best = None
+    best: tuple[float, np.ndarray] | None = None
     for zz in (z, np.conj(z)):
         a = (w1 - w0) / (zz[-1] - zz[0])
         b = w0 - a * zz[0]
         mcp_image = abs(b)  # image of the paper's origin, distance to ours
         if best is None or mcp_image < best[0]:
             best = (mcp_image, a * zz + b)
+    assert best is not None
     w = best[1]
     return np.stack([w.real, w.imag], axis=1)
 

@@ -64,7 +64,7 @@ def body_meshes(model: mujoco.MjModel) -> list[BodyMesh]:
         chosen = visual or list(geoms)
         parts, colors = [], []
         for g in chosen:
-            mesh = _geom_mesh(model, g)
+            mesh = _geom_mesh(model, int(g))
             if mesh is None:
                 continue
             mat = model.geom_matid[g]
@@ -73,7 +73,7 @@ def body_meshes(model: mujoco.MjModel) -> list[BodyMesh]:
             colors.append(np.tile((np.clip(rgba, 0, 1) * 255).astype(np.uint8), (len(mesh.vertices), 1)))
         if not parts:
             continue
-        merged = trimesh.util.concatenate(parts)
+        merged: trimesh.Trimesh = trimesh.util.concatenate(parts)  # type: ignore[assignment]
         out.append(BodyMesh(b, model.body(b).name or f"body{b}", np.asarray(merged.vertices), np.asarray(merged.faces),
                             np.concatenate(colors)))
     return out

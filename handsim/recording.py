@@ -92,14 +92,14 @@ class Recorder:
                               columns=rr.Points3D.columns(positions=xyz))
 
     # -- direct logging -----------------------------------------------------------------------
-    def style(self, entity: str, *parts: object) -> None:
+    def style(self, entity: str, *parts: rr.AsComponents) -> None:
         self.rec.log(entity, *parts, static=True)
 
-    def log_at(self, entity: str, t: float, *parts: object) -> None:
+    def log_at(self, entity: str, t: float, *parts: rr.AsComponents) -> None:
         self.rec.set_time(TIMELINE, duration=t)
         self.rec.log(entity, *parts)
 
-    def static(self, entity: str, *parts: object) -> None:
+    def static(self, entity: str, *parts: rr.AsComponents) -> None:
         self.rec.log(entity, *parts, static=True)
 
     # -- output -------------------------------------------------------------------------------

@@ -168,7 +168,8 @@ def _run(path: str | Path, out_dir: str | Path, force: bool, camera: bool | None
     progress = Progress(task.total(), scenario.name, enabled=show_progress)
     renderer = None
     ctx = RunContext(recorder, timing, progress, _signal=flag)
-    ok, reasons, interrupted, exit_code = False, [], False, 1
+    ok, interrupted, exit_code = False, False, 1
+    reasons: list[str] = []
     try:
         if scenario["recording"]["camera"]:
             from handsim.render import CameraLogger

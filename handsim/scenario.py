@@ -67,7 +67,7 @@ def one_of(*choices: str) -> Callable[[str], str | None]:
     return check
 
 
-Schema = Mapping[str, "Field | Mapping[str, Field]"]
+Schema = Mapping[str, Mapping[str, Field]]
 
 _COMMON: dict[str, Mapping[str, Field]] = {
     "scenario": {

@@ -45,6 +45,7 @@ class Finger:
     name: str = "finger"
     origin: np.ndarray = field(default_factory=lambda: np.zeros(3), compare=False, repr=False)
     rotation: np.ndarray = field(default_factory=lambda: np.eye(3), compare=False, repr=False)
+    _r2_table: tuple[np.ndarray, np.ndarray] = field(init=False, compare=False, repr=False)  # θ2 grid, r² on it
 
     def __post_init__(self) -> None:
         lengths = tuple(float(v) for v in self.lengths)
@@ -173,11 +174,10 @@ def finger_arrays(finger: Finger | Sequence[Finger], n: int) -> FingerArrays:
         for f in fingers:
             if not isinstance(f, Finger):
                 raise TypeError(f"expected ik.Finger, got {type(f).__name__}")
-    unique = {id(f): f for f in fingers}
-    if len(unique) == 1:
-        f = fingers[0] if fingers else (finger if isinstance(finger, Finger) else None)
-        if f is None:
-            return FingerArrays(np.zeros((0, 3)), np.zeros(0), np.zeros((0, 2, 2)), ())
+    if not fingers:
+        return FingerArrays(np.zeros((0, 3)), np.zeros(0), np.zeros((0, 2, 2)), ())
+    if len({id(f) for f in fingers}) == 1:
+        f = fingers[0]
         return FingerArrays(
             np.broadcast_to(np.asarray(f.lengths), (n, 3)),
             np.full(n, f.coupling),

@@ -132,7 +132,7 @@ def tip_distance_drop(lengths: npt.ArrayLike, coupling: npt.ArrayLike, theta2_re
     a = np.asarray(theta2_ref, dtype=float)
     b = np.asarray(theta2, dtype=float)
     l1, l2, l3 = l[..., 0], l[..., 1], l[..., 2]
-    drop = 0.0
+    drop = np.zeros(np.broadcast_shapes(a.shape, b.shape, l1.shape, lam.shape))
     for w, k in ((l1 * l2, 1.0), (l1 * l3, 1.0 + lam), (l2 * l3, lam)):
         drop = drop + 4 * w * np.sin(k * (a + b) / 2) * np.sin(k * (b - a) / 2)
     return drop, -tip_distance_sq_derivative(l, lam, b)

@@ -395,7 +395,7 @@ class NeuralIK:
         t, fa, _, reachable = check_targets(self.finger, targets, best_effort)
         rows = _rows(fa, t)
         n = t.shape[0]
-        if warm_start and self._nets is not None and len(self._nets) == n:
+        if warm_start and self._nets is not None and self._rho is not None and len(self._nets) == n:
             nets, rho = self._nets.copy(), self._rho.copy()
         else:
             nets, rho = self._init(rows), np.full(n, self.rho0)
@@ -418,7 +418,7 @@ class NeuralIK:
         error = np.empty(n)
         iters = np.empty(n, dtype=int)
         conv = np.empty(n, dtype=bool)
-        if self._nets is not None and len(self._nets) == 1:
+        if self._nets is not None and self._rho is not None and len(self._nets) == 1:
             nets, rho = self._nets, self._rho
         else:
             nets, rho = self._init(rows.take(np.array([0]))), np.full(1, self.rho0)
@@ -441,7 +441,7 @@ class NeuralIK:
             targets: (N, 2) fingertip targets [m], N fixed across calls.
         """
         t = np.asarray(targets, dtype=float)
-        if self._track_last is not None and np.array_equal(t, self._track_rows.target):
+        if self._track_last is not None and self._track_rows is not None and np.array_equal(t, self._track_rows.target):
             return self._track_last  # same targets as the last tick: the same solution, no learning
         if self._track_rows is None or self._track_rows.target.shape != t.shape:
             from ik.finger import finger_arrays
@@ -449,7 +449,7 @@ class NeuralIK:
             self._track_rows = _rows(finger_arrays(self.finger, t.shape[0]), t.copy())
         rows = self._track_rows
         rows.target = t.copy()
-        if self._nets is None or len(self._nets) != t.shape[0]:
+        if self._nets is None or self._rho is None or len(self._nets) != t.shape[0]:
             self._nets, self._rho = self._init(rows), np.full(t.shape[0], self.rho0)
         cap, self.max_iterations = self.max_iterations, max_iterations
         try:
