@@ -17,7 +17,7 @@ import rerun.blueprint as rrb
 
 from handsim.curves import paper_curve
 from handsim.errors import ScenarioError
-from handsim.recording import Recorder
+from handsim.recording import Recorder, layout
 from handsim.runner import RunContext
 from handsim.scenario import Scenario
 from handsim.sim import FingerOverride, Simulation
@@ -73,18 +73,8 @@ class FingerPathTask:
         return len(self.targets)
 
     def blueprint(self) -> rrb.Blueprint:
-        return rrb.Blueprint(
-            rrb.Horizontal(
-                rrb.Spatial3DView(name="finger", origin="/world"),
-                rrb.Vertical(
-                    rrb.TimeSeriesView(name="Fig. 4: fingertip x, y [m]", origin="/plots/fig4"),
-                    rrb.TimeSeriesView(name="Fig. 5: joint angles [rad]", origin="/plots/fig5"),
-                    rrb.TimeSeriesView(name="IK per target", origin="/plots/ik"),
-                ),
-                column_shares=[3, 2],
-            ),
-            collapse_panels=True,
-        )
+        return layout("finger", [("Fig. 4: fingertip x, y [m]", "/plots/fig4"), ("Fig. 5: joint angles [rad]", "/plots/fig5"),
+                                 ("IK per target", "/plots/ik")])
 
     def summary_extra(self) -> dict[str, Any]:
         f = self.finger

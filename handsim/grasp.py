@@ -25,6 +25,7 @@ import rerun.blueprint as rrb
 from handsim.errors import ScenarioError
 from handsim.grasp_planner import GraspPlan, open_pose, plan_grasp
 from handsim.objects import OBJECT_BODY, GraspObject, insert_object
+from handsim.recording import layout
 from handsim.runner import RunContext
 from handsim.scenario import Scenario
 from handsim.sim import Simulation, load_spec
@@ -100,18 +101,8 @@ class GraspTask:
         return len(self.phases)
 
     def blueprint(self) -> rrb.Blueprint:
-        return rrb.Blueprint(
-            rrb.Horizontal(
-                rrb.Spatial3DView(name="hand", origin="/world"),
-                rrb.Vertical(
-                    rrb.TimeSeriesView(name="contact normal force [N]", origin="/plots/contact"),
-                    rrb.TimeSeriesView(name="object height [m]", origin="/plots/object"),
-                    rrb.TimeSeriesView(name="joint angles [rad]", origin="/plots/joints"),
-                ),
-                column_shares=[3, 2],
-            ),
-            collapse_panels=True,
-        )
+        return layout("hand", [("contact normal force [N]", "/plots/contact"), ("object height [m]", "/plots/object"),
+                               ("joint angles [rad]", "/plots/joints")])
 
     def summary_extra(self) -> dict[str, Any]:
         o = self.obj

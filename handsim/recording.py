@@ -20,9 +20,26 @@ import rerun.blueprint as rrb
 from handsim.meshes import body_meshes
 from handsim.sim import Simulation
 
-__all__ = ["Recorder", "TIMELINE"]
+__all__ = ["Recorder", "TIMELINE", "layout"]
 
 TIMELINE = "sim_time"
+
+
+def layout(view: str, plots: list[tuple[str, str]]) -> rrb.Blueprint:
+    """The default viewer layout: a 3D view of /world beside a column of time-series plots.
+
+    Args:
+        view: the 3D view's title.
+        plots: (title, entity origin) of each plot, top to bottom.
+    """
+    return rrb.Blueprint(
+        rrb.Horizontal(
+            rrb.Spatial3DView(name=view, origin="/world"),
+            rrb.Vertical(*(rrb.TimeSeriesView(name=title, origin=origin) for title, origin in plots)),
+            column_shares=[3, 2],
+        ),
+        collapse_panels=True,
+    )
 
 
 class Recorder:

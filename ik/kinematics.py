@@ -40,6 +40,16 @@ def forward(lengths: npt.ArrayLike, theta: npt.ArrayLike) -> np.ndarray:
     return np.stack(np.broadcast_arrays(x, y, a123), axis=-1)
 
 
+def _coupled_angles(lengths: npt.ArrayLike, coupling: npt.ArrayLike, theta12: npt.ArrayLike) -> tuple[np.ndarray, ...]:
+    """Lengths, λ and the absolute link angles θ1, θ1 + θ2, θ1 + (1 + λ) θ2 under the coupling."""
+    l = np.asarray(lengths, dtype=float)
+    lam = np.asarray(coupling, dtype=float)
+    t = np.asarray(theta12, dtype=float)
+    a1 = t[..., 0]
+    a12 = a1 + t[..., 1]
+    return l, lam, a1, a12, a12 + lam * t[..., 1]
+
+
 def coupled_forward(lengths: npt.ArrayLike, coupling: npt.ArrayLike, theta12: npt.ArrayLike) -> np.ndarray:
     """Fingertip position (x_f, y_f) with θ3 = λ·θ2.
 
@@ -51,12 +61,7 @@ def coupled_forward(lengths: npt.ArrayLike, coupling: npt.ArrayLike, theta12: np
     Returns:
         (..., 2) fingertip position [m].
     """
-    l = np.asarray(lengths, dtype=float)
-    lam = np.asarray(coupling, dtype=float)
-    t = np.asarray(theta12, dtype=float)
-    a1 = t[..., 0]
-    a12 = a1 + t[..., 1]
-    a123 = a12 + lam * t[..., 1]
+    l, lam, a1, a12, a123 = _coupled_angles(lengths, coupling, theta12)
     x = l[..., 0] * np.cos(a1) + l[..., 1] * np.cos(a12) + l[..., 2] * np.cos(a123)
     y = l[..., 0] * np.sin(a1) + l[..., 1] * np.sin(a12) + l[..., 2] * np.sin(a123)
     return np.stack([x, y], axis=-1)
@@ -76,12 +81,7 @@ def coupled_forward_and_jacobian(
 ) -> tuple[np.ndarray, np.ndarray]:
     """Tip position (..., 2) [m] and Jacobian (..., 2, 2) [m/rad] from one set of sines and cosines
     (the inner loop of the iterative solvers)."""
-    l = np.asarray(lengths, dtype=float)
-    lam = np.asarray(coupling, dtype=float)
-    t = np.asarray(theta12, dtype=float)
-    a1 = t[..., 0]
-    a12 = a1 + t[..., 1]
-    a123 = a12 + lam * t[..., 1]
+    l, lam, a1, a12, a123 = _coupled_angles(lengths, coupling, theta12)
     s1, s12, s123 = l[..., 0] * np.sin(a1), l[..., 1] * np.sin(a12), l[..., 2] * np.sin(a123)
     c1, c12, c123 = l[..., 0] * np.cos(a1), l[..., 1] * np.cos(a12), l[..., 2] * np.cos(a123)
     g = 1.0 + lam
