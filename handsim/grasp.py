@@ -97,8 +97,8 @@ class GraspTask:
         self.ik_moving: list[bool] = []  # whether that tick's targets had moved
         self.inputs: list[tuple[np.ndarray, np.ndarray]] = []  # (mocap_pos, ctrl) per tick, for replays
 
-    def total(self) -> int:
-        return len(self.phases)
+    def total(self) -> float:
+        return float(sum(duration for _, duration in self.phases))  # progress in simulated seconds
 
     def blueprint(self) -> rrb.Blueprint:
         return layout("hand", [("contact normal force [N]", "/plots/contact"), ("object height [m]", "/plots/object"),
@@ -244,7 +244,7 @@ class GraspTask:
             if phase != "settle" and tick % (5 * self.ticks_per_frame) == 0:
                 for a, f in enumerate(self.active):
                     trails[f].append(tips[self._active_idx[a]].copy())
-        for p_i, (phase, duration) in enumerate(self.phases):
+        for phase, duration in self.phases:
             n_ticks = max(1, round(duration / (self.steps_per_tick * sim.timestep))) if duration > 0 else 0
             rec.log_at("/events", d.time, rr.TextLog(f"phase {phase}"))
             for tick in range(n_ticks):
@@ -278,6 +278,7 @@ class GraspTask:
                 if tick % self.ticks_per_frame == self.ticks_per_frame - 1:
                     with ctx.timing.measure("log"):
                         log_frame(phase, tick, desired, q, forces, palm_force, obj)
+                    ctx.progress.update(d.time, phase)
                 rel = obj - d.xpos[self._palm_body]
                 if phase == "lift" and lift_ref_rel is None:
                     lift_ref_rel = rel.copy()
@@ -289,7 +290,6 @@ class GraspTask:
                     rel_at_lift_end = rel.copy()
             with ctx.timing.measure("log"):
                 rec.maybe_flush()
-            ctx.progress.update(p_i + 1, phase)
             self.results.append({"phase": phase, "t_end_s": d.time, "object_m": d.xpos[self._object_body].tolist(),
                                  "palm_m": d.xpos[self._palm_body].tolist(), "palm_target_m": d.mocap_pos[0].tolist()})
         for f, trail in trails.items():

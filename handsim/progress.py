@@ -10,26 +10,36 @@ __all__ = ["Progress"]
 
 
 class Progress:
-    def __init__(self, total: int, label: str, stream: TextIO | None = None, enabled: bool | None = None) -> None:
-        self.total = max(int(total), 1)
+    """``done`` of ``total`` units (targets, or simulated seconds), redrawn at most 10 times a second."""
+
+    def __init__(self, total: float, label: str, stream: TextIO | None = None, enabled: bool | None = None) -> None:
+        self.total = total if total > 0 else 1
         self.label = label
         self.stream = stream or sys.stderr
         self.enabled = self.stream.isatty() if enabled is None else enabled
         self.start = time.perf_counter()
-        self.done = 0
+        self.done: float = 0
+        self._drawn = 0.0
 
-    def update(self, done: int, note: str = "") -> None:
+    def update(self, done: float, note: str = "") -> None:
         self.done = done
         if not self.enabled:
             return
+        now = time.perf_counter()
+        if now - self._drawn < 0.1:
+            return
+        self._drawn = now
         width = 30
-        filled = int(width * done / self.total)
+        filled = min(width, int(width * done / self.total + 1e-6))  # 4.9999/5 s shows full
         elapsed = time.perf_counter() - self.start
         bar = "#" * filled + "-" * (width - filled)
-        self.stream.write(f"\r{self.label} [{bar}] {done}/{self.total} {note} {elapsed:5.1f}s ")
+        count = f"{done}/{self.total}" if isinstance(self.total, int) else f"{done:.2f}/{self.total:.2f} s"
+        self.stream.write(f"\r{self.label} [{bar}] {count} {note} {elapsed:5.1f}s\x1b[K")
         self.stream.flush()
 
     def close(self) -> None:
         if self.enabled:
+            self._drawn = 0.0
+            self.update(self.done)  # the final state, whatever the throttle skipped
             self.stream.write("\n")
             self.stream.flush()
