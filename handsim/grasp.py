@@ -316,8 +316,14 @@ class GraspTask:
         }
         reasons = []
         if lift < succ["min_lift"]:
+            weight = self.obj.mass * float(np.linalg.norm(self.sim.model.opt.gravity))
+            normal = sum(fp.force for fp in self.plan.fingers.values())
+            grip = self.obj.friction * normal
+            hint = (f"; the grip's friction, μ {self.obj.friction:g} × {normal:.1f} N of planned normal force = "
+                    f"{grip:.1f} N, is below the object's weight, {weight:.1f} N: raise [grasp] grip_force or the "
+                    "friction, or lower [object] mass" if grip < weight else "")
             reasons.append(f"object rose {lift * 1e3:.1f} mm, less than min_lift = {succ['min_lift'] * 1e3:.0f} mm "
-                           "(it slipped out of the hand)")
+                           f"(it slipped out of the hand{hint})")
         if self.motion["hold"] > 0 and slip > succ["max_slip"]:
             reasons.append(f"object slipped {slip * 1e3:.1f} mm relative to the palm during the hold "
                            f"(allowed {succ['max_slip'] * 1e3:.1f} mm)")

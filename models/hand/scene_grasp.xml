@@ -22,7 +22,8 @@
 
   <worldbody>
     <light name="key" pos="0.2 -0.4 0.8" dir="-0.2 0.4 -0.8" directional="true"/>
-    <geom name="floor" type="plane" pos="0 0 -0.3" size="1 1 0.01" material="grid" contype="0" conaffinity="0"/>
+    <!-- the floor catches what falls off the table -->
+    <geom name="floor" type="plane" pos="0 0 -0.3" size="1 1 0.01" material="grid" contype="1" conaffinity="2"/>
     <geom name="table" type="box" pos="0 0 -0.02" size="0.3 0.3 0.02" material="wood" contype="1" conaffinity="2"
           friction="0.8 0.005 0.0001"/>
     <body name="object" pos="0 0 0.03">
