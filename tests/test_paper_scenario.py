@@ -106,3 +106,22 @@ def test_force_overwrites_the_results(tmp_path) -> None:
     outcome = run_scenario(PAPER, out, force=True, show_progress=False)
     assert outcome.exit_code == 0
     assert json.loads((out / "summary.json").read_text())["ok"] is True
+
+
+def test_scenario_overrides_reach_the_model_and_the_ik(tmp_path) -> None:
+    """[finger] lengths and coupling are applied to the MJCF through MjSpec, and the IK reads the
+    overridden model: the run still lands every target, and the summary reports the new finger."""
+    text = PAPER.read_text().replace('model = "../models', f'model = "{ROOT / "models"}')
+    text += "\n[finger]\nlengths = [0.055, 0.032, 0.026]\ncoupling = 0.7\n"
+    path = tmp_path / "override.toml"
+    path.write_text(text)
+    outcome = run_scenario(path, tmp_path / "run", show_progress=False)
+    s = outcome.summary
+    assert outcome.exit_code == 0, s["reasons"]
+    np.testing.assert_allclose(s["finger"]["lengths_m"], [0.055, 0.032, 0.026], atol=1e-12)
+    assert s["finger"]["coupling"] == 0.7
+    finger = Finger(tuple(s["finger"]["lengths_m"]), 0.7, tuple(map(tuple, s["finger"]["limits_rad"])))
+    for t in s["targets"]:
+        q = np.array(t["sim_joint_angles"])
+        np.testing.assert_allclose(finger.forward(q)[:2], t["sim_tip"], atol=1e-9)  # MuJoCo moved the new finger
+        assert abs(q[2] - 0.7 * q[1]) <= 1e-3

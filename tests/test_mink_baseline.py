@@ -1,0 +1,27 @@
+"""The mink baseline (optional extra 'bench'): solves the MJCF finger with its equality task."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from tests.conftest import FINGER_SCENE, random_theta12
+
+pytest.importorskip("mink", reason="mink is the optional 'bench' extra: pip install -e '.[bench]'")
+
+
+def test_mink_reaches_reachable_targets_with_the_coupling_held() -> None:
+    from handsim.mink_ik import MinkIK
+
+    solver = MinkIK(FINGER_SCENE, tolerance=5e-4)
+    finger = solver.finger
+    targets = finger.tip(random_theta12(finger, 40, np.random.default_rng(40)))
+    res = solver.solve(targets)
+    # A differential IK can stall on the straight finger (θ2 = 0, where ∂r/∂θ2 = 0 and the PIP limit
+    # holds it): 2 of these 40 targets. A baseline's property, reported in the benchmark's "solved".
+    assert res.converged.mean() >= 0.9
+    stalled = ~res.converged
+    assert np.all(np.abs(res.theta[stalled, 1]) < 1e-6)
+    ok = res.converged
+    np.testing.assert_allclose(finger.tip(res.theta[ok, :2]), targets[ok], atol=5e-4 + 1e-4)  # DIP follows λ softly
+    assert np.abs(res.theta[:, 2] - finger.coupling * res.theta[:, 1]).max() < 1e-4
