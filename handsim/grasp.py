@@ -75,6 +75,9 @@ class GraspTask:
         ik = scenario["ik"]
         self.solver = NeuralIK([self.sim.fingers[k] for k in self._active_idx], tolerance=ik["tolerance"], error=ik["error"],
                                seed=scenario.seed, max_iterations=ik["max_iterations"])
+        # Part of planning: the networks learn the open pose, the first tick's targets (a cold start
+        # of ~100 iterations), so that the control loop starts warm. Counted in setup_s.
+        self.solver.track(np.array([self.plan.fingers[f].approach[0] for f in self.active]), max_iterations=2000)
         m = self.motion = scenario["motion"]
         self.steps_per_tick = max(1, round(1.0 / (m["control_rate"] * self.sim.timestep)))
         self.ticks_per_frame = max(1, round(m["control_rate"] / scenario["recording"]["rate"]))
