@@ -242,49 +242,50 @@ def plan_grasp(sim: Simulation, obj: GraspObject, fingers: list[str], grip_force
     majority = 1.0 if sum(sides.values()) >= 0 else -1.0
     # Palm y: the active fingers' planes centred on the object.
     palm_y = centre[1] - float(np.mean(origin0[idx, 1] - palm0[1]))
-    best: GraspPlan | None = None
-    best_key: tuple[float, float, float] = (-1.0, 0.0, 0.0)
-    missed: set[str] = set()
-    for dx in np.linspace(-palm_offset, palm_offset, 7):
+    dims = ", ".join(f"{v:g}" for v in obj.size)
+    missed = sorted(f for k, f in zip(idx, fingers) if obj.section(origin0[k][1] + palm_y - palm0[1]) is None)
+    if missed:
+        raise ScenarioError(f"{source}: [object] {obj.shape} of size [{dims}] m is missed by the plane of finger(s) "
+                            f"{', '.join(missed)}; make it longer or use fewer [grasp] fingers")
+    weights = _torque_weights(origin0, idx, fingers, sides, majority)
+    order = sorted(zip(idx, fingers), key=lambda kf: sides[kf[1]] != majority)  # majority first
+    minority = [f for f in fingers if sides[f] != majority]
+
+    def candidate(dx: float, g: float, phi: float) -> GraspPlan | None:
+        palm = np.array([centre[0] + dx, palm_y, top + g + palm_half])
+        shift = palm - palm0
+        plans: dict[str, FingerPlan] = {}
+        margin = np.inf
+        pushed = 0.0  # x force of the majority side [N]
+        for k, f in order:
+            o = origin0[k] + shift
+            if sides[f] == majority:
+                force = grip_force * weights[f]
+            else:
+                sec = obj.section(o[1])
+                nx = abs(_contact(sec, sides[f], phi)[1][0]) if sec is not None else 1.0
+                force = pushed / (len(minority) * max(nx, 1e-3))
+            fp = _finger_plan(sim.fingers[k], o, rot[k], obj, phi, force, clearance, r_tips[f], table_top,
+                              kp[f], torque_limit[f])
+            if fp is None:
+                return None
+            if sides[f] == majority:
+                pushed += force * abs(fp[0].normal_world[0])
+            plans[f] = fp[0]
+            margin = min(margin, fp[1])
+        return GraspPlan(palm, float(phi), float(margin), plans) if margin >= MIN_MARGIN else None
+
+    # The plan kept maximises (φ, -gap, margin) in that order, so search φ from high to low and the
+    # gap from low to high: the first (φ, gap) with a feasible palm offset holds the answer.
+    for phi in np.linspace(0.0, phi_max, 7)[::-1]:
         for g in np.linspace(gap[0], gap[1], 5):
-            palm = np.array([centre[0] + dx, palm_y, top + g + palm_half])
-            shift = palm - palm0
-            for phi in np.linspace(0.0, phi_max, 7):
-                plans: dict[str, FingerPlan] = {}
-                margin = np.inf
-                pushed = 0.0  # x force of the majority side [N]
-                weights = _torque_weights(origin0, idx, fingers, sides, majority)
-                order = sorted(zip(idx, fingers), key=lambda kf: sides[kf[1]] != majority)  # majority first
-                minority = [f for f in fingers if sides[f] != majority]
-                for k, f in order:
-                    o = origin0[k] + shift
-                    if sides[f] == majority:
-                        force = grip_force * weights[f]
-                    else:
-                        sec = obj.section(o[1])
-                        nx = abs(_contact(sec, sides[f], phi)[1][0]) if sec is not None else 1.0
-                        force = pushed / (len(minority) * max(nx, 1e-3))
-                    fp = _finger_plan(sim.fingers[k], o, rot[k], obj, phi, force, clearance, r_tips[f], table_top,
-                                      kp[f], torque_limit[f])
-                    if fp is None:
-                        if obj.section(o[1]) is None:
-                            missed.add(f)
-                        break
-                    if sides[f] == majority:
-                        pushed += force * abs(fp[0].normal_world[0])
-                    plans[f] = fp[0]
-                    margin = min(margin, fp[1])
-                else:
-                    if margin < MIN_MARGIN:
-                        continue
-                    key = (round(float(phi), 9), -round(float(g), 9), float(margin))
-                    if best is None or key > best_key:
-                        best, best_key = GraspPlan(palm, float(phi), float(margin), plans), key
-    if best is None:
-        dims = ", ".join(f"{v:g}" for v in obj.size)
-        if missed:
-            raise ScenarioError(f"{source}: [object] {obj.shape} of size [{dims}] m is missed by the plane of finger(s) "
-                                f"{', '.join(sorted(missed))}; make it longer or use fewer [grasp] fingers")
-        raise ScenarioError(f"{source}: [object] {obj.shape} of size [{dims}] m is out of the hand's grasp range: no palm "
-                            f"placement lets {', '.join(fingers)} reach it within their joint limits")
-    return best
+            best: GraspPlan | None = None
+            for dx in np.linspace(-palm_offset, palm_offset, 7):
+                plan = candidate(float(dx), float(g), float(phi))
+                if plan is not None and (best is None or plan.margin > best.margin):
+                    best = plan
+            if best is not None:
+                return best
+    raise ScenarioError(f"{source}: [object] {obj.shape} of size [{dims}] m is out of the hand's grasp range: no palm "
+                        f"placement lets {', '.join(fingers)} reach it within their joint limits")
+
