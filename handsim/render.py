@@ -6,6 +6,9 @@ handsim selects when there is no display; EGL works too where a GPU driver provi
 
 from __future__ import annotations
 
+import os
+import warnings
+
 import mujoco
 import numpy as np
 import rerun as rr
@@ -21,12 +24,16 @@ class Camera:
     """An offscreen renderer of one model; close it (or use ``with``) to free the GL context."""
 
     def __init__(self, model: mujoco.MjModel, width: int = 320, height: int = 240, camera: str | int | None = None) -> None:
+        backend = os.environ.get("MUJOCO_GL", "default")
         try:
-            self._renderer = mujoco.Renderer(model, height=height, width=width)
+            with warnings.catch_warnings():  # GLFW warns on stderr before failing: the error below says it all
+                warnings.simplefilter("ignore")
+                self._renderer = mujoco.Renderer(model, height=height, width=width)
         except Exception as exc:  # the GL backend is only tried here
+            first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
             raise HandsimError(
-                f"offscreen rendering is unavailable ({type(exc).__name__}: {exc}); "
-                "install Debian's libosmesa6 (apt-get install libosmesa6) or set MUJOCO_GL=egl"
+                f"offscreen rendering is unavailable with MUJOCO_GL={backend} ({first}); use MUJOCO_GL=osmesa "
+                "with Debian's libosmesa6 (apt-get install libosmesa6), or MUJOCO_GL=egl"
             ) from exc
         if camera is None and model.ncam > 0:
             camera = 0

@@ -159,6 +159,10 @@ def _run(path: str | Path, out_dir: str | Path, force: bool, camera: bool | None
     if camera is not None:
         scenario["recording"]["camera"] = camera
     check()  # interrupted while planning: nothing written yet
+    if scenario["recording"]["camera"]:  # fail on a missing GL backend before anything is written
+        from handsim.render import Camera
+
+        Camera(task.sim.model, 16, 16).close()
     out = prepare_output(out_dir, force)
     partial = out / f".{RECORDING}.partial"
     wall0 = time.perf_counter()

@@ -3,12 +3,16 @@
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 
 import pytest
 
 from ik import Finger
+from tests.conftest import ROOT
+
+PAPER = ROOT / "scenarios" / "paper_curve.toml"
 
 
 def handsim(*args: str, cwd=None) -> subprocess.CompletedProcess:
@@ -23,6 +27,17 @@ def test_ik_prints_angles_error_and_iterations_as_json(tmp_path, paper_finger: F
     tip = paper_finger.forward([res["theta_rad"]])[0, :2]
     assert abs(tip[0] - 0.08) <= 5e-4 and abs(tip[1] - 0.04) <= 5e-4
     assert res["theta_rad"][2] == pytest.approx(0.62 * res["theta_rad"][1], abs=1e-15)
+
+
+def test_camera_without_a_gl_backend_exits_2_before_writing(tmp_path) -> None:
+    env = {k: v for k, v in os.environ.items() if k != "DISPLAY"} | {"MUJOCO_GL": "glx"}  # GLX needs a display
+    out = tmp_path / "run"
+    res = subprocess.run([sys.executable, "-m", "handsim.cli", "run", str(PAPER), "--out", str(out), "--camera"],
+                         capture_output=True, text=True, env=env)
+    assert res.returncode == 2
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and "offscreen rendering is unavailable with MUJOCO_GL=glx" in lines[0], res.stderr
+    assert not out.exists()
 
 
 @pytest.mark.parametrize(
