@@ -293,7 +293,7 @@ def load_scenario(path: str | Path) -> Scenario:
     if not isinstance(head, dict):
         raise ScenarioError(f"{p}: missing the [scenario] table (with name, kind and model)")
     kind = head.get("kind")
-    if kind not in SCHEMAS:
+    if not isinstance(kind, str) or kind not in SCHEMAS:
         choices = ", ".join(repr(k) for k in SCHEMAS)
         raise ScenarioError(f"{p}: [scenario] kind must be one of {choices}, got {kind!r}")
     tables = validate(str(p), raw, SCHEMAS[kind])

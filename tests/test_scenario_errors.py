@@ -76,3 +76,10 @@ def test_bad_scenario_exits_2_with_one_line_and_writes_nothing(case: str, tmp_pa
 def test_scenario_file_that_is_a_directory_is_refused(tmp_path: Path, capsys) -> None:
     code, err = run(tmp_path, tmp_path / "out", capsys)
     assert code == 2 and "is not a file" in err
+
+
+def test_kind_of_the_wrong_type_is_refused(tmp_path: Path, capsys) -> None:
+    """Found by the fuzz test: a list as [scenario] kind once raised TypeError."""
+    path = scenario(tmp_path, PAPER.replace('kind = "finger_path"', "kind = []"))
+    code, err = run(path, tmp_path / "out", capsys)
+    assert code == 2 and "kind must be one of" in err
