@@ -86,7 +86,7 @@ def log_buffered(frames: int, entities: int, path: Path) -> float:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--points", type=int, nargs="+", default=[21, 201])
+    ap.add_argument("--points", type=int, nargs="+", default=[21, 201, 1001])
     args = ap.parse_args()
     with tempfile.TemporaryDirectory() as tmpdir:
         tmp = Path(tmpdir)

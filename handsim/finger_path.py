@@ -68,6 +68,9 @@ class FingerPathTask:
         self._buf_tip: list[np.ndarray] = []
         self._buf_q: list[np.ndarray] = []
         self._recorder: Recorder | None = None
+        self._site = int(self.sim._site[0])
+        q = self.sim._qadr[0]
+        self._qpos = slice(int(q[0]), int(q[0]) + 3) if list(q) == list(range(q[0], q[0] + 3)) else q
 
     def total(self) -> int:
         return len(self.targets)
@@ -110,8 +113,8 @@ class FingerPathTask:
         d = self.sim.data
         self._buf_t.append(d.time)
         self._buf_target.append(target)
-        self._buf_tip.append(d.site_xpos[self.sim._site[0]].copy())
-        self._buf_q.append(d.qpos[self.sim._qadr[0]].copy())
+        self._buf_tip.append(d.site_xpos[self._site].copy())
+        self._buf_q.append(d.qpos[self._qpos].copy())  # a slice: the single finger's joints are contiguous
         ctx.recorder.frame()
 
     def _send_frames(self) -> None:

@@ -67,7 +67,10 @@ class Recorder:
         self._frames_quat: list[np.ndarray] = []
         self._flush_hooks: list = []
         self.meshes = body_meshes(sim.model)
-        self._mesh_bodies = np.array([m.body_id for m in self.meshes], dtype=int)
+        ids = [m.body_id for m in self.meshes]
+        # a slice when the bodies are contiguous (they usually are): a cheaper copy every frame
+        contiguous = bool(ids) and ids == list(range(ids[0], ids[-1] + 1))
+        self._mesh_bodies: slice | np.ndarray = slice(ids[0], ids[-1] + 1) if contiguous else np.array(ids, dtype=int)
         self.rec.log("/world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
         for m in self.meshes:
             self.rec.log(

@@ -36,6 +36,22 @@ RECORDING = "recording.rrd"
 SUMMARY = "summary.json"
 
 
+class _Part:
+    """A reusable timer for one part of a run (cheaper than a generator context manager, which
+    matters in loops that log every frame)."""
+
+    __slots__ = ("timing", "name", "t0")
+
+    def __init__(self, timing: Timing, name: str) -> None:
+        self.timing, self.name, self.t0 = timing, name, 0.0
+
+    def __enter__(self) -> None:
+        self.t0 = time.perf_counter()
+
+    def __exit__(self, *exc: object) -> None:
+        setattr(self.timing, self.name, getattr(self.timing, self.name) + time.perf_counter() - self.t0)
+
+
 @dataclass
 class Timing:
     """Wall time [s] spent in each part of a run."""
@@ -43,14 +59,14 @@ class Timing:
     step: float = 0.0
     ik: float = 0.0
     log: float = 0.0
+    _parts: dict[str, _Part] = field(default_factory=dict, repr=False)
 
-    @contextmanager
-    def measure(self, part: str) -> Iterator[None]:
-        t0 = time.perf_counter()
-        try:
-            yield
-        finally:
-            setattr(self, part, getattr(self, part) + time.perf_counter() - t0)
+    def measure(self, part: str) -> _Part:
+        """``with timing.measure("log"): ...`` adds the block's wall time to ``timing.log``."""
+        timer = self._parts.get(part)
+        if timer is None:
+            timer = self._parts[part] = _Part(self, part)
+        return timer
 
 
 @dataclass
