@@ -189,21 +189,24 @@ class Simulation:
         t0 = self.data.time
         mujoco.mj_step(self.model, self.data, nstep=n)
         mujoco.mj_kinematics(self.model, self.data)
-        when = f"t = {t0:.4f}..{t0 + n * self.timestep:.4f} s" if n > 1 else f"t = {t0 + self.timestep:.4f} s"
         counts = self.data.warning.number
         if counts.any():
             # MuJoCo resets mjData on a bad acceleration (time included): keep the clock that was reached
             self.data.time = t0 + n * self.timestep
             names = [mujoco.mjtWarning(i).name for i in np.flatnonzero(counts)]
             text = f" ({_last_warning[0]})" if _last_warning else ""
-            raise SimulationError(f"physics diverged at {when}: MuJoCo warning {', '.join(names)}{text}")
+            raise SimulationError(f"physics diverged at {self._when(t0, n)}: MuJoCo warning {', '.join(names)}{text}")
         if not np.isfinite(self.data.qpos).all() or not np.isfinite(self.data.qvel).all():
-            raise SimulationError(f"physics diverged at {when}: non-finite state")
+            raise SimulationError(f"physics diverged at {self._when(t0, n)}: non-finite state")
         if self.data.ncon:
             deepest = -float(self.data.contact.dist.min())
             if deepest > self.max_penetration:
-                raise SimulationError(f"physics diverged at {when}: a contact penetrates {deepest * 1e3:.1f} mm "
-                                      f"(bound {self.max_penetration * 1e3:.0f} mm)")
+                raise SimulationError(f"physics diverged at {self._when(t0, n)}: a contact penetrates "
+                                      f"{deepest * 1e3:.1f} mm (bound {self.max_penetration * 1e3:.0f} mm)")
+
+    def _when(self, t0: float, n: int) -> str:
+        """The simulated time of a failure within the n steps after t0."""
+        return f"t = {t0:.4f}..{t0 + n * self.timestep:.4f} s" if n > 1 else f"t = {t0 + self.timestep:.4f} s"
 
     def joint_angles(self) -> np.ndarray:
         """(F, 3) MCP, PIP, DIP angles [rad]."""

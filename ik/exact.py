@@ -42,6 +42,13 @@ def as_targets(targets: npt.ArrayLike) -> np.ndarray:
     return t
 
 
+def steps_used(fa: FingerArrays) -> int:
+    """Root-finding steps of ``exact_theta12`` for these rows: Newton only, from a finger's table,
+    when all rows share one finger; bisection first otherwise."""
+    single = bool(fa.fingers) and len(set(map(id, fa.fingers))) == 1
+    return _NEWTON if single else _BISECTIONS + _NEWTON
+
+
 def exact_theta12(fa: FingerArrays, targets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Vectorised exact solve.
 
@@ -64,7 +71,7 @@ def exact_theta12(fa: FingerArrays, targets: np.ndarray) -> tuple[np.ndarray, np
     goal = np.clip(r2_target, r2_min, r2_max)
     # f(θ2) = r² - goal is decreasing, f(lo) >= 0 >= f(hi). Bracket it: from the finger's table
     # when all rows share one finger, else by bisection.
-    if len(set(map(id, fa.fingers))) == 1 and fa.fingers:
+    if steps_used(fa) == _NEWTON:
         lo, hi = fa.fingers[0].theta2_bracket(goal)
     else:
         for _ in range(_BISECTIONS):
@@ -167,7 +174,7 @@ class ExactIK:
         return IKResult(
             theta=coupled_theta(fa, theta12),
             error=err,
-            iterations=np.full(t.shape[0], _BISECTIONS + _NEWTON),
+            iterations=np.full(t.shape[0], steps_used(fa)),
             converged=reachable & (err <= self.tolerance),
             solver=self.name,
         )
