@@ -31,10 +31,16 @@ def sample_targets(finger: Finger, n: int, seed: int) -> np.ndarray:
     return finger.tip(np.random.default_rng(seed).uniform(lim[:, 0], lim[:, 1], size=(n, 2)))
 
 
-def timed(fn: Callable[[], IKResult]) -> tuple[IKResult, float]:
-    t0 = time.perf_counter()
-    res = fn()
-    return res, time.perf_counter() - t0
+REPEATS = 3  # each row's time is the best of this many runs (the machine's timings vary by ~±20%)
+
+
+def timed(fn: Callable[[], IKResult], repeats: int = REPEATS) -> tuple[IKResult, float]:
+    best = np.inf
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        res = fn()
+        best = min(best, time.perf_counter() - t0)
+    return res, best
 
 
 def loop(solve: Callable[[np.ndarray], IKResult], targets: np.ndarray) -> IKResult:
@@ -91,7 +97,7 @@ def main() -> None:
 
     ref = next(r for r in rows if r[0] == "dls" and r[1] == "per target")[3]
     print(f"\nIK on the paper finger, tolerance {tol * 1e3:.1f} mm, {platform.processor() or platform.machine()}, "
-          f"numpy {np.__version__}; ratio = µs per target / DLS per-target loop")
+          f"numpy {np.__version__}; best of {REPEATS} runs; ratio = µs per target / DLS per-target loop")
     print(f"| {'solver':<9}| {'mode':<20}| {'targets':>7} | {'µs/target':>9} | {'ratio':>6} | {'mean iter':>9} | "
           f"{'solved':>7} | {'max err [mm]':>12} |")
     print(f"|{'-' * 10}|{'-' * 21}|{'-' * 9}|{'-' * 11}|{'-' * 8}|{'-' * 11}|{'-' * 9}|{'-' * 14}|")
