@@ -268,9 +268,10 @@ class _Rows:
     hi: np.ndarray  # (N, 2)
     sqrt_k: np.ndarray  # (N,) sqrt of the limit-penalty weight [m/rad]
     target: np.ndarray  # (N, 2) [m]
+    inv_reach: np.ndarray  # (N,) 1 / (l1 + l2 + l3), the input scaling [1/m]
 
     def take(self, idx: np.ndarray) -> _Rows:
-        return _Rows(*(getattr(self, f)[idx] for f in ("lengths", "coupling", "lo", "hi", "sqrt_k", "target")))
+        return _Rows(*(getattr(self, f)[idx] for f in _Rows.__dataclass_fields__))
 
 
 def _rows(fa: FingerArrays, targets: np.ndarray) -> _Rows:
@@ -282,13 +283,16 @@ def _rows(fa: FingerArrays, targets: np.ndarray) -> _Rows:
         np.ascontiguousarray(fa.limits[:, :, 1]),
         reach.copy(),
         targets,
+        1.0 / reach,
     )
 
 
 def _inputs(rows: _Rows) -> np.ndarray:
     """(N, 3) network inputs (1, x_d/L, y_d/L)."""
-    scale = 1.0 / rows.lengths.sum(axis=1)
-    return np.column_stack([np.ones(len(scale)), rows.target * scale[:, None]])
+    z = np.empty((rows.target.shape[0], 3))
+    z[:, 0] = 1.0
+    np.multiply(rows.target, rows.inv_reach[:, None], out=z[:, 1:])
+    return z
 
 
 def objective(net: Networks, targets: np.ndarray, finger: Finger, slopes: float = 1.0) -> np.ndarray:
@@ -363,6 +367,7 @@ class NeuralIK:
         self.learning_rate = learning_rate
         self.beta, self.sigma, self.P, self.Q, self.rho0 = float(beta), float(sigma), int(P), int(Q), float(rho0)
         self.slope = float(slope)
+        self._slopes = (np.full(H1, self.slope), np.full(H2, self.slope))  # s_j of each hidden layer
         self._rng = np.random.default_rng(seed)
         self._nets: Networks | None = None  # weights left by the last solve (warm start)
         self._rho: np.ndarray | None = None
@@ -467,7 +472,7 @@ class NeuralIK:
         out_conv = np.zeros(n, dtype=bool)
         final_nets = nets.copy()
         final_rho = rho.copy()
-        slopes = (np.full(H1, self.slope), np.full(H2, self.slope))
+        slopes = self._slopes
         tol2 = self.tolerance**2
         dynamic = self.learning_rate == "dynamic"
 
