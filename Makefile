@@ -23,6 +23,8 @@ bench: $(STAMP)
 	$(VENV)/bin/pip install --quiet -e '.[test,bench]'
 	$(VENV)/bin/python benchmarks/bench_ik.py
 	$(VENV)/bin/python benchmarks/bench_run.py
+	$(VENV)/bin/python benchmarks/bench_grasp.py
+	$(VENV)/bin/python benchmarks/grasp_range.py
 
 figures: $(STAMP)
 	$(VENV)/bin/pip install --quiet -e '.[docs]'
