@@ -46,11 +46,15 @@ def variant(points: int, tmp: Path) -> Path:
     return p
 
 
-def log_frame_by_frame(frames: int, entities: int, path: Path) -> float:
-    rec = rr.RecordingStream("bench", recording_id="frame-by-frame")
+def open_recording(path: Path, name: str, frames: int, entities: int) -> tuple[rr.RecordingStream, np.ndarray]:
+    """A recording to a file and the (frames, entities) values both logging methods send."""
+    rec = rr.RecordingStream("bench", recording_id=name)
     rec.save(str(path))
-    rng = np.random.default_rng(0)
-    values = rng.normal(size=(frames, entities))
+    return rec, np.random.default_rng(0).normal(size=(frames, entities))
+
+
+def log_frame_by_frame(frames: int, entities: int, path: Path) -> float:
+    rec, values = open_recording(path, "frame-by-frame", frames, entities)
     t0 = time.perf_counter()
     for i in range(frames):
         rec.set_time("sim_time", duration=i * 0.01)
@@ -63,10 +67,7 @@ def log_frame_by_frame(frames: int, entities: int, path: Path) -> float:
 
 
 def log_buffered(frames: int, entities: int, path: Path) -> float:
-    rec = rr.RecordingStream("bench", recording_id="buffered")
-    rec.save(str(path))
-    rng = np.random.default_rng(0)
-    values = rng.normal(size=(frames, entities))
+    rec, values = open_recording(path, "buffered", frames, entities)
     t0 = time.perf_counter()
     bufs: list[list[float]] = [[] for _ in range(entities)]
     times: list[float] = []

@@ -43,10 +43,14 @@ def min_jerk(s: float) -> float:
     return s * s * s * (10 - 15 * s + 6 * s * s)
 
 
-def _along(path: np.ndarray, s: float) -> np.ndarray:
-    """Point at fraction s of a polyline's arc length."""
-    seg = np.linalg.norm(np.diff(path, axis=0), axis=1)
-    cum = np.concatenate([[0.0], np.cumsum(seg)])
+def arc_lengths(path: np.ndarray) -> np.ndarray:
+    """(M,) cumulative arc length of a polyline (M, 2), from 0."""
+    return np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(path, axis=0), axis=1))])
+
+
+def _along(path: np.ndarray, cum: np.ndarray, s: float) -> np.ndarray:
+    """Point at fraction s of a polyline's arc length, given its ``arc_lengths``."""
+    seg = np.diff(cum)
     if cum[-1] == 0:
         return path[-1]
     d = s * cum[-1]
@@ -72,6 +76,7 @@ class GraspTask:
         self.plan: GraspPlan = plan_grasp(self.sim, self.obj, self.active, g["grip_force"], g["clearance"], tuple(g["gap"]),
                                           g["palm_offset"], g["contact_angle_max"], str(scenario.path))
         self._active_idx = np.array([self.sim.finger_names.index(f) for f in self.active])
+        self._arc = {f: arc_lengths(fp.approach) for f, fp in self.plan.fingers.items()}  # once, not per tick
         ik = scenario["ik"]
         self.solver = NeuralIK([self.sim.fingers[k] for k in self._active_idx], tolerance=ik["tolerance"], error=ik["error"],
                                seed=scenario.seed, max_iterations=ik["max_iterations"])
@@ -133,7 +138,7 @@ class GraspTask:
             if phase in ("settle", "descend"):
                 out[a] = fp.approach[0]
             elif phase == "close":
-                out[a] = _along(fp.approach, min_jerk(s))
+                out[a] = _along(fp.approach, self._arc[f], min_jerk(s))
             elif phase == "squeeze":
                 out[a] = fp.approach[-1] + min_jerk(s) * (fp.squeeze - fp.approach[-1])
             else:

@@ -169,13 +169,6 @@ class Simulation:
     def timestep(self) -> float:
         return float(self.model.opt.timestep)
 
-    def reset(self, keyframe: str | None = None) -> None:
-        if keyframe is None:
-            mujoco.mj_resetData(self.model, self.data)
-        else:
-            mujoco.mj_resetDataKeyframe(self.model, self.data, self.model.key(keyframe).id)
-        mujoco.mj_forward(self.model, self.data)
-
     def command(self, theta12: np.ndarray) -> None:
         """Write (F, 2) MCP and PIP position targets [rad]; each DIP follows through its coupling."""
         self.data.ctrl[self._act.ravel()] = np.asarray(theta12, dtype=float).ravel()
