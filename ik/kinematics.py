@@ -14,6 +14,8 @@ __all__ = [
     "coupled_forward",
     "coupled_jacobian",
     "coupled_forward_and_jacobian",
+    "link_angle_jacobian",
+    "coupled_forward_and_jacobian_rows",
     "tip_distance_sq",
     "tip_distance_sq_derivative",
     "tip_distance_drop",
@@ -91,6 +93,47 @@ def coupled_forward_and_jacobian(
     jac[..., 1, 0] = c1 + c12 + c123
     jac[..., 1, 1] = c12 + g * c123
     return np.stack([jac[..., 1, 0], -jac[..., 0, 0]], axis=-1), jac
+
+
+_TURN = np.array([[-1.0], [1.0]])
+
+
+def link_angle_jacobian(coupling: npt.ArrayLike) -> np.ndarray:
+    """(N, 3, 2) d(absolute link angles)/d(θ1, θ2) under θ3 = λ·θ2: rows (1, 0), (1, 1), (1, 1 + λ).
+
+    The absolute angles are linear in (θ1, θ2), so this matrix also maps (θ1, θ2) to them.
+    """
+    lam = np.atleast_1d(np.asarray(coupling, dtype=float))
+    a = np.ones((lam.shape[0], 3, 2))
+    a[:, 0, 1] = 0.0
+    a[:, 2, 1] += lam
+    return a
+
+
+def coupled_forward_and_jacobian_rows(lengths: np.ndarray, angle_jacobian: np.ndarray,
+                                      theta12: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`coupled_forward_and_jacobian` for N rows in a few matrix products: the inner loop of
+    the neural IK, where N is often a hand's five fingers and numpy's per-call cost dominates.
+
+    Args:
+        lengths: (N, 3) [m].
+        angle_jacobian: (N, 3, 2) from :func:`link_angle_jacobian`.
+        theta12: (N, 2) [rad].
+
+    Returns:
+        tip (N, 2) [m] and Jacobian (N, 2, 2) [m/rad], equal to the elementwise version to rounding.
+    """
+    n = theta12.shape[0]
+    angles = (angle_jacobian @ theta12[:, :, None])[:, :, 0]  # (N, 3) absolute link angles
+    cs = np.empty((n, 2, 3))
+    np.cos(angles, out=cs[:, 0])
+    np.sin(angles, out=cs[:, 1])
+    cs *= lengths[:, None, :]  # l_k (cos, sin) of each link
+    # m[:, :, j] = Σ_k l_k (cos, sin)_k ∂angle_k/∂θ_j. Every link angle has ∂/∂θ1 = 1, so column 0
+    # is the tip itself; the Jacobian's columns are those vectors turned by 90°: (x, y) -> (-y, x).
+    m = cs @ angle_jacobian
+    jac = m[:, ::-1, :] * _TURN
+    return m[:, :, 0], jac
 
 
 def tip_distance_sq(lengths: npt.ArrayLike, coupling: npt.ArrayLike, theta2: npt.ArrayLike) -> np.ndarray:

@@ -108,117 +108,210 @@ class Networks:
         return int(self.w.shape[0])
 
 
-def _sigmoid(a: np.ndarray) -> np.ndarray:
-    return 0.5 * (1.0 + np.tanh(0.5 * a))  # = 1/(1+e^-a), without overflow
-
-
-# Layout of a forward pass, one row per network: (name, width).
-_PASS = (("h1", H1 + 1), ("h2", H2 + 1), ("u", 2), ("theta", 2), ("jac", 4), ("residual", 4), ("active", 2), ("J", 1))
-_OFF = {}
-_o = 0
-for _name, _width in _PASS:
-    _OFF[_name] = (_o, _o + _width)
-    _o += _width
-
-
 class _Pass:
-    """Forward pass of N networks, stored flat (N, 25): activations h1 (bias first), h2, output
-    sums u, (θ1, θ2) [rad], the FK Jacobian [m/rad], the residual (e_x, e_y, sqrt(k)·limit
-    violations) [m], which joints are outside their limits, and J [m²]."""
+    """Forward pass of N networks: activations with the bias neuron first, h1 (N, 6) and h2
+    (N, 4), and the tanh behind them, t1 (N, 5) and t2 (N, 3); output sums u (N, 2); (θ1, θ2)
+    [rad]; the FK Jacobian (N, 2, 2) [m/rad]; the residual r (N, 4) [m]: the tip error e and
+    sqrt(k)·limit violations lim (views of r); which joints are past a limit (N, 2) bool; and
+    J (N,) [m²]. The sigmoids' derivatives sp1, sp2 are computed when first asked for (a trial
+    pass that is accepted and converges never needs them). Arrays are contiguous: numpy's
+    per-call cost, what a hand's five fingers per control tick pay, is lowest on those."""
 
-    __slots__ = ("s",)
+    __slots__ = ("h1", "h2", "t1", "t2", "u", "theta", "jac", "r", "active", "J", "slopes", "_sp")
+    _ARRAYS = ("h1", "h2", "t1", "t2", "u", "theta", "jac", "r", "active", "J")
 
-    def __init__(self, s: np.ndarray) -> None:
-        self.s = s
+    def __init__(self, slopes: _Slopes, h1: np.ndarray, h2: np.ndarray, t1: np.ndarray, t2: np.ndarray,
+                 u: np.ndarray, theta: np.ndarray, jac: np.ndarray, r: np.ndarray, active: np.ndarray,
+                 J: np.ndarray) -> None:
+        self.h1, self.h2, self.t1, self.t2, self.u, self.theta = h1, h2, t1, t2, u, theta
+        self.jac, self.r, self.active, self.J, self.slopes = jac, r, active, J, slopes
+        self._sp: tuple[np.ndarray, np.ndarray] | None = None
 
-    def _get(self, name: str) -> np.ndarray:
-        a, b = _OFF[name]
-        return self.s[:, a:b]
+    @property
+    def e(self) -> np.ndarray:
+        return self.r[:, :2]
 
-    h1 = property(lambda self: self._get("h1"))
-    h2 = property(lambda self: self._get("h2"))
-    u = property(lambda self: self._get("u"))
-    theta = property(lambda self: self._get("theta"))
-    jac = property(lambda self: self._get("jac").reshape(-1, 2, 2))
-    residual = property(lambda self: self._get("residual"))
-    active = property(lambda self: self._get("active"))
-    J = property(lambda self: self.s[:, _OFF["J"][0]])
+    @property
+    def lim(self) -> np.ndarray:
+        return self.r[:, 2:]
+
+    @property
+    def residual(self) -> np.ndarray:
+        return self.r
+
+    def _derivatives(self) -> tuple[np.ndarray, np.ndarray]:
+        if self._sp is None:  # h' = s h (1 - h) = ¼ s (1 - tanh²)
+            sl = self.slopes
+            self._sp = sl.quarter1 * (1.0 - self.t1 * self.t1), sl.quarter2 * (1.0 - self.t2 * self.t2)
+        return self._sp
+
+    @property
+    def sp1(self) -> np.ndarray:
+        return self._derivatives()[0]
+
+    @property
+    def sp2(self) -> np.ndarray:
+        return self._derivatives()[1]
+
+    def take(self, idx: np.ndarray) -> _Pass:
+        return _Pass(self.slopes, *(getattr(self, a)[idx] for a in self._ARRAYS))
+
+    def select(self, mask: np.ndarray, other: _Pass) -> _Pass:
+        """Rows of ``other`` where mask, of self elsewhere."""
+        k = np.count_nonzero(mask)
+        if k == mask.shape[0]:
+            return other
+        if k == 0:
+            return self
+        out = []
+        for name in self._ARRAYS:
+            a, b = getattr(self, name), getattr(other, name)
+            out.append(np.where(mask.reshape((-1,) + (1,) * (a.ndim - 1)), b, a))
+        return _Pass(self.slopes, *out)
 
 
-def _forward(net: Networks, z: np.ndarray, slopes: tuple[np.ndarray, np.ndarray], fa: _Rows) -> _Pass:
-    n = z.shape[0]
-    ones = np.ones((n, 1))
-    h1 = np.concatenate([ones, _sigmoid(slopes[0] * np.einsum("nji,ni->nj", net.w1, z))], axis=1)
-    h2 = np.concatenate([ones, _sigmoid(slopes[1] * np.einsum("nkj,nj->nk", net.w2, h1))], axis=1)
-    u = np.einsum("nlk,nk->nl", net.w3, h2)
-    theta = np.stack([u[:, 0], u[:, 1] * u[:, 1]], axis=1)
-    tip, jac = kinematics.coupled_forward_and_jacobian(fa.lengths, fa.coupling, theta)
-    viol = theta - np.clip(theta, fa.lo, fa.hi)
-    residual = np.concatenate([fa.target - tip, fa.sqrt_k[:, None] * viol], axis=1)
-    J = 0.5 * np.einsum("ni,ni->n", residual, residual)
-    return _Pass(np.concatenate([h1, h2, u, theta, jac.reshape(n, 4), residual, viol != 0, J[:, None]], axis=1))
+class _Slopes:
+    """The hidden layers' sigmoid slopes s_j: h = ½ + ½ tanh(½ s a), h' = s h (1 - h) = ¼ s (1 - tanh²)."""
+
+    __slots__ = ("half1", "half2", "quarter1", "quarter2")
+
+    def __init__(self, slope1: np.ndarray, slope2: np.ndarray) -> None:
+        self.half1, self.half2 = 0.5 * np.asarray(slope1, dtype=float), 0.5 * np.asarray(slope2, dtype=float)
+        self.quarter1, self.quarter2 = 0.5 * self.half1, 0.5 * self.half2
 
 
-def _dr_dtheta(p: _Pass, fa: _Rows) -> np.ndarray:
-    """(N, 4, 2): derivative of the residual with respect to (θ1, θ2)."""
-    n = p.s.shape[0]
-    d = np.zeros((n, 4, 2))
-    d[:, :2, :] = -p.jac
-    active = p.active
-    d[:, 2, 0] = fa.sqrt_k * active[:, 0]
-    d[:, 3, 1] = fa.sqrt_k * active[:, 1]
+_FEW = 32  # up to this many rows, stacked matrix products cost the least (numpy's per-call overhead
+# dominates); beyond, einsum and the elementwise FK stream the arithmetic faster
+
+
+def _mv(m: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """(N, i): m (N, i, j) times x (N, j), row by row. A stacked matrix product costs the least
+    per call (small N); einsum streams large N faster."""
+    if x.shape[0] <= _FEW:
+        return (m @ x[:, :, None])[:, :, 0]
+    return np.einsum("nij,nj->ni", m, x)
+
+
+def _vm(x: np.ndarray, m: np.ndarray) -> np.ndarray:
+    """(N, j): x (N, i) times m (N, i, j), row by row (a back-propagation step)."""
+    if x.shape[0] <= _FEW:
+        return (x[:, None, :] @ m)[:, 0]
+    return np.einsum("ni,nij->nj", x, m)
+
+
+def _layer(a: np.ndarray, half: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Sigmoid activations with the bias neuron prepended (N, 1 + k), and the tanh behind them (N, k)."""
+    t = np.tanh(a * half)
+    h = np.empty((a.shape[0], a.shape[1] + 1))
+    h[:, 0] = 1.0
+    v = h[:, 1:]
+    np.multiply(t, 0.5, out=v)
+    v += 0.5  # the sigmoid 1/(1 + exp(-s a)), without overflow
+    return h, t
+
+
+def _w1(w: np.ndarray) -> np.ndarray:
+    return w[:, :_W1].reshape(-1, H1, 3)
+
+
+def _w2(w: np.ndarray) -> np.ndarray:
+    return w[:, _W1 : _W1 + _W2].reshape(-1, H2, H1 + 1)
+
+
+def _w3(w: np.ndarray) -> np.ndarray:
+    return w[:, _W1 + _W2 :].reshape(-1, 2, H2 + 1)
+
+
+def _forward(net: Networks, z: np.ndarray, sl: _Slopes, fa: _Rows) -> _Pass:
+    """Forward pass: the network (eqs. 4-5), then the coupled FK, residual and J (eq. 6)."""
+    w = net.w
+    h1, t1 = _layer(_mv(_w1(w), z), sl.half1)
+    h2, t2 = _layer(_mv(_w2(w), h1), sl.half2)
+    u = _mv(_w3(w), h2)
+    theta = u.copy()
+    theta[:, 1] *= u[:, 1]  # θ2 = u2²
+    if theta.shape[0] <= _FEW:
+        tip, jac = kinematics.coupled_forward_and_jacobian_rows(fa.lengths, fa.angle_jacobian, theta)
+    else:
+        tip, jac = kinematics.coupled_forward_and_jacobian(fa.lengths, fa.coupling, theta)
+    r = np.empty((theta.shape[0], 4))
+    np.subtract(fa.target, tip, out=r[:, :2])
+    viol = theta - np.minimum(np.maximum(theta, fa.lo), fa.hi)
+    np.multiply(viol, fa.sqrt_k, out=r[:, 2:])
+    J = np.add.reduce(r * r, axis=1)
+    J *= 0.5
+    return _Pass(sl, h1, h2, t1, t2, u, theta, jac, r, viol != 0.0, J)
+
+
+def _joint_gradient(p: _Pass, fa: _Rows) -> np.ndarray:
+    """(N, 2) ∂J/∂(θ1, θ2) = Rᵀ r, with R = ∂r/∂θ = [-FK Jacobian; sqrt(k)·diag(active)]."""
+    g = fa.sqrt_k * p.lim  # zero where a joint is inside its limits
+    g -= _vm(p.e, p.jac)
+    return g
+
+
+def _residual_change(p: _Pass, fa: _Rows, dth: np.ndarray) -> np.ndarray:
+    """(N, 4) R dθ: the residual's change for a joint change dθ (N, 2)."""
+    v = np.empty((dth.shape[0], 4))
+    np.negative(_mv(p.jac, dth), out=v[:, :2])
+    np.multiply(fa.sqrt_k * dth, p.active, out=v[:, 2:])
+    return v
+
+
+def _output_scale(p: _Pass) -> np.ndarray:
+    """(N, 2) dθ_l/du_l: 1 for θ1 = u1, 2 u2 for θ2 = u2²."""
+    d = 2.0 * p.u
+    d[:, 0] = 1.0
     return d
 
 
-def _backprop(net: Networks, z: np.ndarray, slopes: tuple[np.ndarray, np.ndarray], p: _Pass, dth: np.ndarray) -> Networks:
+def _backprop(net: Networks, z: np.ndarray, p: _Pass, dth: np.ndarray) -> Networks:
     """Back-propagate a cotangent on the outputs (θ1, θ2), (N, 2), to all weights (eqs. 7-9)."""
-    n = z.shape[0]
-    du = np.stack([dth[:, 0], 2.0 * p.u[:, 1] * dth[:, 1]], axis=1)  # δ_o
-    h2p = p.h2
-    g3 = du[:, :, None] * h2p[:, None, :]
-    h2 = h2p[:, 1:]
-    d2 = np.einsum("nlk,nl->nk", net.w3[:, :, 1:], du) * h2 * (1.0 - h2) * slopes[1]  # δ_h2
-    h1p = p.h1
-    g2 = d2[:, :, None] * h1p[:, None, :]
-    h1 = h1p[:, 1:]
-    d1 = np.einsum("nkj,nk->nj", net.w2[:, :, 1:], d2) * h1 * (1.0 - h1) * slopes[0]  # δ_h1
-    g1 = d1[:, :, None] * z[:, None, :]
-    return Networks(np.concatenate([g1.reshape(n, -1), g2.reshape(n, -1), g3.reshape(n, -1)], axis=1))
+    w = net.w
+    n = w.shape[0]
+    g = np.empty((n, NW))
+    du = dth * _output_scale(p)  # δ of the output layer
+    d2 = _vm(du, _w3(w)[:, :, 1:]) * p.sp2  # δ of hidden layer 2
+    d1 = _vm(d2, _w2(w)[:, :, 1:]) * p.sp1  # δ of hidden layer 1
+    np.multiply(d1[:, :, None], z[:, None, :], out=_w1(g))  # each layer: δ ⊗ its input
+    np.multiply(d2[:, :, None], p.h1[:, None, :], out=_w2(g))
+    np.multiply(du[:, :, None], p.h2[:, None, :], out=_w3(g))
+    return Networks(g)
 
 
-def _backward(net: Networks, z: np.ndarray, slopes: tuple[np.ndarray, np.ndarray], p: _Pass, fa: _Rows) -> Networks:
+def _backward(net: Networks, z: np.ndarray, p: _Pass, fa: _Rows) -> Networks:
     """∇_w J by back-propagation through the kinematics (eqs. 7-9)."""
-    return _backprop(net, z, slopes, p, np.einsum("nri,nr->ni", _dr_dtheta(p, fa), p.residual))
+    return _backprop(net, z, p, _joint_gradient(p, fa))
 
 
-def _output_jacobian(net: Networks, z: np.ndarray, slopes: tuple[np.ndarray, np.ndarray], p: _Pass) -> np.ndarray:
-    """(N, 2, 41) ∂(θ1, θ2)/∂w: both outputs back-propagated at once."""
-    n = z.shape[0]
-    du = np.zeros((n, 2, 2))  # [row, output θ_l, output sum u_m]
-    du[:, 0, 0] = 1.0
-    du[:, 1, 1] = 2.0 * p.u[:, 1]
-    h2p, h1p = p.h2, p.h1
-    g3 = du[:, :, :, None] * h2p[:, None, None, :]  # (N, 2, 2, 4)
-    h2 = h2p[:, 1:]
-    d2 = np.einsum("nmk,nlm->nlk", net.w3[:, :, 1:], du) * (h2 * (1.0 - h2) * slopes[1])[:, None, :]  # (N, 2, 3)
-    g2 = d2[:, :, :, None] * h1p[:, None, None, :]  # (N, 2, 3, 6)
-    h1 = h1p[:, 1:]
-    d1 = np.einsum("nkj,nlk->nlj", net.w2[:, :, 1:], d2) * (h1 * (1.0 - h1) * slopes[0])[:, None, :]  # (N, 2, 5)
-    g1 = d1[:, :, :, None] * z[:, None, None, :]  # (N, 2, 5, 3)
-    return np.concatenate([g1.reshape(n, 2, -1), g2.reshape(n, 2, -1), g3.reshape(n, 2, -1)], axis=2)
+def _solve2(m: np.ndarray, r: np.ndarray) -> np.ndarray:
+    """(N, 2) solutions of N 2x2 systems m x = r, by Cramer's rule."""
+    a, b, c, d = m[:, 0, 0], m[:, 0, 1], m[:, 1, 0], m[:, 1, 1]
+    x = np.empty_like(r)
+    x[:, 0] = d * r[:, 0] - b * r[:, 1]
+    x[:, 1] = a * r[:, 1] - c * r[:, 0]
+    x /= (a * d - b * c)[:, None]
+    return x
 
 
-def _inv2(m: np.ndarray) -> np.ndarray:
-    """Inverse of (N, 2, 2) matrices, in closed form."""
-    det = m[:, 0, 0] * m[:, 1, 1] - m[:, 0, 1] * m[:, 1, 0]
-    inv = np.empty_like(m)
-    inv[:, 0, 0], inv[:, 1, 1] = m[:, 1, 1], m[:, 0, 0]
-    inv[:, 0, 1], inv[:, 1, 0] = -m[:, 0, 1], -m[:, 1, 0]
-    return inv / det[:, None, None]
+def _output_jacobian(net: Networks, z: np.ndarray, p: _Pass) -> np.ndarray:
+    """(N, 2, 41) B = ∂(θ1, θ2)/∂w: both outputs back-propagated at once. Row l of each layer's
+    block is the outer product of output l's delta at that layer and the layer's input."""
+    w = net.w
+    n = w.shape[0]
+    scale = _output_scale(p)
+    d2 = (scale[:, :, None] * _w3(w)[:, :, 1:]) * p.sp2[:, None, :]  # (N, 2, 3) [output l, neuron k]
+    d1 = (d2 @ _w2(w)[:, :, 1:]) * p.sp1[:, None, :]  # (N, 2, 5)
+    b = np.zeros((n, 2, NW))
+    np.multiply(d1[:, :, :, None], z[:, None, None, :], out=b[:, :, :_W1].reshape(n, 2, H1, 3))
+    np.multiply(d2[:, :, :, None], p.h1[:, None, None, :], out=b[:, :, _W1 : _W1 + _W2].reshape(n, 2, H2, H1 + 1))
+    o = _W1 + _W2  # the output layer: θ_l depends on row l of w3 only
+    np.multiply(scale[:, 0, None], p.h2, out=b[:, 0, o : o + H2 + 1])
+    np.multiply(scale[:, 1, None], p.h2, out=b[:, 1, o + H2 + 1 :])
+    return b
 
 
-def _modified_error_step(net: Networks, z: np.ndarray, slopes: tuple[np.ndarray, np.ndarray], p: _Pass,
-                         fa: _Rows) -> tuple[Networks, np.ndarray]:
+def _modified_error_step(net: Networks, z: np.ndarray, p: _Pass, fa: _Rows) -> tuple[Networks, np.ndarray]:
     """Back-propagation of the modified error: the minimum-norm Gauss-Newton direction.
 
     In joint space, Δθ = -(RᵀR + μI)⁻¹ Rᵀ r (R = ∂r/∂θ, the FK Jacobian and the limit penalty);
@@ -231,31 +324,27 @@ def _modified_error_step(net: Networks, z: np.ndarray, slopes: tuple[np.ndarray,
         the direction g (N, 41) and v (N, 4), the residual change per unit step along +g: since
         B g = B Bᵀ K⁻¹ (-Δθ) = -Δθ, v = R (-Δθ), with no forward-mode pass needed.
     """
-    r_mat = _dr_dtheta(p, fa)  # (N, 4, 2)
-    b = _output_jacobian(net, z, slopes, p)  # (N, 2, 41)
-    rtr = np.einsum("nri,nrj->nij", r_mat, r_mat)
-    mu = 1e-9 * (rtr[:, 0, 0] + rtr[:, 1, 1]) + 1e-18
-    rtr[:, 0, 0] += mu
-    rtr[:, 1, 1] += mu
-    dth = np.einsum("nij,nj->ni", _inv2(rtr), np.einsum("nri,nr->ni", r_mat, p.residual))  # = -Δθ
-    kern = np.einsum("niw,njw->nij", b, b)
+    jac = p.jac
+    rtr = jac.transpose(0, 2, 1) @ jac  # RᵀR: the FK part, plus the active limit penalties
+    diag = (fa.sqrt_k * fa.sqrt_k) * p.active + (1e-9 * (rtr[:, 0, 0] + rtr[:, 1, 1]) + 1e-18)[:, None]
+    rtr[:, 0, 0] += diag[:, 0]
+    rtr[:, 1, 1] += diag[:, 1]
+    dth = _solve2(rtr, _joint_gradient(p, fa))  # = -Δθ
+    b = _output_jacobian(net, z, p)
+    kern = b @ b.transpose(0, 2, 1)
     kern[:, 0, 0] += 1e-12
     kern[:, 1, 1] += 1e-12
-    g = Networks(np.einsum("niw,ni->nw", b, np.einsum("nij,nj->ni", _inv2(kern), dth)))
-    return g, np.einsum("nri,ni->nr", r_mat, dth)
+    g = _vm(_solve2(kern, dth), b)
+    return Networks(g), _residual_change(p, fa, dth)
 
 
-def _tangent(net: Networks, d: Networks, z: np.ndarray, slopes: tuple[np.ndarray, np.ndarray], p: _Pass, fa: _Rows) -> np.ndarray:
+def _tangent(net: Networks, d: Networks, z: np.ndarray, p: _Pass, fa: _Rows) -> np.ndarray:
     """(N, 4): change of the residual per unit step along weight direction d (forward mode)."""
-    h1p, h2p = p.h1, p.h2
-    h1 = h1p[:, 1:]
-    dh1 = h1 * (1.0 - h1) * slopes[0] * np.einsum("nji,ni->nj", d.w1, z)
-    h2 = h2p[:, 1:]
-    da2 = np.einsum("nkj,nj->nk", d.w2, h1p) + np.einsum("nkj,nj->nk", net.w2[:, :, 1:], dh1)
-    dh2 = h2 * (1.0 - h2) * slopes[1] * da2
-    du = np.einsum("nlk,nk->nl", d.w3, h2p) + np.einsum("nlk,nk->nl", net.w3[:, :, 1:], dh2)
-    dth = np.stack([du[:, 0], 2.0 * p.u[:, 1] * du[:, 1]], axis=1)
-    return np.einsum("nri,ni->nr", _dr_dtheta(p, fa), dth)
+    w, dw = net.w, d.w
+    dh1 = _mv(_w1(dw), z) * p.sp1
+    dh2 = (_mv(_w2(dw), p.h1) + _mv(_w2(w)[:, :, 1:], dh1)) * p.sp2
+    du = _mv(_w3(dw), p.h2) + _mv(_w3(w)[:, :, 1:], dh2)
+    return _residual_change(p, fa, du * _output_scale(p))
 
 
 @dataclass
@@ -264,11 +353,12 @@ class _Rows:
 
     lengths: np.ndarray  # (N, 3) [m]
     coupling: np.ndarray  # (N,)
+    angle_jacobian: np.ndarray  # (N, 3, 2) link angles from (θ1, θ2), see kinematics.link_angle_jacobian
     lo: np.ndarray  # (N, 2) lower limits of (θ1, θ2) [rad]
     hi: np.ndarray  # (N, 2)
-    sqrt_k: np.ndarray  # (N,) sqrt of the limit-penalty weight [m/rad]
+    sqrt_k: np.ndarray  # (N, 1) sqrt of the limit-penalty weight [m/rad]
     target: np.ndarray  # (N, 2) [m]
-    inv_reach: np.ndarray  # (N,) 1 / (l1 + l2 + l3), the input scaling [1/m]
+    inv_reach: np.ndarray  # (N, 1) 1 / (l1 + l2 + l3), the input scaling [1/m]
 
     def take(self, idx: np.ndarray) -> _Rows:
         return _Rows(*(getattr(self, f)[idx] for f in _Rows.__dataclass_fields__))
@@ -279,11 +369,12 @@ def _rows(fa: FingerArrays, targets: np.ndarray) -> _Rows:
     return _Rows(
         np.ascontiguousarray(fa.lengths, dtype=float),
         np.asarray(fa.coupling, dtype=float),
+        kinematics.link_angle_jacobian(fa.coupling),
         np.ascontiguousarray(fa.limits[:, :, 0]),
         np.ascontiguousarray(fa.limits[:, :, 1]),
-        reach.copy(),
+        reach[:, None].copy(),
         targets,
-        1.0 / reach,
+        1.0 / reach[:, None],
     )
 
 
@@ -291,8 +382,12 @@ def _inputs(rows: _Rows) -> np.ndarray:
     """(N, 3) network inputs (1, x_d/L, y_d/L)."""
     z = np.empty((rows.target.shape[0], 3))
     z[:, 0] = 1.0
-    np.multiply(rows.target, rows.inv_reach[:, None], out=z[:, 1:])
+    np.multiply(rows.target, rows.inv_reach, out=z[:, 1:])
     return z
+
+
+def _slopes(slope: float) -> _Slopes:
+    return _Slopes(np.full(H1, slope), np.full(H2, slope))
 
 
 def objective(net: Networks, targets: np.ndarray, finger: Finger, slopes: float = 1.0) -> np.ndarray:
@@ -300,8 +395,7 @@ def objective(net: Networks, targets: np.ndarray, finger: Finger, slopes: float 
     from ik.finger import finger_arrays
 
     rows = _rows(finger_arrays(finger, len(targets)), np.asarray(targets, dtype=float))
-    s = (np.full(H1, slopes), np.full(H2, slopes))
-    return _forward(net, _inputs(rows), s, rows).J
+    return _forward(net, _inputs(rows), _slopes(slopes), rows).J
 
 
 def gradient(net: Networks, targets: np.ndarray, finger: Finger, slopes: float = 1.0) -> Networks:
@@ -309,9 +403,8 @@ def gradient(net: Networks, targets: np.ndarray, finger: Finger, slopes: float =
     from ik.finger import finger_arrays
 
     rows = _rows(finger_arrays(finger, len(targets)), np.asarray(targets, dtype=float))
-    s = (np.full(H1, slopes), np.full(H2, slopes))
     z = _inputs(rows)
-    return _backward(net, z, s, _forward(net, z, s, rows), rows)
+    return _backward(net, z, _forward(net, z, _slopes(slopes), rows), rows)
 
 
 class NeuralIK:
@@ -367,7 +460,7 @@ class NeuralIK:
         self.learning_rate = learning_rate
         self.beta, self.sigma, self.P, self.Q, self.rho0 = float(beta), float(sigma), int(P), int(Q), float(rho0)
         self.slope = float(slope)
-        self._slopes = (np.full(H1, self.slope), np.full(H2, self.slope))  # s_j of each hidden layer
+        self._slopes = _slopes(self.slope)  # s_j of each hidden layer
         self._rng = np.random.default_rng(seed)
         self._nets: Networks | None = None  # weights left by the last solve (warm start)
         self._rho: np.ndarray | None = None
@@ -473,10 +566,11 @@ class NeuralIK:
         final_nets = nets.copy()
         final_rho = rho.copy()
         slopes = self._slopes
-        tol2 = self.tolerance**2
+        half_tol2 = 0.5 * self.tolerance**2
         dynamic = self.learning_rate == "dynamic"
 
         # Working set: rows still learning plus rows finished since the last compaction (frozen).
+        # A frozen row's results are stored when it freezes; its working values no longer matter.
         idx = np.arange(n)
         z = _inputs(rows)
         wr = rows
@@ -487,32 +581,39 @@ class NeuralIK:
         diverged = np.zeros(n, dtype=bool)  # fixed learning rate only
         it = 0
         while True:
-            res = p.residual
-            err2 = res[:, 0] ** 2 + res[:, 1] ** 2
-            ok = (err2 <= tol2) & ~p.active.any(axis=1)
-            done = ~frozen & (ok | diverged | (it >= self.max_iterations))
-            if done.any():
-                d = np.flatnonzero(done)
+            # within tolerance (J = ½|e|² when no joint is past a limit) and inside the limits
+            ok = (p.J <= half_tol2) & ~(p.active[:, 0] | p.active[:, 1])
+            done = ok | diverged if it < self.max_iterations else np.ones_like(ok)
+            done &= ~frozen
+            k_done = np.count_nonzero(done)
+            if k_done == n:  # every row at once, none frozen before (a typical tracking tick)
+                out_theta, out_iter[:], out_conv = p.theta, it, ok
+                out_err = np.sqrt(np.add.reduce(p.e * p.e, axis=1))
+                final_nets, final_rho = nets, rho
+                break
+            if k_done:
+                d = done.nonzero()[0]
                 rows_out = idx[d]
                 out_theta[rows_out] = p.theta[d]
-                out_err[rows_out] = np.sqrt(err2[d])
+                e = p.e[d]
+                out_err[rows_out] = np.sqrt(e[:, 0] * e[:, 0] + e[:, 1] * e[:, 1])
                 out_iter[rows_out] = it
                 out_conv[rows_out] = ok[d]
-                final_nets.put(rows_out, nets.take(d))
+                final_nets.w[rows_out] = nets.w[d]
                 final_rho[rows_out] = rho[d]
                 frozen |= done
-                n_frozen = int(frozen.sum())
+                n_frozen = np.count_nonzero(frozen)
                 if n_frozen == len(idx):
                     break
                 if n_frozen >= 0.05 * len(idx):  # compact the working set
-                    keep = np.flatnonzero(~frozen)
-                    idx, nets, rho, z, wr, p = idx[keep], nets.take(keep), rho[keep], z[keep], wr.take(keep), _Pass(p.s[keep])
+                    keep = (~frozen).nonzero()[0]
+                    idx, nets, rho, z, wr, p = idx[keep], nets.take(keep), rho[keep], z[keep], wr.take(keep), p.take(keep)
                     ups, downs, diverged, frozen = ups[keep], downs[keep], diverged[keep], frozen[keep]
             it += 1
             if self.modified:
-                g, v = _modified_error_step(nets, z, slopes, p, wr)
+                g, v = _modified_error_step(nets, z, p, wr)
             else:
-                g, v = _backward(nets, z, slopes, p, wr), None
+                g, v = _backward(nets, z, p, wr), None
             if not dynamic:  # the fixed-rate comparison: no safeguard, only divergence detection
                 eta = np.where(frozen, 0.0, float(self.learning_rate))
                 with np.errstate(all="ignore"):
@@ -521,36 +622,42 @@ class NeuralIK:
                 fine = np.isfinite(q.J) & (np.abs(q.theta) < 1e6).all(axis=1)
                 diverged |= ~fine
                 nets = Networks(np.where(fine[:, None], trial.w, nets.w))
-                p = _Pass(np.where(fine[:, None], q.s, p.s))
+                p = p.select(fine, q)
                 continue
             if v is None:
-                v = _tangent(nets, g, z, slopes, p, wr)  # residual change per unit step along +g
-            vv = np.einsum("nr,nr->n", v, v)
-            rv = np.einsum("nr,nr->n", p.residual, v)  # = |g|² for the plain gradient
+                v = _tangent(nets, g, z, p, wr)  # residual change per unit step along +g
+            vv = np.add.reduce(v * v, axis=1)
+            rv = np.add.reduce(p.e * v[:, :2], axis=1) + np.add.reduce(p.lim * v[:, 2:], axis=1)  # |g|² for plain
             vnorm = np.sqrt(vv)
-            with np.errstate(divide="ignore", invalid="ignore"):
-                eta = np.where((vv > 0) & (rv > 0) & ~frozen, np.minimum(rv / vv, rho / vnorm), 0.0)
+            # η = min(η*, ρ/|v|): the linearised optimum, capped by the trust radius; 0 where there
+            # is no descent along g, or the row is frozen
+            step = (vv > 0.0) & (rv > 0.0) & ~frozen
+            safe_vv = np.where(step, vv, 1.0)
+            eta = np.minimum(rv / safe_vv, rho / np.sqrt(safe_vv)) * step
             trial = Networks(nets.w - eta[:, None] * g.w)
             q = _forward(trial, z, slopes, wr)
-            better = (q.J < p.J) & ~frozen
-            worse = ~better & ~frozen
+            better = q.J < p.J  # a frozen row (η = 0) is never better
+            worse = ~better
             # additive increase after P consecutive decreases; multiplicative decrease on a rise
-            ups = np.where(better, ups + 1, np.where(worse, 0, ups))
-            downs = np.where(better, 0, np.where(worse, downs + 1, downs))
-            grow = better & (ups >= self.P)
-            rho = np.where(grow, rho + self.beta, rho)
-            ups = np.where(grow, 0, ups)
-            rho = np.where(worse, self.sigma * np.maximum(eta * vnorm, 1e-12), rho)
-            nets = Networks(np.where(better[:, None], trial.w, nets.w))
-            p = _Pass(np.where(better[:, None], q.s, p.s))
+            ups = (ups + 1) * better
+            downs = (downs + 1) * worse
+            grow = ups >= self.P
+            ups[grow] = 0
+            rho = np.where(worse, self.sigma * np.maximum(eta * vnorm, 1e-12), rho + self.beta * grow)
+            all_better = np.count_nonzero(better) == better.shape[0]
+            nets = trial if all_better else Networks(np.where(better[:, None], trial.w, nets.w))
+            p = q if all_better else p.select(better, q)
             stuck = downs >= self.Q
-            if stuck.any():  # Q rises in a row: re-initialise those networks
-                s_idx = np.flatnonzero(stuck)
+            stuck &= ~frozen
+            if np.count_nonzero(stuck):  # Q rises in a row: re-initialise those networks
+                s_idx = stuck.nonzero()[0]
                 nets.put(s_idx, self._init(wr.take(s_idx)))
                 rho[s_idx] = self.rho0
                 downs[s_idx] = 0
                 ups[s_idx] = 0
-                p = _Pass(np.where(stuck[:, None], _forward(nets, z, slopes, wr).s, p.s))
+                p = p.select(stuck, _forward(nets, z, slopes, wr))
 
-        theta3 = np.concatenate([out_theta, (rows.coupling * out_theta[:, 1])[:, None]], axis=1)
+        theta3 = np.empty((n, 3))
+        theta3[:, :2] = out_theta
+        np.multiply(rows.coupling, out_theta[:, 1], out=theta3[:, 2])
         return IKResult(theta3, out_err, out_iter, out_conv, self.name), final_nets, final_rho

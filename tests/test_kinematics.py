@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import mujoco
 import numpy as np
+import pytest
 
-from ik import Finger
+from ik import Finger, kinematics
 from tests.conftest import random_theta12
 
 FK_ATOL = 1e-9  # [m]: double-precision FK of a 0.1 m chain agrees to ~1e-16; 1e-9 leaves room, catches 1 nm
@@ -67,3 +68,17 @@ def test_tip_under_coupling_equals_fk_with_theta3_equal_lambda_theta2(paper_fing
     t = random_theta12(paper_finger, 50, rng)
     full = np.column_stack([t, 0.62 * t[:, 1]])
     np.testing.assert_allclose(paper_finger.tip(t), paper_finger.forward(full)[:, :2], atol=1e-15)
+
+
+@pytest.mark.parametrize("n", [5, 40])
+def test_matrix_product_fk_equals_elementwise_fk(n: int) -> None:
+    """The neural IK's inner loop uses the row form below 32 rows; it must be the same function."""
+    rng = np.random.default_rng(5)
+    lengths = rng.uniform(0.02, 0.06, (n, 3))
+    lam = rng.uniform(0.3, 1.0, n)
+    theta = rng.uniform(-1.0, 2.0, (n, 2))
+    tip, jac = kinematics.coupled_forward_and_jacobian(lengths, lam, theta)
+    tip_rows, jac_rows = kinematics.coupled_forward_and_jacobian_rows(lengths, kinematics.link_angle_jacobian(lam), theta)
+    # the same sums of the same products in another order: a few ulps of 0.1 m
+    np.testing.assert_allclose(tip_rows, tip, rtol=0, atol=1e-16)
+    np.testing.assert_allclose(jac_rows, jac, rtol=0, atol=1e-16)

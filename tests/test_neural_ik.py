@@ -118,6 +118,56 @@ def test_backpropagated_gradient_matches_finite_differences() -> None:
         np.testing.assert_allclose(getattr(g, name), fd, rtol=1e-5, atol=1e-10)
 
 
+def test_modified_error_step_moves_the_joints_by_the_gauss_newton_step() -> None:
+    """The modified error's weight direction g realises, to first order, the joint step
+    Δθ = J⁻¹ e that makes the linearised fingertip error vanish (no limit active here)."""
+    from ik import neural
+    from ik.finger import finger_arrays
+
+    rng = np.random.default_rng(26)
+    finger = FINGERS[0]
+    n = 8
+    solver = NeuralIK(finger, error="modified")
+    theta = random_theta12(finger, n, rng) * 0.8 + 0.1  # well inside the limits
+    targets = finger.tip(theta) + rng.normal(0, 2e-3, (n, 2))
+    rows = neural._rows(finger_arrays(finger, n), targets)
+    z = neural._inputs(rows)
+    net = solver._init(rows)
+    p = neural._forward(net, z, solver._slopes, rows)
+    assert not p.active.any()
+    g, v = neural._modified_error_step(net, z, p, rows)
+    gauss_newton = np.linalg.solve(finger.jacobian(p.theta), p.e[:, :, None])[:, :, 0]  # J Δθ = e
+    eps = 1e-7
+    q = neural._forward(neural.Networks(net.w - eps * g.w), z, solver._slopes, rows)
+    # forward differences: error ~eps·|θ''|·|g|² relative to the step, ~1e-5 here
+    np.testing.assert_allclose((q.theta - p.theta) / eps, gauss_newton, rtol=1e-4, atol=1e-9)
+    np.testing.assert_allclose((p.residual - q.residual) / eps, v, rtol=1e-4, atol=1e-9)
+
+
+@pytest.mark.parametrize("finger", FINGERS, ids=lambda f: f.name)
+def test_modified_error_converges_on_every_reachable_target(finger: Finger) -> None:
+    rng = np.random.default_rng(27)
+    targets = finger.tip(random_theta12(finger, 2000, rng))
+    res = NeuralIK(finger, tolerance=TOL, seed=1, error="modified").solve(targets)
+    assert_agrees_with_exact(finger, res, targets)
+
+
+def test_tracking_five_fingers_converges_every_tick() -> None:
+    """The control-loop path (track, five rows, the small-N kernels) on a moving target per finger."""
+    rng = np.random.default_rng(28)
+    fingers = [FINGERS[i % 3] for i in range(5)]
+    solver = NeuralIK(fingers, tolerance=TOL, error="modified")
+    start = np.array([random_theta12(f, 1, rng)[0] * 0.5 + 0.3 for f in fingers])
+    for k in range(50):
+        theta = start + 0.004 * k  # ~0.2 mm of fingertip per tick
+        targets = np.array([f.tip(t[None])[0] for f, t in zip(fingers, theta)])
+        res = solver.track(targets)
+        assert res.converged.all() and res.error.max() <= TOL
+        for f, row, t in zip(fingers, res.theta, targets):
+            np.testing.assert_allclose(f.tip(row[None, :2])[0], t, atol=TOL)
+            assert row[2] == f.coupling * row[1]
+
+
 def test_unreachable_targets_are_refused_or_reported_never_solved() -> None:
     finger = FINGERS[0]
     targets = [[0.07, 0.05], [0.3, 0.0]]
