@@ -37,9 +37,9 @@ FINGER_COLOURS = {"index": (220, 60, 60), "middle": (60, 170, 60), "ring": (60, 
                   "thumb": (170, 60, 200)}
 
 
-def min_jerk(s: float) -> float:
-    """Minimum-jerk profile 0 -> 1 over s in [0, 1]."""
-    s = min(max(s, 0.0), 1.0)
+def min_jerk(s: np.ndarray) -> np.ndarray:
+    """Minimum-jerk profile 0 -> 1 over s in [0, 1] (elementwise)."""
+    s = np.clip(np.asarray(s, dtype=float), 0.0, 1.0)
     return s * s * s * (10 - 15 * s + 6 * s * s)
 
 
@@ -48,15 +48,12 @@ def arc_lengths(path: np.ndarray) -> np.ndarray:
     return np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(path, axis=0), axis=1))])
 
 
-def _along(path: np.ndarray, cum: np.ndarray, s: float) -> np.ndarray:
-    """Point at fraction s of a polyline's arc length, given its ``arc_lengths``."""
-    seg = np.diff(cum)
+def along(path: np.ndarray, cum: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """(T, 2) points at fractions s (T,) of a polyline's arc length, given its ``arc_lengths``."""
     if cum[-1] == 0:
-        return path[-1]
-    d = s * cum[-1]
-    k = min(int(np.searchsorted(cum, d, side="right")) - 1, len(seg) - 1)
-    u = (d - cum[k]) / seg[k] if seg[k] > 0 else 0.0
-    return path[k] + u * (path[k + 1] - path[k])
+        return np.repeat(path[-1:], len(s), axis=0)
+    d = np.asarray(s, dtype=float) * cum[-1]
+    return np.column_stack([np.interp(d, cum, path[:, 0]), np.interp(d, cum, path[:, 1])])
 
 
 class GraspTask:
@@ -97,9 +94,16 @@ class GraspTask:
         for k, name in enumerate(self.sim.finger_names):
             for part in ("proximal", "middle", "distal"):
                 body_finger[model.body(f"{name}_{part}").id] = k
-        self._geom_finger = np.array([body_finger.get(int(model.geom_bodyid[g]), -1) for g in range(model.ngeom)])
-        self._palm_geom = model.geom("palm_collision").id
+        # per geom, where its contact force on the object is summed: fingers 0-4, the palm 5, else 6
+        nf = len(self.sim.finger_names)
+        self._geom_slot = np.array([body_finger.get(int(model.geom_bodyid[g]), nf + 1) for g in range(model.ngeom)])
+        self._geom_slot[model.geom("palm_collision").id] = nf
+        self._no_force = np.zeros(nf + 1)
         self._palm_body = model.body("palm").id
+        palm_joint = int(model.body_jntadr[self._palm_body])
+        if palm_joint < 0 or model.jnt_type[palm_joint] != mujoco.mjtJoint.mjJNT_FREE:
+            raise ScenarioError(f"{scenario.model}: the palm must be a free body (welded to the mocap target)")
+        self._palm_qadr = int(model.jnt_qposadr[palm_joint])
         self._lam = np.array([f.coupling for f in self.sim.fingers])
         self.ik_ticks: list[float] = []  # wall time of each tick's IK [s]
         self.ik_moving: list[bool] = []  # whether that tick's targets had moved
@@ -129,55 +133,49 @@ class GraspTask:
             "metrics": getattr(self, "metrics", {}),
         }
 
-    # -- per tick ---------------------------------------------------------------------------------
-    def _desired(self, phase: str, s: float) -> np.ndarray:
-        """(A, 2) desired fingertips of the active fingers in their planes."""
-        out = np.empty((len(self.active), 2))
+    # -- trajectories ---------------------------------------------------------------------------
+    def _desired(self, phase: str, s: np.ndarray) -> np.ndarray:
+        """(T, A, 2) desired fingertips of the active fingers in their planes at phase fractions s (T,)."""
+        out = np.empty((len(s), len(self.active), 2))
         for a, f in enumerate(self.active):
             fp = self.plan.fingers[f]
             if phase in ("settle", "descend"):
-                out[a] = fp.approach[0]
+                out[:, a] = fp.approach[0]
             elif phase == "close":
-                out[a] = _along(fp.approach, self._arc[f], min_jerk(s))
+                out[:, a] = along(fp.approach, self._arc[f], min_jerk(s))
             elif phase == "squeeze":
-                out[a] = fp.approach[-1] + min_jerk(s) * (fp.squeeze - fp.approach[-1])
+                out[:, a] = fp.approach[-1] + min_jerk(s)[:, None] * (fp.squeeze - fp.approach[-1])
             else:
-                out[a] = fp.squeeze
+                out[:, a] = fp.squeeze
         return out
 
-    def _palm(self, phase: str, s: float) -> np.ndarray:
+    def _palm(self, phase: str, s: np.ndarray) -> np.ndarray:
+        """(T, 3) palm target [m] at phase fractions s (T,)."""
         up = np.array([0.0, 0.0, self.motion["approach_height"]])
         lift = np.array([0.0, 0.0, self.motion["lift_height"]])
         grasp = self.plan.palm
-        if phase == "settle":
-            return grasp + up
-        if phase == "descend":
-            return grasp + up * (1 - min_jerk(s))
-        if phase in ("close", "squeeze"):
-            return grasp
-        if phase == "lift":
-            return grasp + lift * min_jerk(s)
-        return grasp + lift
+        k = {"settle": np.ones_like(s), "descend": 1 - min_jerk(s)}.get(phase)
+        if k is not None:
+            return grasp + k[:, None] * up
+        k = {"close": np.zeros_like(s), "squeeze": np.zeros_like(s), "lift": min_jerk(s)}.get(phase, np.ones_like(s))
+        return grasp + k[:, None] * lift
 
-    def _contacts(self) -> tuple[np.ndarray, float, float]:
-        """Normal force on the object per finger (5,) and from the palm [N], and the deepest
-        penetration of any contact with the object [m]."""
+    def _contacts(self) -> tuple[np.ndarray, float]:
+        """Normal force on the object [N] per finger (5) and from the palm (one array of 6), and
+        the deepest penetration of any contact with the object [m]."""
         d = self.sim.data
-        forces = np.zeros(len(self.sim.finger_names))
         if d.ncon == 0:
-            return forces, 0.0, 0.0
+            return self._no_force, 0.0
         con = d.contact
-        geoms = con.geom  # (ncon, 2)
-        mine = (geoms == self._object_geom).any(axis=1)
-        if not mine.any():
-            return forces, 0.0, 0.0
-        other = np.where(geoms[mine, 0] == self._object_geom, geoms[mine, 1], geoms[mine, 0])
+        g = con.geom
+        mine = (g[:, 0] == self._object_geom) | (g[:, 1] == self._object_geom)
+        if not np.count_nonzero(mine):
+            return self._no_force, 0.0
+        other = g[mine].sum(axis=1) - self._object_geom
         # elliptic cones: the first constraint row of a contact is its normal force
         normal = d.efc_force[con.efc_address[mine]]
-        fingers = self._geom_finger[other]
-        np.add.at(forces, fingers[fingers >= 0], normal[fingers >= 0])
-        palm = float(normal[other == self._palm_geom].sum())
-        return forces, palm, float(-con.dist[mine].min())
+        forces = np.bincount(self._geom_slot[other], weights=normal, minlength=7)[:6]
+        return forces, float(-con.dist[mine].min())
 
     def execute(self, ctx: RunContext) -> tuple[bool, list[str]]:
         sim, rec = self.sim, ctx.recorder
@@ -196,8 +194,13 @@ class GraspTask:
             world = origin0[k] + shift + pts @ rot[k].T
             rec.static(f"/world/desired/{f}/path", rr.LineStrips3D([world], colors=[(240, 140, 20)], radii=[0.0005]))
 
-        d.mocap_pos[0] = self._palm("settle", 0.0)
+        # Start at rest in the first tick's pose: the palm at its target, the fingers open and
+        # commanded there. (From the model's straight fingers a step to the open pose would be a
+        # transient the coupling lags behind, and no part of the task.)
+        d.mocap_pos[0] = self._palm("settle", np.zeros(1))[0]
+        d.qpos[self._palm_qadr : self._palm_qadr + 3] = d.mocap_pos[0]
         theta = self._open.copy()
+        sim.set_pose(theta)
         sim.command(theta)
         mujoco.mj_forward(sim.model, d)
         z0 = float(d.xpos[self._object_body][2])
@@ -210,7 +213,8 @@ class GraspTask:
         rel_at_lift_end = None
         unconverged = 0
         last_desired: np.ndarray | None = None
-        buf: dict[str, list] = {"t": [], "q": [], "tips": [], "desired": [], "forces": [], "palm_force": [], "z": []}
+        # per logged frame, raw; turned into entities in bulk at each flush
+        buf: dict[str, list] = {k: [] for k in ("t", "q", "tips", "desired", "base_pos", "base_mat", "forces", "z")}
 
         def flush_hook() -> None:
             if not buf["t"]:
@@ -218,8 +222,10 @@ class GraspTask:
             t = np.array(buf["t"])
             q = np.array(buf["q"])  # (T, 5, 3)
             tips = np.array(buf["tips"])  # (T, 5, 3)
-            desired = np.array(buf["desired"])  # (T, A, 3)
-            forces = np.array(buf["forces"])  # (T, 5)
+            forces = np.array(buf["forces"])  # (T, 6): five fingers, then the palm
+            origin, rot = sim.plane_frames_at(np.array(buf["base_pos"]), np.array(buf["base_mat"]))
+            a_idx = self._active_idx
+            desired = origin[:, a_idx] + np.einsum("taij,taj->tai", rot[:, a_idx], np.array(buf["desired"]))
             for k, name in enumerate(names):
                 rec.send_points(f"/world/actual/{name}/tip", t, tips[:, k])
                 rec.send_scalars(f"/plots/contact/{name}", t, forces[:, k])
@@ -227,75 +233,76 @@ class GraspTask:
                     rec.send_scalars(f"/plots/joints/{name}/theta{j + 1}", t, q[:, k, j])
             for a, f in enumerate(self.active):
                 rec.send_points(f"/world/desired/{f}/tip", t, desired[:, a])
-            rec.send_scalars("/plots/contact/palm", t, np.array(buf["palm_force"]))
-            rec.send_scalars("/plots/contact/total", t, forces.sum(axis=1) + np.array(buf["palm_force"]))
+            rec.send_scalars("/plots/contact/palm", t, forces[:, -1])
+            rec.send_scalars("/plots/contact/total", t, forces.sum(axis=1))
             rec.send_scalars("/plots/object/height", t, np.array(buf["z"]))
             for key in buf:
                 buf[key] = []
 
         rec.on_flush(flush_hook)
-
-        def log_frame(phase: str, tick: int, desired: np.ndarray, q: np.ndarray, forces: np.ndarray,
-                      palm_force: float, obj: np.ndarray) -> None:
-            tips = sim.tips_world()
-            origin, rot_now = sim.plane_frames()
-            buf["t"].append(d.time)
-            buf["q"].append(q.copy())
-            buf["tips"].append(tips.copy())
-            buf["desired"].append(origin[self._active_idx] + np.einsum("aij,aj->ai", rot_now[self._active_idx], desired))
-            buf["forces"].append(forces)
-            buf["palm_force"].append(palm_force)
-            buf["z"].append(obj[2])
-            rec.frame()
-            if ctx.camera is not None:
-                ctx.camera(d.time)
-            if phase != "settle" and tick % (5 * self.ticks_per_frame) == 0:
-                for a, f in enumerate(self.active):
-                    trails[f].append(tips[self._active_idx[a]].copy())
+        tips_every = 5 * self.ticks_per_frame  # ticks between the points of the actual paths' polylines
+        ik_phase = False
         for phase, duration in self.phases:
             n_ticks = max(1, round(duration / (self.steps_per_tick * sim.timestep))) if duration > 0 else 0
             rec.log_at("/events", d.time, rr.TextLog(f"phase {phase}"))
+            s_ticks = np.arange(1, n_ticks + 1) / max(n_ticks, 1)
+            palm_path = self._palm(phase, s_ticks)  # (T, 3) this phase's palm targets, one per tick
+            desired_path = self._desired(phase, s_ticks)  # (T, A, 2) and fingertip targets
+            ik_phase = phase not in ("settle", "descend")  # before, the fingers hold the open pose
             for tick in range(n_ticks):
                 ctx.check()
-                s = (tick + 1) / n_ticks
-                d.mocap_pos[0] = self._palm(phase, s)
-                desired = self._desired(phase, s)
-                if phase in ("settle", "descend"):
-                    theta = self._open.copy()
-                else:
+                d.mocap_pos[0] = palm_path[tick]
+                desired = desired_path[tick]
+                if ik_phase:
                     moving = last_desired is None or not np.array_equal(desired, last_desired)
                     last_desired = desired
-                    t0 = time.perf_counter()
-                    with ctx.timing.measure("ik"):
-                        # the planner validated every path point; track() skips the per-call check
-                        res = self.solver.track(desired)
-                    unconverged += int((~res.converged).sum())
-                    self.ik_ticks.append(time.perf_counter() - t0)
+                    if moving:  # unchanged targets: the last solution stands, no IK to run
+                        t0 = time.perf_counter()
+                        with ctx.timing.measure("ik"):
+                            # the planner validated every path point; track() skips the per-call check
+                            res = self.solver.track(desired)
+                        self.ik_ticks.append(time.perf_counter() - t0)
+                        unconverged += len(res.converged) - int(np.count_nonzero(res.converged))
+                        theta = self._open.copy()
+                        theta[self._active_idx] = res.theta[:, :2]
+                        sim.command(theta)
+                    else:
+                        self.ik_ticks.append(0.0)
                     self.ik_moving.append(moving)
-                    theta = self._open.copy()
-                    theta[self._active_idx] = res.theta[:, :2]
-                sim.command(theta)
                 self.inputs.append((d.mocap_pos[0].copy(), d.ctrl.copy()))
                 with ctx.timing.measure("step"):
                     sim.step(self.steps_per_tick)
-                forces, palm_force, deep = self._contacts()  # metrics: every tick
-                deepest = max(deepest, deep)
+                forces, deep = self._contacts()  # metrics: every tick
+                if deep > deepest:
+                    deepest = deep
                 q = sim.joint_angles()
-                coupling_err = np.maximum(coupling_err, np.abs(q[:, 2] - self._lam * q[:, 1]))
-                obj = d.xpos[self._object_body].copy()
+                np.maximum(coupling_err, np.abs(q[:, 2] - self._lam * q[:, 1]), out=coupling_err)
+                obj = d.xpos[self._object_body]
                 if tick % self.ticks_per_frame == self.ticks_per_frame - 1:
                     with ctx.timing.measure("log"):
-                        log_frame(phase, tick, desired, q, forces, palm_force, obj)
+                        tips = sim.tips_world()
+                        base_pos, base_mat = sim.base_poses()
+                        for key, value in (("t", d.time), ("q", q), ("tips", tips), ("desired", desired),
+                                           ("base_pos", base_pos), ("base_mat", base_mat), ("forces", forces),
+                                           ("z", obj[2])):
+                            buf[key].append(value)
+                        rec.frame()
+                        if ctx.camera is not None:
+                            ctx.camera(d.time)
+                        if phase != "settle" and tick % tips_every == 0:
+                            for a, f in enumerate(self.active):
+                                trails[f].append(tips[self._active_idx[a]])
                     ctx.progress.update(d.time, phase)
-                rel = obj - d.xpos[self._palm_body]
-                if phase == "lift" and lift_ref_rel is None:
-                    lift_ref_rel = rel.copy()
-                if phase == "hold":
-                    if hold_ref is None:
-                        hold_ref = rel.copy()
-                    slip = max(slip, float(np.linalg.norm(rel - hold_ref)))
-                if phase == "lift" and tick == n_ticks - 1:
-                    rel_at_lift_end = rel.copy()
+                if phase in ("lift", "hold"):
+                    rel = obj - d.xpos[self._palm_body]
+                    if phase == "lift" and lift_ref_rel is None:
+                        lift_ref_rel = rel
+                    if phase == "hold":
+                        if hold_ref is None:
+                            hold_ref = rel
+                        slip = max(slip, float(np.linalg.norm(rel - hold_ref)))
+                    if phase == "lift" and tick == n_ticks - 1:
+                        rel_at_lift_end = rel
             with ctx.timing.measure("log"):
                 rec.maybe_flush()
             self.results.append({"phase": phase, "t_end_s": d.time, "object_m": d.xpos[self._object_body].tolist(),
@@ -319,7 +326,7 @@ class GraspTask:
                                "max": 1e6 * float(np.max(self.ik_ticks)) if self.ik_ticks else None,
                                "ticks": len(self.ik_ticks),
                                "mean_moving_targets": 1e6 * float(np.mean(np.array(self.ik_ticks)[self.ik_moving]))
-                               if any(self.ik_moving) else None,
+                               if any(self.ik_moving) else None,  # the ticks on which the IK ran
                                "ticks_moving_targets": int(sum(self.ik_moving))},
         }
         reasons = []

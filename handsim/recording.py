@@ -17,7 +17,7 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
-from handsim.meshes import body_meshes
+from handsim.meshes import BodyMesh, body_meshes
 from handsim.sim import Simulation
 
 __all__ = ["Recorder", "TIMELINE", "layout"]
@@ -50,10 +50,11 @@ class Recorder:
         sim: the simulation whose bodies are drawn as meshes.
         blueprint: the default layout of the viewer.
         application_id: rerun application id.
+        meshes: the bodies' meshes, if already built from the model (``body_meshes``); else built here.
     """
 
     def __init__(self, path: Path, sim: Simulation, blueprint: rrb.Blueprint, application_id: str = "handsim",
-                 flush_interval: float = 2.0) -> None:
+                 flush_interval: float = 2.0, meshes: list[BodyMesh] | None = None) -> None:
         self.path = Path(path)
         self.flush_interval = flush_interval  # [s] of wall time between sends of the buffers
         self._last_flush = time.perf_counter()
@@ -66,7 +67,7 @@ class Recorder:
         self._frames_pos: list[np.ndarray] = []
         self._frames_quat: list[np.ndarray] = []
         self._flush_hooks: list = []
-        self.meshes = body_meshes(sim.model)
+        self.meshes = meshes if meshes is not None else body_meshes(sim.model)
         ids = [m.body_id for m in self.meshes]
         # a slice when the bodies are contiguous (they usually are): a cheaper copy every frame
         contiguous = bool(ids) and ids == list(range(ids[0], ids[-1] + 1))

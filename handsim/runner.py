@@ -24,6 +24,7 @@ import rerun as rr
 import rerun.blueprint as rrb
 
 from handsim.errors import EXIT_INTERRUPTED, Interrupted, SimulationError
+from handsim.meshes import body_meshes
 from handsim.output import atomic_replace, atomic_write_json, prepare_output
 from handsim.progress import Progress
 from handsim.recording import Recorder
@@ -171,6 +172,7 @@ def _run(path: str | Path, out_dir: str | Path, force: bool, camera: bool | None
     setup0 = time.perf_counter()
     scenario = load_scenario(path)
     task = TASKS[scenario.kind](scenario)  # compiles the model; a grasp plans here
+    meshes = body_meshes(task.sim.model)  # the geometry the recording draws, from the compiled model
     setup_s = time.perf_counter() - setup0
     if camera is not None:
         scenario["recording"]["camera"] = camera
@@ -184,7 +186,7 @@ def _run(path: str | Path, out_dir: str | Path, force: bool, camera: bool | None
     wall0 = time.perf_counter()
     timing = Timing()
     with timing.measure("log"):
-        recorder = Recorder(partial, task.sim, task.blueprint())
+        recorder = Recorder(partial, task.sim, task.blueprint(), meshes=meshes)
     progress = Progress(task.total(), scenario.name, enabled=show_progress)
     renderer = None
     ctx = RunContext(recorder, timing, progress, _signal=flag)
@@ -234,7 +236,7 @@ def _run(path: str | Path, out_dir: str | Path, force: bool, camera: bool | None
             "step_s": timing.step,
             "ik_s": timing.ik,
             "log_s": timing.log,
-            "setup_s": setup_s,  # before wall_s: loading, compiling, planning
+            "setup_s": setup_s,  # before wall_s: loading, compiling, planning, building the body meshes
         },
         "versions": _versions(),
     }

@@ -201,6 +201,14 @@ class Simulation:
         """The simulated time of a failure within the n steps after t0."""
         return f"t = {t0:.4f}..{t0 + n * self.timestep:.4f} s" if n > 1 else f"t = {t0 + self.timestep:.4f} s"
 
+    def set_pose(self, theta12: np.ndarray) -> None:
+        """Place every driven finger at (F, 2) (θ1, θ2) [rad], DIP at λ·θ2, at rest; a start state
+        (the servos should be commanded to the same pose), not a control."""
+        t = np.asarray(theta12, dtype=float)
+        lam = np.array([f.coupling for f in self.fingers])
+        self.data.qpos[self._qadr] = np.column_stack([t, lam * t[:, 1]])
+        self.data.qvel[self._dadr] = 0.0
+
     def joint_angles(self) -> np.ndarray:
         """(F, 3) MCP, PIP, DIP angles [rad]."""
         return self.data.qpos[self._qadr]
@@ -209,11 +217,21 @@ class Simulation:
         """(F, 3) fingertip sites in the world [m]."""
         return self.data.site_xpos[self._site]
 
+    def base_poses(self) -> tuple[np.ndarray, np.ndarray]:
+        """Copies of the current poses of the bodies carrying each finger's MCP: positions (F, 3)
+        [m] and rotation matrices (F, 9); ``plane_frames_at`` turns them into plane frames."""
+        return self.data.xpos[self._base], self.data.xmat[self._base]
+
+    def plane_frames_at(self, xpos: np.ndarray, xmat: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Plane frames for base poses (..., F, 3) and (..., F, 9), as ``base_poses`` returns them
+        (stacked over time, say): origins (..., F, 3) [m] and world-from-plane axes (..., F, 3, 2)."""
+        r_body = np.asarray(xmat).reshape(*np.shape(xmat)[:-1], 3, 3)
+        origin = xpos + np.einsum("...fij,fj->...fi", r_body, self._origin_local)
+        return origin, np.einsum("...fij,fjk->...fik", r_body, self._rot_local)
+
     def plane_frames(self) -> tuple[np.ndarray, np.ndarray]:
         """Current plane frames: origins (F, 3) [m] and world-from-plane axes (F, 3, 2)."""
-        r_body = self.data.xmat[self._base].reshape(-1, 3, 3)
-        origin = self.data.xpos[self._base] + np.einsum("fij,fj->fi", r_body, self._origin_local)
-        return origin, np.einsum("fij,fjk->fik", r_body, self._rot_local)
+        return self.plane_frames_at(*self.base_poses())
 
     def to_world(self, points: np.ndarray) -> np.ndarray:
         """(F, ..., 2) points in each finger's current plane -> (F, ..., 3) world points [m]."""
