@@ -559,12 +559,8 @@ class NeuralIK:
 
     def _learn(self, nets: Networks, rho: np.ndarray, rows: _Rows) -> tuple[IKResult, Networks, np.ndarray]:
         n = rows.target.shape[0]
-        out_theta = np.empty((n, 2))
-        out_err = np.empty(n)
-        out_iter = np.zeros(n, dtype=int)
-        out_conv = np.zeros(n, dtype=bool)
-        final_nets = nets.copy()
-        final_rho = rho.copy()
+        out: tuple[np.ndarray, ...] | None = None  # theta, error, iterations, converged: made when rows freeze
+        final_nets, final_rho = nets, rho
         slopes = self._slopes
         half_tol2 = 0.5 * self.tolerance**2
         dynamic = self.learning_rate == "dynamic"
@@ -582,16 +578,23 @@ class NeuralIK:
         it = 0
         while True:
             # within tolerance (J = ½|e|² when no joint is past a limit) and inside the limits
-            ok = (p.J <= half_tol2) & ~(p.active[:, 0] | p.active[:, 1])
-            done = ok | diverged if it < self.max_iterations else np.ones_like(ok)
-            done &= ~frozen
+            ok = p.J <= half_tol2
+            if np.count_nonzero(p.active):
+                ok &= ~(p.active[:, 0] | p.active[:, 1])
+            if it >= self.max_iterations:
+                done = ~frozen
+            else:
+                done = ok & ~frozen if dynamic else (ok | diverged) & ~frozen
             k_done = np.count_nonzero(done)
             if k_done == n:  # every row at once, none frozen before (a typical tracking tick)
-                out_theta, out_iter[:], out_conv = p.theta, it, ok
-                out_err = np.sqrt(np.add.reduce(p.e * p.e, axis=1))
+                out = p.theta, np.sqrt(np.add.reduce(p.e * p.e, axis=1)), np.full(n, it), ok
                 final_nets, final_rho = nets, rho
                 break
             if k_done:
+                if out is None:
+                    out = np.empty((n, 2)), np.empty(n), np.zeros(n, dtype=int), np.zeros(n, dtype=bool)
+                    final_nets, final_rho = nets.copy(), rho.copy()
+                out_theta, out_err, out_iter, out_conv = out
                 d = done.nonzero()[0]
                 rows_out = idx[d]
                 out_theta[rows_out] = p.theta[d]
@@ -605,7 +608,8 @@ class NeuralIK:
                 n_frozen = np.count_nonzero(frozen)
                 if n_frozen == len(idx):
                     break
-                if n_frozen >= 0.05 * len(idx):  # compact the working set
+                if n_frozen >= 0.05 * len(idx) and len(idx) > _FEW:  # compact the working set (a few rows
+                    # cost what one does: there, frozen rows just ride along with η = 0)
                     keep = (~frozen).nonzero()[0]
                     idx, nets, rho, z, wr, p = idx[keep], nets.take(keep), rho[keep], z[keep], wr.take(keep), p.take(keep)
                     ups, downs, diverged, frozen = ups[keep], downs[keep], diverged[keep], frozen[keep]
@@ -627,13 +631,14 @@ class NeuralIK:
             if v is None:
                 v = _tangent(nets, g, z, p, wr)  # residual change per unit step along +g
             vv = np.add.reduce(v * v, axis=1)
-            rv = np.add.reduce(p.e * v[:, :2], axis=1) + np.add.reduce(p.lim * v[:, 2:], axis=1)  # |g|² for plain
-            vnorm = np.sqrt(vv)
+            rv = np.add.reduce(p.r * v, axis=1)  # = |g|² for the plain gradient
             # η = min(η*, ρ/|v|): the linearised optimum, capped by the trust radius; 0 where there
             # is no descent along g, or the row is frozen
             step = (vv > 0.0) & (rv > 0.0) & ~frozen
-            safe_vv = np.where(step, vv, 1.0)
-            eta = np.minimum(rv / safe_vv, rho / np.sqrt(safe_vv)) * step
+            vv[~step] = 1.0
+            vnorm = np.sqrt(vv)
+            eta = np.minimum(rv / vv, rho / vnorm)
+            eta *= step
             trial = Networks(nets.w - eta[:, None] * g.w)
             q = _forward(trial, z, slopes, wr)
             better = q.J < p.J  # a frozen row (η = 0) is never better
@@ -644,9 +649,12 @@ class NeuralIK:
             grow = ups >= self.P
             ups[grow] = 0
             rho = np.where(worse, self.sigma * np.maximum(eta * vnorm, 1e-12), rho + self.beta * grow)
-            all_better = np.count_nonzero(better) == better.shape[0]
-            nets = trial if all_better else Networks(np.where(better[:, None], trial.w, nets.w))
-            p = q if all_better else p.select(better, q)
+            # a frozen row's trial is its current state (η = 0), so either may be kept
+            accept = better | frozen
+            if np.count_nonzero(accept) == accept.shape[0]:
+                nets, p = trial, q
+            else:
+                nets, p = Networks(np.where(accept[:, None], trial.w, nets.w)), p.select(accept, q)
             stuck = downs >= self.Q
             stuck &= ~frozen
             if np.count_nonzero(stuck):  # Q rises in a row: re-initialise those networks
@@ -657,6 +665,8 @@ class NeuralIK:
                 ups[s_idx] = 0
                 p = p.select(stuck, _forward(nets, z, slopes, wr))
 
+        assert out is not None  # the loop ends only once every row is done
+        out_theta, out_err, out_iter, out_conv = out
         theta3 = np.empty((n, 3))
         theta3[:, :2] = out_theta
         np.multiply(rows.coupling, out_theta[:, 1], out=theta3[:, 2])
