@@ -43,7 +43,8 @@ def rrd_verify(path: Path) -> subprocess.CompletedProcess:
 @pytest.mark.parametrize(("sig", "code"), [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
 def test_signal_mid_run_leaves_a_verified_recording_and_an_interrupted_summary(tmp_path: Path, sig, code) -> None:
     long = tmp_path / "long.toml"
-    long.write_text(absolute(PINCH.read_text()).replace("hold = 2.0 ", "hold = 60.0 "))
+    # long enough (a 600 s hold, ~10 s of wall time or more) that the signal comes mid-run
+    long.write_text(absolute(PINCH.read_text()).replace("hold = 2.0 ", "hold = 600.0 "))
     out = tmp_path / "run"
     proc = subprocess.Popen([sys.executable, "-m", "handsim.cli", "run", str(long), "--out", str(out)],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
@@ -60,7 +61,7 @@ def test_signal_mid_run_leaves_a_verified_recording_and_an_interrupted_summary(t
     assert summary["interrupted"] is True and summary["ok"] is False
     assert any(signal.Signals(sig).name in r for r in summary["reasons"])
     assert summary["targets"], "what was done so far is kept"
-    assert 0 < summary["timing"]["sim_s"] < 60
+    assert 0 < summary["timing"]["sim_s"] < 600
     assert not (out / ".recording.rrd.partial").exists()
     assert rrd_verify(out / "recording.rrd").returncode == 0
     assert "INTERRUPTED" in stdout
