@@ -41,10 +41,11 @@ def bare_loop(name: str, inputs: list, steps_per_tick: int) -> tuple[float, floa
 def main() -> None:
     print("Grasp scenarios with their recordings vs a bare mj_step loop of the same scene and simulated duration")
     print(f"| {'scenario':<21} | {'ok':<3} | {'sim [s]':>7} | {'wall [s]':>8} | {'RTF':>5} | {'step':>5} | {'IK':>5} | "
-          f"{'log':>5} | {'IK/tick [µs] all, moving':>25} | {'setup [s]':>9} | {'bare [s]':>8} | "
+          f"{'log':>5} | {'IK/tick [µs] all, ran':>22} | {'setup [s]':>9} | {'bare [s]':>8} | "
           f"{'bare RTF':>8} | {'run/bare':>8} |")
-    widths = (23, 5, 9, 10, 7, 7, 7, 7, 27, 11, 10, 10, 10)
+    widths = (23, 5, 9, 10, 7, 7, 7, 7, 24, 11, 10, 10, 10)
     print("|" + "|".join("-" * w for w in widths) + "|")
+    rows = []
     with tempfile.TemporaryDirectory() as tmp:
         for name in GRASPS:
             out = run_scenario(SCENARIOS_DIR / f"{name}.toml", Path(tmp) / name, show_progress=False)
@@ -55,14 +56,21 @@ def main() -> None:
             # the replay reproduces the run (to round-off: the run also calls mj_kinematics each tick)
             assert abs(z - s["targets"][-1]["object_m"][2]) < 1e-4, "the replay must reproduce the run"
             wall = tm["wall_s"]
+            rows.append((name, wall, bare, tm["sim_s"]))
             print(f"| {name:<21} | {'yes' if s['ok'] else 'NO':<3} | {tm['sim_s']:>7.2f} | {wall:>8.3f} | "
                   f"{tm['real_time_factor']:>5.1f} | {tm['step_s'] / wall:>5.0%} | {tm['ik_s'] / wall:>5.0%} | "
-                  f"{tm['log_s'] / wall:>5.0%} | {ik['mean']:>12.0f}, {ik['mean_moving_targets']:>10.0f} | "
+                  f"{tm['log_s'] / wall:>5.0%} | {ik['mean']:>10.0f}, {ik['mean_moving_targets']:>10.0f} | "
                   f"{tm['setup_s']:>9.2f} | {bare:>8.3f} | "
                   f"{tm['sim_s'] / bare:>8.0f} | {wall / bare:>8.1f} |")
-    print("\nIK/tick: mean over all control ticks, and over the ticks whose targets moved (the others reuse the last")
-    print("solution). setup: loading, compiling and grasp planning, before the timed run (wall).")
+    print("\nIK/tick: mean over the control ticks of the IK phases (close to hold; 0 where the targets had not moved")
+    print("and the last solution stands), and over the ticks on which the IK ran. setup: loading, compiling, grasp")
+    print("planning and building the body meshes, before the timed run (wall).")
     print("Goals (issue 5): RTF >= 50, IK <= 200 µs per tick, run <= 1.3 x bare loop")
+    print("\nBudget: RTF >= 50 allows 100 ms of wall time per 5 s of grasp. The bare physics alone takes the 'bare'")
+    print("column of that; what is left is all the IK, metrics and logging may cost:")
+    for name, wall, bare, sim_s in rows:
+        budget = sim_s / 50 - bare
+        print(f"  {name:<21} left for everything but physics: {budget * 1e3:6.1f} ms; spent on it: {(wall - bare) * 1e3:6.1f} ms")
 
 
 if __name__ == "__main__":

@@ -20,8 +20,12 @@ import mujoco
 import numpy as np
 import rerun as rr
 
+from handsim.finger_path import FingerPathTask
+from handsim.meshes import body_meshes
 from handsim.paths import SCENARIOS_DIR
+from handsim.recording import Recorder
 from handsim.runner import run_scenario
+from handsim.scenario import load_scenario
 
 PAPER = SCENARIOS_DIR / "paper_curve.toml"
 
@@ -85,6 +89,21 @@ def log_buffered(frames: int, entities: int, path: Path) -> float:
     return dt
 
 
+def fixed_recording_cost(tmp: Path, repeats: int = 5) -> float:
+    """Best-of wall time [s] to open and close an empty recording of the paper task: the file, its
+    blueprint, the static meshes and the task's styles, with no frame in it."""
+    task = FingerPathTask(load_scenario(variant(21, tmp)))
+    meshes = body_meshes(task.sim.model)
+    best = float("inf")
+    for k in range(repeats):
+        t0 = time.perf_counter()
+        rec = Recorder(tmp / f"empty{k}.rrd", task.sim, task.blueprint(), meshes=meshes)
+        task._style(rec)
+        rec.close()
+        best = min(best, time.perf_counter() - t0)
+    return best
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--points", type=int, nargs="+", default=[21, 201, 1001])
@@ -95,15 +114,20 @@ def main() -> None:
         print(f"| {'targets':>7} | {'sim [s]':>7} | {'wall [s]':>8} | {'RTF':>6} | {'step':>6} | {'IK':>6} | "
               f"{'logging':>7} | {'other':>6} | {'bare loop [s]':>13} | {'run / bare':>10} |")
         print(f"|{'-' * 9}|{'-' * 9}|{'-' * 10}|{'-' * 8}|{'-' * 8}|{'-' * 8}|{'-' * 9}|{'-' * 8}|{'-' * 15}|{'-' * 12}|")
+        walls = {}
         for n in args.points:
             out = run_scenario(variant(n, tmp), tmp / f"run{n}", show_progress=False)
             tm = out.summary["timing"]
-            wall = tm["wall_s"]
+            wall = walls[n] = tm["wall_s"]
             bare = bare_loop(out.summary["model"], tm["sim_s"])
             other = wall - tm["step_s"] - tm["ik_s"] - tm["log_s"]
             print(f"| {n:>7} | {tm['sim_s']:>7.2f} | {wall:>8.3f} | {tm['real_time_factor']:>6.1f} | "
                   f"{tm['step_s'] / wall:>6.1%} | {tm['ik_s'] / wall:>6.1%} | {tm['log_s'] / wall:>7.1%} | "
                   f"{other / wall:>6.1%} | {bare:>13.4f} | {wall / bare:>10.1f} |")
+        fixed = fixed_recording_cost(tmp)
+        print(f"\nFixed cost of a recording (open, blueprint, static meshes and styles, close; no frames): "
+              f"{fixed * 1e3:.1f} ms,")
+        print("that is " + ", ".join(f"{fixed / w:.1%} of the {n}-target run" for n, w in walls.items()) + ".")
         frames, entities = 2000, 14
         fb = log_frame_by_frame(frames, entities, tmp / "a.rrd")
         bu = log_buffered(frames, entities, tmp / "b.rrd")
