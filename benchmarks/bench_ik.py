@@ -22,7 +22,7 @@ from collections.abc import Callable
 import numpy as np
 
 from handsim.curves import paper_curve
-from handsim.paths import PAPER_FINGER_SCENE
+from handsim.paths import MODELS_DIR, PAPER_FINGER_SCENE
 from ik import DLSIK, Finger, IKResult, NeuralIK, solve_exact
 
 
@@ -123,6 +123,34 @@ def main() -> None:
     print(f"  warm along eq. (10) ≤ 15 iter/target:   {warm.iterations.mean():.1f}  "
           f"{'met' if warm.iterations.mean() <= 15 else 'NOT met'}")
     print(f"  100% solved:                            {'met' if all(r[4].converged.all() for r in rows) else 'NOT met'}")
+    tracking()
+
+
+def tracking(ticks: int = 80, repeats: int = 5) -> None:
+    """The grasp's control loop in isolation: the hand's five fingers tracked together, one call of
+    ``track`` per tick, along smooth joint-space paths (targets from their FK), warm from tick 0."""
+    hand = MODELS_DIR / "hand" / "hand.xml"
+    fingers = [Finger.from_mjcf(hand, name) for name in ("index", "middle", "ring", "little", "thumb")]
+    s = np.linspace(0.0, 1.0, ticks + 1)[:, None]
+    paths = []
+    for f in fingers:  # from a tenth to two thirds of each joint range: a closing finger
+        lim = f.coupled_limits
+        theta = lim[:, 0] + (0.1 + 0.57 * (3 * s**2 - 2 * s**3)) * (lim[:, 1] - lim[:, 0])  # (T+1, 2)
+        paths.append(f.tip(theta))
+    targets = np.stack(paths, axis=1)  # (T+1, 5, 2)
+    best, iters, solved = float("inf"), np.zeros(0, dtype=int), True
+    for _ in range(repeats):
+        solver = NeuralIK(fingers, error="modified")
+        solver.track(targets[0], max_iterations=2000)  # the cold start, as the grasp does in setup
+        t0 = time.perf_counter()
+        results = [solver.track(t) for t in targets[1:]]
+        best = min(best, time.perf_counter() - t0)
+        iters = np.array([r.iterations.max() for r in results])
+        solved = solved and all(r.converged.all() for r in results)
+    step = np.linalg.norm(np.diff(targets, axis=0), axis=2).max()
+    print(f"\nTracking the hand's five fingers, {ticks} ticks of up to {step * 1e3:.1f} mm per finger (best of {repeats})")
+    print(f"  neural-m track(): {best / ticks * 1e6:.0f} µs per tick; ticks by learning iterations (0, 1, ...): "
+          f"{np.bincount(iters).tolist()}; all solved: {'yes' if solved else 'NO'}")
 
 
 if __name__ == "__main__":
