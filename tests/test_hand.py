@@ -123,3 +123,18 @@ def test_changing_size_and_mass_within_range_still_grasps(tmp_path: Path) -> Non
     assert load_scenario(path)["object"]["mass"] == 0.3
     outcome = run_scenario(path, tmp_path / "run", show_progress=False)
     assert outcome.exit_code == 0, outcome.summary["reasons"]
+
+
+def test_approach_paths_are_followed_by_arc_length_with_a_minimum_jerk_profile() -> None:
+    from handsim.grasp import along, arc_lengths, min_jerk
+
+    path = np.array([[0.0, 0.0], [0.03, 0.0], [0.03, 0.01]])  # 30 mm, then 10 mm
+    cum = arc_lengths(path)
+    np.testing.assert_allclose(cum, [0.0, 0.03, 0.04], atol=1e-15)
+    points = along(path, cum, np.array([0.0, 0.375, 0.75, 0.875, 1.0]))
+    np.testing.assert_allclose(points, [[0, 0], [0.015, 0], [0.03, 0], [0.03, 0.005], [0.03, 0.01]], atol=1e-15)
+    s = np.linspace(0, 1, 101)
+    profile = min_jerk(s)
+    assert profile[0] == 0.0 and profile[-1] == 1.0 and np.all(np.diff(profile) >= 0)
+    np.testing.assert_allclose(min_jerk(np.array([0.5])), [0.5], atol=1e-15)  # symmetric about the middle
+    assert np.all(min_jerk(np.array([-0.5, 1.5])) == [0.0, 1.0])  # clamped outside [0, 1]
