@@ -70,8 +70,10 @@ def _run(args: argparse.Namespace) -> int:
     outcome = run_scenario(args.scenario, args.out, force=args.force, camera=True if args.camera else None)
     s = outcome.summary
     state = "INTERRUPTED" if s["interrupted"] else ("ok" if s["ok"] else "FAILED")
-    print(f"{s['scenario']}: {state}; {len(s['targets'])} targets, simulated {s['timing']['sim_s']:.2f} s "
-          f"in {s['timing']['wall_s']:.2f} s")
+    done = f"{len(s['targets'])} phases" if "plan" in s else f"{len(s['targets'])} targets"  # a grasp logs phases
+    rtf = s["timing"]["real_time_factor"]
+    print(f"{s['scenario']}: {state}; {done}, simulated {s['timing']['sim_s']:.2f} s in {s['timing']['wall_s']:.2f} s"
+          + (f" (real-time factor {rtf:.0f})" if rtf else ""))
     for reason in s["reasons"][:10]:
         print(f"  {reason}")
     print(f"recording: {outcome.recording}   (play back: rerun {outcome.recording})")
