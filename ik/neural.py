@@ -202,11 +202,9 @@ def _vm(x: np.ndarray, m: np.ndarray) -> np.ndarray:
 def _layer(a: np.ndarray, half: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Sigmoid activations with the bias neuron prepended (N, 1 + k), and the tanh behind them (N, k)."""
     t = np.tanh(a * half)
-    h = np.empty((a.shape[0], a.shape[1] + 1))
-    h[:, 0] = 1.0
-    v = h[:, 1:]
-    np.multiply(t, 0.5, out=v)
-    v += 0.5  # the sigmoid 1/(1 + exp(-s a)), without overflow
+    h = np.concatenate((np.ones((a.shape[0], 1)), t), axis=1)  # the bias neuron: ½·1 + ½ = 1
+    h *= 0.5
+    h += 0.5  # the sigmoid 1/(1 + exp(-s a)) = ½ + ½ tanh(½ s a), without overflow
     return h, t
 
 
