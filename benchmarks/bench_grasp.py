@@ -59,7 +59,7 @@ def main() -> None:
             rows.append((name, wall, bare, tm["sim_s"]))
             print(f"| {name:<21} | {'yes' if s['ok'] else 'NO':<3} | {tm['sim_s']:>7.2f} | {wall:>8.3f} | "
                   f"{tm['real_time_factor']:>5.1f} | {tm['step_s'] / wall:>5.0%} | {tm['ik_s'] / wall:>5.0%} | "
-                  f"{tm['log_s'] / wall:>5.0%} | {ik['mean']:>10.0f}, {ik['mean_moving_targets']:>10.0f} | "
+                  f"{tm['log_s'] / wall:>5.0%} | {ik['mean_all_ticks']:>10.0f}, {ik['mean_when_run']:>10.0f} | "
                   f"{tm['setup_s']:>9.2f} | {bare:>8.3f} | "
                   f"{tm['sim_s'] / bare:>8.0f} | {wall / bare:>8.1f} |")
     print("\nIK/tick: mean over the control ticks of the IK phases (close to hold; 0 where the targets had not moved")

@@ -109,6 +109,17 @@ class GraspTask:
         self.ik_moving: list[bool] = []  # whether that tick's targets had moved
         self.inputs: list[tuple[np.ndarray, np.ndarray]] = []  # (mocap_pos, ctrl) per tick, for replays
 
+    def _ik_per_tick_us(self) -> dict[str, Any]:
+        """Wall time of the IK per control tick [µs], over the ticks of the IK phases (close to
+        hold), where a tick whose targets had not moved runs no IK (0), and over the ticks on
+        which it ran."""
+        t = 1e6 * np.array(self.ik_ticks)
+        ran = t[np.array(self.ik_moving, dtype=bool)] if len(t) else t
+        return {"ticks": int(len(t)), "mean_all_ticks": float(t.mean()) if len(t) else None,
+                "ticks_ran": int(len(ran)), "mean_when_run": float(ran.mean()) if len(ran) else None,
+                "median_when_run": float(np.median(ran)) if len(ran) else None,
+                "max": float(t.max()) if len(t) else None}
+
     def total(self) -> float:
         return float(sum(duration for _, duration in self.phases))  # progress in simulated seconds
 
@@ -321,13 +332,7 @@ class GraspTask:
             "max_penetration_m": deepest,
             "coupling_max_error_rad": {n: float(e) for n, e in zip(names, coupling_err)},
             "ik_unconverged": unconverged,
-            "ik_per_tick_us": {"mean": 1e6 * float(np.mean(self.ik_ticks)) if self.ik_ticks else None,
-                               "median": 1e6 * float(np.median(self.ik_ticks)) if self.ik_ticks else None,
-                               "max": 1e6 * float(np.max(self.ik_ticks)) if self.ik_ticks else None,
-                               "ticks": len(self.ik_ticks),
-                               "mean_moving_targets": 1e6 * float(np.mean(np.array(self.ik_ticks)[self.ik_moving]))
-                               if any(self.ik_moving) else None,  # the ticks on which the IK ran
-                               "ticks_moving_targets": int(sum(self.ik_moving))},
+            "ik_per_tick_us": self._ik_per_tick_us(),
         }
         reasons = []
         if lift < succ["min_lift"]:
