@@ -15,6 +15,7 @@ import time
 from pathlib import Path
 
 import mujoco
+import numpy as np
 
 from handsim.grasp import GraspTask
 from handsim.paths import SCENARIOS_DIR
@@ -24,18 +25,35 @@ from handsim.scenario import load_scenario
 GRASPS = ("power_grasp_cylinder", "pinch_sphere", "box_grasp")
 
 
-def bare_loop(name: str, inputs: list, steps_per_tick: int) -> tuple[float, float]:
-    """Replay a run's inputs in a fresh copy of its scene; returns (wall [s], final object z [m])."""
-    task = GraspTask(load_scenario(SCENARIOS_DIR / f"{name}.toml"))
-    m, d = task.sim.model, task.sim.data
-    d.mocap_pos[0] = inputs[0][0]
+FULL = mujoco.mjtState.mjSTATE_FULLPHYSICS
+
+
+def start_state(task: GraspTask) -> np.ndarray:
+    """The full physics state a grasp run starts from."""
+    task.reset_to_start()
+    state = np.empty(mujoco.mj_stateSize(task.sim.model, FULL))
+    mujoco.mj_getState(task.sim.model, task.sim.data, state, FULL)
+    return state
+
+
+def replay(m: mujoco.MjModel, d: mujoco.MjData, state: np.ndarray, inputs: list, steps_per_tick: int) -> float:
+    """The bare loop: from ``state``, a run's (mocap, ctrl) of every control tick and nothing else; wall [s]."""
+    mujoco.mj_setState(m, d, state, FULL)
     mujoco.mj_forward(m, d)
     t0 = time.perf_counter()
     for mocap, ctrl in inputs:
         d.mocap_pos[0] = mocap
         d.ctrl[:] = ctrl
         mujoco.mj_step(m, d, nstep=steps_per_tick)
-    return time.perf_counter() - t0, float(d.xpos[task._object_body][2])
+    return time.perf_counter() - t0
+
+
+def bare_loop(name: str, inputs: list, steps_per_tick: int) -> tuple[float, float]:
+    """Replay a run's inputs in a fresh copy of its scene; returns (wall [s], final object z [m])."""
+    task = GraspTask(load_scenario(SCENARIOS_DIR / f"{name}.toml"))
+    m, d = task.sim.model, task.sim.data
+    wall = replay(m, d, start_state(task), inputs, steps_per_tick)
+    return wall, float(d.xpos[task._object_body][2])
 
 
 def main() -> None:

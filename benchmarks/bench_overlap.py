@@ -35,11 +35,7 @@ class Experiment:
         self.task = task = GraspTask(load_scenario(SCENARIOS_DIR / f"{name}.toml"))
         sim = task.sim
         self.m, d = sim.model, sim.data
-        d.mocap_pos[0] = task._palm("settle", np.zeros(1))[0]  # the run's start state
-        d.qpos[task._palm_qadr : task._palm_qadr + 3] = d.mocap_pos[0]
-        sim.set_pose(task._open)
-        sim.command(task._open)
-        mujoco.mj_forward(self.m, d)
+        task.reset_to_start()  # the run's start state
         self.state0 = np.empty(mujoco.mj_stateSize(self.m, FULL))
         mujoco.mj_getState(self.m, d, self.state0, FULL)
         self.ctrl = d.ctrl.copy()

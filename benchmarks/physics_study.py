@@ -15,11 +15,11 @@ from __future__ import annotations
 import re
 import shutil
 import tempfile
-import time
 from collections.abc import Callable
 from pathlib import Path
 
 import mujoco
+from bench_grasp import replay, start_state  # the same bare loop as bench_grasp.py
 
 from handsim.grasp import GraspTask
 from handsim.paths import MODELS_DIR, SCENARIOS_DIR
@@ -35,22 +35,14 @@ def settings_table(tmp: Path) -> None:
     task = GraspTask(load_scenario(SCENARIOS_DIR / f"{name}.toml"))
     steps = task.steps_per_tick
 
-    def replay(edit: Callable[[mujoco.MjSpec], None]) -> tuple[float, float]:
+    state = start_state(task)
+
+    def bare(edit: Callable[[mujoco.MjSpec], None]) -> tuple[float, float]:
         spec = task.sim.spec.copy()
         edit(spec)
         m = spec.compile()
         d = mujoco.MjData(m)
-        best = float("inf")
-        for _ in range(5):
-            mujoco.mj_resetData(m, d)
-            d.qpos[task._palm_qadr : task._palm_qadr + 3] = d.mocap_pos[0] = inputs[0][0]
-            mujoco.mj_forward(m, d)
-            t0 = time.perf_counter()
-            for mocap, ctrl in inputs:
-                d.mocap_pos[0] = mocap
-                d.ctrl[:] = ctrl
-                mujoco.mj_step(m, d, nstep=steps)
-            best = min(best, time.perf_counter() - t0)
+        best = min(replay(m, d, state, inputs, steps) for _ in range(5))
         return best, float(d.xpos[m.body("object").id][2])
 
     def option(**kw: object) -> Callable[[mujoco.MjSpec], None]:
@@ -81,7 +73,7 @@ def settings_table(tmp: Path) -> None:
     print(f"| {'setting':<32} | {'wall [ms]':>9} | {'RTF':>5} | {'object z at end [m]':>19} |")
     print(f"|{'-' * 34}|{'-' * 11}|{'-' * 7}|{'-' * 21}|")
     for label, edit in variants:
-        wall, z = replay(edit)
+        wall, z = bare(edit)
         print(f"| {label:<32} | {wall * 1e3:>9.1f} | {5.0 / wall:>5.0f} | {z:>19.4f} |")
 
 

@@ -120,6 +120,18 @@ class GraspTask:
                 "median_when_run": float(np.median(ran)) if len(ran) else None,
                 "max": float(t.max()) if len(t) else None}
 
+    def reset_to_start(self) -> None:
+        """Put the simulation where a run starts: at rest, the palm at its first target, the
+        fingers open and commanded there. (From the model's straight fingers a step to the open
+        pose would be a transient the coupling lags behind, and no part of the task.)"""
+        sim, d = self.sim, self.sim.data
+        mujoco.mj_resetData(sim.model, d)
+        d.mocap_pos[0] = self._palm("settle", np.zeros(1))[0]
+        d.qpos[self._palm_qadr : self._palm_qadr + 3] = d.mocap_pos[0]
+        sim.set_pose(self._open)
+        sim.command(self._open)
+        mujoco.mj_forward(sim.model, d)
+
     def total(self) -> float:
         return float(sum(duration for _, duration in self.phases))  # progress in simulated seconds
 
@@ -205,15 +217,7 @@ class GraspTask:
             world = origin0[k] + shift + pts @ rot[k].T
             rec.static(f"/world/desired/{f}/path", rr.LineStrips3D([world], colors=[(240, 140, 20)], radii=[0.0005]))
 
-        # Start at rest in the first tick's pose: the palm at its target, the fingers open and
-        # commanded there. (From the model's straight fingers a step to the open pose would be a
-        # transient the coupling lags behind, and no part of the task.)
-        d.mocap_pos[0] = self._palm("settle", np.zeros(1))[0]
-        d.qpos[self._palm_qadr : self._palm_qadr + 3] = d.mocap_pos[0]
-        theta = self._open.copy()
-        sim.set_pose(theta)
-        sim.command(theta)
-        mujoco.mj_forward(sim.model, d)
+        self.reset_to_start()
         z0 = float(d.xpos[self._object_body][2])
         trails: dict[str, list[np.ndarray]] = {f: [] for f in self.active}
         coupling_err = np.zeros(len(names))
