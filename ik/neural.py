@@ -43,7 +43,8 @@ iteration cap. In a path, each target starts from the weights and ρ left by the
 ("assigned successively after the previous learning").
 
 Batched mode: N independent networks, one per target (and per finger: lengths and λ per row), all
-learning in parallel in numpy; finished rows drop out of the working set.
+learning in parallel in numpy; finished rows drop out of the working set when it is large (above 32
+rows; in a smaller one, where numpy costs per call and not per row, they ride along with η = 0).
 """
 
 from __future__ import annotations
