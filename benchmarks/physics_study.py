@@ -4,6 +4,8 @@
 
 1. The bare physics of the power grasp (its own recorded inputs replayed, as in bench_grasp.py)
    under other MuJoCo settings, best of 5 each: what each costs, and where the object ends.
+3. Every grasp scenario run whole at lower control and recording rates (the IK and logging per
+   simulated second shrink; the physics does not).
 2. Every grasp scenario run whole at a coarser timestep (the scenario's ``timestep`` override, the
    control rate kept at an integer number of steps per tick), with and without a stiffer solimp
    on the DIP/PIP couplings: success, the coupling's worst error (bound: 5e-3 rad), penetration,
@@ -107,10 +109,30 @@ def timestep_table(tmp: Path) -> None:
     print("Coupling bound (issue 5): 5e-3 rad in every finger during the grasps.")
 
 
+def rates_table(tmp: Path) -> None:
+    print("\nWhole grasp runs at lower control and recording rates (2 ms timestep)")
+    print(f"| {'scenario':<21} | {'rate [Hz]':>9} | {'ok':<3} | {'DIP error [rad]':>15} | {'IK/tick ran [µs]':>16} | "
+          f"{'wall [ms]':>9} | {'RTF':>5} |")
+    print(f"|{'-' * 23}|{'-' * 11}|{'-' * 5}|{'-' * 17}|{'-' * 18}|{'-' * 11}|{'-' * 7}|")
+    for name in GRASPS:
+        source = (SCENARIOS_DIR / f"{name}.toml").read_text()
+        source = source.replace('model = "../models', f'model = "{MODELS_DIR}')
+        for rate in (100.0, 50.0, 25.0):
+            text = re.sub(r"control_rate = [0-9.]+", f"control_rate = {rate}", source) + f"\n[recording]\nrate = {rate}\n"
+            path = tmp / f"{name}_rate{rate:.0f}.toml"
+            path.write_text(text)
+            s = run_scenario(path, tmp / "runs" / path.stem, show_progress=False).summary
+            m, t = s["metrics"], s["timing"]
+            print(f"| {name:<21} | {rate:>9.0f} | {'yes' if s['ok'] else 'NO':<3} | "
+                  f"{max(m['coupling_max_error_rad'].values()):>15.2e} | {m['ik_per_tick_us']['mean_when_run']:>16.0f} | "
+                  f"{t['wall_s'] * 1e3:>9.1f} | {t['real_time_factor']:>5.1f} |")
+
+
 def main() -> None:
     with tempfile.TemporaryDirectory() as tmpdir:
         settings_table(Path(tmpdir))
         timestep_table(Path(tmpdir))
+        rates_table(Path(tmpdir))
 
 
 if __name__ == "__main__":
