@@ -49,7 +49,8 @@ def test_hand_fingers_have_anthropometric_lengths_and_their_own_coupling() -> No
 def grasp_run(request, tmp_path_factory) -> dict:
     out = tmp_path_factory.mktemp(request.param) / "run"
     outcome = run_scenario(ROOT / "scenarios" / f"{request.param}.toml", out, show_progress=False)
-    return {"name": request.param, "exit_code": outcome.exit_code, "summary": outcome.summary, "out": out}
+    return {"name": request.param, "exit_code": outcome.exit_code, "summary": outcome.summary, "out": out,
+            "task": outcome.task}
 
 
 def test_each_grasp_lifts_and_holds_its_object(grasp_run) -> None:
@@ -59,6 +60,37 @@ def test_each_grasp_lifts_and_holds_its_object(grasp_run) -> None:
     assert m["lift_m"] >= 0.10  # the success criteria, checked here independently of "ok"
     assert m["slip_during_hold_m"] <= 0.005
     assert m["max_penetration_m"] <= 0.002
+
+
+def test_held_object_is_in_static_equilibrium_under_its_contact_forces(grasp_run) -> None:
+    """Physics against the maths: at the end of the hold the object is at rest in the hand, so the
+    contact forces on it (summed in the world from mj_contactForce) carry exactly its weight and
+    exert no net torque about its centre of mass. Tolerance 1e-3 of the weight (and of weight x
+    size for the torque): the object's acceleration there is far below 1e-3 g (it slips < 3 mm over
+    the 2 s hold) and the solver's tolerance is 1e-8; ~1e-5 is measured."""
+    task = grasp_run["task"]
+    m, d = task.sim.model, task.sim.data
+    body, geom = task._object_body, task._object_geom
+    force, torque, f6 = np.zeros(3), np.zeros(3), np.zeros(6)
+    touching = 0
+    for i in range(d.ncon):
+        c = d.contact[i]
+        if geom not in (c.geom1, c.geom2):
+            continue
+        other = c.geom1 + c.geom2 - geom
+        assert task._geom_slot[other] <= len(task.sim.finger_names), "only the hand touches the held object"
+        touching += 1
+        mujoco.mj_contactForce(m, d, i, f6)  # in the contact frame, on geom2 from geom1
+        frame = c.frame.reshape(3, 3)  # rows: normal, then the two tangents
+        sign = 1.0 if c.geom2 == geom else -1.0
+        f, t = sign * frame.T @ f6[:3], sign * frame.T @ f6[3:]
+        force += f
+        torque += np.cross(c.pos - d.xipos[body], f) + t
+    weight = -m.body_mass[body] * m.opt.gravity
+    assert touching >= 2, "held by at least two of the hand's contacts"
+    np.testing.assert_allclose(force, weight, rtol=0, atol=1e-3 * np.linalg.norm(weight))
+    size = max(task.obj.size)
+    np.testing.assert_allclose(torque, 0.0, atol=1e-3 * np.linalg.norm(weight) * size)
 
 
 def test_coupling_holds_in_every_finger_during_the_grasps(grasp_run) -> None:
