@@ -23,6 +23,7 @@ from handsim.runner import run_scenario
 from handsim.scenario import load_scenario
 
 GRASPS = ("power_grasp_cylinder", "pinch_sphere", "box_grasp")
+REPEATS = 3  # runs and bare loops each: the best of 3 (this machine's timings vary by about ±20%)
 
 
 FULL = mujoco.mjtState.mjSTATE_FULLPHYSICS
@@ -48,16 +49,19 @@ def replay(m: mujoco.MjModel, d: mujoco.MjData, state: np.ndarray, inputs: list,
     return time.perf_counter() - t0
 
 
-def bare_loop(name: str, inputs: list, steps_per_tick: int) -> tuple[float, float]:
-    """Replay a run's inputs in a fresh copy of its scene; returns (wall [s], final object z [m])."""
+def bare_loop(name: str, inputs: list, steps_per_tick: int, repeats: int = REPEATS) -> tuple[float, float]:
+    """Replay a run's inputs in a fresh copy of its scene; returns (best wall [s], final object z [m])."""
     task = GraspTask(load_scenario(SCENARIOS_DIR / f"{name}.toml"))
     m, d = task.sim.model, task.sim.data
-    wall = replay(m, d, start_state(task), inputs, steps_per_tick)
+    state = start_state(task)
+    wall = min(replay(m, d, state, inputs, steps_per_tick) for _ in range(repeats))
     return wall, float(d.xpos[task._object_body][2])
 
 
 def main() -> None:
-    print("Grasp scenarios with their recordings vs a bare mj_step loop of the same scene and simulated duration")
+    print("Grasp scenarios with their recordings vs a bare mj_step loop of the same scene and simulated duration;")
+    print(f"each the fastest of {REPEATS} in this process (so without rerun's first-use cost, a few ms; the row is the")
+    print("fastest run's summary)")
     print(f"| {'scenario':<21} | {'ok':<3} | {'sim [s]':>7} | {'wall [s]':>8} | {'RTF':>5} | {'step':>5} | {'IK':>5} | "
           f"{'log':>5} | {'IK/tick [µs] all, ran':>22} | {'setup [s]':>9} | {'bare [s]':>8} | "
           f"{'bare RTF':>8} | {'run/bare':>8} |")
@@ -66,7 +70,9 @@ def main() -> None:
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         for name in GRASPS:
-            out = run_scenario(SCENARIOS_DIR / f"{name}.toml", Path(tmp) / name, show_progress=False)
+            runs = [run_scenario(SCENARIOS_DIR / f"{name}.toml", Path(tmp) / f"{name}{k}", show_progress=False)
+                    for k in range(REPEATS)]
+            out = min(runs, key=lambda r: r.summary["timing"]["wall_s"])  # each column from the fastest run
             s = out.summary
             tm = s["timing"]
             ik = s["metrics"]["ik_per_tick_us"]
