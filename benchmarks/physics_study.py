@@ -79,6 +79,12 @@ def settings_table(tmp: Path) -> None:
         print(f"| {label:<32} | {wall * 1e3:>9.1f} | {5.0 / wall:>5.0f} | {z:>19.4f} |")
 
 
+def fastest(path: Path, tmp: Path, repeats: int = 3) -> dict:
+    """The summary of the fastest of a few runs of a scenario (this machine's timings vary)."""
+    runs = [run_scenario(path, tmp / "runs" / f"{path.stem}-{k}", show_progress=False).summary for k in range(repeats)]
+    return min(runs, key=lambda s: s["timing"]["wall_s"])
+
+
 def timestep_table(tmp: Path) -> None:
     models = tmp / "models"
     shutil.copytree(MODELS_DIR, models)
@@ -87,7 +93,7 @@ def timestep_table(tmp: Path) -> None:
     stiff.write_text(re.sub(r'(polycoef="0 [0-9.]+ 0 0 0" solref="[0-9.]+ 1")', r'\1 solimp="0.99 0.999 0.001 0.5 2"', text))
     scene = models / "hand" / "scene_grasp_stiff.xml"
     scene.write_text((models / "hand" / "scene_grasp.xml").read_text().replace('file="hand.xml"', 'file="hand_stiff.xml"'))
-    print("\nWhole grasp runs at other timesteps (control rate: a whole number of steps per tick)")
+    print("\nWhole grasp runs at other timesteps (control rate: a whole number of steps per tick; fastest of 3)")
     print(f"| {'scenario':<21} | {'dt [ms]':>7} | {'rate [Hz]':>9} | {'coupling':>8} | {'ok':<3} | "
           f"{'DIP error [rad]':>15} | {'penetr. [mm]':>12} | {'step [ms]':>9} | {'wall [ms]':>9} |")
     print(f"|{'-' * 23}|{'-' * 9}|{'-' * 11}|{'-' * 10}|{'-' * 5}|{'-' * 17}|{'-' * 14}|{'-' * 11}|{'-' * 11}|")
@@ -101,7 +107,7 @@ def timestep_table(tmp: Path) -> None:
             text = re.sub(r"control_rate = [0-9.]+", f"control_rate = {rate}", text)
             path = tmp / f"{name}_{dt}_{coupling}.toml"
             path.write_text(text)
-            s = run_scenario(path, tmp / "runs" / path.stem, show_progress=False).summary
+            s = fastest(path, tmp)
             m, t = s["metrics"], s["timing"]
             print(f"| {name:<21} | {dt * 1e3:>7.1f} | {rate:>9.0f} | {coupling:>8} | {'yes' if s['ok'] else 'NO':<3} | "
                   f"{max(m['coupling_max_error_rad'].values()):>15.2e} | {m['max_penetration_m'] * 1e3:>12.2f} | "
@@ -110,7 +116,7 @@ def timestep_table(tmp: Path) -> None:
 
 
 def rates_table(tmp: Path) -> None:
-    print("\nWhole grasp runs at lower control and recording rates (2 ms timestep)")
+    print("\nWhole grasp runs at lower control and recording rates (2 ms timestep; fastest of 3)")
     print(f"| {'scenario':<21} | {'rate [Hz]':>9} | {'ok':<3} | {'DIP error [rad]':>15} | {'IK/tick ran [µs]':>16} | "
           f"{'wall [ms]':>9} | {'RTF':>5} |")
     print(f"|{'-' * 23}|{'-' * 11}|{'-' * 5}|{'-' * 17}|{'-' * 18}|{'-' * 11}|{'-' * 7}|")
@@ -121,7 +127,7 @@ def rates_table(tmp: Path) -> None:
             text = re.sub(r"control_rate = [0-9.]+", f"control_rate = {rate}", source) + f"\n[recording]\nrate = {rate}\n"
             path = tmp / f"{name}_rate{rate:.0f}.toml"
             path.write_text(text)
-            s = run_scenario(path, tmp / "runs" / path.stem, show_progress=False).summary
+            s = fastest(path, tmp)
             m, t = s["metrics"], s["timing"]
             print(f"| {name:<21} | {rate:>9.0f} | {'yes' if s['ok'] else 'NO':<3} | "
                   f"{max(m['coupling_max_error_rad'].values()):>15.2e} | {m['ik_per_tick_us']['mean_when_run']:>16.0f} | "
