@@ -176,12 +176,12 @@ class GraspTask:
         """(T, 3) palm target [m] at phase fractions s (T,)."""
         up = np.array([0.0, 0.0, self.motion["approach_height"]])
         lift = np.array([0.0, 0.0, self.motion["lift_height"]])
-        grasp = self.plan.palm
-        k = {"settle": np.ones_like(s), "descend": 1 - min_jerk(s)}.get(phase)
-        if k is not None:
-            return grasp + k[:, None] * up
-        k = {"close": np.zeros_like(s), "squeeze": np.zeros_like(s), "lift": min_jerk(s)}.get(phase, np.ones_like(s))
-        return grasp + k[:, None] * lift
+        zero, one = np.zeros_like(s), np.ones_like(s)
+        above, lifted = {  # fractions of the approach height above the grasp pose, and of the lift
+            "settle": (one, zero), "descend": (1 - min_jerk(s), zero), "close": (zero, zero),
+            "squeeze": (zero, zero), "lift": (zero, min_jerk(s)), "hold": (zero, one),
+        }[phase]
+        return self.plan.palm + above[:, None] * up + lifted[:, None] * lift
 
     def _contacts(self) -> tuple[np.ndarray, float]:
         """Normal force on the object [N] per finger (5) and from the palm (one array of 6), and
