@@ -19,13 +19,13 @@ from concurrent.futures import ThreadPoolExecutor
 
 import mujoco
 import numpy as np
+from bench_grasp import FULL, start_state  # the run's start state, as bench_grasp replays it
 from mujoco import rollout
 
 from handsim.grasp import GraspTask
 from handsim.paths import SCENARIOS_DIR
 from handsim.scenario import load_scenario
 
-FULL = mujoco.mjtState.mjSTATE_FULLPHYSICS
 CONTROL = mujoco.mjtState.mjSTATE_CTRL | mujoco.mjtState.mjSTATE_MOCAP_POS
 CHUNK = 50  # control ticks per rollout
 
@@ -33,18 +33,10 @@ CHUNK = 50  # control ticks per rollout
 class Experiment:
     def __init__(self, name: str) -> None:
         self.task = task = GraspTask(load_scenario(SCENARIOS_DIR / f"{name}.toml"))
-        sim = task.sim
-        self.m, d = sim.model, sim.data
-        task.reset_to_start()  # the run's start state
-        self.state0 = np.empty(mujoco.mj_stateSize(self.m, FULL))
-        mujoco.mj_getState(self.m, d, self.state0, FULL)
-        self.ctrl = d.ctrl.copy()
-        self.chunks = []
-        for phase, duration in task.phases:
-            n = max(1, round(duration / (task.steps_per_tick * sim.timestep))) if duration > 0 else 0
-            s = np.arange(1, n + 1) / max(n, 1)
-            palm, desired = task._palm(phase, s), task._desired(phase, s)
-            self.chunks += [(phase, palm[a : a + CHUNK], desired[a : a + CHUNK]) for a in range(0, n, CHUNK)]
+        self.m = task.sim.model
+        self.state0 = start_state(task)  # the run's start state
+        self.chunks = [(phase, palm[a : a + CHUNK], desired[a : a + CHUNK])
+                       for phase, palm, desired in task.phase_paths() for a in range(0, len(palm), CHUNK)]
         self.last: np.ndarray | None = None
         self.rollout_data = mujoco.MjData(self.m)
         self.replay = mujoco.MjData(self.m)
@@ -54,13 +46,14 @@ class Experiment:
         phase, palm, desired = chunk
         task, spt, nu = self.task, self.task.steps_per_tick, self.m.nu
         out = np.empty((len(palm) * spt, mujoco.mj_stateSize(self.m, CONTROL)))
+        d = task.sim.data  # only its ctrl is written here: the physics runs in its own data
         for k in range(len(palm)):
             if phase not in ("settle", "descend") and (self.last is None or not np.array_equal(desired[k], self.last)):
                 theta = task._open.copy()
                 theta[task._active_idx] = task.solver.track(desired[k]).theta[:, :2]
-                self.ctrl[task.sim._act.ravel()] = theta.ravel()
+                task.sim.command(theta)
                 self.last = desired[k]
-            out[k * spt : (k + 1) * spt, :nu] = self.ctrl
+            out[k * spt : (k + 1) * spt, :nu] = d.ctrl
             out[k * spt : (k + 1) * spt, nu : nu + 3] = palm[k]
         return out
 

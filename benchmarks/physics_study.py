@@ -79,8 +79,16 @@ def settings_table(tmp: Path) -> None:
         print(f"| {label:<32} | {wall * 1e3:>9.1f} | {5.0 / wall:>5.0f} | {z:>19.4f} |")
 
 
-def fastest(path: Path, tmp: Path, repeats: int = 3) -> dict:
-    """The summary of the fastest of a few runs of a scenario (this machine's timings vary)."""
+def fastest_variant(name: str, tag: str, tmp: Path, model: Path, timestep: float = 0.0, rate: float = 100.0,
+                    repeats: int = 3) -> dict:
+    """Run a grasp scenario changed in its model, timestep and control/recording rate; the summary
+    of the fastest of a few runs (this machine's timings vary)."""
+    text = (SCENARIOS_DIR / f"{name}.toml").read_text()
+    text = re.sub(r'model = "[^"]+"', f'model = "{model}"', text)
+    text = text.replace("seed = 0", f"seed = 0\ntimestep = {timestep}", 1)
+    text = re.sub(r"control_rate = [0-9.]+", f"control_rate = {rate}", text) + f"\n[recording]\nrate = {rate}\n"
+    path = tmp / f"{name}_{tag}.toml"
+    path.write_text(text)
     runs = [run_scenario(path, tmp / "runs" / f"{path.stem}-{k}", show_progress=False).summary for k in range(repeats)]
     return min(runs, key=lambda s: s["timing"]["wall_s"])
 
@@ -93,21 +101,16 @@ def timestep_table(tmp: Path) -> None:
     stiff.write_text(re.sub(r'(polycoef="0 [0-9.]+ 0 0 0" solref="[0-9.]+ 1")', r'\1 solimp="0.99 0.999 0.001 0.5 2"', text))
     scene = models / "hand" / "scene_grasp_stiff.xml"
     scene.write_text((models / "hand" / "scene_grasp.xml").read_text().replace('file="hand.xml"', 'file="hand_stiff.xml"'))
-    print("\nWhole grasp runs at other timesteps (control rate: a whole number of steps per tick; fastest of 3)")
+    print("\nWhole grasp runs at other timesteps (control and recording rate: a whole number of steps per tick;\n"
+          "fastest of 3)")
     print(f"| {'scenario':<21} | {'dt [ms]':>7} | {'rate [Hz]':>9} | {'coupling':>8} | {'ok':<3} | "
           f"{'DIP error [rad]':>15} | {'penetr. [mm]':>12} | {'step [ms]':>9} | {'wall [ms]':>9} |")
     print(f"|{'-' * 23}|{'-' * 9}|{'-' * 11}|{'-' * 10}|{'-' * 5}|{'-' * 17}|{'-' * 14}|{'-' * 11}|{'-' * 11}|")
     for name in GRASPS:
-        source = (SCENARIOS_DIR / f"{name}.toml").read_text()
         for dt, rate, coupling in ((0.002, 100.0, "shipped"), (0.004, 125.0, "shipped"), (0.004, 125.0, "stiffer"),
                                    (0.005, 100.0, "shipped")):
             model = scene if coupling == "stiffer" else models / "hand" / "scene_grasp.xml"
-            text = re.sub(r'model = "[^"]+"', f'model = "{model}"', source)
-            text = text.replace("seed = 0", f"seed = 0\ntimestep = {dt}", 1)
-            text = re.sub(r"control_rate = [0-9.]+", f"control_rate = {rate}", text)
-            path = tmp / f"{name}_{dt}_{coupling}.toml"
-            path.write_text(text)
-            s = fastest(path, tmp)
+            s = fastest_variant(name, f"{dt}_{coupling}", tmp, model, timestep=dt, rate=rate)
             m, t = s["metrics"], s["timing"]
             print(f"| {name:<21} | {dt * 1e3:>7.1f} | {rate:>9.0f} | {coupling:>8} | {'yes' if s['ok'] else 'NO':<3} | "
                   f"{max(m['coupling_max_error_rad'].values()):>15.2e} | {m['max_penetration_m'] * 1e3:>12.2f} | "
@@ -121,13 +124,8 @@ def rates_table(tmp: Path) -> None:
           f"{'wall [ms]':>9} | {'RTF':>5} |")
     print(f"|{'-' * 23}|{'-' * 11}|{'-' * 5}|{'-' * 17}|{'-' * 18}|{'-' * 11}|{'-' * 7}|")
     for name in GRASPS:
-        source = (SCENARIOS_DIR / f"{name}.toml").read_text()
-        source = source.replace('model = "../models', f'model = "{MODELS_DIR}')
         for rate in (100.0, 50.0, 25.0):
-            text = re.sub(r"control_rate = [0-9.]+", f"control_rate = {rate}", source) + f"\n[recording]\nrate = {rate}\n"
-            path = tmp / f"{name}_rate{rate:.0f}.toml"
-            path.write_text(text)
-            s = fastest(path, tmp)
+            s = fastest_variant(name, f"rate{rate:.0f}", tmp, MODELS_DIR / "hand" / "scene_grasp.xml", rate=rate)
             m, t = s["metrics"], s["timing"]
             print(f"| {name:<21} | {rate:>9.0f} | {'yes' if s['ok'] else 'NO':<3} | "
                   f"{max(m['coupling_max_error_rad'].values()):>15.2e} | {m['ik_per_tick_us']['mean_when_run']:>16.0f} | "

@@ -104,7 +104,6 @@ class GraspTask:
         if palm_joint < 0 or model.jnt_type[palm_joint] != mujoco.mjtJoint.mjJNT_FREE:
             raise ScenarioError(f"{scenario.model}: the palm must be a free body (welded to the mocap target)")
         self._palm_qadr = int(model.jnt_qposadr[palm_joint])
-        self._lam = np.array([f.coupling for f in self.sim.fingers])
         self.ik_ticks: list[float] = []  # wall time of each tick's IK [s]
         self.ik_moving: list[bool] = []  # whether that tick's targets had moved
         self.inputs: list[tuple[np.ndarray, np.ndarray]] = []  # (mocap_pos, ctrl) per tick, for replays
@@ -183,9 +182,19 @@ class GraspTask:
         }[phase]
         return self.plan.palm + above[:, None] * up + lifted[:, None] * lift
 
+    def phase_paths(self) -> list[tuple[str, np.ndarray, np.ndarray]]:
+        """Each phase with its palm targets (T, 3) [m] and the active fingertips' targets (T, A, 2)
+        [m], one row per control tick: the feed-forward plan the control loop follows."""
+        out = []
+        for phase, duration in self.phases:
+            n_ticks = max(1, round(duration / (self.steps_per_tick * self.sim.timestep))) if duration > 0 else 0
+            s = np.arange(1, n_ticks + 1) / max(n_ticks, 1)
+            out.append((phase, self._palm(phase, s), self._desired(phase, s)))
+        return out
+
     def _contacts(self) -> tuple[np.ndarray, float]:
-        """Normal force on the object [N] per finger (5) and from the palm (one array of 6), and
-        the deepest penetration of any contact with the object [m]."""
+        """Normal force on the object [N] per finger and from the palm (one array, the palm last),
+        and the deepest penetration of any contact with the object [m]."""
         d = self.sim.data
         if d.ncon == 0:
             return self._no_force, 0.0
@@ -197,7 +206,8 @@ class GraspTask:
         other = g[mine].sum(axis=1) - self._object_geom
         # elliptic cones: the first constraint row of a contact is its normal force
         normal = d.efc_force[con.efc_address[mine]]
-        forces = np.bincount(self._geom_slot[other], weights=normal, minlength=7)[:6]
+        slots = len(self._no_force)  # the fingers and the palm; the last bin, anything else, is dropped
+        forces = np.bincount(self._geom_slot[other], weights=normal, minlength=slots + 1)[:slots]
         return forces, float(-con.dist[mine].min())
 
     def execute(self, ctx: RunContext) -> tuple[bool, list[str]]:
@@ -208,6 +218,7 @@ class GraspTask:
             rec.style(f"/world/actual/{name}/tip", rr.Points3D.from_fields(colors=[FINGER_COLOURS[name]], radii=[0.002]))
             rec.style(f"/world/desired/{name}/tip", rr.Points3D.from_fields(colors=[(240, 140, 20)], radii=[0.0025]))
             rec.style(f"/plots/contact/{name}", rr.SeriesLines(colors=[FINGER_COLOURS[name]], names=[name]))
+        self.reset_to_start()
         # desired paths at the grasp pose, in the world
         origin0, rot = sim.plane_frames()
         shift = self.plan.palm - d.xpos[self._palm_body]
@@ -217,7 +228,6 @@ class GraspTask:
             world = origin0[k] + shift + pts @ rot[k].T
             rec.static(f"/world/desired/{f}/path", rr.LineStrips3D([world], colors=[(240, 140, 20)], radii=[0.0005]))
 
-        self.reset_to_start()
         z0 = float(d.xpos[self._object_body][2])
         trails: dict[str, list[np.ndarray]] = {f: [] for f in self.active}
         coupling_err = np.zeros(len(names))
@@ -256,13 +266,9 @@ class GraspTask:
 
         rec.on_flush(flush_hook)
         tips_every = 5 * self.ticks_per_frame  # ticks between the points of the actual paths' polylines
-        ik_phase = False
-        for phase, duration in self.phases:
-            n_ticks = max(1, round(duration / (self.steps_per_tick * sim.timestep))) if duration > 0 else 0
+        for phase, palm_path, desired_path in self.phase_paths():
+            n_ticks = len(palm_path)
             rec.log_at("/events", d.time, rr.TextLog(f"phase {phase}"))
-            s_ticks = np.arange(1, n_ticks + 1) / max(n_ticks, 1)
-            palm_path = self._palm(phase, s_ticks)  # (T, 3) this phase's palm targets, one per tick
-            desired_path = self._desired(phase, s_ticks)  # (T, A, 2) and fingertip targets
             ik_phase = phase not in ("settle", "descend")  # before, the fingers hold the open pose
             for tick in range(n_ticks):
                 ctx.check()
@@ -291,7 +297,7 @@ class GraspTask:
                 if deep > deepest:
                     deepest = deep
                 q = sim.joint_angles()
-                np.maximum(coupling_err, np.abs(q[:, 2] - self._lam * q[:, 1]), out=coupling_err)
+                np.maximum(coupling_err, np.abs(q[:, 2] - sim.couplings * q[:, 1]), out=coupling_err)
                 obj = d.xpos[self._object_body]
                 if tick % self.ticks_per_frame == self.ticks_per_frame - 1:
                     with ctx.timing.measure("log"):

@@ -136,6 +136,7 @@ class Simulation:
         except ModelError as exc:
             raise ScenarioError(str(exc)) from exc
         self.finger_names = names
+        self.couplings = np.array([f.coupling for f in self.fingers])  # (F,) λ of each finger, from the model
         m = self.model
         self._qadr = np.array(
             [[m.joint(_prefix(n) + j).qposadr[0] for j in ("mcp", "pip", "dip")] for n in names], dtype=int
@@ -205,8 +206,7 @@ class Simulation:
         """Place every driven finger at (F, 2) (θ1, θ2) [rad], DIP at λ·θ2, at rest; a start state
         (the servos should be commanded to the same pose), not a control."""
         t = np.asarray(theta12, dtype=float)
-        lam = np.array([f.coupling for f in self.fingers])
-        self.data.qpos[self._qadr] = np.column_stack([t, lam * t[:, 1]])
+        self.data.qpos[self._qadr] = np.column_stack([t, self.couplings * t[:, 1]])
         self.data.qvel[self._dadr] = 0.0
 
     def joint_angles(self) -> np.ndarray:
