@@ -279,10 +279,11 @@ class GraspTask:
                     last_desired = desired
                     if moving:  # unchanged targets: the last solution stands, no IK to run
                         t0 = time.perf_counter()
-                        with ctx.timing.measure("ik"):
-                            # the planner validated every path point; track() skips the per-call check
-                            res = self.solver.track(desired)
-                        self.ik_ticks.append(time.perf_counter() - t0)
+                        # the planner validated every path point; track() skips the per-call check
+                        res = self.solver.track(desired)
+                        dt = time.perf_counter() - t0
+                        ctx.timing.ik += dt  # one timer for the run's split and the per-tick metric
+                        self.ik_ticks.append(dt)
                         unconverged += len(res.converged) - int(np.count_nonzero(res.converged))
                         theta = self._open.copy()
                         theta[self._active_idx] = res.theta[:, :2]
