@@ -4,13 +4,17 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
+import shlex
 import signal
 import sys
 from collections.abc import Sequence
+from pathlib import Path
 
+from handsim import __version__, gl
 from handsim.errors import EXIT_INTERRUPTED, HandsimError, Interrupted
 from handsim.paths import PAPER_FINGER_SCENE
-from ik import IKError
+from ik import Finger, FingerNotFoundError, IKError
 
 __all__ = ["main"]
 
@@ -24,11 +28,33 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message} (see '{self.prog} --help')\n")
 
 
+def _self_command() -> str:
+    """How this process was started, for the commands it prints: the ``handsim`` script as the
+    user typed it (``.venv/bin/handsim``, or ``handsim`` from PATH), else ``python -m handsim``."""
+    argv0 = sys.argv[0] if sys.argv else ""
+    if Path(argv0).name == "handsim":
+        return shlex.quote(argv0) if os.sep in argv0 else "handsim"
+    return f"{shlex.quote(sys.executable)} -m handsim"
+
+
+def _finger(args: argparse.Namespace) -> Finger:
+    """The finger named by --model and --finger; a hand model without --finger says which to name."""
+    try:
+        return Finger.from_mjcf(args.model, args.finger)
+    except FingerNotFoundError as exc:
+        names = [repr(n) for n in exc.available if n]
+        if not names:  # a single finger (joints mcp, pip, dip)
+            raise HandsimError(f"model {exc.source!r} has no finger {exc.finger!r}: it is a single finger; "
+                               "leave out --finger") from exc
+        what = f"has no finger {exc.finger!r}" if exc.finger else "has several fingers"
+        raise HandsimError(f"model {exc.source!r} {what}; choose one with --finger NAME, one of: {', '.join(names)}") from exc
+
+
 def _curve(args: argparse.Namespace) -> int:
     from handsim.curves import paper_curve
-    from ik import Finger, solve_exact
+    from ik import solve_exact
 
-    finger = Finger.from_mjcf(args.model, args.finger)
+    finger = _finger(args)
     points = paper_curve(args.points)
     res = solve_exact(finger, points)
     print(f"{'x [m]':>8} {'y [m]':>8} {'θ1 [rad]':>9} {'θ2 [rad]':>9} {'θ3 [rad]':>9} {'error [m]':>10}")
@@ -40,9 +66,9 @@ def _curve(args: argparse.Namespace) -> int:
 def _ik(args: argparse.Namespace) -> int:
     import json
 
-    from ik import Finger, NeuralIK
+    from ik import NeuralIK
 
-    finger = Finger.from_mjcf(args.model, args.finger)
+    finger = _finger(args)
     res = NeuralIK(finger, tolerance=args.tolerance, seed=args.seed).solve([[args.x, args.y]])
     theta = res.theta[0]
     out = {
@@ -65,9 +91,16 @@ def _ik(args: argparse.Namespace) -> int:
 
 
 def _run(args: argparse.Namespace) -> int:
+    from handsim.scenario import load_scenario
+
+    scenario = load_scenario(args.scenario)  # needs no MuJoCo: says whether the run renders
+    if args.camera or scenario["recording"]["camera"]:
+        gl.select_backend()  # before MuJoCo is imported; RenderingUnavailable: exit 2, one line
+    else:
+        gl.without_rendering()
     from handsim.runner import run_scenario
 
-    outcome = run_scenario(args.scenario, args.out, force=args.force, camera=True if args.camera else None)
+    outcome = run_scenario(scenario, args.out, force=args.force, camera=True if args.camera else None)
     s = outcome.summary
     state = "INTERRUPTED" if s["interrupted"] else ("ok" if s["ok"] else "FAILED")
     done = f"{len(s['targets'])} phases" if "plan" in s else f"{len(s['targets'])} targets"  # a grasp logs phases
@@ -76,26 +109,20 @@ def _run(args: argparse.Namespace) -> int:
           + (f" (real-time factor {rtf:.0f})" if rtf else ""))
     for reason in s["reasons"][:10]:
         print(f"  {reason}")
-    print(f"recording: {outcome.recording}   (play back: rerun {outcome.recording})")
+    print(f"recording: {outcome.recording}")
     print(f"summary:   {outcome.out_dir / 'summary.json'}")
+    print(f"play back: {_self_command()} view {shlex.quote(str(outcome.out_dir))}"
+          f"   (headless: {_self_command()} view --web {shlex.quote(str(outcome.out_dir))})")
     return outcome.exit_code
 
 
 def _view(args: argparse.Namespace) -> int:
-    import os
-    import shutil
-    from pathlib import Path
+    from handsim import viewer
 
-    path = Path(args.recording)
-    if path.is_dir():
-        path = path / "recording.rrd"
-    if not path.is_file():
-        raise HandsimError(f"recording {str(path)!r} does not exist")
-    viewer = shutil.which("rerun")
-    if viewer is None:
-        raise HandsimError("the rerun viewer is not on PATH; install rerun-sdk (pip install 'rerun-sdk>=0.41,<0.42')")
-    os.execv(viewer, [viewer, str(path)])
-    return 0  # pragma: no cover - execv does not return
+    path = viewer.recording_path(args.recording)
+    if args.web:
+        return viewer.serve_web(path, port=args.port)
+    return viewer.open_native(path, web_hint=f"{_self_command()} view --web {shlex.quote(args.recording)}")
 
 
 def _finite(text: str) -> float:
@@ -115,8 +142,19 @@ def _positive(text: str) -> float:
     return value
 
 
+def _port(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a port number") from None
+    if not 1 <= value <= 65535:
+        raise argparse.ArgumentTypeError(f"{text!r} must be in 1..65535")
+    return value
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="handsim", description=__doc__)
+    parser.add_argument("--version", action="version", version=f"handsim {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     p = sub.add_parser("curve", help="solve the points of the paper's eq. (10) with the exact IK and print them")
     p.add_argument("--model", default=DEFAULT_MODEL, help="MJCF model (default: %(default)s)")
@@ -138,11 +176,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("scenario", help="scenario file (TOML), e.g. scenarios/paper_curve.toml")
     p.add_argument("--out", required=True, help="output directory")
     p.add_argument("--force", action="store_true", help="overwrite the results in an existing output directory")
-    p.add_argument("--camera", action="store_true", help="log MuJoCo-rendered frames into the recording (needs OSMesa or EGL)")
+    p.add_argument("--camera", action="store_true",
+                   help="log MuJoCo-rendered frames into the recording (headless: needs EGL or OSMesa)")
     p.set_defaults(func=_run)
 
     p = sub.add_parser("view", help="play a recording back in the rerun viewer")
     p.add_argument("recording", help="a recording.rrd, or the run directory holding one")
+    p.add_argument("--web", action="store_true",
+                   help="serve rerun's web viewer on 127.0.0.1 and print the URL to open (for headless machines)")
+    p.add_argument("--port", type=_port, default=9090, help="with --web: the web viewer's HTTP port (default: %(default)s)")
     p.set_defaults(func=_view)
     return parser
 
@@ -150,6 +192,8 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    if args.command != "run":  # a run decides itself, once it knows whether its scenario renders
+        gl.without_rendering()
     try:
         return int(args.func(args))
     except HandsimError as exc:

@@ -1,7 +1,8 @@
 """Offscreen frames from MuJoCo's renderer: for the README and, optionally, the recording.
 
-Headless machines render through OSMesa (``MUJOCO_GL=osmesa``, Debian's ``libosmesa6``), which
-handsim selects when there is no display; EGL works too where a GPU driver provides it.
+Headless machines render through EGL (Mesa's software renderer works without a GPU) or OSMesa;
+:mod:`handsim.gl` chooses, before MuJoCo is imported. Importing this module chooses too, when
+MuJoCo has not been imported yet; a failure to render shows only when a :class:`Camera` is made.
 """
 
 from __future__ import annotations
@@ -9,13 +10,19 @@ from __future__ import annotations
 import os
 import warnings
 
-import mujoco
-import numpy as np
-import rerun as rr
+from handsim.gl import INSTALL_HINT, RenderingUnavailable, select_backend
 
-from handsim.errors import HandsimError
-from handsim.recording import Recorder
-from handsim.sim import Simulation
+try:  # before mujoco's first import, which fixes the backend
+    select_backend()
+except RenderingUnavailable:
+    pass  # Camera() says so, in one line
+
+import mujoco  # noqa: E402
+import numpy as np  # noqa: E402
+import rerun as rr  # noqa: E402
+
+from handsim.recording import Recorder  # noqa: E402
+from handsim.sim import Simulation  # noqa: E402
 
 __all__ = ["Camera", "CameraLogger"]
 
@@ -24,16 +31,15 @@ class Camera:
     """An offscreen renderer of one model; close it (or use ``with``) to free the GL context."""
 
     def __init__(self, model: mujoco.MjModel, width: int = 320, height: int = 240, camera: str | int | None = None) -> None:
-        backend = os.environ.get("MUJOCO_GL", "default")
+        backend = os.environ.get("MUJOCO_GL", "glfw")
         try:
             with warnings.catch_warnings():  # GLFW warns on stderr before failing: the error below says it all
                 warnings.simplefilter("ignore")
                 self._renderer = mujoco.Renderer(model, height=height, width=width)
         except Exception as exc:  # the GL backend is only tried here
             first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-            raise HandsimError(
-                f"offscreen rendering is unavailable with MUJOCO_GL={backend} ({first}); use MUJOCO_GL=osmesa "
-                "with Debian's libosmesa6 (apt-get install libosmesa6), or MUJOCO_GL=egl"
+            raise RenderingUnavailable(
+                f"offscreen rendering is unavailable with MUJOCO_GL={backend} ({first}); {INSTALL_HINT}"
             ) from exc
         if camera is None and model.ncam > 0:
             camera = 0

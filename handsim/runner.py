@@ -147,13 +147,16 @@ def _versions() -> dict[str, str]:
 
 
 def run_scenario(
-    path: str | Path,
+    path: str | Path | Scenario,
     out_dir: str | Path,
     force: bool = False,
     camera: bool | None = None,
     show_progress: bool | None = None,
 ) -> RunOutcome:
     """Run a scenario headless; writes ``out_dir/recording.rrd`` and ``out_dir/summary.json``.
+
+    Args:
+        path: the scenario file, or a scenario already loaded from one.
 
     Raises:
         ScenarioError, OutputExistsError: bad input, before anything is written.
@@ -163,14 +166,14 @@ def run_scenario(
         return _run(path, out_dir, force, camera, show_progress, flag)
 
 
-def _run(path: str | Path, out_dir: str | Path, force: bool, camera: bool | None, show_progress: bool | None,
+def _run(path: str | Path | Scenario, out_dir: str | Path, force: bool, camera: bool | None, show_progress: bool | None,
          flag: list[int]) -> RunOutcome:
     def check() -> None:
         if flag:
             raise Interrupted(flag[0])
 
     setup0 = time.perf_counter()
-    scenario = load_scenario(path)
+    scenario = path if isinstance(path, Scenario) else load_scenario(path)
     task = TASKS[scenario.kind](scenario)  # compiles the model; a grasp plans here
     meshes = body_meshes(task.sim.model)  # the geometry the recording draws, from the compiled model
     setup_s = time.perf_counter() - setup0

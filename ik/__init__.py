@@ -5,7 +5,7 @@ The paper's neural IK, an exact reference solver and baselines, sharing one inte
 """
 
 from ik.dls import DLSIK
-from ik.errors import IKError, ModelError, UnreachableTargetError
+from ik.errors import FingerNotFoundError, IKError, ModelError, UnreachableTargetError
 from ik.exact import ExactIK, solve_exact
 from ik.finger import HUMAN_LIMITS, Finger
 from ik.neural import NeuralIK
@@ -17,6 +17,7 @@ __all__ = [
     "IKResult",
     "IKError",
     "ModelError",
+    "FingerNotFoundError",
     "UnreachableTargetError",
     "ExactIK",
     "solve_exact",

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-__all__ = ["IKError", "UnreachableTargetError", "ModelError"]
+__all__ = ["IKError", "UnreachableTargetError", "ModelError", "FingerNotFoundError"]
 
 
 class IKError(Exception):
@@ -25,3 +25,19 @@ class UnreachableTargetError(IKError, ValueError):
 
 class ModelError(IKError, ValueError):
     """An MJCF model does not describe a coupled planar three-joint finger."""
+
+
+class FingerNotFoundError(ModelError):
+    """A model has no finger of the name asked for (or, asked for none, has several).
+
+    Attributes:
+        source: the model file (or a label for it).
+        finger: the name asked for; None for the single finger of a one-finger model.
+        available: the fingers the model has ('' for a single finger's joints mcp/pip/dip).
+    """
+
+    def __init__(self, source: str, finger: str | None, available: list[str]) -> None:
+        listed = ", ".join(repr(n) if n else "None (joints mcp/pip/dip)" for n in available) or "none"
+        what = f"no finger {finger!r}" if finger else "several fingers, and none was named"
+        super().__init__(f"{source}: {what}; fingers are: {listed}")
+        self.source, self.finger, self.available = source, finger, list(available)

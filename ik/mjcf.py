@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ik.errors import ModelError
+from ik.errors import FingerNotFoundError, ModelError
 from ik.finger import Finger
 
 __all__ = ["finger_from_mjcf", "finger_from_model", "finger_names"]
@@ -53,8 +53,7 @@ def finger_from_model(model, finger: str | None = None, source: str = "model") -
     prefix = "" if not finger else f"{finger}_"
     available = finger_names(model)
     if (finger or "") not in available:
-        listed = ", ".join(repr(n) if n else "None (joints mcp/pip/dip)" for n in available) or "none"
-        raise ModelError(f"{source}: no finger {finger!r}; fingers are: {listed}")
+        raise FingerNotFoundError(source, finger, available)
 
     def jid(name: str) -> int:
         i = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)

@@ -13,6 +13,7 @@ from ik import Finger
 from tests.conftest import ROOT
 
 PAPER = ROOT / "scenarios" / "paper_curve.toml"
+HAND = ROOT / "models" / "hand" / "hand.xml"
 
 
 def handsim(*args: str, cwd=None) -> subprocess.CompletedProcess:
@@ -47,7 +48,10 @@ def test_camera_without_a_gl_backend_exits_2_before_writing(tmp_path) -> None:
         (("ik", "nan", "0.0"), "not finite"),
         (("ik", "abc", "0.0"), "not a number"),
         (("ik", "0.08", "0.04", "--model", "missing.xml"), "does not exist"),
-        (("ik", "0.08", "0.04", "--finger", "index"), "no finger 'index'; fingers are"),
+        (("ik", "0.08", "0.04", "--finger", "index"), "no finger 'index': it is a single finger; leave out --finger"),
+        (("ik", "0.08", "0.04", "--model", str(HAND)), "has several fingers; choose one with --finger NAME, one of: 'index',"),
+        (("ik", "0.08", "0.04", "--model", str(HAND), "--finger", "pinky"), "no finger 'pinky'; choose one with --finger NAME"),
+        (("view", "--web", "missing", "--port", "0"), "must be in 1..65535"),
         (("ik", "0.08", "0.04", "--tolerance", "-1"), "must be > 0"),
         (("frobnicate",), "invalid choice"),
         (("view", "missing/recording.rrd"), "does not exist"),
