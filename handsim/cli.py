@@ -91,9 +91,11 @@ def _ik(args: argparse.Namespace) -> int:
 
 
 def _run(args: argparse.Namespace) -> int:
+    from handsim.output import check_output
     from handsim.scenario import load_scenario
 
     scenario = load_scenario(args.scenario)  # needs no MuJoCo: says whether the run renders
+    check_output(args.out, args.force)  # a bad --out is refused before anything is imported or planned
     if args.camera or scenario["recording"]["camera"]:
         gl.select_backend()  # before MuJoCo is imported; RenderingUnavailable: exit 2, one line
     else:

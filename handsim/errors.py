@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import signal
 
-__all__ = ["HandsimError", "ScenarioError", "SimulationError", "OutputExistsError", "Interrupted", "EXIT_INTERRUPTED"]
+__all__ = ["HandsimError", "ScenarioError", "SimulationError", "OutputExistsError", "OutputError", "Interrupted", "EXIT_INTERRUPTED"]
 
 #: Exit codes of a run stopped by a signal (the shell's 128 + signal number).
 EXIT_INTERRUPTED = {signal.SIGINT: 130, signal.SIGTERM: 143}
@@ -20,7 +20,11 @@ class ScenarioError(HandsimError, ValueError):
     """A scenario file is missing, malformed or asks for something impossible."""
 
 
-class OutputExistsError(HandsimError):
+class OutputError(HandsimError):
+    """The output directory cannot hold a run's results (not creatable, not a directory, read-only)."""
+
+
+class OutputExistsError(OutputError):
     """The output directory exists and ``--force`` was not given."""
 
 

@@ -25,7 +25,7 @@ import rerun.blueprint as rrb
 
 from handsim.errors import EXIT_INTERRUPTED, Interrupted, SimulationError
 from handsim.meshes import body_meshes
-from handsim.output import atomic_replace, atomic_write_json, prepare_output
+from handsim.output import atomic_replace, atomic_write_json, check_output, prepare_output
 from handsim.progress import Progress
 from handsim.recording import Recorder
 from handsim.scenario import Scenario, load_scenario
@@ -174,6 +174,7 @@ def _run(path: str | Path | Scenario, out_dir: str | Path, force: bool, camera: 
 
     setup0 = time.perf_counter()
     scenario = path if isinstance(path, Scenario) else load_scenario(path)
+    check_output(out_dir, force)  # before any work; created (and proved writable) once the task is built
     task = TASKS[scenario.kind](scenario)  # compiles the model; a grasp plans here
     meshes = body_meshes(task.sim.model)  # the geometry the recording draws, from the compiled model
     setup_s = time.perf_counter() - setup0

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import subprocess
 import sys
 
@@ -63,3 +64,46 @@ def test_bad_input_exits_2_with_one_line(args, message, tmp_path) -> None:
     assert "Traceback" not in out.stderr
     lines = out.stderr.strip().splitlines()
     assert len(lines) == 1 and message in lines[0], out.stderr
+
+
+def _read_only_dir(tmp_path):
+    """A directory the run cannot write into: a read-only bind mount as root (root ignores mode
+    bits), mode 0555 otherwise. Returns the command prefix that sees it read-only."""
+    ro = tmp_path / "ro"
+    ro.mkdir()
+    if os.geteuid() == 0:
+        if shutil.which("unshare") is None:
+            pytest.skip("as root, a read-only directory needs unshare(1) and a read-only bind mount")
+        return ro, ["unshare", "-m", "sh", "-c", f"mount --bind {ro} {ro} && mount -o remount,ro,bind {ro} && exec \"$@\"", "sh"]
+    ro.chmod(0o555)
+    return ro, []
+
+
+@pytest.mark.parametrize("case", ["inside /proc", "under a file", "is a file", "read-only", "not empty"])
+def test_unusable_output_directory_exits_2_naming_path_and_cause_and_writes_nothing(tmp_path, case) -> None:
+    prefix: list[str] = []
+    a_file = tmp_path / "notes.txt"
+    a_file.write_text("mine")
+    if case == "inside /proc":
+        out, cause = "/proc/handsim-test-out", "inside /proc, a kernel file system"
+    elif case == "under a file":
+        out, cause = str(a_file / "sub"), "is not a directory"
+    elif case == "is a file":
+        out, cause = str(a_file), "exists and is not a directory"
+    elif case == "read-only":
+        ro, prefix = _read_only_dir(tmp_path)
+        out, cause = str(ro / "run"), "cannot be created: Read-only file system" if prefix else "cannot be created: Permission denied"
+    else:
+        full = tmp_path / "full"
+        full.mkdir()
+        (full / "summary.json").write_text("{}")
+        out, cause = str(full), "exists; pass --force"
+    before = sorted(p.relative_to(tmp_path) for p in tmp_path.rglob("*"))
+    res = subprocess.run([*prefix, sys.executable, "-m", "handsim", "run", str(PAPER), "--out", out],
+                         capture_output=True, text=True)
+    assert res.returncode == 2, res.stderr
+    assert "Traceback" not in res.stderr
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and out in lines[0] and cause in lines[0], res.stderr
+    assert sorted(p.relative_to(tmp_path) for p in tmp_path.rglob("*")) == before  # nothing written
+    assert a_file.read_text() == "mine"
