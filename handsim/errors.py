@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import signal
 
-__all__ = ["HandsimError", "ScenarioError", "SimulationError", "OutputExistsError", "OutputError", "Interrupted", "EXIT_INTERRUPTED"]
+__all__ = ["HandsimError", "ScenarioError", "SimulationError", "OutputError", "OutputExistsError", "Interrupted",
+           "EXIT_INTERRUPTED"]
 
 #: Exit codes of a run stopped by a signal (the shell's 128 + signal number).
 EXIT_INTERRUPTED = {signal.SIGINT: 130, signal.SIGTERM: 143}

@@ -22,9 +22,9 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
-from handsim.errors import ScenarioError
+from handsim.errors import Interrupted, ScenarioError, SimulationError
 from handsim.grasp_planner import GraspPlan, open_pose, plan_grasp
-from handsim.objects import OBJECT_BODY, GraspObject, insert_object
+from handsim.objects import OBJECT_BODY, TABLE_GEOM, GraspObject, check_on_table, insert_object
 from handsim.recording import layout
 from handsim.runner import RunContext
 from handsim.scenario import Scenario
@@ -68,6 +68,7 @@ class GraspTask:
         insert_object(spec, self.obj)
         timestep = scenario["scenario"]["timestep"] or None
         self.sim = Simulation(scenario.model, spec=spec, timestep=timestep)
+        self._check_on_table()
         g = scenario["grasp"]
         self.active = list(g["fingers"])
         self.plan: GraspPlan = plan_grasp(self.sim, self.obj, self.active, g["grip_force"], g["clearance"], tuple(g["gap"]),
@@ -104,9 +105,53 @@ class GraspTask:
         if palm_joint < 0 or model.jnt_type[palm_joint] != mujoco.mjtJoint.mjJNT_FREE:
             raise ScenarioError(f"{scenario.model}: the palm must be a free body (welded to the mocap target)")
         self._palm_qadr = int(model.jnt_qposadr[palm_joint])
+        self._check_start_clear()
         self.ik_ticks: list[float] = []  # wall time of each tick's IK [s]
         self.ik_moving: list[bool] = []  # whether that tick's targets had moved
         self.inputs: list[tuple[np.ndarray, np.ndarray]] = []  # (mocap_pos, ctrl) per tick, for replays
+
+    def _phase_result(self, phase: str, complete: bool) -> dict[str, Any]:
+        """A phase's entry of the summary's ``targets``: where it ended (or was stopped)."""
+        d = self.sim.data
+        return {"phase": phase, "complete": complete, "t_end_s": d.time, "object_m": d.xpos[self._object_body].tolist(),
+                "palm_m": d.xpos[self._palm_body].tolist(), "palm_target_m": d.mocap_pos[0].tolist()}
+
+    def _check_on_table(self) -> None:
+        """Refuse an object that would not rest wholly on the scene's table."""
+        model, source = self.sim.model, self.scenario.path
+        try:
+            table = model.geom(TABLE_GEOM)
+        except KeyError:
+            raise ScenarioError(f"{source}: the scene {self.scenario.model} has no geom {TABLE_GEOM!r} for the object "
+                                "to rest on") from None
+        if table.type[0] != mujoco.mjtGeom.mjGEOM_BOX:
+            raise ScenarioError(f"{source}: the scene's {TABLE_GEOM!r} must be a box")
+        centre, half = self.sim.data.geom_xpos[table.id], table.size
+        if abs(centre[2] + half[2]) > 1e-9:
+            raise ScenarioError(f"{source}: the scene's table top must be at z = 0 (objects rest there), "
+                                f"it is at {centre[2] + half[2]:g} m")
+        problem = check_on_table(self.obj, centre[:2], half[:2])
+        if problem:
+            raise ScenarioError(f"{source}: [object] {problem}")
+
+    def _check_start_clear(self) -> None:
+        """Refuse an object that the hand's start pose (palm above the grasp, fingers open) already
+        penetrates: the run would start inside it."""
+        self.reset_to_start()
+        model, d = self.sim.model, self.sim.data
+        table = model.geom(TABLE_GEOM).id
+        for i in range(d.ncon):
+            c = d.contact[i]
+            g1, g2 = int(c.geom[0]), int(c.geom[1])
+            if self._object_geom not in (g1, g2) or table in (g1, g2) or c.dist >= 0:
+                continue
+            other = g2 if g1 == self._object_geom else g1
+            body = model.body(int(model.geom_bodyid[other])).name
+            raise ScenarioError(
+                f"{self.scenario.path}: [object] at position {list(self.obj.position)} m overlaps the hand's start pose "
+                f"({body} is {-c.dist * 1e3:.1f} mm inside it); move the object, or raise [motion] approach_height")
+        mujoco.mj_resetData(model, d)
+        mujoco.mj_forward(model, d)
 
     def _ik_per_tick_us(self) -> dict[str, Any]:
         """Wall time of the IK per control tick [µs], over the ticks of the IK phases (close to
@@ -270,65 +315,68 @@ class GraspTask:
             n_ticks = len(palm_path)
             rec.log_at("/events", d.time, rr.TextLog(f"phase {phase}"))
             ik_phase = phase not in ("settle", "descend")  # before, the fingers hold the open pose
-            for tick in range(n_ticks):
-                ctx.check()
-                d.mocap_pos[0] = palm_path[tick]
-                desired = desired_path[tick]
-                if ik_phase:
-                    moving = last_desired is None or not np.array_equal(desired, last_desired)
-                    last_desired = desired
-                    if moving:  # unchanged targets: the last solution stands, no IK to run
-                        t0 = time.perf_counter()
-                        # the planner validated every path point; track() skips the per-call check
-                        res = self.solver.track(desired)
-                        dt = time.perf_counter() - t0
-                        ctx.timing.ik += dt  # one timer for the run's split and the per-tick metric
-                        self.ik_ticks.append(dt)
-                        unconverged += len(res.converged) - int(np.count_nonzero(res.converged))
-                        theta = self._open.copy()
-                        theta[self._active_idx] = res.theta[:, :2]
-                        sim.command(theta)
-                    else:
-                        self.ik_ticks.append(0.0)
-                    self.ik_moving.append(moving)
-                self.inputs.append((d.mocap_pos[0].copy(), d.ctrl.copy()))
-                with ctx.timing.measure("step"):
-                    sim.step(self.steps_per_tick)
-                forces, deep = self._contacts()  # metrics: every tick
-                if deep > deepest:
-                    deepest = deep
-                q = sim.joint_angles()
-                np.maximum(coupling_err, np.abs(q[:, 2] - sim.couplings * q[:, 1]), out=coupling_err)
-                obj = d.xpos[self._object_body]
-                if tick % self.ticks_per_frame == self.ticks_per_frame - 1:
-                    with ctx.timing.measure("log"):
-                        tips = sim.tips_world()
-                        base_pos, base_mat = sim.base_poses()
-                        for key, value in (("t", d.time), ("q", q), ("tips", tips), ("desired", desired),
-                                           ("base_pos", base_pos), ("base_mat", base_mat), ("forces", forces),
-                                           ("z", obj[2])):
-                            buf[key].append(value)
-                        rec.frame()
-                        if ctx.camera is not None:
-                            ctx.camera(d.time)
-                        if phase != "settle" and tick % tips_every == 0:
-                            for a, f in enumerate(self.active):
-                                trails[f].append(tips[self._active_idx[a]])
-                    ctx.progress.update(d.time, phase)
-                if phase in ("lift", "hold"):
-                    rel = obj - d.xpos[self._palm_body]
-                    if phase == "lift" and lift_ref_rel is None:
-                        lift_ref_rel = rel
-                    if phase == "hold":
-                        if hold_ref is None:
-                            hold_ref = rel
-                        slip = max(slip, float(np.linalg.norm(rel - hold_ref)))
-                    if phase == "lift" and tick == n_ticks - 1:
-                        rel_at_lift_end = rel
+            try:
+                for tick in range(n_ticks):
+                    ctx.check()
+                    d.mocap_pos[0] = palm_path[tick]
+                    desired = desired_path[tick]
+                    if ik_phase:
+                        moving = last_desired is None or not np.array_equal(desired, last_desired)
+                        last_desired = desired
+                        if moving:  # unchanged targets: the last solution stands, no IK to run
+                            t0 = time.perf_counter()
+                            # the planner validated every path point; track() skips the per-call check
+                            res = self.solver.track(desired)
+                            dt = time.perf_counter() - t0
+                            ctx.timing.ik += dt  # one timer for the run's split and the per-tick metric
+                            self.ik_ticks.append(dt)
+                            unconverged += len(res.converged) - int(np.count_nonzero(res.converged))
+                            theta = self._open.copy()
+                            theta[self._active_idx] = res.theta[:, :2]
+                            sim.command(theta)
+                        else:
+                            self.ik_ticks.append(0.0)
+                        self.ik_moving.append(moving)
+                    self.inputs.append((d.mocap_pos[0].copy(), d.ctrl.copy()))
+                    with ctx.timing.measure("step"):
+                        sim.step(self.steps_per_tick)
+                    forces, deep = self._contacts()  # metrics: every tick
+                    if deep > deepest:
+                        deepest = deep
+                    q = sim.joint_angles()
+                    np.maximum(coupling_err, np.abs(q[:, 2] - sim.couplings * q[:, 1]), out=coupling_err)
+                    obj = d.xpos[self._object_body]
+                    if tick % self.ticks_per_frame == self.ticks_per_frame - 1:
+                        with ctx.timing.measure("log"):
+                            tips = sim.tips_world()
+                            base_pos, base_mat = sim.base_poses()
+                            for key, value in (("t", d.time), ("q", q), ("tips", tips), ("desired", desired),
+                                               ("base_pos", base_pos), ("base_mat", base_mat), ("forces", forces),
+                                               ("z", obj[2])):
+                                buf[key].append(value)
+                            rec.frame()
+                            if ctx.camera is not None:
+                                ctx.camera(d.time)
+                            if phase != "settle" and tick % tips_every == 0:
+                                for a, f in enumerate(self.active):
+                                    trails[f].append(tips[self._active_idx[a]])
+                        ctx.progress.update(d.time, phase)
+                    if phase in ("lift", "hold"):
+                        rel = obj - d.xpos[self._palm_body]
+                        if phase == "lift" and lift_ref_rel is None:
+                            lift_ref_rel = rel
+                        if phase == "hold":
+                            if hold_ref is None:
+                                hold_ref = rel
+                            slip = max(slip, float(np.linalg.norm(rel - hold_ref)))
+                        if phase == "lift" and tick == n_ticks - 1:
+                            rel_at_lift_end = rel
+            except (Interrupted, SimulationError):  # the phase in progress is kept, marked incomplete
+                self.results.append(self._phase_result(phase, complete=False))
+                raise
             with ctx.timing.measure("log"):
                 rec.maybe_flush()
-            self.results.append({"phase": phase, "t_end_s": d.time, "object_m": d.xpos[self._object_body].tolist(),
-                                 "palm_m": d.xpos[self._palm_body].tolist(), "palm_target_m": d.mocap_pos[0].tolist()})
+            self.results.append(self._phase_result(phase, complete=True))
         for f, trail in trails.items():
             if trail:
                 rec.static(f"/world/actual/{f}/path", rr.LineStrips3D([np.array(trail)], colors=[FINGER_COLOURS[f]],

@@ -23,9 +23,10 @@ import trimesh
 
 from handsim.errors import ScenarioError
 
-__all__ = ["GraspObject", "insert_object", "OBJECT_BODY"]
+__all__ = ["GraspObject", "insert_object", "check_on_table", "OBJECT_BODY", "TABLE_GEOM"]
 
 OBJECT_BODY = "object"
+TABLE_GEOM = "table"  # the scene's table: a box whose top is at z = 0
 # [s] contact time constant of the object (MuJoCo's default 0.02 lets a 10 N grip sink ~4 mm);
 # 2.5 timesteps of the grasp scene, the stiffest that stays stable at its 2 ms step.
 CONTACT_TIMECONST = 0.005
@@ -65,6 +66,15 @@ class GraspObject:
         return float(self.size[2] if self.shape == "box" else self.size[0])
 
     @property
+    def footprint(self) -> tuple[float, float]:
+        """Half its extents along world x and y [m] (the cylinder lies with its axis along y)."""
+        if self.shape == "cylinder":
+            return float(self.size[0]), float(self.size[1])
+        if self.shape == "sphere":
+            return float(self.size[0]), float(self.size[0])
+        return float(self.size[0]), float(self.size[1])
+
+    @property
     def centre(self) -> np.ndarray:
         """(3,) centre when resting on the table [m]."""
         return np.array([self.position[0], self.position[1], self.half_height])
@@ -98,6 +108,28 @@ class GraspObject:
             return ("circle", c[[0, 2]], np.array([np.sqrt(r * r - dy * dy)])) if abs(dy) < r else None
         hx, hy, hz = self.size
         return ("box", c[[0, 2]], np.array([hx, hz])) if abs(dy) < hy else None
+
+
+def check_on_table(obj: GraspObject, table_centre: np.ndarray, table_half: np.ndarray) -> str | None:
+    """None if the object's whole footprint lies on the table top, else what is wrong and what is allowed.
+
+    Args:
+        table_centre: (2,) the table top's centre (x, y) [m].
+        table_half: (2,) the table top's half extents along x and y [m].
+    """
+    fx, fy = obj.footprint
+    lo, hi = table_centre - table_half, table_centre + table_half
+    allowed_lo, allowed_hi = lo + (fx, fy), hi - (fx, fy)
+    x, y = obj.position
+    if allowed_lo[0] <= x <= allowed_hi[0] and allowed_lo[1] <= y <= allowed_hi[1]:
+        return None
+    where = (f"the table top spans x {lo[0]:g} .. {hi[0]:g} m, y {lo[1]:g} .. {hi[1]:g} m, so this {obj.shape} "
+             f"(half extents {fx:g} × {fy:g} m) must have its centre within ")
+    if allowed_lo[0] > allowed_hi[0] or allowed_lo[1] > allowed_hi[1]:
+        return (f"position {[x, y]} m: the {obj.shape} is larger than the table top "
+                f"(x {lo[0]:g} .. {hi[0]:g} m, y {lo[1]:g} .. {hi[1]:g} m)")
+    return (f"position {[x, y]} m puts the {obj.shape} (partly) off the table: {where}"
+            f"x {allowed_lo[0]:g} .. {allowed_hi[0]:g} m, y {allowed_lo[1]:g} .. {allowed_hi[1]:g} m")
 
 
 def insert_object(spec: mujoco.MjSpec, obj: GraspObject) -> None:

@@ -92,7 +92,8 @@ def test_unusable_output_directory_exits_2_naming_path_and_cause_and_writes_noth
         out, cause = str(a_file), "exists and is not a directory"
     elif case == "read-only":
         ro, prefix = _read_only_dir(tmp_path)
-        out, cause = str(ro / "run"), "cannot be created: Read-only file system" if prefix else "cannot be created: Permission denied"
+        out = str(ro / "run")
+        cause = "cannot be created: " + ("Read-only file system" if prefix else "Permission denied")
     else:
         full = tmp_path / "full"
         full.mkdir()
@@ -107,3 +108,66 @@ def test_unusable_output_directory_exits_2_naming_path_and_cause_and_writes_noth
     assert len(lines) == 1 and out in lines[0] and cause in lines[0], res.stderr
     assert sorted(p.relative_to(tmp_path) for p in tmp_path.rglob("*")) == before  # nothing written
     assert a_file.read_text() == "mine"
+
+
+def test_version_is_the_packages_version() -> None:
+    from importlib.metadata import version
+
+    out = handsim("--version")
+    assert out.returncode == 0 and out.stdout.strip() == f"handsim {version('handsim')}"
+
+
+def test_native_viewer_without_a_display_says_so_and_names_the_web_viewer(tmp_path) -> None:
+    rec = tmp_path / "recording.rrd"
+    rec.write_bytes(b"")  # only its existence matters before the display check
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
+    res = subprocess.run([sys.executable, "-m", "handsim", "view", str(tmp_path)], capture_output=True, text=True, env=env)
+    assert res.returncode == 2
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and "no display for the native viewer" in lines[0] and f"view --web {tmp_path}" in lines[0]
+
+
+def _serve_printed_line_then_stop(command: list[str], env: dict[str, str]) -> tuple[str, int, str]:
+    """Start a web viewer command, fetch the URL it prints, Ctrl-C it: (URL, exit code, stdout)."""
+    import signal
+    import time
+    import urllib.request
+
+    proc = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    try:
+        line = proc.stdout.readline()  # printed once the viewer answers
+        assert "open http://127.0.0.1:" in line, (line, proc.stderr.read() if proc.poll() is not None else "")
+        url = line.split("open ", 1)[1].split()[0]
+        with urllib.request.urlopen(url, timeout=10) as page:
+            assert page.status == 200 and b"<html" in page.read(2000).lower()
+        time.sleep(0.2)
+        proc.send_signal(signal.SIGINT)
+        rest, err = proc.communicate(timeout=20)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert "Traceback" not in err, err
+    return url, proc.returncode, line + rest
+
+
+def test_playback_line_of_a_run_serves_the_web_viewer_as_printed_and_stops_on_ctrl_c(tmp_path) -> None:
+    import shlex
+
+    out = tmp_path / "run"
+    run = subprocess.run([sys.executable, "-m", "handsim", "run", str(PAPER), "--out", str(out)], capture_output=True,
+                         text=True)
+    assert run.returncode == 0, run.stderr
+    line = next(x for x in run.stdout.splitlines() if x.startswith("play back:"))
+    headless = line.split("(headless: ", 1)[1].rstrip(")")
+    command = shlex.split(headless) + ["--port", str(_free_port())]
+    url, code, stdout = _serve_printed_line_then_stop(command, dict(os.environ))
+    assert url.startswith("http://127.0.0.1:") and "url=rerun%2Bhttp%3A%2F%2F127.0.0.1%3A" in url
+    assert code == 0 and "stopped the web viewer" in stdout
+
+
+def _free_port() -> int:
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])

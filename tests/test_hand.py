@@ -147,6 +147,40 @@ def test_object_the_hand_cannot_grasp_is_refused_before_the_run(tmp_path: Path, 
     assert not (tmp_path / "run").exists()
 
 
+@pytest.mark.parametrize(("position", "allowed"), [
+    ("[0.6, 0.0]", "x -0.27 .. 0.27 m, y -0.24 .. 0.24 m"),   # the table is ±0.3 m; the cylinder ±0.03 × ±0.06 m
+    ("[0.0, -0.25]", "x -0.27 .. 0.27 m, y -0.24 .. 0.24 m"),  # centre on the table, one end hanging over
+])
+def test_object_off_the_table_is_refused_naming_the_tables_extent(tmp_path: Path, position: str, allowed: str, capsys) -> None:
+    from handsim.cli import main
+
+    text = (ROOT / "scenarios" / "power_grasp_cylinder.toml").read_text()
+    assert "position = [0.0, 0.0]" in text
+    path = tmp_path / "off.toml"
+    text = text.replace("position = [0.0, 0.0]", f"position = {position}")
+    path.write_text(text.replace('model = "../models', f'model = "{MODELS}'))
+    code = main(["run", str(path), "--out", str(tmp_path / "run")])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1, err
+    assert "off the table: the table top spans x -0.3 .. 0.3 m, y -0.3 .. 0.3 m" in err[0] and allowed in err[0]
+    assert not (tmp_path / "run").exists()
+
+
+def test_object_inside_the_hands_start_pose_is_refused(tmp_path: Path) -> None:
+    """The start pose is planned around the object, so a scenario cannot place one inside it (yet:
+    perception error will); the check itself is tested by moving the object's start into the palm."""
+    from handsim.grasp import GraspTask
+
+    scenario = load_scenario(ROOT / "scenarios" / "power_grasp_cylinder.toml")
+    task = GraspTask(scenario)  # the shipped placement passes the check
+    model = task.sim.model
+    task.reset_to_start()
+    q = model.jnt_qposadr[model.body("object").jntadr[0]]
+    model.qpos0[q : q + 3] = task.sim.data.xpos[model.body("palm").id]  # the object's start: in the palm
+    with pytest.raises(ScenarioError, match=r"\[object\] at position \[0.0, 0.0\] m overlaps the hand's start pose \(palm is"):
+        task._check_start_clear()
+
+
 def test_changing_size_and_mass_within_range_still_grasps(tmp_path: Path) -> None:
     text = (ROOT / "scenarios" / "power_grasp_cylinder.toml").read_text()
     text = text.replace("size = [0.03, 0.06]", "size = [0.026, 0.07]").replace("mass = 0.2 ", "mass = 0.3 ")

@@ -61,6 +61,10 @@ def test_signal_mid_run_leaves_a_verified_recording_and_an_interrupted_summary(t
     assert summary["interrupted"] is True and summary["ok"] is False
     assert any(signal.Signals(sig).name in r for r in summary["reasons"])
     assert summary["targets"], "what was done so far is kept"
+    *done, current = summary["targets"]
+    assert [p["phase"] for p in done] == ["settle", "descend", "close", "squeeze", "lift"] and all(p["complete"] for p in done)
+    assert current["phase"] == "hold" and current["complete"] is False, "the phase in progress, marked incomplete"
+    assert current["t_end_s"] == pytest.approx(summary["timing"]["sim_s"])
     assert 0 < summary["timing"]["sim_s"] < 600
     assert not (out / ".recording.rrd.partial").exists()
     assert rrd_verify(out / "recording.rrd").returncode == 0
