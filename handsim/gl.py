@@ -14,8 +14,6 @@ Both must run before ``mujoco`` is imported; afterwards the backend is fixed and
 
 from __future__ import annotations
 
-import ctypes
-import ctypes.util
 import os
 import sys
 
@@ -42,6 +40,8 @@ class RenderingUnavailable(HandsimError):
 
 def _loads(name: str) -> bool:
     """Whether the shared library ``name`` (as in ``-lname``) can be loaded into this process."""
+    import ctypes.util  # here: only what renders pays for it
+
     path = ctypes.util.find_library(name)
     if path is None:
         return False

@@ -8,6 +8,7 @@ bearing of the tip in the proximal frame. The solution is unique.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -18,7 +19,7 @@ from ik.errors import UnreachableTargetError
 from ik.finger import Finger, FingerArrays, finger_arrays
 from ik.result import IKResult
 
-__all__ = ["ExactIK", "solve_exact", "check_targets", "exact_theta12"]
+__all__ = ["ExactIK", "solve_exact", "check_targets", "exact_theta12", "exact_theta12_scalar", "SCALAR_ROWS"]
 
 _BISECTIONS = 20  # bracket width (θ2 range) / 2**20 < 2e-6 rad before Newton (mixed fingers)
 _NEWTON = 4  # guarded Newton steps from a bracket of <= 2e-3 rad: 1e-3 -> 1e-6 -> 1e-12 -> eps
@@ -108,6 +109,62 @@ def exact_theta12(fa: FingerArrays, targets: np.ndarray) -> tuple[np.ndarray, np
     return theta12, in_annulus & in_range
 
 
+#: Up to this many targets of one finger, ``ExactIK.solve`` takes the scalar path: the same
+#: steps in Python floats, since for a few rows numpy's per-call overhead is the whole cost.
+SCALAR_ROWS = 4
+
+
+def exact_theta12_scalar(finger: Finger, x: float, y: float) -> tuple[float, float, bool]:
+    """``exact_theta12`` for one target of one finger, step for step in Python floats.
+
+    Returns:
+        (θ1, θ2) [rad] clipped into the limits, and whether the target is reachable.
+    """
+    l1, l2, l3 = finger.lengths
+    lam = finger.coupling
+    lo2, hi2 = finger.theta2_range
+    ws = ((l1 * l2, 1.0), (l1 * l3, 1.0 + lam), (l2 * l3, lam))
+    base = l1 * l1 + l2 * l2 + l3 * l3
+
+    def r2(t2: float) -> float:
+        return base + 2 * l1 * l2 * math.cos(t2) + 2 * l1 * l3 * math.cos((1 + lam) * t2) + 2 * l2 * l3 * math.cos(lam * t2)
+
+    r2_target = x * x + y * y
+    r2_max, r2_min = r2(lo2), r2(hi2)
+    r_target = math.sqrt(r2_target)
+    in_annulus = math.sqrt(r2_min) - _SLACK <= r_target <= math.sqrt(r2_max) + _SLACK
+    goal = min(max(r2_target, r2_min), r2_max)
+    lo_a, hi_a = finger.theta2_bracket(np.array([goal]))
+    lo, hi = float(lo_a[0]), float(hi_a[0])
+    goal_drop = math.sqrt(max(r2_max - goal, 0.0))
+    t2 = 0.5 * (lo + hi)
+    for _ in range(_NEWTON):  # as in exact_theta12: guarded Newton on sqrt(r²(θ2_lo) - r²(θ2))
+        drop = 0.0
+        for w, k in ws:
+            drop = drop + 4 * w * math.sin(k * (lo2 + t2) / 2) * math.sin(k * (t2 - lo2) / 2)
+        ddrop = 2 * (l1 * l2 * math.sin(t2) + l1 * l3 * (1 + lam) * math.sin((1 + lam) * t2)
+                     + l2 * l3 * lam * math.sin(lam * t2))
+        root = math.sqrt(max(drop, 0.0))
+        f = root - goal_drop
+        if f < 0:
+            lo = t2
+        else:
+            hi = t2
+        step = t2 - f * 2 * root / ddrop if ddrop != 0 else math.nan
+        t2 = step if (math.isfinite(step) and lo <= step <= hi) else 0.5 * (lo + hi)
+    if goal_drop <= 0.0:
+        t2 = lo2
+    a123 = t2 + lam * t2
+    x0 = l1 + l2 * math.cos(t2) + l3 * math.cos(a123)
+    y0 = l2 * math.sin(t2) + l3 * math.sin(a123)
+    t1 = math.atan2(y, x) - math.atan2(y0, x0)
+    lo1, hi1 = finger.limits[0]
+    centre = 0.5 * (lo1 + hi1)
+    t1 = centre + (t1 - centre + math.pi) % (2 * math.pi) - math.pi
+    in_range = lo1 - _ANGLE_SLACK <= t1 <= hi1 + _ANGLE_SLACK
+    return min(max(t1, lo1), hi1), t2, bool(in_annulus and in_range)
+
+
 def describe_unreachable(finger: Finger, index: int, target: np.ndarray) -> str:
     """One line naming the target, why it is out of reach and what is reachable."""
     r = float(np.hypot(*target))
@@ -169,6 +226,10 @@ class ExactIK:
         self.tolerance = float(tolerance)
 
     def solve(self, targets: npt.ArrayLike, best_effort: bool = False) -> IKResult:
+        if isinstance(self.finger, Finger):
+            t = as_targets(targets)
+            if t.shape[0] <= SCALAR_ROWS:
+                return self._solve_few(self.finger, t, best_effort)
         t, fa, theta12, reachable = check_targets(self.finger, targets, best_effort)
         err = tip_error(fa, theta12, t)
         return IKResult(
@@ -178,6 +239,28 @@ class ExactIK:
             converged=reachable & (err <= self.tolerance),
             solver=self.name,
         )
+
+
+    def _solve_few(self, finger: Finger, t: np.ndarray, best_effort: bool) -> IKResult:
+        """The scalar path for a few targets of one finger (same steps, same result)."""
+        l1, l2, l3 = finger.lengths
+        lam = finger.coupling
+        n = t.shape[0]
+        theta = np.empty((n, 3))
+        err = np.empty(n)
+        ok = np.empty(n, dtype=bool)
+        for i, (x, y) in enumerate(t.tolist()):
+            t1, t2, reachable = exact_theta12_scalar(finger, x, y)
+            if not reachable and not best_effort:
+                raise UnreachableTargetError(describe_unreachable(finger, i, t[i]), i, (x, y))
+            a12 = t1 + t2
+            a123 = a12 + lam * t2
+            ex = l1 * math.cos(t1) + l2 * math.cos(a12) + l3 * math.cos(a123) - x
+            ey = l1 * math.sin(t1) + l2 * math.sin(a12) + l3 * math.sin(a123) - y
+            theta[i] = (t1, t2, lam * t2)
+            err[i] = math.hypot(ex, ey)
+            ok[i] = reachable and err[i] <= self.tolerance
+        return IKResult(theta=theta, error=err, iterations=np.full(n, _NEWTON), converged=ok, solver=self.name)
 
 
 def solve_exact(finger: Finger | Sequence[Finger], targets: npt.ArrayLike, best_effort: bool = False) -> IKResult:

@@ -82,3 +82,24 @@ def test_best_effort_reports_unreachable_targets_as_not_converged(paper_finger: 
 def test_badly_shaped_targets_are_refused(paper_finger: Finger) -> None:
     with pytest.raises(ValueError, match=r"shape \(N, 2\)"):
         solve_exact(paper_finger, [[0.1, 0.0, 0.0]])
+
+
+def test_scalar_path_for_a_few_targets_equals_the_vectorised_solve(paper_finger: Finger) -> None:
+    """A few targets of one finger take the scalar path (speed); it must give what the
+    vectorised path gives, boundaries included: full extension and flexion, the MCP limits, and
+    unreachable targets under best_effort."""
+    from ik.exact import SCALAR_ROWS, check_targets
+
+    rng = np.random.default_rng(3)
+    lim = paper_finger.coupled_limits
+    theta = random_theta12(paper_finger, 3000, rng)
+    edges = np.array([[lim[0, 0], lim[1, 0]], [lim[0, 1], lim[1, 1]], [lim[0, 0], lim[1, 1]], [lim[0, 1], lim[1, 0]],
+                      [0.0, lim[1, 0]], [0.0, lim[1, 1]]])
+    targets = np.vstack([paper_finger.tip(np.vstack([theta, edges])), [[0.2, 0.0], [0.01, 0.0], [-0.05, -0.07]]])
+    for i in range(0, len(targets), SCALAR_ROWS):
+        few = targets[i : i + SCALAR_ROWS]
+        scalar = solve_exact(paper_finger, few, best_effort=True)
+        _, _, theta12, reachable = check_targets(paper_finger, few, best_effort=True)
+        np.testing.assert_allclose(scalar.theta[:, :2], theta12, rtol=0, atol=1e-12)
+        np.testing.assert_array_equal(scalar.converged, reachable & (scalar.error <= 1e-9))
+    assert SCALAR_ROWS >= 1
