@@ -4,18 +4,26 @@
 
 Runs the paper scenario headless, plots the equivalents of the paper's Fig. 4 (fingertip x, y:
 desired and simulated) and Fig. 5 (joint angles) from its recording, and renders frames of the
-finger with MuJoCo's offscreen renderer (OSMesa on a headless machine).
+finger with MuJoCo's offscreen renderer (EGL or OSMesa on a headless machine; without either it
+exits 2 with one line naming what to install).
 """
 
 from __future__ import annotations
 
 import argparse
+import sys
 import tempfile
 from pathlib import Path
 
-import matplotlib
+from handsim.gl import RenderingUnavailable, select_backend
 
-import handsim  # noqa: F401  (first: selects headless OpenGL before MuJoCo is imported)
+try:  # before MuJoCo is imported, which fixes the OpenGL backend
+    select_backend()
+except RenderingUnavailable as exc:
+    print(f"make_figures: error: {exc}", file=sys.stderr)
+    sys.exit(2)
+
+import matplotlib  # noqa: E402
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402

@@ -35,36 +35,35 @@ class Field:
 
     kind: str
     default: Any = _REQUIRED
-    check: Callable[[Any], str | None] | None = None
+    check: Check | None = None
     length: int | None = None
     doc: str = ""
 
 
-def positive(v: float) -> str | None:
-    return None if v > 0 else "must be > 0"
+class Check:
+    """A plausibility check of a value, with the phrase that says what it allows (for messages
+    and for docs/scenarios.md)."""
+
+    def __init__(self, allowed: str, ok: Callable[[Any], bool], message: str | None = None) -> None:
+        self.allowed = allowed
+        self._ok = ok
+        self._message = message or f"must be {allowed}"
+
+    def __call__(self, v: Any) -> str | None:
+        return None if self._ok(v) else self._message
 
 
-def non_negative(v: float) -> str | None:
-    return None if v >= 0 else "must be >= 0"
+positive = Check("> 0", lambda v: v > 0)
+non_negative = Check(">= 0", lambda v: v >= 0)
+all_positive = Check("each > 0", lambda v: all(x > 0 for x in v), "must all be > 0")
 
 
-def between(lo: float, hi: float, lo_open: bool = False) -> Callable[[float], str | None]:
-    def check(v: float) -> str | None:
-        ok = (lo < v if lo_open else lo <= v) and v <= hi
-        return None if ok else f"must be in {'(' if lo_open else '['}{lo:g}, {hi:g}]"
-
-    return check
+def between(lo: float, hi: float, lo_open: bool = False) -> Check:
+    return Check(f"in {'(' if lo_open else '['}{lo:g}, {hi:g}]", lambda v: (lo < v if lo_open else lo <= v) and v <= hi)
 
 
-def all_positive(v: list[float]) -> str | None:
-    return None if all(x > 0 for x in v) else "must all be > 0"
-
-
-def one_of(*choices: str) -> Callable[[str], str | None]:
-    def check(v: str) -> str | None:
-        return None if v in choices else "must be one of " + ", ".join(repr(c) for c in choices)
-
-    return check
+def one_of(*choices: str) -> Check:
+    return Check("one of " + ", ".join(repr(c) for c in choices), lambda v: v in choices)
 
 
 Schema = Mapping[str, Mapping[str, Field]]
@@ -76,7 +75,7 @@ _COMMON: dict[str, Mapping[str, Field]] = {
         "description": Field("string", "", doc="one line for people"),
         "model": Field("string", doc="MJCF scene, relative to the scenario file"),
         "seed": Field("integer", 0, check=non_negative, doc="seed of the IK and of any noise"),
-        "timestep": Field("number", 0.0, check=between(0, 0.05), doc="physics timestep [s]; 0 keeps the model's"),
+        "timestep": Field("number", 0.0, check=between(0, 0.05), doc="physics timestep, 0 keeps the model's [s]"),
     },
     "ik": {
         "tolerance": Field("number", 5e-4, check=between(1e-6, 0.01), doc="fingertip tolerance [m]"),
@@ -120,15 +119,11 @@ FINGER_PATH: Schema = {
 HAND_FINGERS = ("index", "middle", "ring", "little", "thumb")
 
 
-def fingers_of_hand(v: list) -> str | None:
-    bad = [f for f in v if f not in HAND_FINGERS]
-    if bad or not v or len(set(v)) != len(v):
-        return "must list distinct fingers of " + ", ".join(repr(f) for f in HAND_FINGERS)
-    return None
-
-
-def pair(v: list[float]) -> str | None:
-    return None if v[0] < v[1] and v[0] >= 0 else "must be [min, max] with 0 <= min < max"
+_HAND = ", ".join(repr(f) for f in HAND_FINGERS)
+fingers_of_hand = Check(f"distinct names of {_HAND}",
+                        lambda v: bool(v) and len(set(v)) == len(v) and all(f in HAND_FINGERS for f in v),
+                        f"must list distinct fingers of {_HAND}")
+pair = Check("[min, max] with 0 <= min < max", lambda v: 0 <= v[0] < v[1])
 
 
 GRASP: Schema = {
@@ -136,8 +131,8 @@ GRASP: Schema = {
     "object": {
         "shape": Field("string", check=one_of("cylinder", "sphere", "box"), doc="object shape"),
         "size": Field("numbers", check=all_positive,
-                      doc="[radius, half_length] (cylinder, axis along y), [radius] (sphere), [hx, hy, hz] (box) [m]"),
-        "mass": Field("number", check=positive, doc="[kg]"),
+                      doc="cylinder: (radius, half_length), axis along y; sphere: (radius,); box: (hx, hy, hz) [m]"),
+        "mass": Field("number", check=positive, doc="mass [kg]"),
         "friction": Field("number", 1.0, check=non_negative, doc="sliding friction coefficient"),
         "position": Field("numbers", [0.0, 0.0], length=2, doc="(x, y) of its centre on the table [m]"),
     },
@@ -151,13 +146,13 @@ GRASP: Schema = {
     },
     "motion": {
         "approach_height": Field("number", 0.08, check=between(0, 0.3), doc="palm starts this high above the grasp [m]"),
-        "settle": Field("number", 0.2, check=non_negative, doc="[s]"),
-        "descend": Field("number", 0.6, check=positive, doc="[s]"),
-        "close": Field("number", 0.8, check=positive, doc="[s]"),
-        "squeeze": Field("number", 0.4, check=positive, doc="[s]"),
-        "lift_height": Field("number", 0.12, check=between(0, 0.3), doc="[m]"),
-        "lift": Field("number", 1.0, check=positive, doc="[s]"),
-        "hold": Field("number", 2.0, check=non_negative, doc="[s]"),
+        "settle": Field("number", 0.2, check=non_negative, doc="duration of the settle phase, the hand high and open [s]"),
+        "descend": Field("number", 0.6, check=positive, doc="duration of the palm's descent to the grasp pose [s]"),
+        "close": Field("number", 0.8, check=positive, doc="duration of the fingers' approach paths [s]"),
+        "squeeze": Field("number", 0.4, check=positive, doc="duration of the squeeze to the planned forces [s]"),
+        "lift_height": Field("number", 0.12, check=between(0, 0.3), doc="how far the palm rises [m]"),
+        "lift": Field("number", 1.0, check=positive, doc="duration of the lift [s]"),
+        "hold": Field("number", 2.0, check=non_negative, doc="duration of the hold, the palm still [s]"),
         "control_rate": Field("number", 100.0, check=between(1, 1000), doc="IK and servo targets per second [Hz]"),
     },
     "success": {

@@ -110,6 +110,14 @@ def test_camera_without_any_gl_library_exits_2_with_one_line_and_writes_nothing(
     assert not out.exists()
 
 
+@needs_hiding
+def test_make_figures_without_any_gl_library_exits_2_with_one_line() -> None:
+    res = without_gl(sys.executable, str(ROOT / "docs" / "make_figures.py"), "--out", "/nonexistent-never-written")
+    assert res.returncode == 2, res.stderr
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and "neither EGL nor OSMesa loads" in lines[0] and "apt-get install" in lines[0], res.stderr
+
+
 @pytest.mark.skipif(not (gl.backend_loads("egl") or gl.backend_loads("osmesa")),
                     reason="no offscreen GL backend here (neither EGL nor OSMesa loads): nothing to render with")
 def test_camera_frames_are_rendered_headless_where_a_backend_loads(tmp_path: Path) -> None:
