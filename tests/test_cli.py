@@ -38,7 +38,10 @@ def test_camera_without_a_gl_backend_exits_2_before_writing(tmp_path) -> None:
                          capture_output=True, text=True, env=env)
     assert res.returncode == 2
     lines = res.stderr.strip().splitlines()
-    assert len(lines) == 1 and "offscreen rendering is unavailable with MUJOCO_GL=glx" in lines[0], res.stderr
+    assert len(lines) == 1, res.stderr
+    # with libGL present GLX fails for want of a display; without it handsim says so before trying
+    assert ("offscreen rendering is unavailable with MUJOCO_GL=glx" in lines[0]
+            or "MUJOCO_GL=glx but libGL cannot be loaded" in lines[0]), res.stderr
     assert not out.exists()
 
 
