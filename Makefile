@@ -25,7 +25,6 @@ bench: $(STAMP)
 	$(VENV)/bin/python benchmarks/bench_ik.py
 	$(VENV)/bin/python benchmarks/bench_run.py
 	$(VENV)/bin/python benchmarks/bench_grasp.py
-	$(VENV)/bin/python benchmarks/bench_overlap.py
 	$(VENV)/bin/python benchmarks/physics_study.py
 	$(VENV)/bin/python benchmarks/grasp_range.py
 

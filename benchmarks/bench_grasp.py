@@ -17,10 +17,10 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from handsim.grasp import GraspTask
 from handsim.paths import SCENARIOS_DIR
 from handsim.runner import run_scenario
 from handsim.scenario import load_scenario
+from handsim.tasks.grasp import GraspTask
 
 GRASPS = ("power_grasp_cylinder", "pinch_sphere", "box_grasp")
 REPEATS = 3  # runs and bare loops each: the best of 3 (this machine's timings vary by about ±20%)

@@ -20,12 +20,12 @@ import mujoco
 import numpy as np
 import rerun as rr
 
-from handsim.finger_path import FingerPathTask
 from handsim.meshes import body_meshes
 from handsim.paths import SCENARIOS_DIR
 from handsim.recording import Recorder
 from handsim.runner import run_scenario
 from handsim.scenario import load_scenario
+from handsim.tasks.finger_path import FingerPathTask
 
 PAPER = SCENARIOS_DIR / "paper_curve.toml"
 

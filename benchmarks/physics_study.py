@@ -23,10 +23,10 @@ from pathlib import Path
 import mujoco
 from bench_grasp import replay, start_state  # the same bare loop as bench_grasp.py
 
-from handsim.grasp import GraspTask
 from handsim.paths import MODELS_DIR, SCENARIOS_DIR
 from handsim.runner import run_scenario
 from handsim.scenario import load_scenario
+from handsim.tasks.grasp import GraspTask
 
 GRASPS = ("power_grasp_cylinder", "pinch_sphere", "box_grasp")
 

@@ -84,9 +84,14 @@ class Recorder:
     def frame(self) -> None:
         """Buffer the pose of every body with a mesh at the current simulated time."""
         d = self.sim.data
-        self._frames_t.append(d.time)
-        self._frames_pos.append(d.xpos[self._mesh_bodies].copy())
-        self._frames_quat.append(d.xquat[self._mesh_bodies].copy())
+        self.frame_at(d.time, d.xpos, d.xquat)
+
+    def frame_at(self, t: float, xpos: np.ndarray, xquat: np.ndarray) -> None:
+        """Buffer the body poses (nbody, 3) [m] and (nbody, 4) wxyz of a state at time t [s]
+        (from a batch's arrays, say)."""
+        self._frames_t.append(t)
+        self._frames_pos.append(xpos[self._mesh_bodies].copy())
+        self._frames_quat.append(xquat[self._mesh_bodies].copy())
 
     def scalar(self, entity: str, t: float, value: float) -> None:
         ts, vs = self._scalars[entity]

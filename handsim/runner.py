@@ -3,8 +3,8 @@
     outcome = run_scenario("scenarios/paper_curve.toml", "runs/paper", force=False)
     outcome.exit_code   # 0 success criteria met, 1 not met (or physics diverged), 130/143 interrupted
 
-The task (what the scenario does) is chosen by ``[scenario] kind``; every task is built, and its
-input validated, before anything is written.
+The task (what the scenario does) is chosen by ``[scenario] kind`` from the registry in
+:mod:`handsim.tasks`; every task is built, and its input validated, before anything is written.
 """
 
 from __future__ import annotations
@@ -12,16 +12,15 @@ from __future__ import annotations
 import platform
 import signal
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Protocol
+from typing import Any
 
 import mujoco
 import numpy as np
 import rerun as rr
-import rerun.blueprint as rrb
 
 from handsim.errors import EXIT_INTERRUPTED, Interrupted, SimulationError
 from handsim.meshes import body_meshes
@@ -29,91 +28,13 @@ from handsim.output import atomic_replace, atomic_write_json, check_output, prep
 from handsim.progress import Progress
 from handsim.recording import Recorder
 from handsim.scenario import Scenario, load_scenario
-from handsim.sim import Simulation
+from handsim.tasks import KINDS
+from handsim.tasks.base import RunContext, Timing
 
-__all__ = ["RunContext", "RunOutcome", "Interrupted", "run_scenario", "Task", "TASKS"]
+__all__ = ["RunOutcome", "Interrupted", "run_scenario"]
 
 RECORDING = "recording.rrd"
 SUMMARY = "summary.json"
-
-
-class _Part:
-    """A reusable timer for one part of a run (cheaper than a generator context manager, which
-    matters in loops that log every frame)."""
-
-    __slots__ = ("timing", "name", "t0")
-
-    def __init__(self, timing: Timing, name: str) -> None:
-        self.timing, self.name, self.t0 = timing, name, 0.0
-
-    def __enter__(self) -> None:
-        self.t0 = time.perf_counter()
-
-    def __exit__(self, *exc: object) -> None:
-        setattr(self.timing, self.name, getattr(self.timing, self.name) + time.perf_counter() - self.t0)
-
-
-@dataclass
-class Timing:
-    """Wall time [s] spent in each part of a run."""
-
-    step: float = 0.0
-    ik: float = 0.0
-    log: float = 0.0
-    _parts: dict[str, _Part] = field(default_factory=dict, repr=False)
-
-    def measure(self, part: str) -> _Part:
-        """``with timing.measure("log"): ...`` adds the block's wall time to ``timing.log``."""
-        timer = self._parts.get(part)
-        if timer is None:
-            timer = self._parts[part] = _Part(self, part)
-        return timer
-
-
-@dataclass
-class RunContext:
-    """What a task sees of the run: the recorder, timing, progress, and the interrupt check."""
-
-    recorder: Recorder
-    timing: Timing
-    progress: Progress
-    camera: Callable[[float], None] | None = None
-    _signal: list[int] = field(default_factory=list)
-
-    def check(self) -> None:
-        """Raise Interrupted if a signal arrived since the last check."""
-        if self._signal:
-            raise Interrupted(self._signal[0])
-
-
-class Task(Protocol):
-    """What a scenario kind provides to the runner."""
-
-    sim: Simulation
-    results: list[dict[str, Any]]
-
-    def blueprint(self) -> rrb.Blueprint: ...
-
-    def total(self) -> float: ...  # progress units: targets (int) or simulated seconds (float)
-
-    def execute(self, ctx: RunContext) -> tuple[bool, list[str]]: ...
-
-    def summary_extra(self) -> dict[str, Any]: ...
-
-
-def _finger_path(scenario: Scenario) -> Task:
-    from handsim.finger_path import FingerPathTask
-
-    return FingerPathTask(scenario)
-
-
-def _grasp(scenario: Scenario) -> Task:
-    from handsim.grasp import GraspTask
-
-    return GraspTask(scenario)
-
-
-TASKS: dict[str, Callable[[Scenario], Task]] = {"finger_path": _finger_path, "grasp": _grasp}
 
 
 @dataclass(frozen=True)
@@ -175,7 +96,7 @@ def _run(path: str | Path | Scenario, out_dir: str | Path, force: bool, camera: 
     setup0 = time.perf_counter()
     scenario = path if isinstance(path, Scenario) else load_scenario(path)
     check_output(out_dir, force)  # before any work; created (and proved writable) once the task is built
-    task = TASKS[scenario.kind](scenario)  # compiles the model; a grasp plans here
+    task = KINDS[scenario.kind].build(scenario)  # compiles the model; a grasp plans here
     meshes = body_meshes(task.sim.model)  # the geometry the recording draws, from the compiled model
     setup_s = time.perf_counter() - setup0
     if camera is not None:

@@ -11,7 +11,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from handsim.scenario import _REQUIRED, SCHEMAS, Field, Schema
+from handsim.scenario import _REQUIRED, Field, Schema
+from handsim.tasks import SCHEMAS
 
 __all__ = ["MARKER", "reference", "update"]
 

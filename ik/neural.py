@@ -185,17 +185,17 @@ _FEW = 32  # up to this many rows, stacked matrix products cost the least (numpy
 # dominates); beyond, einsum and the elementwise FK stream the arithmetic faster
 
 
-def _mv(m: np.ndarray, x: np.ndarray) -> np.ndarray:
+def _mv(m: np.ndarray, x: np.ndarray, stacked: bool) -> np.ndarray:
     """(N, i): m (N, i, j) times x (N, j), row by row. A stacked matrix product costs the least
-    per call (small N); einsum streams large N faster."""
-    if x.shape[0] <= _FEW:
+    per call (small N); einsum streams large N faster (``stacked``: see ``_Rows.stacked``)."""
+    if stacked:
         return (m @ x[:, :, None])[:, :, 0]
     return np.einsum("nij,nj->ni", m, x)
 
 
-def _vm(x: np.ndarray, m: np.ndarray) -> np.ndarray:
+def _vm(x: np.ndarray, m: np.ndarray, stacked: bool) -> np.ndarray:
     """(N, j): x (N, i) times m (N, i, j), row by row (a back-propagation step)."""
-    if x.shape[0] <= _FEW:
+    if stacked:
         return (x[:, None, :] @ m)[:, 0]
     return np.einsum("ni,nij->nj", x, m)
 
@@ -224,12 +224,13 @@ def _w3(w: np.ndarray) -> np.ndarray:
 def _forward(net: Networks, z: np.ndarray, sl: _Slopes, fa: _Rows) -> _Pass:
     """Forward pass: the network (eqs. 4-5), then the coupled FK, residual and J (eq. 6)."""
     w = net.w
-    h1, t1 = _layer(_mv(_w1(w), z), sl.half1)
-    h2, t2 = _layer(_mv(_w2(w), h1), sl.half2)
-    u = _mv(_w3(w), h2)
+    st = fa.stacked
+    h1, t1 = _layer(_mv(_w1(w), z, st), sl.half1)
+    h2, t2 = _layer(_mv(_w2(w), h1, st), sl.half2)
+    u = _mv(_w3(w), h2, st)
     theta = u.copy()
     theta[:, 1] *= u[:, 1]  # θ2 = u2²
-    if theta.shape[0] <= _FEW:
+    if st:
         tip, jac = kinematics.coupled_forward_and_jacobian_rows(fa.lengths, fa.angle_jacobian, theta)
     else:
         tip, jac = kinematics.coupled_forward_and_jacobian(fa.lengths, fa.coupling, theta)
@@ -245,14 +246,14 @@ def _forward(net: Networks, z: np.ndarray, sl: _Slopes, fa: _Rows) -> _Pass:
 def _joint_gradient(p: _Pass, fa: _Rows) -> np.ndarray:
     """(N, 2) ∂J/∂(θ1, θ2) = Rᵀ r, with R = ∂r/∂θ = [-FK Jacobian; sqrt(k)·diag(active)]."""
     g = fa.sqrt_k * p.lim  # zero where a joint is inside its limits
-    g -= _vm(p.e, p.jac)
+    g -= _vm(p.e, p.jac, fa.stacked)
     return g
 
 
 def _residual_change(p: _Pass, fa: _Rows, dth: np.ndarray) -> np.ndarray:
     """(N, 4) R dθ: the residual's change for a joint change dθ (N, 2)."""
     v = np.empty((dth.shape[0], 4))
-    np.negative(_mv(p.jac, dth), out=v[:, :2])
+    np.negative(_mv(p.jac, dth, fa.stacked), out=v[:, :2])
     np.multiply(fa.sqrt_k * dth, p.active, out=v[:, 2:])
     return v
 
@@ -264,14 +265,14 @@ def _output_scale(p: _Pass) -> np.ndarray:
     return d
 
 
-def _backprop(net: Networks, z: np.ndarray, p: _Pass, dth: np.ndarray) -> Networks:
+def _backprop(net: Networks, z: np.ndarray, p: _Pass, dth: np.ndarray, stacked: bool) -> Networks:
     """Back-propagate a cotangent on the outputs (θ1, θ2), (N, 2), to all weights (eqs. 7-9)."""
     w = net.w
     n = w.shape[0]
     g = np.empty((n, NW))
     du = dth * _output_scale(p)  # δ of the output layer
-    d2 = _vm(du, _w3(w)[:, :, 1:]) * p.sp2  # δ of hidden layer 2
-    d1 = _vm(d2, _w2(w)[:, :, 1:]) * p.sp1  # δ of hidden layer 1
+    d2 = _vm(du, _w3(w)[:, :, 1:], stacked) * p.sp2  # δ of hidden layer 2
+    d1 = _vm(d2, _w2(w)[:, :, 1:], stacked) * p.sp1  # δ of hidden layer 1
     np.multiply(d1[:, :, None], z[:, None, :], out=_w1(g))  # each layer: δ ⊗ its input
     np.multiply(d2[:, :, None], p.h1[:, None, :], out=_w2(g))
     np.multiply(du[:, :, None], p.h2[:, None, :], out=_w3(g))
@@ -280,7 +281,7 @@ def _backprop(net: Networks, z: np.ndarray, p: _Pass, dth: np.ndarray) -> Networ
 
 def _backward(net: Networks, z: np.ndarray, p: _Pass, fa: _Rows) -> Networks:
     """∇_w J by back-propagation through the kinematics (eqs. 7-9)."""
-    return _backprop(net, z, p, _joint_gradient(p, fa))
+    return _backprop(net, z, p, _joint_gradient(p, fa), fa.stacked)
 
 
 def _solve2(m: np.ndarray, r: np.ndarray) -> np.ndarray:
@@ -333,16 +334,17 @@ def _modified_error_step(net: Networks, z: np.ndarray, p: _Pass, fa: _Rows) -> t
     kern = b @ b.transpose(0, 2, 1)
     kern[:, 0, 0] += 1e-12
     kern[:, 1, 1] += 1e-12
-    g = _vm(_solve2(kern, dth), b)
+    g = _vm(_solve2(kern, dth), b, fa.stacked)
     return Networks(g), _residual_change(p, fa, dth)
 
 
 def _tangent(net: Networks, d: Networks, z: np.ndarray, p: _Pass, fa: _Rows) -> np.ndarray:
     """(N, 4): change of the residual per unit step along weight direction d (forward mode)."""
     w, dw = net.w, d.w
-    dh1 = _mv(_w1(dw), z) * p.sp1
-    dh2 = (_mv(_w2(dw), p.h1) + _mv(_w2(w)[:, :, 1:], dh1)) * p.sp2
-    du = _mv(_w3(dw), p.h2) + _mv(_w3(w)[:, :, 1:], dh2)
+    st = fa.stacked
+    dh1 = _mv(_w1(dw), z, st) * p.sp1
+    dh2 = (_mv(_w2(dw), p.h1, st) + _mv(_w2(w)[:, :, 1:], dh1, st)) * p.sp2
+    du = _mv(_w3(dw), p.h2, st) + _mv(_w3(w)[:, :, 1:], dh2, st)
     return _residual_change(p, fa, du * _output_scale(p))
 
 
@@ -358,12 +360,20 @@ class _Rows:
     sqrt_k: np.ndarray  # (N, 1) sqrt of the limit-penalty weight [m/rad]
     target: np.ndarray  # (N, 2) [m]
     inv_reach: np.ndarray  # (N, 1) 1 / (l1 + l2 + l3), the input scaling [1/m]
+    invariant: bool = False  # the same kernels whatever N: each row's result independent of the batch
+
+    @property
+    def stacked(self) -> bool:
+        """Stacked matrix products (and the row FK) rather than einsum: below ``_FEW`` rows, where
+        they cost the least, or always for a batch-invariant solver (the two round differently)."""
+        return self.invariant or self.target.shape[0] <= _FEW
 
     def take(self, idx: np.ndarray) -> _Rows:
-        return _Rows(*(getattr(self, f)[idx] for f in _Rows.__dataclass_fields__))
+        arrays = {f: getattr(self, f)[idx] for f in _Rows.__dataclass_fields__ if f != "invariant"}
+        return _Rows(**arrays, invariant=self.invariant)
 
 
-def _rows(fa: FingerArrays, targets: np.ndarray) -> _Rows:
+def _rows(fa: FingerArrays, targets: np.ndarray, invariant: bool = False) -> _Rows:
     reach = fa.lengths.sum(axis=1)
     return _Rows(
         np.ascontiguousarray(fa.lengths, dtype=float),
@@ -374,6 +384,7 @@ def _rows(fa: FingerArrays, targets: np.ndarray) -> _Rows:
         reach[:, None].copy(),
         targets,
         1.0 / reach[:, None],
+        invariant,
     )
 
 
@@ -419,6 +430,11 @@ class NeuralIK:
         beta, sigma, P, Q: parameters of the dynamic rule (paper: 0.0015, 0.5, 3, 5); β and the
             initial radius ``rho0`` in metres.
         slope: the sigmoid slope s_j of every hidden neuron.
+        row_seeds: one seed per row (for ``track`` and ``solve`` of that many targets): each row
+            then draws its initial and restart weights from a stream of its own, and is solved
+            with the same kernels whatever the batch, so that a row's result does not depend on
+            the other rows solved beside it (a grasp in a sweep equals the same grasp run alone).
+            None: one stream for all rows (``seed``), and the kernels fastest for the batch size.
         error: "plain" back-propagates the fingertip error itself (the gradient of J, the
             paper's scheme as written); "modified" back-propagates e' = (A Aᵀ + μI)⁻¹ e, our
             reading of the paper's "modified error back propagation" (its ref. [10]): the same
@@ -443,6 +459,7 @@ class NeuralIK:
         rho0: float = 0.02,
         slope: float = 1.0,
         error: str = "plain",
+        row_seeds: Sequence[int | tuple[int, ...]] | None = None,
     ) -> None:
         if not (np.isfinite(tolerance) and tolerance > 0):
             raise ValueError(f"tolerance must be a positive number of metres, got {tolerance}")
@@ -461,19 +478,30 @@ class NeuralIK:
         self.slope = float(slope)
         self._slopes = _slopes(self.slope)  # s_j of each hidden layer
         self._rng = np.random.default_rng(seed)
+        self._row_rngs = None if row_seeds is None else [np.random.default_rng(s) for s in row_seeds]
         self._nets: Networks | None = None  # weights left by the last solve (warm start)
         self._rho: np.ndarray | None = None
         self._track_rows: _Rows | None = None
         self._track_last: IKResult | None = None
 
     # -- initialisation -------------------------------------------------------------------------
-    def _init(self, rows: _Rows) -> Networks:
-        """Cold start: small random weights; output biases put θ at the middle of the limits."""
+    def _init(self, rows: _Rows, which: np.ndarray | None = None) -> Networks:
+        """Cold start: small random weights; output biases put θ at the middle of the limits.
+
+        ``which``: the rows' indices in the whole batch (their streams, with ``row_seeds``)."""
         n = rows.target.shape[0]
-        rng = self._rng
-        w1 = rng.normal(0.0, 1.0, (n, H1, 3))
-        w2 = rng.normal(0.0, 1.0 / np.sqrt(H1 + 1), (n, H2, H1 + 1))
-        w3 = rng.normal(0.0, 0.1, (n, 2, H2 + 1))
+        if self._row_rngs is None:
+            rng = self._rng
+            w1 = rng.normal(0.0, 1.0, (n, H1, 3))
+            w2 = rng.normal(0.0, 1.0 / np.sqrt(H1 + 1), (n, H2, H1 + 1))
+            w3 = rng.normal(0.0, 0.1, (n, 2, H2 + 1))
+        else:
+            if len(self._row_rngs) < n:
+                raise ValueError(f"row_seeds has {len(self._row_rngs)} seeds for {n} targets; give one per target")
+            gens = [self._row_rngs[i] for i in (range(n) if which is None else which)]
+            w1 = np.array([g.normal(0.0, 1.0, (H1, 3)) for g in gens])
+            w2 = np.array([g.normal(0.0, 1.0 / np.sqrt(H1 + 1), (H2, H1 + 1)) for g in gens])
+            w3 = np.array([g.normal(0.0, 0.1, (2, H2 + 1)) for g in gens])
         mid = 0.5 * (rows.lo + rows.hi)
         w3[:, 0, 0] += mid[:, 0]
         w3[:, 1, 0] += np.sqrt(np.maximum(mid[:, 1], 1e-3))
@@ -490,7 +518,7 @@ class NeuralIK:
                 hand's fingers do from one control tick to the next; otherwise a cold start.
         """
         t, fa, _, reachable = check_targets(self.finger, targets, best_effort)
-        rows = _rows(fa, t)
+        rows = _rows(fa, t, self._row_rngs is not None)
         n = t.shape[0]
         if warm_start and self._nets is not None and self._rho is not None and len(self._nets) == n:
             nets, rho = self._nets.copy(), self._rho.copy()
@@ -509,7 +537,7 @@ class NeuralIK:
         if not isinstance(self.finger, Finger):
             raise TypeError("solve_path follows one finger's trajectory; give NeuralIK a single Finger")
         t, fa, _, reachable = check_targets(self.finger, targets, best_effort)
-        rows = _rows(fa, t)
+        rows = _rows(fa, t, self._row_rngs is not None)
         n = t.shape[0]
         theta = np.empty((n, 3))
         error = np.empty(n)
@@ -543,7 +571,7 @@ class NeuralIK:
         if self._track_rows is None or self._track_rows.target.shape != t.shape:
             from ik.finger import finger_arrays
 
-            self._track_rows = _rows(finger_arrays(self.finger, t.shape[0]), t.copy())
+            self._track_rows = _rows(finger_arrays(self.finger, t.shape[0]), t.copy(), self._row_rngs is not None)
         rows = self._track_rows
         rows.target = t.copy()
         if self._nets is None or self._rho is None or len(self._nets) != t.shape[0]:
@@ -658,7 +686,7 @@ class NeuralIK:
             stuck &= ~frozen
             if np.count_nonzero(stuck):  # Q rises in a row: re-initialise those networks
                 s_idx = stuck.nonzero()[0]
-                nets.put(s_idx, self._init(wr.take(s_idx)))
+                nets.put(s_idx, self._init(wr.take(s_idx), idx[s_idx]))
                 rho[s_idx] = self.rho0
                 downs[s_idx] = 0
                 ups[s_idx] = 0

@@ -9,8 +9,8 @@ import sys
 
 import pytest
 
-from handsim.scenario import SCHEMAS
 from handsim.scenario_doc import DOC, MARKER, reference
+from handsim.tasks import SCHEMAS
 from tests.conftest import ROOT
 
 README = (ROOT / "README.md").read_text()

@@ -169,16 +169,15 @@ def test_object_off_the_table_is_refused_naming_the_tables_extent(tmp_path: Path
 def test_object_inside_the_hands_start_pose_is_refused(tmp_path: Path) -> None:
     """The start pose is planned around the object, so a scenario cannot place one inside it (yet:
     perception error will); the check itself is tested by moving the object's start into the palm."""
-    from handsim.grasp import GraspTask
+    from handsim.tasks.grasp import GraspVariant
 
-    scenario = load_scenario(ROOT / "scenarios" / "power_grasp_cylinder.toml")
-    task = GraspTask(scenario)  # the shipped placement passes the check
-    model = task.sim.model
-    task.reset_to_start()
+    variant = GraspVariant(load_scenario(ROOT / "scenarios" / "power_grasp_cylinder.toml"))  # the shipped one passes
+    model = variant.sim.model
+    variant.reset_to_start()
     q = model.jnt_qposadr[model.body("object").jntadr[0]]
-    model.qpos0[q : q + 3] = task.sim.data.xpos[model.body("palm").id]  # the object's start: in the palm
+    model.qpos0[q : q + 3] = variant.sim.data.xpos[model.body("palm").id]  # the object's start: in the palm
     with pytest.raises(ScenarioError, match=r"\[object\] at position \[0.0, 0.0\] m overlaps the hand's start pose \(palm is"):
-        task._check_start_clear()
+        variant._check_start_clear()
 
 
 def test_changing_size_and_mass_within_range_still_grasps(tmp_path: Path) -> None:
@@ -192,7 +191,7 @@ def test_changing_size_and_mass_within_range_still_grasps(tmp_path: Path) -> Non
 
 
 def test_approach_paths_are_followed_by_arc_length_with_a_minimum_jerk_profile() -> None:
-    from handsim.grasp import along, arc_lengths, min_jerk
+    from handsim.tasks.grasp import along, arc_lengths, min_jerk
 
     path = np.array([[0.0, 0.0], [0.03, 0.0], [0.03, 0.01]])  # 30 mm, then 10 mm
     cum = arc_lengths(path)

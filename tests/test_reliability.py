@@ -22,8 +22,9 @@ from handsim.cli import main
 from handsim.errors import ScenarioError, SimulationError
 from handsim.recording import read_recording
 from handsim.runner import run_scenario
-from handsim.scenario import SCHEMAS, load_scenario
+from handsim.scenario import load_scenario
 from handsim.sim import Simulation
+from handsim.tasks import SCHEMAS
 from tests.conftest import FINGER_SCENE, MODELS, ROOT
 
 PAPER = ROOT / "scenarios" / "paper_curve.toml"

@@ -18,9 +18,9 @@ import rerun.blueprint as rrb
 from handsim.curves import paper_curve
 from handsim.errors import ScenarioError
 from handsim.recording import Recorder, layout
-from handsim.runner import RunContext
 from handsim.scenario import Scenario
 from handsim.sim import FingerOverride, Simulation
+from handsim.tasks.base import RunContext
 from ik import NeuralIK, UnreachableTargetError
 from ik.exact import check_targets
 

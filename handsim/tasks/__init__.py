@@ -1,0 +1,42 @@
+"""The task kinds a scenario can name (``[scenario] kind``): the registry, declared once here.
+
+Each kind is its schema (``handsim.tasks.schemas``, pure data) and the class that runs it, named by
+module so that validating a scenario imports no simulation code. The runner and the sweep read
+this registry; the tasks never import the runner.
+"""
+
+from __future__ import annotations
+
+import importlib
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+from handsim.scenario import Field, Schema
+from handsim.tasks.schemas import FINGER_PATH, GRASP
+
+__all__ = ["TaskKind", "KINDS", "SCHEMAS"]
+
+
+@dataclass(frozen=True)
+class TaskKind:
+    """A kind of task: its name, the tables its scenarios hold, and where its class lives."""
+
+    name: str
+    schema: Schema
+    module: str
+    cls: str
+    batched: bool = False  # variants can run together in one batch (handsim sweep)
+
+    def build(self, scenario: Any) -> Any:
+        """The task for a validated scenario (imports the task's module, MuJoCo with it)."""
+        return getattr(importlib.import_module(self.module), self.cls)(scenario)
+
+
+KINDS: dict[str, TaskKind] = {k.name: k for k in (
+    TaskKind("finger_path", FINGER_PATH, "handsim.tasks.finger_path", "FingerPathTask"),
+    TaskKind("grasp", GRASP, "handsim.tasks.grasp", "GraspTask", batched=True),
+)}
+
+#: Each kind's schema: its own tables and the common ones.
+SCHEMAS: dict[str, Mapping[str, Mapping[str, Field]]] = {name: k.schema for name, k in KINDS.items()}

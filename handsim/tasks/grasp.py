@@ -1,0 +1,804 @@
+"""The grasp task: the hand descends onto an object, closes its fingers through the neural IK,
+squeezes, lifts and holds. One code path for one run or a thousand.
+
+- :class:`GraspVariant` is one grasp scenario made ready to simulate: the object inserted into the
+  scene with the contact sensors the monitor reads, the plan, and the per-tick schedule of palm and
+  fingertip targets (the table of phases).
+- :class:`GraspBatch` runs any number of variants at once in a ``mujoco.batch.Batch`` (the GIL
+  released, threads across simulations): every control tick it reads ``(nsim, ...)`` arrays, runs
+  one neural IK over every simulation's fingers (each row seeded by its own variant, so that a row
+  does not depend on the rows beside it), writes the commands, steps, and updates the
+  :class:`GraspMonitor`, which keeps the metrics per simulation.
+- :class:`GraspTask` is what ``handsim run`` drives: one variant, a batch of one, with its recording.
+  ``handsim sweep`` runs batches of many, without recordings; a sweep's row equals the single run
+  of the same variant (tested).
+
+Phases (durations from ``[motion]``): settle, descend (palm from ``approach_height`` above the
+grasp pose to it, fingers open), close (each active fingertip along its planned approach path),
+squeeze (to the squeeze targets), lift (palm up by ``lift_height``), hold. In the close and
+squeeze every tick whose targets moved runs the IK; in the lift and hold the last solution stands.
+
+Success: the object rises by at least ``min_lift``, moves at most ``max_slip`` relative to the
+palm during the hold, no contact with it penetrates deeper than ``max_penetration``, and the
+physics stays sound (finite, not reset by MuJoCo, no contact deeper than the divergence bound).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import mujoco
+import mujoco.batch
+import numpy as np
+import rerun as rr
+import rerun.blueprint as rrb
+
+from handsim.errors import Interrupted, ScenarioError
+from handsim.grasp_planner import GraspPlan, open_pose, plan_grasp
+from handsim.objects import OBJECT_BODY, TABLE_GEOM, GraspObject, check_on_table, insert_object
+from handsim.recording import Recorder, layout
+from handsim.scenario import Scenario
+from handsim.sim import Simulation, load_spec
+from handsim.tasks.base import RunContext
+from ik import NeuralIK
+
+__all__ = ["GraspVariant", "GraspBatch", "GraspOutcome", "GraspTask", "PHASES", "min_jerk", "add_contact_sensors"]
+
+FINGER_COLOURS = {"index": (220, 60, 60), "middle": (60, 170, 60), "ring": (60, 90, 220), "little": (200, 150, 30),
+                  "thumb": (170, 60, 200)}
+CONTACT_SLOTS = 8  # contacts a contact sensor reports per finger (the largest forces first)
+_FOUND, _FORCE, _DIST = 1, 2, 8  # mjtConDataField bits: found, force (3), dist
+_MINDIST, _MAXFORCE = 1, 2  # contact sensor reductions
+
+
+def min_jerk(s: np.ndarray) -> np.ndarray:
+    """Minimum-jerk profile 0 -> 1 over s in [0, 1] (elementwise)."""
+    s = np.clip(np.asarray(s, dtype=float), 0.0, 1.0)
+    return s * s * s * (10 - 15 * s + 6 * s * s)
+
+
+def arc_lengths(path: np.ndarray) -> np.ndarray:
+    """(M,) cumulative arc length of a polyline (M, 2), from 0."""
+    return np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(path, axis=0), axis=1))])
+
+
+def along(path: np.ndarray, cum: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """(T, 2) points at fractions s (T,) of a polyline's arc length, given its ``arc_lengths``."""
+    if cum[-1] == 0:
+        return np.repeat(path[-1:], len(s), axis=0)
+    d = np.asarray(s, dtype=float) * cum[-1]
+    return np.column_stack([np.interp(d, cum, path[:, 0]), np.interp(d, cum, path[:, 1])])
+
+
+# -- the table of phases -------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Phase:
+    """One phase of a grasp: where the palm is (fractions of the approach height above the grasp
+    pose and of the lift, as functions of the phase fraction s), where the fingertips go, and
+    whether the IK runs."""
+
+    name: str
+    above: Callable[[np.ndarray], np.ndarray]
+    lifted: Callable[[np.ndarray], np.ndarray]
+    fingers: str  # "open", "approach", "squeeze" or "hold"
+    ik: bool
+
+
+def _zero(s: np.ndarray) -> np.ndarray:
+    return np.zeros_like(s)
+
+
+def _one(s: np.ndarray) -> np.ndarray:
+    return np.ones_like(s)
+
+
+def _falling(s: np.ndarray) -> np.ndarray:
+    return 1 - min_jerk(s)
+
+
+PHASES: tuple[Phase, ...] = (
+    Phase("settle", _one, _zero, "open", ik=False),
+    Phase("descend", _falling, _zero, "open", ik=False),
+    Phase("close", _zero, _zero, "approach", ik=True),
+    Phase("squeeze", _zero, _zero, "squeeze", ik=True),
+    Phase("lift", _zero, min_jerk, "hold", ik=True),
+    Phase("hold", _zero, _one, "hold", ik=True),
+)
+
+
+def add_contact_sensors(spec: mujoco.MjSpec, fingers: Sequence[str]) -> None:
+    """MuJoCo contact sensors the monitor reads (a batch exposes sensordata, not the contact
+    list): per finger (its proximal subtree) and for the palm, the normal forces of its contacts
+    with the object; the object's deepest contact; and the deepest contact of all."""
+    xbody, body = mujoco.mjtObj.mjOBJ_XBODY, mujoco.mjtObj.mjOBJ_BODY
+    for f in fingers:
+        spec.add_sensor(name=f"contact_{f}", type=mujoco.mjtSensor.mjSENS_CONTACT, objtype=xbody,
+                        objname=f"{f}_proximal", reftype=body, refname=OBJECT_BODY,
+                        intprm=[_FOUND | _FORCE, _MAXFORCE, CONTACT_SLOTS])
+    spec.add_sensor(name="contact_palm", type=mujoco.mjtSensor.mjSENS_CONTACT, objtype=body, objname="palm",
+                    reftype=body, refname=OBJECT_BODY, intprm=[_FOUND | _FORCE, _MAXFORCE, CONTACT_SLOTS])
+    spec.add_sensor(name="object_deepest", type=mujoco.mjtSensor.mjSENS_CONTACT, objtype=body, objname=OBJECT_BODY,
+                    intprm=[_FOUND | _DIST, _MINDIST, 1])
+    spec.add_sensor(name="any_deepest", type=mujoco.mjtSensor.mjSENS_CONTACT, intprm=[_FOUND | _DIST, _MINDIST, 1])
+
+
+# -- one variant -----------------------------------------------------------------------------------
+class GraspVariant:
+    """One grasp scenario, planned and scheduled; validated here (exit 2 on bad input).
+
+    Attributes:
+        sim: the compiled scene (planning, frames, names; the physics runs in a batch).
+        plan: the grasp plan.
+        schedule: per phase, the palm targets (T, 3) [m] and the active fingertips' targets
+            (T, A, 2) [m], one row per control tick.
+    """
+
+    def __init__(self, scenario: Scenario) -> None:
+        self.scenario = scenario
+        o = scenario["object"]
+        try:
+            self.obj = GraspObject(o["shape"], tuple(o["size"]), o["mass"], o["friction"], tuple(o["position"]))
+        except ScenarioError as exc:
+            raise ScenarioError(f"{scenario.path}: [object] {exc}") from exc
+        spec = load_spec(scenario.model)
+        insert_object(spec, self.obj)
+        add_contact_sensors(spec, [j.name[: -len("_mcp")] for j in spec.joints if j.name.endswith("_mcp")])
+        timestep = scenario["scenario"]["timestep"] or None
+        self.sim = Simulation(scenario.model, spec=spec, timestep=timestep)
+        model = self.sim.model
+        self._check_on_table()
+        g = scenario["grasp"]
+        self.active = list(g["fingers"])
+        self.plan: GraspPlan = plan_grasp(self.sim, self.obj, self.active, g["grip_force"], g["clearance"], tuple(g["gap"]),
+                                          g["palm_offset"], g["contact_angle_max"], str(scenario.path))
+        self.active_idx = np.array([self.sim.finger_names.index(f) for f in self.active])
+        self._arc = {f: arc_lengths(fp.approach) for f, fp in self.plan.fingers.items()}
+        self.motion = m = scenario["motion"]
+        self.steps_per_tick = max(1, round(1.0 / (m["control_rate"] * self.sim.timestep)))
+        self.ticks_per_frame = max(1, round(m["control_rate"] / scenario["recording"]["rate"]))
+        self.durations = {p.name: float(m[p.name]) for p in PHASES}
+        self.open = np.array([open_pose(f) for f in self.sim.fingers])  # (F, 2) [rad]
+        self.object_body = model.body(OBJECT_BODY).id
+        self.object_geom = model.geom(OBJECT_BODY).id
+        self.palm_body = model.body("palm").id
+        palm_joint = int(model.body_jntadr[self.palm_body])
+        if palm_joint < 0 or model.jnt_type[palm_joint] != mujoco.mjtJoint.mjJNT_FREE:
+            raise ScenarioError(f"{scenario.model}: the palm must be a free body (welded to the mocap target)")
+        self._palm_qadr = int(model.jnt_qposadr[palm_joint])
+        self.schedule = self.phase_paths()
+        self._check_start_clear()
+        # the start state, as MuJoCo's state vector (a run starts there, alone or in a batch)
+        self.reset_to_start()
+        self.start = np.empty(mujoco.mj_stateSize(model, mujoco.mjtState.mjSTATE_INTEGRATION))
+        mujoco.mj_getState(model, self.sim.data, self.start, mujoco.mjtState.mjSTATE_INTEGRATION)
+        ik = scenario["ik"]
+        self.ik_key = (float(ik["tolerance"]), ik["error"], int(ik["max_iterations"]))
+        self.row_seeds = [(scenario.seed, int(k)) for k in self.active_idx]
+
+    # -- trajectories -------------------------------------------------------------------------
+    def _fingers(self, kind: str, s: np.ndarray) -> np.ndarray:
+        """(T, A, 2) desired fingertips of the active fingers in their planes at phase fractions s (T,)."""
+        out = np.empty((len(s), len(self.active), 2))
+        for a, f in enumerate(self.active):
+            fp = self.plan.fingers[f]
+            if kind == "open":
+                out[:, a] = fp.approach[0]
+            elif kind == "approach":
+                out[:, a] = along(fp.approach, self._arc[f], min_jerk(s))
+            elif kind == "squeeze":
+                out[:, a] = fp.approach[-1] + min_jerk(s)[:, None] * (fp.squeeze - fp.approach[-1])
+            else:
+                out[:, a] = fp.squeeze
+        return out
+
+    def _palm(self, phase: Phase, s: np.ndarray) -> np.ndarray:
+        """(T, 3) palm target [m] at phase fractions s (T,)."""
+        up = np.array([0.0, 0.0, self.motion["approach_height"]])
+        lift = np.array([0.0, 0.0, self.motion["lift_height"]])
+        return self.plan.palm + phase.above(s)[:, None] * up + phase.lifted(s)[:, None] * lift
+
+    def phase_paths(self) -> list[tuple[Phase, np.ndarray, np.ndarray]]:
+        """Each phase with its palm targets (T, 3) [m] and the active fingertips' targets (T, A, 2)
+        [m], one row per control tick: the feed-forward plan the control loop follows."""
+        out = []
+        tick = self.steps_per_tick * self.sim.timestep
+        for phase in PHASES:
+            duration = self.durations[phase.name]
+            n_ticks = max(1, round(duration / tick)) if duration > 0 else 0
+            s = np.arange(1, n_ticks + 1) / max(n_ticks, 1)
+            out.append((phase, self._palm(phase, s), self._fingers(phase.fingers, s)))
+        return out
+
+    @property
+    def n_ticks(self) -> int:
+        return sum(len(palm) for _, palm, _ in self.schedule)
+
+    def total(self) -> float:
+        return float(sum(self.durations.values()))  # progress in simulated seconds
+
+    # -- start state and checks ---------------------------------------------------------------
+    def reset_to_start(self) -> None:
+        """Put ``sim.data`` where a run starts: at rest, the palm at its first target, the fingers
+        open and commanded there. (From the model's straight fingers a step to the open pose
+        would be a transient the coupling lags behind, and no part of the task.)"""
+        sim, d = self.sim, self.sim.data
+        mujoco.mj_resetData(sim.model, d)
+        d.mocap_pos[0] = self._palm(PHASES[0], np.zeros(1))[0]
+        d.qpos[self._palm_qadr : self._palm_qadr + 3] = d.mocap_pos[0]
+        sim.set_pose(self.open)
+        sim.command(self.open)
+        mujoco.mj_forward(sim.model, d)
+
+    def _check_on_table(self) -> None:
+        """Refuse an object that would not rest wholly on the scene's table."""
+        model, source = self.sim.model, self.scenario.path
+        try:
+            table = model.geom(TABLE_GEOM)
+        except KeyError:
+            raise ScenarioError(f"{source}: the scene {self.scenario.model} has no geom {TABLE_GEOM!r} for the object "
+                                "to rest on") from None
+        if table.type[0] != mujoco.mjtGeom.mjGEOM_BOX:
+            raise ScenarioError(f"{source}: the scene's {TABLE_GEOM!r} must be a box")
+        centre, half = self.sim.data.geom_xpos[table.id], table.size
+        if abs(centre[2] + half[2]) > 1e-9:
+            raise ScenarioError(f"{source}: the scene's table top must be at z = 0 (objects rest there), "
+                                f"it is at {centre[2] + half[2]:g} m")
+        problem = check_on_table(self.obj, centre[:2], half[:2])
+        if problem:
+            raise ScenarioError(f"{source}: [object] {problem}")
+
+    def _check_start_clear(self) -> None:
+        """Refuse an object that the hand's start pose (palm above the grasp, fingers open) already
+        penetrates: the run would start inside it."""
+        self.reset_to_start()
+        model, d = self.sim.model, self.sim.data
+        table = model.geom(TABLE_GEOM).id
+        for i in range(d.ncon):
+            c = d.contact[i]
+            g1, g2 = int(c.geom[0]), int(c.geom[1])
+            if self.object_geom not in (g1, g2) or table in (g1, g2) or c.dist >= 0:
+                continue
+            other = g2 if g1 == self.object_geom else g1
+            body = model.body(int(model.geom_bodyid[other])).name
+            raise ScenarioError(
+                f"{self.scenario.path}: [object] at position {list(self.obj.position)} m overlaps the hand's start pose "
+                f"({body} is {-c.dist * 1e3:.1f} mm inside it); move the object, or raise [motion] approach_height")
+
+    # -- the summary --------------------------------------------------------------------------
+    def describe(self) -> dict[str, Any]:
+        """The object and the plan, for the summary."""
+        o = self.obj
+        return {
+            "object": {"shape": o.shape, "size_m": list(o.size), "mass_kg": o.mass, "friction": o.friction,
+                       "position_m": list(o.position)},
+            "plan": {
+                "palm_m": self.plan.palm.tolist(),
+                "contact_angle_rad": self.plan.contact_angle,
+                "joint_margin_rad": self.plan.margin,
+                "fingers": {f: {"contact_world_m": fp.contact_world.tolist(), "squeeze_target_m": fp.squeeze.tolist(),
+                                "theta_squeeze_rad": fp.theta_squeeze.tolist(), "approach": fp.path_kind,
+                                "planned_force_N": fp.force}
+                            for f, fp in self.plan.fingers.items()},
+            },
+        }
+
+    def batch_key(self) -> tuple:
+        """Variants with equal keys can share a batch: the same MjData layout, timestep and tick,
+        and the same IK settings (one solver serves them all)."""
+        m = self.sim.model
+        sizes = (m.nq, m.nv, m.nu, m.na, m.nbody, m.njnt, m.ngeom, m.nsite, m.nmocap, m.nsensordata, m.neq, m.ntendon,
+                 m.nuserdata, m.narena, m.nbuffer)
+        return sizes, float(m.opt.timestep), self.steps_per_tick, self.ik_key, tuple(self.sim.finger_names)
+
+
+# -- metrics per simulation ------------------------------------------------------------------------
+class GraspMonitor:
+    """The grasp metrics of every simulation of a batch, updated each tick from ``(nsim, ...)``
+    arrays, and the verdict at the end."""
+
+    def __init__(self, variants: Sequence[GraspVariant]) -> None:
+        n, nf = len(variants), len(variants[0].sim.finger_names)
+        self.variants = variants
+        self.z0 = np.zeros(n)
+        self.deepest = np.zeros(n)
+        self.coupling = np.zeros((n, nf))
+        self.hold_ref = np.full((n, 3), np.nan)
+        self.slip = np.zeros(n)
+        self.lift_ref = np.full((n, 3), np.nan)
+        self.lift_end = np.full((n, 3), np.nan)
+        self.unconverged = np.zeros(n, dtype=int)
+
+    def start(self, obj_pos: np.ndarray) -> None:
+        self.z0[:] = obj_pos[:, 2]
+
+    def update(self, ids: np.ndarray, phase: np.ndarray, last_of_phase: np.ndarray, obj: np.ndarray, palm: np.ndarray,
+               q: np.ndarray, lam: np.ndarray, deepest: np.ndarray) -> None:
+        """One tick of the simulations ``ids`` (k,): their phase index (k,), whether the tick ends
+        it (k,), object and palm positions (k, 3), joint angles (k, F, 3), couplings (F,) and the
+        object's deepest contact (k,) [m]."""
+        np.maximum.at(self.deepest, ids, deepest)
+        err = np.abs(q[:, :, 2] - lam * q[:, :, 1])
+        self.coupling[ids] = np.maximum(self.coupling[ids], err)
+        rel = obj - palm
+        lift, hold = _PHASE_INDEX["lift"], _PHASE_INDEX["hold"]
+        first_lift = (phase == lift) & np.isnan(self.lift_ref[ids, 0])
+        self.lift_ref[ids[first_lift]] = rel[first_lift]
+        end_lift = (phase == lift) & last_of_phase
+        self.lift_end[ids[end_lift]] = rel[end_lift]
+        in_hold = phase == hold
+        if in_hold.any():
+            h = ids[in_hold]
+            first = np.isnan(self.hold_ref[h, 0])
+            self.hold_ref[h[first]] = rel[in_hold][first]
+            self.slip[h] = np.maximum(self.slip[h], np.linalg.norm(rel[in_hold] - self.hold_ref[h], axis=1))
+
+    def metrics(self, i: int, obj_z: float) -> dict[str, Any]:
+        v = self.variants[i]
+        lift_slip = float(np.linalg.norm(self.lift_end[i] - self.lift_ref[i])) if not np.isnan(self.lift_end[i, 0]) else None
+        return {
+            "lift_m": float(obj_z - self.z0[i]),
+            "slip_during_hold_m": float(self.slip[i]),
+            "slip_during_lift_m": lift_slip,
+            "max_penetration_m": float(self.deepest[i]),
+            "coupling_max_error_rad": {n: float(e) for n, e in zip(v.sim.finger_names, self.coupling[i])},
+            "ik_unconverged": int(self.unconverged[i]),
+        }
+
+    def verdict(self, i: int, metrics: dict[str, Any]) -> list[str]:
+        """The reasons simulation i failed its success criteria (none: ok)."""
+        v = self.variants[i]
+        succ, lift, slip, deepest = v.scenario["success"], metrics["lift_m"], metrics["slip_during_hold_m"], metrics[
+            "max_penetration_m"]
+        reasons = []
+        if lift < succ["min_lift"]:
+            weight = v.obj.mass * float(np.linalg.norm(v.sim.model.opt.gravity))
+            normal = sum(fp.force for fp in v.plan.fingers.values())
+            grip = v.obj.friction * normal
+            hint = (f"; the grip's friction, μ {v.obj.friction:g} × {normal:.1f} N of planned normal force = "
+                    f"{grip:.1f} N, is below the object's weight, {weight:.1f} N: raise [grasp] grip_force or the "
+                    "friction, or lower [object] mass" if grip < weight else "")
+            reasons.append(f"object rose {lift * 1e3:.1f} mm, less than min_lift = {succ['min_lift'] * 1e3:.0f} mm "
+                           f"(it slipped out of the hand{hint})")
+        if v.durations["hold"] > 0 and slip > succ["max_slip"]:
+            reasons.append(f"object slipped {slip * 1e3:.1f} mm relative to the palm during the hold "
+                           f"(allowed {succ['max_slip'] * 1e3:.1f} mm)")
+        if deepest > succ["max_penetration"]:
+            reasons.append(f"a contact penetrated {deepest * 1e3:.2f} mm (allowed {succ['max_penetration'] * 1e3:.1f} mm)")
+        return reasons
+
+
+_PHASE_INDEX = {p.name: k for k, p in enumerate(PHASES)}
+_CLOSE = _PHASE_INDEX["close"]  # the first phase whose ticks run the IK
+
+
+@dataclass
+class GraspOutcome:
+    """One simulation's result: its verdict, metrics and phases (``targets`` in the summary)."""
+
+    ok: bool
+    reasons: list[str]
+    metrics: dict[str, Any]
+    phases: list[dict[str, Any]]
+    sim_s: float
+    failed: bool = False  # the physics diverged (a reason says where)
+
+
+# -- the batch -----------------------------------------------------------------------------------
+@dataclass
+class _Frames:
+    """Raw per-frame state of the recorded simulation, turned into entities at each flush."""
+
+    keys: tuple[str, ...] = ("t", "q", "tips", "desired", "base_pos", "base_mat", "forces", "z")
+    buf: dict[str, list] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        self.buf = {k: [] for k in self.keys}
+
+
+class GraspBatch:
+    """Variants stepped together: one controller, one monitor, ``(nsim, ...)`` arrays.
+
+    Args:
+        variants: variants with equal ``batch_key()``.
+        threads: MuJoCo's threads across simulations (0: all cores).
+        keep_inputs: keep each tick's mocap and control inputs (for the benchmarks' bare replays).
+    """
+
+    def __init__(self, variants: Sequence[GraspVariant], threads: int = 1, keep_inputs: bool = False) -> None:
+        if not variants:
+            raise ValueError("a batch needs at least one variant")
+        keys = {v.batch_key() for v in variants}
+        if len(keys) != 1:
+            raise ValueError("variants of one batch must share their model layout, timestep, tick and IK settings")
+        self.variants = list(variants)
+        v0 = variants[0]
+        n = self.nsim = len(variants)
+        models = [v.sim.model for v in variants]
+        self.batch = mujoco.batch.Batch(models[0], n, threads, persistent=True)
+        if any(m is not models[0] for m in models[1:]):
+            self.batch.set_models(models)
+        self.steps_per_tick = v0.steps_per_tick
+        self.timestep = float(models[0].opt.timestep)
+        self.keep_inputs = keep_inputs
+        self.monitor = GraspMonitor(variants)
+        sim0 = v0.sim
+        self.couplings = sim0.couplings
+        # rows of the one IK: every simulation's active fingers, each seeded by its variant
+        self.row_sim = np.concatenate([np.full(len(v.active), i) for i, v in enumerate(variants)])
+        self.row_finger = np.concatenate([v.active_idx for v in variants])
+        act = sim0._act  # (F, 2) actuators of each finger's MCP and PIP (one layout for all)
+        self.row_act = act[self.row_finger]  # (R, 2)
+        tol, error, max_iter = v0.ik_key
+        self.solver = NeuralIK([v.sim.fingers[k] for v in variants for k in v.active_idx], tolerance=tol, error=error,
+                               max_iterations=max_iter, row_seeds=[s for v in variants for s in v.row_seeds])
+        # Part of planning: the networks learn the open pose, the first tick's targets (a cold start
+        # of ~100 iterations), so that the control loop starts warm. Counted in setup.
+        self.solver.track(np.concatenate([v.schedule[0][2][0] for v in variants]), max_iterations=2000)
+        self._build_schedule()
+        self.ik_ticks: list[float] = []  # wall time of each tick's IK [s] (0 where none ran)
+        self.ik_moving: list[bool] = []
+        self.inputs: list[tuple[np.ndarray, np.ndarray]] = []
+
+    def _build_schedule(self) -> None:
+        """Per tick and simulation: palm target, phase, and (per IK row) fingertip target."""
+        n, rows = self.nsim, len(self.row_sim)
+        self.n_ticks = np.array([v.n_ticks for v in self.variants])
+        t_max = int(self.n_ticks.max())
+        self.palm = np.empty((t_max, n, 3))
+        self.phase = np.full((t_max, n), -1)
+        self.last = np.zeros((t_max, n), dtype=bool)  # the tick ends its phase
+        self.targets = np.empty((t_max, rows, 2))
+        start = 0
+        for i, v in enumerate(self.variants):
+            r = slice(start, start + len(v.active))
+            start = r.stop
+            k = 0
+            for phase, palm, desired in v.schedule:
+                t = len(palm)
+                if not t:
+                    continue
+                self.palm[k : k + t, i] = palm
+                self.phase[k : k + t, i] = _PHASE_INDEX[phase.name]
+                self.last[k + t - 1, i] = True
+                # outside the IK phases the rows hold the open pose's targets (they learned them in setup)
+                self.targets[k : k + t, r] = desired if phase.ik else v.schedule[0][2][0]
+                k += t
+            self.palm[k:, i] = self.palm[k - 1, i]
+            self.targets[k:, r] = self.targets[k - 1, r]
+        ik_phase = np.isin(self.phase, [_PHASE_INDEX[p.name] for p in PHASES if p.ik])
+        prev = np.concatenate([np.full((1, rows, 2), np.nan), self.targets[:-1]])
+        changed = np.zeros((t_max, n), dtype=bool)
+        np.logical_or.at(changed.T, self.row_sim, (self.targets != prev).any(axis=2).T)
+        first_ik = ik_phase & ~np.concatenate([np.zeros((1, n), dtype=bool), ik_phase[:-1]])
+        self.moving = ik_phase & (changed | first_ik)  # (T, n): this tick's IK targets moved
+
+    def _reset(self) -> None:
+        b = self.batch
+        b.reset(stage=mujoco.mjtStage.mjSTAGE_NONE)
+        spec = mujoco.mjtState.mjSTATE_INTEGRATION
+        for i, v in enumerate(self.variants):  # each simulation from its variant's start state
+            d = b.get_data(i)
+            mujoco.mj_setState(v.sim.model, d, v.start, spec)
+            for name in ("qpos", "qvel", "act", "ctrl", "mocap_pos", "mocap_quat", "qacc_warmstart", "time"):
+                b.bind(name)[i] = getattr(d, name)
+        b.forward()
+
+    def run(self, check: Callable[[], None] = lambda: None, recorder: Recorder | None = None,
+            on_frame: Callable[[float], None] | None = None, timing: Any = None,
+            progress: Callable[[float, str], None] | None = None) -> list[GraspOutcome]:
+        """Run every simulation to the end of its schedule.
+
+        Args:
+            check: called every tick; raises ``Interrupted`` to stop (the outcomes so far are
+                then in ``self.partial``).
+            recorder: record simulation 0 (a batch of one: ``handsim run``).
+            on_frame: called at each recorded frame with the simulated time (the camera).
+            timing: a ``Timing`` to add the IK and step wall times to.
+            progress: called with simulation 0's time and phase at each recorded frame.
+        """
+        b, mon, n = self.batch, self.monitor, self.nsim
+        v0 = self.variants[0]
+        self._reset()
+        qpos, ctrl, mocap, tbind = b.bind("qpos"), b.bind("ctrl"), b.bind("mocap_pos"), b.bind("time")
+        qvel, xpos, sens = b.bind("qvel"), b.bind("xpos"), b.bind("sensordata")
+        ob, pb = v0.object_body, v0.palm_body
+        mon.start(xpos[:, ob].copy())
+        qadr = v0.sim._qadr  # (F, 3)
+        m0 = v0.sim.model
+        contact_adr = np.array([m0.sensor(f"contact_{f}").adr[0] for f in [*v0.sim.finger_names, "palm"]])
+        slot_normals = contact_adr[:, None] + 1 + 4 * np.arange(CONTACT_SLOTS)[None, :]  # (F+1, K) normal of each slot
+        obj_deep = m0.sensor("object_deepest").adr[0]
+        any_deep = m0.sensor("any_deepest").adr[0]
+        bound = np.array([v.sim.max_penetration for v in self.variants])
+        live = np.ones(n, dtype=bool)
+        failed: dict[int, str] = {}
+        phases: list[list[dict[str, Any]]] = [[] for _ in range(n)]
+        self.partial = (phases, failed)
+        self._tick = 0
+        t_expected = tbind.copy()
+        frames = _Frames()
+        if recorder is not None:
+            self._style(recorder)
+            recorder.on_flush(lambda: self._flush(recorder, frames))
+        step_stage = mujoco.mjtStage.mjSTAGE_VEL  # positions and velocities current after each tick
+        tick_s = self.steps_per_tick * self.timestep
+        xquat, site_xpos, xmat = (b.bind(f) for f in ("xquat", "site_xpos", "xmat")) if recorder is not None else (xpos,) * 3
+        everyone = np.arange(n)
+        for k in range(int(self.n_ticks.max())):
+            check()
+            self._tick = k
+            if not live.all() or k >= self.n_ticks.min():
+                live &= self.n_ticks > k
+            all_live = bool(live.all())
+            ids: Any = slice(None) if all_live else np.flatnonzero(live)  # a view when every simulation steps
+            sims = everyone if all_live else ids
+            if not len(sims):
+                break
+            phase_k = self.phase[k]
+            if recorder is not None and (k == 0 or phase_k[0] != self.phase[k - 1, 0]):
+                recorder.log_at("/events", float(tbind[0]), rr.TextLog(f"phase {PHASES[phase_k[0]].name}"))
+            mocap[ids, 0] = self.palm[k, ids]
+            moving = self.moving[k] if all_live else self.moving[k] & live
+            if moving.any():  # unchanged targets everywhere: the last solutions stand, no IK to run
+                t0 = time.perf_counter()
+                res = self.solver.track(self.targets[k])
+                dt = time.perf_counter() - t0
+                sel = moving[self.row_sim]
+                rs = self.row_sim[sel]
+                ctrl[rs, self.row_act[sel, 0]] = res.theta[sel, 0]
+                ctrl[rs, self.row_act[sel, 1]] = res.theta[sel, 1]
+                if not res.all_converged:
+                    np.add.at(mon.unconverged, rs, ~res.converged[sel])
+                if timing is not None:
+                    timing.ik += dt
+                self.ik_ticks.append(dt)
+                self.ik_moving.append(True)
+            elif phase_k[0] >= _CLOSE:
+                self.ik_ticks.append(0.0)
+                self.ik_moving.append(False)
+            if self.keep_inputs:
+                self.inputs.append((mocap[:, 0].copy(), ctrl.copy()))
+            t0 = time.perf_counter()
+            try:
+                b.step(None if all_live else ids, nstep=self.steps_per_tick, stage=step_stage)
+            except mujoco.batch.SimulationError as exc:
+                for i in exc.ids:
+                    failed[int(i)] = (f"physics diverged at t = {t_expected[i]:.4f}..{t_expected[i] + tick_s:.4f} s: "
+                                      f"MuJoCo error ({b.error(int(i)).strip()})")
+            if timing is not None:
+                timing.step += time.perf_counter() - t0
+            t_expected[ids] += tick_s
+            # the physics' health, per simulation: MuJoCo resets a simulation whose acceleration
+            # blows up (its clock restarts), NaN, or a contact deeper than the divergence bound
+            reset = np.abs(tbind[ids] - t_expected[ids]) > 0.5 * self.timestep
+            finite = np.isfinite(qpos[ids]).all(axis=1) & np.isfinite(qvel[ids]).all(axis=1)
+            deep_any = np.where(sens[ids, any_deep] > 0, -sens[ids, any_deep + 1], 0.0)
+            unsound = reset | ~finite | (deep_any > bound[ids])
+            if unsound.any() or failed.keys() & set(sims.tolist()):
+                for j in np.flatnonzero(unsound):
+                    i = int(sims[j])
+                    when = f"t = {t_expected[i] - tick_s:.4f}..{t_expected[i]:.4f} s"
+                    if i in failed:
+                        continue
+                    if reset[j]:
+                        failed[i] = f"physics diverged at {when}: MuJoCo warning mjWARN_BADQACC (it reset the simulation)"
+                    elif not finite[j]:
+                        failed[i] = f"physics diverged at {when}: non-finite state"
+                    else:
+                        failed[i] = (f"physics diverged at {when}: a contact penetrates {deep_any[j] * 1e3:.1f} mm "
+                                     f"(bound {bound[i] * 1e3:.0f} mm)")
+                bad = [int(i) for i in sims if int(i) in failed and live[i]]
+                for i in bad:
+                    tbind[i] = t_expected[i]  # the clock the simulation reached
+                    phases[i].append(self._phase_result(i, int(phase_k[i]), complete=False))
+                live[bad] = False
+                ids = sims = np.flatnonzero(live)
+                if recorder is not None and 0 in bad:
+                    break
+            q = qpos[ids][:, qadr]  # (k, F, 3)
+            deep = np.where(sens[ids, obj_deep] > 0, -sens[ids, obj_deep + 1], 0.0)
+            last_k = self.last[k, ids]
+            mon.update(sims, phase_k[ids], last_k, xpos[ids, ob], xpos[ids, pb], q, self.couplings, deep)
+            if last_k.any():
+                for i in sims[last_k]:
+                    phases[i].append(self._phase_result(int(i), int(phase_k[i]), complete=True))
+            if recorder is not None and live[0] and (k % v0.ticks_per_frame == v0.ticks_per_frame - 1):
+                t_log = time.perf_counter()
+                t_now = float(tbind[0])
+                self._frame(recorder, frames, k, t_now, sens[0, slot_normals].sum(axis=1), q[0], xpos[0], xquat[0],
+                            site_xpos[0], xmat[0])
+                if on_frame is not None:
+                    on_frame(t_now)
+                if progress is not None:
+                    progress(t_now, PHASES[phase_k[0]].name)
+                if timing is not None:
+                    timing.log += time.perf_counter() - t_log
+            if recorder is not None and self.last[k, 0]:
+                recorder.maybe_flush()
+        self.partial = (phases, failed)
+        return self._outcomes(phases, failed)
+
+    def in_progress(self) -> list[list[dict[str, Any]]]:
+        """After an interrupt: each simulation's phases so far, the one in progress marked incomplete."""
+        phases, failed = self.partial
+        k = min(self._tick, len(self.phase) - 1)
+        for i, ph in enumerate(phases):
+            if i not in failed and self.phase[k, i] >= 0 and not (ph and ph[-1]["phase"] == PHASES[self.phase[k, i]].name):
+                ph.append(self._phase_result(i, int(self.phase[k, i]), complete=False))
+        return phases
+
+    def _phase_result(self, i: int, phase: int, complete: bool) -> dict[str, Any]:
+        """A phase's entry of the summary's ``targets``: where it ended (or was stopped)."""
+        b, v = self.batch, self.variants[i]
+        xpos = b.bind("xpos")[i]
+        return {"phase": PHASES[phase].name, "complete": complete, "t_end_s": float(b.bind("time")[i]),
+                "object_m": xpos[v.object_body].tolist(), "palm_m": xpos[v.palm_body].tolist(),
+                "palm_target_m": b.bind("mocap_pos")[i, 0].tolist()}
+
+    def _outcomes(self, phases: list[list[dict[str, Any]]], failed: dict[int, str]) -> list[GraspOutcome]:
+        out = []
+        xpos, tbind = self.batch.bind("xpos"), self.batch.bind("time")
+        for i, v in enumerate(self.variants):
+            metrics = self.monitor.metrics(i, float(xpos[i, v.object_body, 2]))
+            reasons = [failed[i]] if i in failed else self.monitor.verdict(i, metrics)
+            out.append(GraspOutcome(not reasons, reasons, metrics, phases[i], float(tbind[i]), failed=i in failed))
+        return out
+
+    def final_data(self, i: int, data: mujoco.MjData) -> mujoco.MjData:
+        """Simulation i's whole MjData at the end (contacts included), written into ``data``."""
+        return self.batch.get_data(i, data)
+
+    # -- the recording of simulation 0 --------------------------------------------------------
+    def _style(self, rec: Recorder) -> None:
+        v = self.variants[0]
+        sim, names = v.sim, v.sim.finger_names
+        for name in names:
+            rec.style(f"/world/actual/{name}/tip", rr.Points3D.from_fields(colors=[FINGER_COLOURS[name]], radii=[0.002]))
+            rec.style(f"/world/desired/{name}/tip", rr.Points3D.from_fields(colors=[(240, 140, 20)], radii=[0.0025]))
+            rec.style(f"/plots/contact/{name}", rr.SeriesLines(colors=[FINGER_COLOURS[name]], names=[name]))
+        v.reset_to_start()  # the desired paths at the grasp pose, in the world
+        origin0, rot = sim.plane_frames()
+        shift = v.plan.palm - sim.data.xpos[v.palm_body]
+        for f, fp in v.plan.fingers.items():
+            k = names.index(f)
+            pts = np.vstack([fp.approach, fp.squeeze[None]])
+            world = origin0[k] + shift + pts @ rot[k].T
+            rec.static(f"/world/desired/{f}/path", rr.LineStrips3D([world], colors=[(240, 140, 20)], radii=[0.0005]))
+        self._trails: dict[str, list[np.ndarray]] = {f: [] for f in v.active}
+
+    def _frame(self, rec: Recorder, frames: _Frames, k: int, t: float, forces: np.ndarray, q: np.ndarray,
+               xpos: np.ndarray, xquat: np.ndarray, site_xpos: np.ndarray, xmat: np.ndarray) -> None:
+        """Buffer one frame of simulation 0 (its arrays from the batch)."""
+        v = self.variants[0]
+        tips = site_xpos[v.sim._site]
+        base = v.sim._base
+        buf = frames.buf
+        for key, value in (("t", t), ("q", q), ("tips", tips), ("desired", self.targets[k, : len(v.active)]),
+                           ("base_pos", xpos[base]), ("base_mat", xmat[base]), ("forces", forces),
+                           ("z", float(xpos[v.object_body, 2]))):
+            buf[key].append(value)
+        rec.frame_at(t, xpos, xquat)
+        if self.phase[k, 0] != 0 and (k // v.ticks_per_frame) % 5 == 0:
+            for a, f in enumerate(v.active):
+                self._trails[f].append(tips[v.active_idx[a]].copy())
+
+    def _flush(self, rec: Recorder, frames: _Frames) -> None:
+        buf = frames.buf
+        if not buf["t"]:
+            return
+        v = self.variants[0]
+        sim, names = v.sim, v.sim.finger_names
+        t = np.array(buf["t"])
+        q = np.array(buf["q"])  # (T, F, 3)
+        tips = np.array(buf["tips"])  # (T, F, 3)
+        forces = np.array(buf["forces"])  # (T, F + 1): the fingers, then the palm
+        origin, rot = sim.plane_frames_at(np.array(buf["base_pos"]), np.array(buf["base_mat"]))
+        a_idx = v.active_idx
+        desired = origin[:, a_idx] + np.einsum("taij,taj->tai", rot[:, a_idx], np.array(buf["desired"]))
+        for k, name in enumerate(names):
+            rec.send_points(f"/world/actual/{name}/tip", t, tips[:, k])
+            rec.send_scalars(f"/plots/contact/{name}", t, forces[:, k])
+            for j in range(3):
+                rec.send_scalars(f"/plots/joints/{name}/theta{j + 1}", t, q[:, k, j])
+        for a, f in enumerate(v.active):
+            rec.send_points(f"/world/desired/{f}/tip", t, desired[:, a])
+        rec.send_scalars("/plots/contact/palm", t, forces[:, -1])
+        rec.send_scalars("/plots/contact/total", t, forces.sum(axis=1))
+        rec.send_scalars("/plots/object/height", t, np.array(buf["z"]))
+        for key in buf:
+            buf[key] = []
+
+    def finish_recording(self, rec: Recorder) -> None:
+        for f, trail in getattr(self, "_trails", {}).items():
+            if trail:
+                rec.static(f"/world/actual/{f}/path", rr.LineStrips3D([np.array(trail)], colors=[FINGER_COLOURS[f]],
+                                                                      radii=[0.0005]))
+
+
+def run_variants(variants: Sequence[GraspVariant], threads: int = 0) -> list[GraspOutcome]:
+    """Run grasp variants, in as few batches as their layouts allow; outcomes in their order."""
+    groups: dict[tuple, list[int]] = {}
+    for i, v in enumerate(variants):
+        groups.setdefault(v.batch_key(), []).append(i)
+    out: list[GraspOutcome | None] = [None] * len(variants)
+    for idx in groups.values():
+        for i, o in zip(idx, GraspBatch([variants[i] for i in idx], threads=threads).run()):
+            out[i] = o
+    return [o for o in out if o is not None]
+
+
+# -- the task ``handsim run`` drives -------------------------------------------------------------
+class GraspTask:
+    """One grasp scenario as a run: a batch of one with its recording."""
+
+    def __init__(self, scenario: Scenario) -> None:
+        self.scenario = scenario
+        self.variant = GraspVariant(scenario)
+        self.sim = self.variant.sim
+        self.batch = GraspBatch([self.variant], threads=1, keep_inputs=True)
+        self.steps_per_tick = self.variant.steps_per_tick
+        self.results: list[dict[str, Any]] = []
+        self.metrics: dict[str, Any] = {}
+        # what the tests read of a finished run (the last state is written into sim.data)
+        v = self.variant
+        self.obj, self._object_body, self._object_geom = v.obj, v.object_body, v.object_geom
+        model = self.sim.model
+        body_finger = {model.body(f"{n}_{p}").id: k for k, n in enumerate(self.sim.finger_names)
+                       for p in ("proximal", "middle", "distal")}
+        nf = len(self.sim.finger_names)
+        self._geom_slot = np.array([body_finger.get(int(model.geom_bodyid[g]), nf + 1) for g in range(model.ngeom)])
+        self._geom_slot[model.geom("palm_collision").id] = nf
+
+    @property
+    def inputs(self) -> list[tuple[np.ndarray, np.ndarray]]:
+        """(mocap_pos (3,), ctrl (nu,)) of every tick, for the benchmarks' bare replays."""
+        return [(m[0], c[0]) for m, c in self.batch.inputs]
+
+    def reset_to_start(self) -> None:
+        self.variant.reset_to_start()
+
+    def total(self) -> float:
+        return self.variant.total()
+
+    def blueprint(self) -> rrb.Blueprint:
+        return layout("hand", [("contact normal force [N]", "/plots/contact"), ("object height [m]", "/plots/object"),
+                               ("joint angles [rad]", "/plots/joints")])
+
+    def summary_extra(self) -> dict[str, Any]:
+        return {**self.variant.describe(), "metrics": self.metrics}
+
+    def _ik_per_tick_us(self) -> dict[str, Any]:
+        """Wall time of the IK per control tick [µs], over the ticks of the IK phases (close to
+        hold), where a tick whose targets had not moved runs no IK (0), and over the ticks on
+        which it ran."""
+        t = 1e6 * np.array(self.batch.ik_ticks)
+        ran = t[np.array(self.batch.ik_moving, dtype=bool)] if len(t) else t
+        return {"ticks": int(len(t)), "mean_all_ticks": float(t.mean()) if len(t) else None,
+                "ticks_ran": int(len(ran)), "mean_when_run": float(ran.mean()) if len(ran) else None,
+                "median_when_run": float(np.median(ran)) if len(ran) else None,
+                "max": float(t.max()) if len(t) else None}
+
+    def execute(self, ctx: RunContext) -> tuple[bool, list[str]]:
+        rec, batch = ctx.recorder, self.batch
+        try:
+            (outcome,) = batch.run(check=ctx.check, recorder=rec, on_frame=ctx.camera, timing=ctx.timing,
+                                   progress=ctx.progress.update)
+        except Interrupted:
+            self.results = batch.in_progress()[0]
+            self._finish(rec)
+            raise
+        self.results = outcome.phases
+        self.metrics = {**outcome.metrics, "ik_per_tick_us": self._ik_per_tick_us()}
+        self._finish(rec)
+        if outcome.failed:
+            from handsim.errors import SimulationError
+
+            raise SimulationError(outcome.reasons[0])
+        return outcome.ok, outcome.reasons
+
+    def _finish(self, rec: Recorder) -> None:
+        self.batch.finish_recording(rec)
+        self.batch.final_data(0, self.sim.data)  # the whole final state, contacts included
