@@ -118,6 +118,27 @@ def _run(args: argparse.Namespace) -> int:
     return outcome.exit_code
 
 
+def _sweep(args: argparse.Namespace) -> int:
+    import json
+
+    from handsim.sweep import PLOT, RESULTS, SWEEP_JSON, run_sweep
+
+    o = run_sweep(args.sweep, args.out, engine=args.engine, address=args.address, record=args.record, force=args.force,
+                  resume=args.resume)
+    info = json.loads((o.out_dir / SWEEP_JSON).read_text())
+    state = "INTERRUPTED; " if o.interrupted else ""
+    print(f"{Path(args.sweep).name}: {state}{info['ok']} of {info['variants']} variants ok, {info['failed']} not"
+          + (f", {info['not_run']} not run" if info["not_run"] else "") + f"; {info['wall_s']:.1f} s"
+          + (f" for {info['simulated_s']:.0f} s simulated" if info["simulated_s"] else ""))
+    print(f"results:   {o.out_dir / RESULTS}")
+    print(f"sweep:     {o.out_dir / SWEEP_JSON}")
+    if (o.out_dir / PLOT).is_file() and not o.interrupted:
+        print(f"plot:      {o.out_dir / PLOT}")
+    if o.interrupted:
+        print(f"continue:  {_self_command()} sweep {shlex.quote(args.sweep)} --out {shlex.quote(args.out)} --resume")
+    return o.exit_code
+
+
 def _view(args: argparse.Namespace) -> int:
     from handsim import viewer
 
@@ -181,6 +202,20 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--camera", action="store_true",
                    help="log MuJoCo-rendered frames into the recording (headless: needs EGL or OSMesa)")
     p.set_defaults(func=_run)
+
+    p = sub.add_parser("sweep", help="run every combination of a sweep file's varied keys, in batches")
+    p.add_argument("sweep", help="sweep file (TOML), e.g. scenarios/sweeps/cylinder_mass_friction.toml")
+    p.add_argument("--out", required=True, help="output directory (results.csv, sweep.json, success.png)")
+    p.add_argument("--engine", choices=("local", "ray"), default="local",
+                   help="run the batches here (default) or as Ray tasks (the 'cluster' extra)")
+    p.add_argument("--address", default=None, help="with --engine ray: a running cluster ('auto' or host:port); "
+                                                      "default: start a local one")
+    p.add_argument("--record", choices=("none", "failed", "all"), default="none",
+                   help="write recordings of these variants under DIR/recordings/ (default: %(default)s)")
+    again = p.add_mutually_exclusive_group()
+    again.add_argument("--force", action="store_true", help="start again in an existing output directory")
+    again.add_argument("--resume", action="store_true", help="continue an interrupted sweep, keeping its finished rows")
+    p.set_defaults(func=_sweep)
 
     p = sub.add_parser("view", help="play a recording back in the rerun viewer")
     p.add_argument("recording", help="a recording.rrd, or the run directory holding one")

@@ -12,7 +12,8 @@ __all__ = ["Progress"]
 class Progress:
     """``done`` of ``total`` units (targets, or simulated seconds), redrawn at most 10 times a second."""
 
-    def __init__(self, total: float, label: str, stream: TextIO | None = None, enabled: bool | None = None) -> None:
+    def __init__(self, total: float, label: str, stream: TextIO | None = None, enabled: bool | None = None,
+                 eta: bool = False) -> None:
         self.total = total if total > 0 else 1
         self.label = label
         self.stream = stream or sys.stderr
@@ -20,6 +21,7 @@ class Progress:
         self.start = time.perf_counter()
         self.done: float = 0
         self._drawn = 0.0
+        self.eta = eta  # show the estimated time left, from the rate so far
 
     def update(self, done: float, note: str = "") -> None:
         self.done = done
@@ -34,7 +36,11 @@ class Progress:
         elapsed = time.perf_counter() - self.start
         bar = "#" * filled + "-" * (width - filled)
         count = f"{done}/{self.total}" if isinstance(self.total, int) else f"{done:.2f}/{self.total:.2f} s"
-        self.stream.write(f"\r{self.label} [{bar}] {count} {note} {elapsed:5.1f}s\x1b[K")
+        left = ""
+        if self.eta and 0 < done < self.total:
+            rest = elapsed * (self.total - done) / done
+            left = f" ETA {int(rest // 60):d}:{int(rest % 60):02d}"
+        self.stream.write(f"\r{self.label} [{bar}] {count} {note} {elapsed:5.1f}s{left}\x1b[K")
         self.stream.flush()
 
     def close(self) -> None:

@@ -16,7 +16,7 @@ from typing import Any
 
 from handsim.errors import ScenarioError
 
-__all__ = ["Field", "Check", "Scenario", "load_scenario", "validate", "COMMON"]
+__all__ = ["Field", "Check", "Scenario", "load_scenario", "scenario_from_tables", "read_toml", "validate", "COMMON"]
 
 _REQUIRED = object()
 
@@ -209,17 +209,29 @@ def load_scenario(path: str | Path) -> Scenario:
             implausible value, or a model file that does not exist.
     """
     p, raw = read_toml(path)
+    return scenario_from_tables(p, raw)
+
+
+def scenario_from_tables(p: Path, raw: Mapping[str, Any], source: str | None = None) -> Scenario:
+    """Validate a scenario's raw tables (as read from ``p``, or edited: a sweep's variant).
+
+    Args:
+        p: the file the tables come from; paths inside are relative to it.
+        raw: the TOML document.
+        source: how messages name it (default: the file).
+    """
+    src = source or str(p)
     head = raw.get("scenario")
     if not isinstance(head, dict):
-        raise ScenarioError(f"{p}: missing the [scenario] table (with name, kind and model)")
+        raise ScenarioError(f"{src}: missing the [scenario] table (with name, kind and model)")
     from handsim.tasks import KINDS  # the registry: each kind's schema, declared once
 
     kind = head.get("kind")
     if not isinstance(kind, str) or kind not in KINDS:
         choices = ", ".join(repr(k) for k in KINDS)
-        raise ScenarioError(f"{p}: [scenario] kind must be one of {choices}, got {kind!r}")
-    tables = validate(str(p), raw, KINDS[kind].schema)
+        raise ScenarioError(f"{src}: [scenario] kind must be one of {choices}, got {kind!r}")
+    tables = validate(src, raw, KINDS[kind].schema)
     model = (p.parent / tables["scenario"]["model"]).resolve()
     if not model.is_file():
-        raise ScenarioError(f"{p}: [scenario] model {tables['scenario']['model']!r} does not exist (looked for {model})")
+        raise ScenarioError(f"{src}: [scenario] model {tables['scenario']['model']!r} does not exist (looked for {model})")
     return Scenario(p, kind, tables["scenario"]["name"], model, tables["scenario"]["seed"], tables)

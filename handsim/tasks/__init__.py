@@ -26,16 +26,27 @@ class TaskKind:
     schema: Schema
     module: str
     cls: str
-    batched: bool = False  # variants can run together in one batch (handsim sweep)
+    variant_cls: str | None = None  # the class that makes a scenario one simulation of a batch (handsim sweep)
+
+    @property
+    def batched(self) -> bool:
+        """Whether its scenarios can run many at once in one batch (``handsim sweep``)."""
+        return self.variant_cls is not None
 
     def build(self, scenario: Any) -> Any:
         """The task for a validated scenario (imports the task's module, MuJoCo with it)."""
         return getattr(importlib.import_module(self.module), self.cls)(scenario)
 
+    def variant(self, scenario: Any) -> Any:
+        """The scenario planned as one simulation of a batch."""
+        if self.variant_cls is None:
+            raise TypeError(f"{self.name} scenarios do not run in batches")
+        return getattr(importlib.import_module(self.module), self.variant_cls)(scenario)
+
 
 KINDS: dict[str, TaskKind] = {k.name: k for k in (
     TaskKind("finger_path", FINGER_PATH, "handsim.tasks.finger_path", "FingerPathTask"),
-    TaskKind("grasp", GRASP, "handsim.tasks.grasp", "GraspTask", batched=True),
+    TaskKind("grasp", GRASP, "handsim.tasks.grasp", "GraspTask", variant_cls="GraspVariant"),
 )}
 
 #: Each kind's schema: its own tables and the common ones.
