@@ -1,0 +1,129 @@
+"""Sweeps: a row is the single run of its variant, bad sweeps are refused whole, interrupted
+sweeps keep their rows and resume to the same results, a diverging variant fails alone."""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import signal
+from pathlib import Path
+
+import pytest
+
+from handsim.cli import main
+from handsim.runner import run_scenario
+from handsim.sweep import load_sweep, run_sweep
+from tests.conftest import ROOT
+
+CYLINDER = ROOT / "scenarios" / "power_grasp_cylinder.toml"
+METRICS = {"lift_m": "lift_m", "slip_m": "slip_during_hold_m", "max_penetration_m": "max_penetration_m",
+           "slip_during_lift_m": "slip_during_lift_m"}
+
+
+def sweep_file(tmp_path: Path, vary: str, batch: int = 64, name: str = "s.toml") -> Path:
+    p = tmp_path / name
+    p.write_text(f'[sweep]\nscenario = "{CYLINDER}"\nbatch = {batch}\nthreads = 2\n\n[vary]\n{vary}\n')
+    return p
+
+
+def rows_of(out: Path) -> list[dict[str, str]]:
+    with (out / "results.csv").open(newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def test_a_sweeps_row_equals_the_single_run_of_its_variant(tmp_path: Path) -> None:
+    """One code path: the same verdict, and metrics within 1 µm, whatever the batch it ran in.
+    The variants differ in mass, friction and object size (other models in one batch) and seed."""
+    path = sweep_file(tmp_path, '"object.size" = [[0.028, 0.06], [0.03, 0.06]]\n"object.friction" = [0.0, 1.0]\n'
+                                '"scenario.seed" = [0, 3]')
+    outcome = run_sweep(path, tmp_path / "sweep", show_progress=False)
+    assert outcome.exit_code == 0 and len(outcome.rows) == 8
+    assert {r["ok"] for r in outcome.rows} == {True, False}, "both verdicts occur"
+    sweep = load_sweep(path)
+    for i in (0, 3, 5, 6):
+        single = run_scenario(sweep.scenarios[i], tmp_path / f"single{i}", show_progress=False).summary
+        row = outcome.rows[i]
+        assert row["ok"] == single["ok"]
+        assert row["reasons"] == "; ".join(single["reasons"])
+        for col, key in METRICS.items():
+            assert row[col] == pytest.approx(single["metrics"][key], abs=1e-6), (i, col)
+    written = rows_of(tmp_path / "sweep")
+    assert [int(r["index"]) for r in written] == list(range(8))
+    assert written[2]["object.size"] == "[0.028, 0.06]" and written[2]["object.friction"] == "1.0"  # the product, in order
+    info = json.loads((tmp_path / "sweep" / "sweep.json").read_text())
+    assert info["variants"] == 8 and info["ok"] + info["failed"] == 8 and info["versions"]["mujoco"]
+    assert (tmp_path / "sweep" / "success.png").stat().st_size > 1000
+
+
+@pytest.mark.parametrize(("vary", "message"), [
+    ('"object.mas" = [0.1]', "[vary] unknown key 'object.mas'; did you mean 'object.mass'?"),
+    ('"object.mass" = []', "[vary] 'object.mass' must be a non-empty list"),
+    ('"object.mass" = [0.1, -1.0]', "variant 1 (object.mass = -1.0): [object] mass must be > 0"),
+    ('"object.size" = [[0.03, 0.06], [0.08, 0.06]]', "variant 1 (object.size = [0.08, 0.06]) is refused"),
+])
+def test_a_bad_sweep_is_refused_whole_before_anything_runs(tmp_path: Path, vary: str, message: str, capsys) -> None:
+    path = sweep_file(tmp_path, vary)
+    code = main(["sweep", str(path), "--out", str(tmp_path / "out")])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and message in err[0], err
+    assert not (tmp_path / "out").exists()
+
+
+def test_an_existing_sweep_directory_needs_force_or_resume(tmp_path: Path, capsys) -> None:
+    (tmp_path / "out").mkdir()
+    (tmp_path / "out" / "results.csv").write_text("mine")
+    code = main(["sweep", str(sweep_file(tmp_path, '"object.mass" = [0.2]')), "--out", str(tmp_path / "out")])
+    assert code == 2 and "pass --force" in capsys.readouterr().err
+    assert (tmp_path / "out" / "results.csv").read_text() == "mine"
+
+
+def test_an_interrupted_sweep_keeps_its_rows_and_resumes_to_the_same_results(tmp_path: Path) -> None:
+    path = sweep_file(tmp_path, '"object.mass" = [0.1, 0.5, 1.3]\n"object.friction" = [0.3, 1.0]', batch=2)
+    whole = run_sweep(path, tmp_path / "whole", show_progress=False)
+
+    def interrupt(done: int) -> None:  # a Ctrl-C after the first batch
+        if done == 2:
+            os.kill(os.getpid(), signal.SIGINT)
+
+    cut = run_sweep(path, tmp_path / "cut", show_progress=False, on_batch=interrupt)
+    assert cut.exit_code == 130 and cut.interrupted
+    assert len(rows_of(tmp_path / "cut")) == 2, "the finished batch's rows are kept"
+    assert json.loads((tmp_path / "cut" / "sweep.json").read_text())["interrupted"] is True
+    resumed = run_sweep(path, tmp_path / "cut", resume=True, show_progress=False)
+    assert resumed.exit_code == 0 and not resumed.interrupted
+    assert rows_of(tmp_path / "cut") == rows_of(tmp_path / "whole")
+    assert len(whole.rows) == 6
+
+
+def test_a_diverging_variant_is_a_failed_row_and_the_others_go_on(tmp_path: Path, monkeypatch) -> None:
+    from handsim.tasks import grasp
+
+    original = grasp.GraspVariant.__init__
+
+    def fragile(self, scenario):  # noqa: ANN001 - fault injection: one variant's divergence bound is absurd
+        original(self, scenario)
+        if scenario["object"]["mass"] == 0.5:
+            self.sim.max_penetration = 1e-9
+
+    monkeypatch.setattr(grasp.GraspVariant, "__init__", fragile)
+    outcome = run_sweep(sweep_file(tmp_path, '"object.mass" = [0.2, 0.5, 0.3]'), tmp_path / "out", show_progress=False)
+    assert outcome.exit_code == 0
+    ok = [r["ok"] for r in outcome.rows]
+    assert ok == [True, False, True]
+    assert outcome.rows[1]["reasons"].startswith("physics diverged at t = ") and "penetrates" in outcome.rows[1]["reasons"]
+
+
+def test_failed_variants_get_recordings(tmp_path: Path) -> None:
+    path = sweep_file(tmp_path, '"object.friction" = [1.0, 0.0]')
+    outcome = run_sweep(path, tmp_path / "out", record="failed", show_progress=False)
+    assert [r["ok"] for r in outcome.rows] == [True, False]
+    recs = sorted(p.name for p in (tmp_path / "out" / "recordings").iterdir())
+    assert recs == ["0001"]
+    single = json.loads((tmp_path / "out" / "recordings" / "0001" / "summary.json").read_text())
+    assert single["metrics"]["lift_m"] == pytest.approx(outcome.rows[1]["lift_m"], abs=1e-6)
+
+
+@pytest.mark.parametrize("path", sorted((ROOT / "scenarios" / "sweeps").glob("*.toml")), ids=lambda p: p.name)
+def test_every_shipped_sweep_is_valid(path: Path) -> None:
+    assert len(load_sweep(path)) >= 2
