@@ -343,11 +343,8 @@ def _recordings(sweep: Sweep, out: Path, record: str, rows: dict[int, dict[str, 
 
 def _plot(sweep: Sweep, rows: dict[int, dict[str, Any]], path: Path) -> None:
     """Success and the lift against the varied keys: a grid for two keys, one panel per key else."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
     import numpy as np
+    from matplotlib.figure import Figure  # no pyplot: a file, not a window, and half the import
 
     labels = [[_show(v[j]) for v in sweep.values] for j in range(len(sweep.keys))]
     ok = np.array([rows[i]["ok"] if i in rows else np.nan for i in range(len(sweep))], dtype=float)
@@ -360,7 +357,8 @@ def _plot(sweep: Sweep, rows: dict[int, dict[str, Any]], path: Path) -> None:
             r, c = ys.index(labels[1][i]), xs.index(labels[0][i])
             grid[r, c] = ok[i]
             text[r][c] = f"{lift[i] * 100:.1f} cm"
-        fig, ax = plt.subplots(figsize=(1.4 + 1.2 * len(xs), 1.2 + 0.7 * len(ys)))
+        fig = Figure(figsize=(1.4 + 1.2 * len(xs), 1.2 + 0.7 * len(ys)))
+        ax = fig.subplots()
         ax.imshow(grid, cmap="RdYlGn", vmin=0, vmax=1, aspect="auto")
         for r in range(len(ys)):
             for c in range(len(xs)):
@@ -371,7 +369,8 @@ def _plot(sweep: Sweep, rows: dict[int, dict[str, Any]], path: Path) -> None:
         ax.set_ylabel(sweep.keys[1])
         ax.set_title(f"{sweep.path.name}: ok (green) or not, and the lift", fontsize=9)
     else:
-        fig, axes = plt.subplots(1, len(sweep.keys), figsize=(4.2 * len(sweep.keys), 3.2), squeeze=False)
+        fig = Figure(figsize=(4.2 * len(sweep.keys), 3.2))
+        axes = fig.subplots(1, len(sweep.keys), squeeze=False)
         for j, key in enumerate(sweep.keys):
             ax = axes[0, j]
             xs = list(dict.fromkeys(labels[j]))
@@ -388,8 +387,7 @@ def _plot(sweep: Sweep, rows: dict[int, dict[str, Any]], path: Path) -> None:
         fig.suptitle(f"{sweep.path.name}: {int(np.nansum(ok))} of {int(np.sum(~np.isnan(ok)))} ok", fontsize=9)
     fig.tight_layout()
     tmp = path.with_name(f".{path.name}.partial.png")
-    fig.savefig(tmp, dpi=110)
-    plt.close(fig)
+    fig.savefig(tmp, dpi=110, format="png")
     os.replace(tmp, path)
 
 

@@ -126,6 +126,9 @@ def add_contact_sensors(spec: mujoco.MjSpec, fingers: Sequence[str]) -> None:
 
 
 # -- one variant -----------------------------------------------------------------------------------
+_PLANS: dict[tuple, GraspPlan] = {}  # plans by what they depend on (GraspPlan is frozen)
+
+
 class GraspVariant:
     """One grasp scenario, planned and scheduled; validated here (exit 2 on bad input).
 
@@ -152,8 +155,18 @@ class GraspVariant:
         self._check_on_table()
         g = scenario["grasp"]
         self.active = list(g["fingers"])
-        self.plan: GraspPlan = plan_grasp(self.sim, self.obj, self.active, g["grip_force"], g["clearance"], tuple(g["gap"]),
-                                          g["palm_offset"], g["contact_angle_max"], str(scenario.path))
+        # The plan depends on the hand, the object's geometry and pose and the grasp table, not on
+        # its mass, friction or the seed: a sweep over those plans once.
+        key = (str(scenario.model), float(self.sim.timestep), self.obj.shape, self.obj.size, self.obj.position,
+               tuple(self.active), g["grip_force"], g["clearance"], tuple(g["gap"]), g["palm_offset"], g["contact_angle_max"])
+        plan = _PLANS.get(key)
+        if plan is None:
+            plan = plan_grasp(self.sim, self.obj, self.active, g["grip_force"], g["clearance"], tuple(g["gap"]),
+                              g["palm_offset"], g["contact_angle_max"], str(scenario.path))
+            if len(_PLANS) >= 256:
+                _PLANS.pop(next(iter(_PLANS)))
+            _PLANS[key] = plan
+        self.plan: GraspPlan = plan
         self.active_idx = np.array([self.sim.finger_names.index(f) for f in self.active])
         self._arc = {f: arc_lengths(fp.approach) for f, fp in self.plan.fingers.items()}
         self.motion = m = scenario["motion"]
