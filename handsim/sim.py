@@ -131,8 +131,10 @@ class Simulation:
             if n not in available:
                 listed = ", ".join(repr(a) for a in available)
                 raise ScenarioError(f"{self.path}: no finger {n!r}; fingers are: {listed}")
+        d0 = mujoco.MjData(self.model)  # qpos0: the straight fingers, where Finger and the plane frames are read
+        mujoco.mj_forward(self.model, d0)
         try:
-            self.fingers: list[Finger] = [finger_from_model(self.model, n or None, str(self.path)) for n in names]
+            self.fingers: list[Finger] = [finger_from_model(self.model, n or None, str(self.path), d0) for n in names]
         except ModelError as exc:
             raise ScenarioError(str(exc)) from exc
         self.finger_names = names
@@ -154,8 +156,6 @@ class Simulation:
         )  # (F, 3)
         # Each finger's plane frame, fixed in the body that carries its MCP (the palm or base),
         # so that it follows the hand when the hand moves. Computed at qpos0, where Finger was read.
-        d0 = mujoco.MjData(m)
-        mujoco.mj_forward(m, d0)
         self._base = np.array([m.body_parentid[m.jnt_bodyid[m.joint(_prefix(n) + "mcp").id]] for n in names], dtype=int)
         r_body = d0.xmat[self._base].reshape(-1, 3, 3)  # (F, 3, 3) world-from-body
         self._rot_local = np.einsum("fji,fjk->fik", r_body, np.array([f.rotation[:, :2] for f in self.fingers]))  # (F, 3, 2)

@@ -46,8 +46,11 @@ def finger_names(model) -> list[str]:  # noqa: ANN001 - a mujoco.MjModel
     return out
 
 
-def finger_from_model(model, finger: str | None = None, source: str = "model") -> Finger:  # noqa: ANN001
-    """Build a Finger from a compiled ``mujoco.MjModel`` (duck-typed, no import needed)."""
+def finger_from_model(model, finger: str | None = None, source: str = "model", data=None) -> Finger:  # noqa: ANN001
+    """Build a Finger from a compiled ``mujoco.MjModel`` (duck-typed, no import needed).
+
+    ``data``: an ``MjData`` of the model already forwarded at ``qpos0`` (the straight fingers), to
+    share between the fingers of one model; None makes one."""
     import mujoco
 
     prefix = "" if not finger else f"{finger}_"
@@ -86,8 +89,9 @@ def finger_from_model(model, finger: str | None = None, source: str = "model") -
             raise ModelError(f"{source}: joint {prefix + n!r} must have ref 0 (the straight finger)")
     limits = tuple((float(model.jnt_range[i, 0]), float(model.jnt_range[i, 1])) for i in j)
 
-    data = mujoco.MjData(model)
-    mujoco.mj_forward(model, data)  # qpos0: the straight finger
+    if data is None:
+        data = mujoco.MjData(model)
+        mujoco.mj_forward(model, data)  # qpos0: the straight finger
     anchors = np.array([data.xanchor[i] for i in j])  # (3, 3) [m]
     axes = np.array([data.xaxis[i] for i in j])  # (3, 3) unit
     tip = np.array(data.site_xpos[sid])

@@ -6,14 +6,16 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any, Protocol
-
-import rerun.blueprint as rrb
+from typing import TYPE_CHECKING, Any, Protocol
 
 from handsim.errors import Interrupted
 from handsim.progress import Progress
-from handsim.recording import Recorder
-from handsim.sim import Simulation
+
+if TYPE_CHECKING:  # rerun is imported by what records, not by every task (a sweep records nothing)
+    import rerun.blueprint as rrb
+
+    from handsim.recording import Recorder
+    from handsim.sim import Simulation
 
 __all__ = ["Task", "RunContext", "Timing"]
 

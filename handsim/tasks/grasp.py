@@ -28,22 +28,24 @@ from __future__ import annotations
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import mujoco
 import mujoco.batch
 import numpy as np
-import rerun as rr
-import rerun.blueprint as rrb
 
 from handsim.errors import Interrupted, ScenarioError
 from handsim.grasp_planner import GraspPlan, open_pose, plan_grasp
 from handsim.objects import OBJECT_BODY, TABLE_GEOM, GraspObject, check_on_table, insert_object
-from handsim.recording import Recorder, layout
 from handsim.scenario import Scenario
 from handsim.sim import Simulation, load_spec
 from handsim.tasks.base import RunContext
 from ik import NeuralIK
+
+if TYPE_CHECKING:  # rerun only where a run records (a sweep's batches do not): imported there
+    import rerun.blueprint as rrb
+
+    from handsim.recording import Recorder
 
 __all__ = ["GraspVariant", "GraspBatch", "GraspOutcome", "GraspTask", "PHASES", "min_jerk", "add_contact_sensors"]
 
@@ -552,6 +554,8 @@ class GraspBatch:
                 break
             phase_k = self.phase[k]
             if recorder is not None and (k == 0 or phase_k[0] != self.phase[k - 1, 0]):
+                import rerun as rr
+
                 recorder.log_at("/events", float(tbind[0]), rr.TextLog(f"phase {PHASES[phase_k[0]].name}"))
             mocap[ids, 0] = self.palm[k, ids]
             moving = self.moving[k] if all_live else self.moving[k] & live
@@ -666,6 +670,8 @@ class GraspBatch:
 
     # -- the recording of simulation 0 --------------------------------------------------------
     def _style(self, rec: Recorder) -> None:
+        import rerun as rr
+
         v = self.variants[0]
         sim, names = v.sim, v.sim.finger_names
         for name in names:
@@ -725,6 +731,8 @@ class GraspBatch:
             buf[key] = []
 
     def finish_recording(self, rec: Recorder) -> None:
+        import rerun as rr
+
         for f, trail in getattr(self, "_trails", {}).items():
             if trail:
                 rec.static(f"/world/actual/{f}/path", rr.LineStrips3D([np.array(trail)], colors=[FINGER_COLOURS[f]],
@@ -777,6 +785,8 @@ class GraspTask:
         return self.variant.total()
 
     def blueprint(self) -> rrb.Blueprint:
+        from handsim.recording import layout
+
         return layout("hand", [("contact normal force [N]", "/plots/contact"), ("object height [m]", "/plots/object"),
                                ("joint angles [rad]", "/plots/joints")])
 
