@@ -26,7 +26,6 @@ bench: $(STAMP)
 	$(VENV)/bin/python benchmarks/bench_run.py
 	$(VENV)/bin/python benchmarks/bench_grasp.py
 	$(VENV)/bin/python benchmarks/physics_study.py
-	$(VENV)/bin/python benchmarks/grasp_range.py
 
 figures: $(STAMP)
 	$(VENV)/bin/pip install --quiet -e '.[docs]'
