@@ -88,7 +88,7 @@ def main() -> None:
     add("dls", "batched", lambda: DLSIK(finger, tol).solve(targets), len(targets))
     add("dls", "per target", lambda: loop(DLSIK(finger, tol).solve, few), len(few))
     try:
-        from handsim.mink_ik import MinkIK
+        from benchmarks.mink_ik import MinkIK
 
         mink_solver = MinkIK(PAPER_FINGER_SCENE, tolerance=tol)
         add("mink", "per target", lambda: mink_solver.solve(targets[: args.mink_targets]), args.mink_targets)

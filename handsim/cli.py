@@ -165,6 +165,16 @@ def _positive(text: str) -> float:
     return value
 
 
+def _points(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if value < 2:
+        raise argparse.ArgumentTypeError(f"{text!r}: a curve needs at least 2 points")
+    return value
+
+
 def _port(text: str) -> int:
     try:
         value = int(text)
@@ -182,7 +192,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("curve", help="solve the points of the paper's eq. (10) with the exact IK and print them")
     p.add_argument("--model", default=DEFAULT_MODEL, help="MJCF model (default: %(default)s)")
     p.add_argument("--finger", default=None, help="finger name in a hand model")
-    p.add_argument("--points", type=int, default=21, help="number of points (default: %(default)s)")
+    p.add_argument("--points", type=_points, default=21, help="number of points, >= 2 (default: %(default)s)")
     p.set_defaults(func=_curve)
 
     p = sub.add_parser("ik", help="solve one fingertip target with the neural IK")
@@ -242,7 +252,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("handsim: interrupted", file=sys.stderr)
         return 130
-    except (IKError, ValueError) as exc:
+    except IKError as exc:  # the IK's own refusals (unreachable target, bad model); a bug elsewhere stays a traceback
         print(f"handsim: error: {exc}", file=sys.stderr)
         return 2
     except BrokenPipeError:  # output piped into head & co.

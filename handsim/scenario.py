@@ -78,6 +78,8 @@ COMMON: dict[str, Mapping[str, Field]] = {
         "timestep": Field("number", 0.0, check=between(0, 0.05), doc="physics timestep, 0 keeps the model's [s]"),
     },
     "ik": {
+        "solver": Field("string", "neural", check=one_of("neural", "exact", "dls"),
+                        doc="the paper's neural IK, the exact reference, or damped least squares"),
         "tolerance": Field("number", 5e-4, check=between(1e-6, 0.01), doc="fingertip tolerance [m]"),
         "max_iterations": Field("integer", 2000, check=between(1, 1e6), doc="learning iterations per target"),
         "error": Field("string", "plain", check=one_of("plain", "modified"),

@@ -16,7 +16,7 @@ import numpy as np
 
 from handsim.errors import ScenarioError, SimulationError
 from ik import Finger, ModelError
-from ik.mjcf import finger_from_model, finger_names
+from ik.mjcf import finger_names
 
 __all__ = ["FingerOverride", "Simulation", "load_spec"]
 
@@ -134,7 +134,7 @@ class Simulation:
         d0 = mujoco.MjData(self.model)  # qpos0: the straight fingers, where Finger and the plane frames are read
         mujoco.mj_forward(self.model, d0)
         try:
-            self.fingers: list[Finger] = [finger_from_model(self.model, n or None, str(self.path), d0) for n in names]
+            self.fingers: list[Finger] = [Finger.from_model(self.model, n or None, str(self.path), d0) for n in names]
         except ModelError as exc:
             raise ScenarioError(str(exc)) from exc
         self.finger_names = names

@@ -5,17 +5,19 @@ The paper's neural IK, an exact reference solver and baselines, sharing one inte
 """
 
 from ik.dls import DLSIK
-from ik.errors import FingerNotFoundError, IKError, ModelError, UnreachableTargetError
+from ik.errors import FingerNotFoundError, IKError, InputError, ModelError, UnreachableTargetError
 from ik.exact import ExactIK, solve_exact
 from ik.finger import HUMAN_LIMITS, Finger
 from ik.neural import NeuralIK
 from ik.result import IKResult
+from ik.solver import SOLVERS, Solver, make_solver
 
 __all__ = [
     "Finger",
     "HUMAN_LIMITS",
     "IKResult",
     "IKError",
+    "InputError",
     "ModelError",
     "FingerNotFoundError",
     "UnreachableTargetError",
@@ -23,4 +25,7 @@ __all__ = [
     "solve_exact",
     "NeuralIK",
     "DLSIK",
+    "Solver",
+    "SOLVERS",
+    "make_solver",
 ]

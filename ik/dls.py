@@ -13,6 +13,7 @@ import numpy as np
 import numpy.typing as npt
 
 from ik import kinematics
+from ik.errors import InputError
 from ik.exact import check_targets, coupled_theta
 from ik.finger import Finger
 from ik.result import IKResult
@@ -36,17 +37,30 @@ class DLSIK:
         self, finger: Finger | Sequence[Finger], tolerance: float = 5e-4, damping: float = 1e-2, max_iterations: int = 200
     ) -> None:
         if not (np.isfinite(tolerance) and tolerance > 0):
-            raise ValueError(f"tolerance must be a positive number of metres, got {tolerance}")
+            raise InputError(f"tolerance must be a positive number of metres, got {tolerance}")
         self.finger = finger
         self.tolerance = float(tolerance)
         self.damping = float(damping)
         self.max_iterations = int(max_iterations)
 
+        self._last: np.ndarray | None = None  # (N, 2) the last solution, where track() starts
+
     def solve(self, targets: npt.ArrayLike, best_effort: bool = False) -> IKResult:
+        """Cold: every target from the middle of the joint limits."""
+        return self._solve(targets, best_effort, warm=False)
+
+    def track(self, targets: npt.ArrayLike) -> IKResult:
+        """Control-loop IK: each target from the last call's solution (the same N), best effort."""
+        return self._solve(targets, True, warm=True)
+
+    def _solve(self, targets: npt.ArrayLike, best_effort: bool, warm: bool) -> IKResult:
         t, fa, _, reachable = check_targets(self.finger, targets, best_effort)
         n = t.shape[0]
         lo, hi = fa.limits[:, :, 0], fa.limits[:, :, 1]
-        theta = 0.5 * (lo + hi)  # cold start in the middle of the limits
+        if warm and self._last is not None and self._last.shape == (n, 2):
+            theta = self._last.copy()
+        else:
+            theta = 0.5 * (lo + hi)  # cold start in the middle of the limits
         mu2 = np.full(n, self.damping**2)
         tip, jac = kinematics.coupled_forward_and_jacobian(fa.lengths, fa.coupling, theta)
         e = t - tip
@@ -78,4 +92,5 @@ class DLSIK:
             iters[a] += 1
             active[a] = (err2[a] > self.tolerance**2) & (mu2[a] < 1e6)
         err = np.sqrt(err2)
+        self._last = theta
         return IKResult(coupled_theta(fa, theta), err, iters, reachable & (err <= self.tolerance), self.name)

@@ -2,11 +2,16 @@
 
 from __future__ import annotations
 
-__all__ = ["IKError", "UnreachableTargetError", "ModelError", "FingerNotFoundError"]
+__all__ = ["IKError", "InputError", "UnreachableTargetError", "ModelError", "FingerNotFoundError"]
 
 
 class IKError(Exception):
     """Base class of every error raised by :mod:`ik`."""
+
+
+class InputError(IKError, ValueError):
+    """Targets, fingers or solver parameters that are not what the call allows (shapes, NaN,
+    ranges); the message says what is allowed."""
 
 
 class UnreachableTargetError(IKError, ValueError):

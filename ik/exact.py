@@ -15,7 +15,7 @@ import numpy as np
 import numpy.typing as npt
 
 from ik import kinematics
-from ik.errors import UnreachableTargetError
+from ik.errors import InputError, UnreachableTargetError
 from ik.finger import Finger, FingerArrays, finger_arrays
 from ik.result import IKResult
 
@@ -35,11 +35,11 @@ def as_targets(targets: npt.ArrayLike) -> np.ndarray:
     if t.ndim == 1:
         t = t[None, :]
     if t.ndim != 2 or t.shape[1] != 2:
-        raise ValueError(f"targets must have shape (N, 2) [m], got {np.shape(targets)}")
+        raise InputError(f"targets must have shape (N, 2) [m], got {np.shape(targets)}")
     bad = ~np.isfinite(t).all(axis=1)
     if bad.any():
         i = int(np.flatnonzero(bad)[0])
-        raise ValueError(f"target {i} is {t[i].tolist()}: targets must be finite numbers [m] (no NaN or inf)")
+        raise InputError(f"target {i} is {t[i].tolist()}: targets must be finite numbers [m] (no NaN or inf)")
     return t
 
 
@@ -240,6 +240,10 @@ class ExactIK:
             solver=self.name,
         )
 
+
+    def track(self, targets: npt.ArrayLike) -> IKResult:
+        """Control-loop IK: the exact solve, best effort (the solution needs no history)."""
+        return self.solve(targets, best_effort=True)
 
     def _solve_few(self, finger: Finger, t: np.ndarray, best_effort: bool) -> IKResult:
         """The scalar path for a few targets of one finger (same steps, same result)."""

@@ -6,11 +6,13 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
-from ik import kinematics
+from ik import kinematics, mjcf  # mjcf imports MuJoCo only when called
+from ik.errors import InputError
 
 __all__ = ["Finger", "HUMAN_LIMITS", "FingerArrays", "finger_arrays"]
 
@@ -50,13 +52,13 @@ class Finger:
     def __post_init__(self) -> None:
         lengths = tuple(float(v) for v in self.lengths)
         if len(lengths) != 3 or not all(math.isfinite(v) and v > 0 for v in lengths):
-            raise ValueError(f"finger {self.name!r}: lengths must be three positive finite metres, got {self.lengths}")
+            raise InputError(f"finger {self.name!r}: lengths must be three positive finite metres, got {self.lengths}")
         lam = float(self.coupling)
         if not (math.isfinite(lam) and 0.0 < lam <= 1.5):
-            raise ValueError(f"finger {self.name!r}: coupling λ must be in (0, 1.5], got {self.coupling}")
+            raise InputError(f"finger {self.name!r}: coupling λ must be in (0, 1.5], got {self.coupling}")
         limits = tuple((float(lo), float(hi)) for lo, hi in self.limits)
         if len(limits) != 3 or not all(math.isfinite(lo) and math.isfinite(hi) and lo < hi for lo, hi in limits):
-            raise ValueError(f"finger {self.name!r}: limits must be three finite (lo < hi) pairs [rad], got {self.limits}")
+            raise InputError(f"finger {self.name!r}: limits must be three finite (lo < hi) pairs [rad], got {self.limits}")
         object.__setattr__(self, "lengths", lengths)
         object.__setattr__(self, "coupling", lam)
         object.__setattr__(self, "limits", limits)
@@ -64,14 +66,14 @@ class Finger:
         object.__setattr__(self, "rotation", np.asarray(self.rotation, dtype=float).reshape(3, 3))
         lo2, hi2 = self.theta2_range
         if lo2 >= hi2:
-            raise ValueError(
+            raise InputError(
                 f"finger {self.name!r}: PIP range {limits[1]} and DIP range {limits[2]} admit no θ2 with θ3 = {lam}·θ2"
             )
         grid = np.linspace(lo2, hi2, _GRID)
         r2 = kinematics.tip_distance_sq(self.lengths, lam, grid)
         object.__setattr__(self, "_r2_table", (grid, r2))
         if not np.all(np.diff(r2) < 0):
-            raise ValueError(
+            raise InputError(
                 f"finger {self.name!r}: the tip distance is not monotone over θ2 in [{lo2:.3f}, {hi2:.3f}] rad; "
                 "the coupled inverse kinematics would not be unique"
             )
@@ -86,9 +88,13 @@ class Finger:
             finger: the finger's name in a hand model (its joints are ``{finger}_mcp`` ...);
                 None for a single finger whose joints are ``mcp``, ``pip``, ``dip``.
         """
-        from ik.mjcf import finger_from_mjcf  # reading MJCF needs the MuJoCo compiler
+        return cls(**mjcf.read_finger_file(path, finger))
 
-        return finger_from_mjcf(path, finger)
+    @classmethod
+    def from_model(cls, model: Any, finger: str | None = None, source: str = "model", data: Any = None) -> Finger:
+        """Read a finger from a compiled ``mujoco.MjModel`` (optionally with an ``MjData`` forwarded
+        at qpos0, shared by the model's fingers); see :meth:`from_mjcf`."""
+        return cls(**mjcf.read_finger(model, finger, source, data))
 
     # -- derived quantities -------------------------------------------------------------------
     @property
@@ -170,7 +176,7 @@ def finger_arrays(finger: Finger | Sequence[Finger], n: int) -> FingerArrays:
     else:
         fingers = tuple(finger)
         if len(fingers) != n:
-            raise ValueError(f"got {len(fingers)} fingers for {n} targets; give one finger or one per target")
+            raise InputError(f"got {len(fingers)} fingers for {n} targets; give one finger or one per target")
         for f in fingers:
             if not isinstance(f, Finger):
                 raise TypeError(f"expected ik.Finger, got {type(f).__name__}")

@@ -1,4 +1,7 @@
-"""Read a Finger from an MJCF model: the model file is the single source of truth.
+"""Read a finger's parameters from an MJCF model: the model file is the single source of truth.
+
+It returns them as ``ik.Finger``'s keyword arguments (``Finger.from_mjcf`` and
+``Finger.from_model`` build the finger), so this module does not import ``ik.finger``.
 
 This is the one module of :mod:`ik` that touches MuJoCo, and only when called: reading the
 *compiled* body offsets needs MuJoCo's compiler (includes, defaults and frames resolved as
@@ -8,13 +11,13 @@ MuJoCo resolves them). ``import ik`` and every solver work with numpy alone.
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from ik.errors import FingerNotFoundError, ModelError
-from ik.finger import Finger
 
-__all__ = ["finger_from_mjcf", "finger_from_model", "finger_names"]
+__all__ = ["read_finger", "read_finger_file", "finger_names"]
 
 _PARALLEL = 1e-9  # |a x b| below which two unit joint axes count as parallel
 _IN_LINE = 1e-9  # [m] offset below which the straight finger counts as a straight line
@@ -46,8 +49,8 @@ def finger_names(model) -> list[str]:  # noqa: ANN001 - a mujoco.MjModel
     return out
 
 
-def finger_from_model(model, finger: str | None = None, source: str = "model", data=None) -> Finger:  # noqa: ANN001
-    """Build a Finger from a compiled ``mujoco.MjModel`` (duck-typed, no import needed).
+def read_finger(model, finger: str | None = None, source: str = "model", data=None) -> dict[str, Any]:  # noqa: ANN001
+    """A finger's parameters (``ik.Finger``'s keyword arguments) from a compiled ``mujoco.MjModel``.
 
     ``data``: an ``MjData`` of the model already forwarded at ``qpos0`` (the straight fingers), to
     share between the fingers of one model; None makes one."""
@@ -109,16 +112,16 @@ def finger_from_model(model, finger: str | None = None, source: str = "model", d
     offsets = (points - points[0]) - np.outer((points - points[0]) @ ex, ex)
     if np.max(np.linalg.norm(offsets, axis=1)) > _IN_LINE:
         raise ModelError(f"{source}: finger {finger!r} is not straight at zero angles (MCP, PIP, DIP and tip must be in line)")
-    return Finger(
-        lengths=(float(lengths[0]), float(lengths[1]), float(lengths[2])),
-        coupling=lam,
-        limits=limits,
-        name=finger or "finger",
-        origin=points[0],
-        rotation=np.column_stack([ex, ey, ez]),
-    )
+    return {
+        "lengths": (float(lengths[0]), float(lengths[1]), float(lengths[2])),
+        "coupling": lam,
+        "limits": limits,
+        "name": finger or "finger",
+        "origin": points[0],
+        "rotation": np.column_stack([ex, ey, ez]),
+    }
 
 
-def finger_from_mjcf(path: str | Path, finger: str | None = None) -> Finger:
-    """Compile an MJCF file and read one finger from it; see :func:`finger_from_model`."""
-    return finger_from_model(_compile(path), finger, source=str(path))
+def read_finger_file(path: str | Path, finger: str | None = None) -> dict[str, Any]:
+    """Compile an MJCF file and read one finger's parameters from it; see :func:`read_finger`."""
+    return read_finger(_compile(path), finger, source=str(path))

@@ -56,6 +56,7 @@ import numpy as np
 import numpy.typing as npt
 
 from ik import kinematics
+from ik.errors import InputError
 from ik.exact import check_targets
 from ik.finger import Finger, FingerArrays
 from ik.result import IKResult
@@ -462,14 +463,14 @@ class NeuralIK:
         row_seeds: Sequence[int | tuple[int, ...]] | None = None,
     ) -> None:
         if not (np.isfinite(tolerance) and tolerance > 0):
-            raise ValueError(f"tolerance must be a positive number of metres, got {tolerance}")
+            raise InputError(f"tolerance must be a positive number of metres, got {tolerance}")
         if learning_rate != "dynamic" and not (isinstance(learning_rate, int | float) and learning_rate > 0):
-            raise ValueError(f"learning_rate must be 'dynamic' or a positive number, got {learning_rate!r}")
+            raise InputError(f"learning_rate must be 'dynamic' or a positive number, got {learning_rate!r}")
         if error not in ("plain", "modified"):
-            raise ValueError(f"error must be 'plain' or 'modified', got {error!r}")
+            raise InputError(f"error must be 'plain' or 'modified', got {error!r}")
         self.modified = error == "modified"
         if not (0 < sigma < 1 and beta > 0 and P >= 1 and Q >= 1 and rho0 > 0):
-            raise ValueError("need 0 < sigma < 1, beta > 0, P >= 1, Q >= 1, rho0 > 0")
+            raise InputError("need 0 < sigma < 1, beta > 0, P >= 1, Q >= 1, rho0 > 0")
         self.finger = finger
         self.tolerance = float(tolerance)
         self.max_iterations = int(max_iterations)
@@ -497,7 +498,7 @@ class NeuralIK:
             w3 = rng.normal(0.0, 0.1, (n, 2, H2 + 1))
         else:
             if len(self._row_rngs) < n:
-                raise ValueError(f"row_seeds has {len(self._row_rngs)} seeds for {n} targets; give one per target")
+                raise InputError(f"row_seeds has {len(self._row_rngs)} seeds for {n} targets; give one per target")
             gens = [self._row_rngs[i] for i in (range(n) if which is None else which)]
             w1 = np.array([g.normal(0.0, 1.0, (H1, 3)) for g in gens])
             w2 = np.array([g.normal(0.0, 1.0 / np.sqrt(H1 + 1), (H2, H1 + 1)) for g in gens])

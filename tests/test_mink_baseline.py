@@ -11,7 +11,7 @@ pytest.importorskip("mink", reason="mink is the optional 'bench' extra: pip inst
 
 
 def test_mink_reaches_reachable_targets_with_the_coupling_held() -> None:
-    from handsim.mink_ik import MinkIK
+    from benchmarks.mink_ik import MinkIK
 
     solver = MinkIK(FINGER_SCENE, tolerance=5e-4)
     finger = solver.finger

@@ -21,7 +21,7 @@ from handsim.recording import Recorder, layout
 from handsim.scenario import Scenario
 from handsim.sim import FingerOverride, Simulation
 from handsim.tasks.base import RunContext
-from ik import NeuralIK, UnreachableTargetError
+from ik import NeuralIK, UnreachableTargetError, make_solver
 from ik.exact import check_targets
 
 __all__ = ["FingerPathTask", "path_targets"]
@@ -56,8 +56,8 @@ class FingerPathTask:
         except UnreachableTargetError as exc:
             raise ScenarioError(f"{scenario.path}: [path] {exc}") from exc
         ik = scenario["ik"]
-        self.solver = NeuralIK(self.finger, tolerance=ik["tolerance"], seed=scenario.seed,
-                               max_iterations=ik["max_iterations"], error=ik["error"])
+        self.solver = make_solver(ik["solver"], self.finger, tolerance=ik["tolerance"], seed=scenario.seed,
+                                  max_iterations=ik["max_iterations"], error=ik["error"])
         self.results: list[dict[str, Any]] = []
         rate = scenario["recording"]["rate"]
         self.steps_per_frame = max(1, round(1.0 / (rate * self.sim.timestep)))
@@ -149,7 +149,10 @@ class FingerPathTask:
         for i, desired in enumerate(self.targets):
             ctx.check()
             with ctx.timing.measure("ik"):
-                res = self.solver.solve_path(desired[None])  # warm: continues from the last target's weights
+                if isinstance(self.solver, NeuralIK):  # warm: continues from the last target's weights
+                    res = self.solver.solve_path(desired[None])
+                else:
+                    res = self.solver.track(desired[None])
             theta = res.theta[0]
             ik_tip = self.finger.tip(theta[None, :2])[0]
             ik_tip_world = self.finger.to_world(ik_tip)  # the plane frame is rigid: compare in the world

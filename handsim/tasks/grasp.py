@@ -40,7 +40,7 @@ from handsim.objects import OBJECT_BODY, TABLE_GEOM, GraspObject, check_on_table
 from handsim.scenario import Scenario
 from handsim.sim import Simulation, load_spec
 from handsim.tasks.base import RunContext
-from ik import NeuralIK
+from ik import NeuralIK, make_solver
 
 if TYPE_CHECKING:  # rerun only where a run records (a sweep's batches do not): imported there
     import rerun.blueprint as rrb
@@ -190,7 +190,7 @@ class GraspVariant:
         self.start = np.empty(mujoco.mj_stateSize(model, mujoco.mjtState.mjSTATE_INTEGRATION))
         mujoco.mj_getState(model, self.sim.data, self.start, mujoco.mjtState.mjSTATE_INTEGRATION)
         ik = scenario["ik"]
-        self.ik_key = (float(ik["tolerance"]), ik["error"], int(ik["max_iterations"]))
+        self.ik_key = (ik["solver"], float(ik["tolerance"]), ik["error"], int(ik["max_iterations"]))
         self.row_seeds = [(scenario.seed, int(k)) for k in self.active_idx]
 
     # -- trajectories -------------------------------------------------------------------------
@@ -446,12 +446,16 @@ class GraspBatch:
         self.row_finger = np.concatenate([v.active_idx for v in variants])
         act = sim0._act  # (F, 2) actuators of each finger's MCP and PIP (one layout for all)
         self.row_act = act[self.row_finger]  # (R, 2)
-        tol, error, max_iter = v0.ik_key
-        self.solver = NeuralIK([v.sim.fingers[k] for v in variants for k in v.active_idx], tolerance=tol, error=error,
-                               max_iterations=max_iter, row_seeds=[s for v in variants for s in v.row_seeds])
-        # Part of planning: the networks learn the open pose, the first tick's targets (a cold start
-        # of ~100 iterations), so that the control loop starts warm. Counted in setup.
-        self.solver.track(np.concatenate([v.schedule[0][2][0] for v in variants]), max_iterations=2000)
+        kind, tol, error, max_iter = v0.ik_key
+        self.solver = make_solver(kind, [v.sim.fingers[k] for v in variants for k in v.active_idx], tolerance=tol,
+                                  error=error, max_iterations=max_iter, row_seeds=[s for v in variants for s in v.row_seeds])
+        # Part of planning: the solver starts on the open pose, the first tick's targets (for the
+        # neural IK a cold start of ~100 iterations), so that the control loop starts warm.
+        open_targets = np.concatenate([v.schedule[0][2][0] for v in variants])
+        if isinstance(self.solver, NeuralIK):
+            self.solver.track(open_targets, max_iterations=2000)
+        else:
+            self.solver.track(open_targets)
         self._build_schedule()
         self.ik_ticks: list[float] = []  # wall time of each tick's IK [s] (0 where none ran)
         self.ik_moving: list[bool] = []
