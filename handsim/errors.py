@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import signal
+from collections.abc import Iterator
+from contextlib import contextmanager
 
 __all__ = ["HandsimError", "ScenarioError", "SimulationError", "OutputError", "OutputExistsError", "Interrupted",
-           "EXIT_INTERRUPTED"]
+           "EXIT_INTERRUPTED", "catching_signals"]
 
 #: Exit codes of a run stopped by a signal (the shell's 128 + signal number).
 EXIT_INTERRUPTED = {signal.SIGINT: 130, signal.SIGTERM: 143}
@@ -41,3 +43,19 @@ class Interrupted(Exception):
     def __init__(self, signum: int) -> None:
         super().__init__(signal.Signals(signum).name)
         self.signum = signum
+
+
+@contextmanager
+def catching_signals(flag: list[int]) -> Iterator[None]:
+    """While inside, SIGINT and SIGTERM are appended to ``flag`` instead of stopping the process:
+    a run or sweep checks it at safe points and stops there, keeping what it has done."""
+
+    def handler(signum: int, _frame: object) -> None:
+        flag.append(signum)
+
+    previous = {s: signal.signal(s, handler) for s in EXIT_INTERRUPTED}
+    try:
+        yield
+    finally:
+        for s, h in previous.items():
+            signal.signal(s, h)

@@ -12,8 +12,6 @@ from __future__ import annotations
 import platform
 import signal
 import time
-from collections.abc import Iterator
-from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -22,7 +20,7 @@ import mujoco
 import numpy as np
 import rerun as rr
 
-from handsim.errors import EXIT_INTERRUPTED, Interrupted, SimulationError
+from handsim.errors import EXIT_INTERRUPTED, Interrupted, SimulationError, catching_signals
 from handsim.meshes import body_meshes
 from handsim.output import atomic_replace, atomic_write_json, check_output, prepare_output
 from handsim.progress import Progress
@@ -49,19 +47,6 @@ class RunOutcome:
         return self.out_dir / RECORDING
 
 
-@contextmanager
-def _catch_signals(flag: list[int]) -> Iterator[None]:
-    def handler(signum: int, _frame: object) -> None:
-        flag.append(signum)
-
-    previous = {s: signal.signal(s, handler) for s in EXIT_INTERRUPTED}
-    try:
-        yield
-    finally:
-        for s, h in previous.items():
-            signal.signal(s, h)
-
-
 def _versions() -> dict[str, str]:
     return {"python": platform.python_version(), "mujoco": mujoco.__version__, "numpy": np.__version__,
             "rerun": rr.__version__}
@@ -83,7 +68,7 @@ def run_scenario(
         ScenarioError, OutputExistsError: bad input, before anything is written.
     """
     flag: list[int] = []
-    with _catch_signals(flag):  # from the first line: a Ctrl-C anywhere ends cleanly
+    with catching_signals(flag):  # from the first line: a Ctrl-C anywhere ends cleanly
         return _run(path, out_dir, force, camera, show_progress, flag)
 
 
@@ -99,10 +84,9 @@ def _run(path: str | Path | Scenario, out_dir: str | Path, force: bool, camera: 
     task = KINDS[scenario.kind].build(scenario)  # compiles the model; a grasp plans here
     meshes = body_meshes(task.sim.model)  # the geometry the recording draws, from the compiled model
     setup_s = time.perf_counter() - setup0
-    if camera is not None:
-        scenario["recording"]["camera"] = camera
+    renders = scenario["recording"]["camera"] if camera is None else camera  # the flag wins; the scenario stays as loaded
     check()  # interrupted while planning: nothing written yet
-    if scenario["recording"]["camera"]:  # fail on a missing GL backend before anything is written
+    if renders:  # fail on a missing GL backend before anything is written
         from handsim.render import Camera
 
         Camera(task.sim.model, 16, 16).close()
@@ -118,7 +102,7 @@ def _run(path: str | Path | Scenario, out_dir: str | Path, force: bool, camera: 
     ok, interrupted, exit_code = False, False, 1
     reasons: list[str] = []
     try:
-        if scenario["recording"]["camera"]:
+        if renders:
             from handsim.render import CameraLogger
 
             renderer = CameraLogger(task.sim, recorder, scenario["recording"]["camera_rate"])

@@ -35,12 +35,11 @@ import platform
 import signal
 import time
 from collections.abc import Callable, Iterator, Sequence
-from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from handsim.errors import EXIT_INTERRUPTED, HandsimError, Interrupted, ScenarioError
+from handsim.errors import EXIT_INTERRUPTED, HandsimError, Interrupted, ScenarioError, catching_signals
 from handsim.output import atomic_write_json, check_output, prepare_output
 from handsim.scenario import Field as _Field
 from handsim.scenario import Scenario, read_toml, scenario_from_tables, validate
@@ -208,19 +207,6 @@ def chunks(sweep: Sweep, variants: Sequence[Any], todo: Sequence[int]) -> list[l
     return out
 
 
-@contextmanager
-def _signals(flag: list[int]) -> Iterator[None]:
-    def handler(signum: int, _frame: object) -> None:
-        flag.append(signum)
-
-    previous = {s: signal.signal(s, handler) for s in EXIT_INTERRUPTED}
-    try:
-        yield
-    finally:
-        for s, h in previous.items():
-            signal.signal(s, h)
-
-
 def run_sweep(path: str | Path, out_dir: str | Path, engine: str = "local", address: str | None = None,
               record: str = "none", force: bool = False, resume: bool = False, show_progress: bool | None = None,
               on_batch: Callable[[int], None] | None = None) -> SweepOutcome:
@@ -243,7 +229,7 @@ def run_sweep(path: str | Path, out_dir: str | Path, engine: str = "local", addr
     if force and resume:
         raise HandsimError("--force and --resume exclude each other: start again, or continue")
     flag: list[int] = []
-    with _signals(flag):
+    with catching_signals(flag):
         return _run(path, out_dir, engine, address, record, force, resume, show_progress, on_batch, flag)
 
 
