@@ -96,7 +96,7 @@ def _run(args: argparse.Namespace) -> int:
 
     scenario = load_scenario(args.scenario)  # needs no MuJoCo: says whether the run renders
     check_output(args.out, args.force)  # a bad --out is refused before anything is imported or planned
-    if args.camera or scenario["recording"]["camera"]:
+    if args.camera or scenario.config.recording.camera:
         gl.select_backend()  # before MuJoCo is imported; RenderingUnavailable: exit 2, one line
     else:
         gl.without_rendering()

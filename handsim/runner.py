@@ -84,7 +84,7 @@ def _run(path: str | Path | Scenario, out_dir: str | Path, force: bool, camera: 
     task = KINDS[scenario.kind].build(scenario)  # compiles the model; a grasp plans here
     meshes = body_meshes(task.sim.model)  # the geometry the recording draws, from the compiled model
     setup_s = time.perf_counter() - setup0
-    renders = scenario["recording"]["camera"] if camera is None else camera  # the flag wins; the scenario stays as loaded
+    renders = scenario.config.recording.camera if camera is None else camera  # the flag wins; the scenario stays as loaded
     check()  # interrupted while planning: nothing written yet
     if renders:  # fail on a missing GL backend before anything is written
         from handsim.render import Camera
@@ -105,7 +105,7 @@ def _run(path: str | Path | Scenario, out_dir: str | Path, force: bool, camera: 
         if renders:
             from handsim.render import CameraLogger
 
-            renderer = CameraLogger(task.sim, recorder, scenario["recording"]["camera_rate"])
+            renderer = CameraLogger(task.sim, recorder, scenario.config.recording.camera_rate)
             ctx.camera = renderer
         ok, reasons = task.execute(ctx)
         exit_code = 0 if ok else 1

@@ -10,13 +10,15 @@ import difflib
 import math
 import tomllib
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, fields
+from dataclasses import field as dc_field
 from pathlib import Path
-from typing import Any
+from typing import Any, get_type_hints
 
 from handsim.errors import ScenarioError
 
-__all__ = ["Field", "Check", "Scenario", "load_scenario", "scenario_from_tables", "read_toml", "validate", "COMMON"]
+__all__ = ["Field", "Check", "key", "table_schema", "schema_of", "ScenarioTable", "IKTable", "RecordingTable", "Scenario",
+           "load_scenario", "scenario_from_tables", "read_toml", "validate", "COMMON"]
 
 _REQUIRED = object()
 
@@ -68,29 +70,63 @@ def one_of(*choices: str) -> Check:
 
 Schema = Mapping[str, Mapping[str, Field]]
 
-COMMON: dict[str, Mapping[str, Field]] = {
-    "scenario": {
-        "name": Field("string", doc="scenario name"),
-        "kind": Field("string", doc="what the scenario does: one of the kinds in handsim.tasks.KINDS"),
-        "description": Field("string", "", doc="one line for people"),
-        "model": Field("string", doc="MJCF scene, relative to the scenario file"),
-        "seed": Field("integer", 0, check=non_negative, doc="seed of the IK and of any noise"),
-        "timestep": Field("number", 0.0, check=between(0, 0.05), doc="physics timestep, 0 keeps the model's [s]"),
-    },
-    "ik": {
-        "solver": Field("string", "neural", check=one_of("neural", "exact", "dls"),
-                        doc="the paper's neural IK, the exact reference, or damped least squares"),
-        "tolerance": Field("number", 5e-4, check=between(1e-6, 0.01), doc="fingertip tolerance [m]"),
-        "max_iterations": Field("integer", 2000, check=between(1, 1e6), doc="learning iterations per target"),
-        "error": Field("string", "plain", check=one_of("plain", "modified"),
-                       doc="back-propagate the plain error (the gradient) or the modified error (Gauss-Newton)"),
-    },
-    "recording": {
-        "rate": Field("number", 100.0, check=between(1, 10000), doc="logging rate [Hz]"),
-        "camera": Field("bool", False, doc="log MuJoCo-rendered frames"),
-        "camera_rate": Field("number", 5.0, check=between(0.1, 60), doc="rendered frames per simulated second [Hz]"),
-    },
-}
+def key(kind: str, default: Any = _REQUIRED, check: Check | None = None, length: int | None = None, doc: str = "") -> Any:
+    """A key of a scenario table, declared as a dataclass field: its ``Field`` (the schema entry)
+    rides in the metadata; lists become tuples (the tables are frozen)."""
+    f = Field(kind, tuple(default) if isinstance(default, list) else default, check, length, doc)
+    if default is _REQUIRED:
+        return dc_field(metadata={"schema": f})
+    return dc_field(default=f.default, metadata={"schema": f})
+
+
+def table_schema(cls: type) -> dict[str, Field]:
+    """The schema of a table dataclass: its keys, in order, each with its Field."""
+    return {f.name: f.metadata["schema"] for f in fields(cls)}
+
+
+def schema_of(config: type) -> Schema:
+    """The schema of a kind's config dataclass: each of its tables' schemas, by table name."""
+    hints = get_type_hints(config)
+    return {f.name: table_schema(hints[f.name]) for f in fields(config)}
+
+
+@dataclass(frozen=True)
+class ScenarioTable:
+    """``[scenario]``: what the scenario is."""
+
+    name: str = key("string", doc="scenario name")
+    kind: str = key("string", doc="what the scenario does: one of the kinds in handsim.tasks.KINDS")
+    model: str = key("string", doc="MJCF scene, relative to the scenario file")
+    description: str = key("string", "", doc="one line for people")
+    seed: int = key("integer", 0, check=non_negative, doc="seed of the IK and of any noise")
+    timestep: float = key("number", 0.0, check=between(0, 0.05), doc="physics timestep, 0 keeps the model's [s]")
+
+
+@dataclass(frozen=True)
+class IKTable:
+    """``[ik]``: the solver and its settings."""
+
+    solver: str = key("string", "neural", check=one_of("neural", "exact", "dls"),
+                      doc="the paper's neural IK, the exact reference, or damped least squares")
+    tolerance: float = key("number", 5e-4, check=between(1e-6, 0.01), doc="fingertip tolerance [m]")
+    max_iterations: int = key("integer", 2000, check=between(1, 1e6), doc="learning iterations per target")
+    error: str = key("string", "plain", check=one_of("plain", "modified"),
+                     doc="back-propagate the plain error (the gradient) or the modified error (Gauss-Newton)")
+
+
+@dataclass(frozen=True)
+class RecordingTable:
+    """``[recording]``: what the recording holds."""
+
+    rate: float = key("number", 100.0, check=between(1, 10000), doc="logging rate [Hz]")
+    camera: bool = key("bool", False, doc="log MuJoCo-rendered frames")
+    camera_rate: float = key("number", 5.0, check=between(0.1, 60), doc="rendered frames per simulated second [Hz]")
+
+
+#: The tables every kind has.
+COMMON: dict[str, Mapping[str, Field]] = {"scenario": table_schema(ScenarioTable), "ik": table_schema(IKTable),
+                                          "recording": table_schema(RecordingTable)}
+
 
 def _type_name(v: Any) -> str:
     return {bool: "a boolean", int: "an integer", float: "a number", str: "a string", list: "a list", dict: "a table"}.get(
@@ -120,14 +156,15 @@ def _coerce(where: str, f: Field, v: Any) -> Any:
     elif f.kind == "numbers":
         if not isinstance(v, list) or not all(isinstance(x, int | float) and not isinstance(x, bool) for x in v):
             raise bad("a list of numbers")
-        v = [float(x) for x in v]
+        v = tuple(float(x) for x in v)
         if not all(math.isfinite(x) for x in v):
-            raise ScenarioError(f"{where} must hold finite numbers, got {v!r}")
+            raise ScenarioError(f"{where} must hold finite numbers, got {list(v)!r}")
         if f.length is not None and len(v) != f.length:
             raise ScenarioError(f"{where} must hold {f.length} numbers, got {len(v)}")
     elif f.kind == "strings":
         if not isinstance(v, list) or not all(isinstance(x, str) for x in v):
             raise bad("a list of strings")
+        v = tuple(v)
     if f.check is not None and v is not None:
         problem = f.check(v)
         if problem:
@@ -148,15 +185,15 @@ def validate(source: str, raw: Mapping[str, Any], schema: Schema) -> dict[str, d
     for table in raw:
         if table not in schema:
             raise _unknown(source, "", table, list(schema))
-    for table, fields in schema.items():
+    for table, keys in schema.items():
         given = raw.get(table, {})
         if not isinstance(given, dict):
             raise ScenarioError(f"{source}: {table!r} must be a table [{table}], got {_type_name(given)}")
         for key in given:
-            if key not in fields:
-                raise _unknown(source, table, key, list(fields))
+            if key not in keys:
+                raise _unknown(source, table, key, list(keys))
         values: dict[str, Any] = {}
-        for key, f in fields.items():
+        for key, f in keys.items():
             where = f"{source}: [{table}] {key}"
             if key in given:
                 values[key] = _coerce(where, f, given[key])
@@ -170,17 +207,19 @@ def validate(source: str, raw: Mapping[str, Any], schema: Schema) -> dict[str, d
 
 @dataclass(frozen=True)
 class Scenario:
-    """A validated scenario: its tables with defaults filled in, and resolved paths."""
+    """A validated scenario: its kind's config (one frozen dataclass per table, defaults filled
+    in, built once here) and resolved paths.
+
+    Attributes:
+        config: the kind's config dataclass (``handsim.tasks.schemas``): ``config.ik.tolerance``...
+    """
 
     path: Path
     kind: str
     name: str
     model: Path
     seed: int
-    tables: dict[str, dict[str, Any]] = field(repr=False)
-
-    def __getitem__(self, table: str) -> dict[str, Any]:
-        return self.tables[table]
+    config: Any = dc_field(repr=False)
 
 
 def read_toml(path: str | Path) -> tuple[Path, dict[str, Any]]:
@@ -232,8 +271,11 @@ def scenario_from_tables(p: Path, raw: Mapping[str, Any], source: str | None = N
     if not isinstance(kind, str) or kind not in KINDS:
         choices = ", ".join(repr(k) for k in KINDS)
         raise ScenarioError(f"{src}: [scenario] kind must be one of {choices}, got {kind!r}")
-    tables = validate(src, raw, KINDS[kind].schema)
-    model = (p.parent / tables["scenario"]["model"]).resolve()
+    k = KINDS[kind]
+    tables = validate(src, raw, k.schema)
+    hints = get_type_hints(k.config)
+    config = k.config(**{t: hints[t](**values) for t, values in tables.items()})
+    model = (p.parent / config.scenario.model).resolve()
     if not model.is_file():
-        raise ScenarioError(f"{src}: [scenario] model {tables['scenario']['model']!r} does not exist (looked for {model})")
-    return Scenario(p, kind, tables["scenario"]["name"], model, tables["scenario"]["seed"], tables)
+        raise ScenarioError(f"{src}: [scenario] model {config.scenario.model!r} does not exist (looked for {model})")
+    return Scenario(p, kind, config.scenario.name, model, config.scenario.seed, config)

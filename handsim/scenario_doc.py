@@ -30,7 +30,7 @@ def _toml(v: Any) -> str:
         return f'"{v}"'
     if isinstance(v, float):
         return f"{v:g}"
-    if isinstance(v, list):
+    if isinstance(v, list | tuple):
         return "[" + ", ".join(_toml(x) for x in v) + "]"
     return str(v)
 
@@ -52,7 +52,7 @@ def _table(name: str, fields: dict[str, Field] | Any) -> list[str]:
 def reference(schemas: dict[str, Schema] = SCHEMAS) -> str:
     """Markdown: the tables every kind shares, then each kind's own."""
     kinds = list(schemas)
-    shared = [t for t in schemas[kinds[0]] if all(schemas[k].get(t) is schemas[kinds[0]][t] for k in kinds)]
+    shared = [t for t in schemas[kinds[0]] if all(schemas[k].get(t) == schemas[kinds[0]][t] for k in kinds)]
     lines = ["### Tables of every kind", ""]
     for t in shared:
         lines += _table(t, schemas[kinds[0]][t])

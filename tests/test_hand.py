@@ -185,7 +185,7 @@ def test_changing_size_and_mass_within_range_still_grasps(tmp_path: Path) -> Non
     text = text.replace("size = [0.03, 0.06]", "size = [0.026, 0.07]").replace("mass = 0.2 ", "mass = 0.3 ")
     path = tmp_path / "other.toml"
     path.write_text(text.replace('model = "../models', f'model = "{MODELS}'))
-    assert load_scenario(path)["object"]["mass"] == 0.3
+    assert load_scenario(path).config.object.mass == 0.3
     outcome = run_scenario(path, tmp_path / "run", show_progress=False)
     assert outcome.exit_code == 0, outcome.summary["reasons"]
 

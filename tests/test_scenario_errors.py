@@ -83,3 +83,19 @@ def test_kind_of_the_wrong_type_is_refused(tmp_path: Path, capsys) -> None:
     path = scenario(tmp_path, PAPER.replace('kind = "finger_path"', "kind = []"))
     code, err = run(path, tmp_path / "out", capsys)
     assert code == 2 and "kind must be one of" in err
+
+
+def test_a_loaded_scenario_is_typed_frozen_and_filled_with_defaults() -> None:
+    """The loader builds one frozen dataclass per table once; nothing downstream reads string keys
+    or changes what was loaded."""
+    import dataclasses
+
+    from handsim.scenario import load_scenario
+    from handsim.tasks.schemas import GraspConfig, MotionTable, ObjectTable
+
+    s = load_scenario(ROOT / "scenarios" / "pinch_sphere.toml")
+    assert isinstance(s.config, GraspConfig) and isinstance(s.config.object, ObjectTable)
+    assert s.config.object.size == (0.02,) and s.config.grasp.fingers == ("index", "thumb")
+    assert s.config.motion.settle == MotionTable().settle == 0.2  # not in the file: the default
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        s.config.object.mass = 1.0  # type: ignore[misc]

@@ -103,7 +103,7 @@ def test_a_diverging_variant_is_a_failed_row_and_the_others_go_on(tmp_path: Path
 
     def fragile(self, scenario):  # noqa: ANN001 - fault injection: one variant's divergence bound is absurd
         original(self, scenario)
-        if scenario["object"]["mass"] == 0.5:
+        if scenario.config.object.mass == 0.5:
             self.sim.max_penetration = 1e-9
 
     monkeypatch.setattr(grasp.GraspVariant, "__init__", fragile)

@@ -7,13 +7,14 @@ this registry; the tasks never import the runner.
 
 from __future__ import annotations
 
+import functools
 import importlib
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from handsim.scenario import Field, Schema
-from handsim.tasks.schemas import FINGER_PATH, GRASP
+from handsim.scenario import Field, Schema, schema_of
+from handsim.tasks.schemas import FingerPathConfig, GraspConfig
 
 __all__ = ["TaskKind", "KINDS", "SCHEMAS"]
 
@@ -23,10 +24,15 @@ class TaskKind:
     """A kind of task: its name, the tables its scenarios hold, and where its class lives."""
 
     name: str
-    schema: Schema
+    config: type  # its config dataclass: one frozen dataclass per table (handsim.tasks.schemas)
     module: str
     cls: str
     variant_cls: str | None = None  # the class that makes a scenario one simulation of a batch (handsim sweep)
+
+    @functools.cached_property
+    def schema(self) -> Schema:
+        """The tables its scenarios hold, read from ``config``."""
+        return schema_of(self.config)
 
     @property
     def batched(self) -> bool:
@@ -45,8 +51,8 @@ class TaskKind:
 
 
 KINDS: dict[str, TaskKind] = {k.name: k for k in (
-    TaskKind("finger_path", FINGER_PATH, "handsim.tasks.finger_path", "FingerPathTask"),
-    TaskKind("grasp", GRASP, "handsim.tasks.grasp", "GraspTask", variant_cls="GraspVariant"),
+    TaskKind("finger_path", FingerPathConfig, "handsim.tasks.finger_path", "FingerPathTask"),
+    TaskKind("grasp", GraspConfig, "handsim.tasks.grasp", "GraspTask", variant_cls="GraspVariant"),
 )}
 
 #: Each kind's schema: its own tables and the common ones.

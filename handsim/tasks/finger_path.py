@@ -21,6 +21,7 @@ from handsim.recording import Recorder, layout
 from handsim.scenario import Scenario
 from handsim.sim import FingerOverride, Simulation
 from handsim.tasks.base import RunContext
+from handsim.tasks.schemas import FingerPathConfig
 from ik import NeuralIK, UnreachableTargetError, make_solver
 from ik.exact import check_targets
 
@@ -32,10 +33,11 @@ ACTUAL = (40, 120, 230)  # blue
 
 def path_targets(scenario: Scenario) -> np.ndarray:
     """(N, 2) targets [m] in the finger plane from the scenario's [path] table."""
-    p = scenario["path"]
-    if p["curve"] == "paper":
-        return paper_curve(p["points"], p["x_start"], p["x_end"], tuple(p["coefficients"]))
-    xy = p["xy"]
+    p = scenario.config.path
+    if p.curve == "paper":
+        a, b, c = p.coefficients
+        return paper_curve(p.points, p.x_start, p.x_end, (a, b, c))
+    xy = p.xy
     if xy is None or len(xy) < 2 or len(xy) % 2:
         raise ScenarioError(f"{scenario.path}: [path] xy must list x0, y0, x1, y1, ... [m] when curve = 'points'")
     return np.array(xy, dtype=float).reshape(-1, 2)
@@ -44,22 +46,25 @@ def path_targets(scenario: Scenario) -> np.ndarray:
 class FingerPathTask:
     def __init__(self, scenario: Scenario) -> None:
         self.scenario = scenario
-        f = scenario["finger"]
-        override = FingerOverride(tuple(f["lengths"]) if f["lengths"] else None, f["coupling"])
-        overrides = {f["name"]: override} if (override.lengths or override.coupling) else {}
-        timestep = scenario["scenario"]["timestep"] or None
-        self.sim = Simulation(scenario.model, fingers=[f["name"]], overrides=overrides, timestep=timestep)
+        self.config = cfg = scenario.config
+        assert isinstance(cfg, FingerPathConfig)
+        f = cfg.finger
+        lengths = (f.lengths[0], f.lengths[1], f.lengths[2]) if f.lengths else None
+        override = FingerOverride(lengths, f.coupling)
+        overrides = {f.name: override} if (override.lengths or override.coupling) else {}
+        timestep = cfg.scenario.timestep or None
+        self.sim = Simulation(scenario.model, fingers=[f.name], overrides=overrides, timestep=timestep)
         self.finger = self.sim.fingers[0]
         self.targets = path_targets(scenario)  # (N, 2) [m]
         try:
             check_targets(self.finger, self.targets)
         except UnreachableTargetError as exc:
             raise ScenarioError(f"{scenario.path}: [path] {exc}") from exc
-        ik = scenario["ik"]
-        self.solver = make_solver(ik["solver"], self.finger, tolerance=ik["tolerance"], seed=scenario.seed,
-                                  max_iterations=ik["max_iterations"], error=ik["error"])
+        ik = cfg.ik
+        self.solver = make_solver(ik.solver, self.finger, tolerance=ik.tolerance, seed=scenario.seed,
+                                  max_iterations=ik.max_iterations, error=ik.error)
         self.results: list[dict[str, Any]] = []
-        rate = scenario["recording"]["rate"]
+        rate = cfg.recording.rate
         self.steps_per_frame = max(1, round(1.0 / (rate * self.sim.timestep)))
         self._targets_world = self.sim.to_world(self.targets[None])[0]  # (N, 3)
         # raw per-frame state, sent at each flush
@@ -136,10 +141,10 @@ class FingerPathTask:
         self._buf_t, self._buf_target, self._buf_tip, self._buf_q = [], [], [], []
 
     def execute(self, ctx: RunContext) -> tuple[bool, list[str]]:
-        sim, rec, ctl = self.sim, ctx.recorder, self.scenario["control"]
+        sim, rec, ctl = self.sim, ctx.recorder, self.config.control
         with ctx.timing.measure("log"):
             self._style(rec)
-        max_err = self.scenario["success"]["max_sim_error"]
+        max_err = self.config.success.max_sim_error
         reasons: list[str] = []
         trail: list[np.ndarray] = []
         self._recorder = rec
@@ -166,7 +171,7 @@ class FingerPathTask:
                 rec.scalar("/plots/ik/iterations", t_assigned, res.iterations[0])
                 rec.scalar("/plots/ik/error_mm", t_assigned, res.error[0] * 1e3)
             settled = False
-            while sim.time - t_assigned < ctl["max_hold"] - 1e-12:
+            while sim.time - t_assigned < ctl.max_hold - 1e-12:
                 with ctx.timing.measure("step"):
                     sim.step(self.steps_per_frame)
                 with ctx.timing.measure("log"):
@@ -175,8 +180,8 @@ class FingerPathTask:
                         ctx.camera(sim.time)
                 ctx.check()
                 held = sim.time - t_assigned
-                if (held >= ctl["min_hold"] and np.linalg.norm(sim.tips_world()[0] - ik_tip_world) <= ctl["settle_tolerance"]
-                        and sim.joint_speed() <= ctl["settle_speed"]):
+                if (held >= ctl.min_hold and np.linalg.norm(sim.tips_world()[0] - ik_tip_world) <= ctl.settle_tolerance
+                        and sim.joint_speed() <= ctl.settle_speed):
                     settled = True
                     break
             tip = sim.tips_plane()[0]
@@ -199,7 +204,7 @@ class FingerPathTask:
             if not res.converged[0]:
                 reasons.append(f"target {i}: IK did not converge ({res.error[0] * 1e3:.3f} mm)")
             if not settled:
-                reasons.append(f"target {i}: servos did not settle within max_hold = {ctl['max_hold']} s")
+                reasons.append(f"target {i}: servos did not settle within max_hold = {ctl.max_hold} s")
             if err > max_err:
                 reasons.append(f"target {i}: simulated tip {err * 1e3:.3f} mm from the target (allowed {max_err * 1e3:.3f})")
             with ctx.timing.measure("log"):

@@ -40,6 +40,7 @@ from handsim.objects import OBJECT_BODY, TABLE_GEOM, GraspObject, check_on_table
 from handsim.scenario import Scenario
 from handsim.sim import Simulation, load_spec
 from handsim.tasks.base import RunContext
+from handsim.tasks.schemas import GraspConfig
 from ik import NeuralIK, make_solver
 
 if TYPE_CHECKING:  # rerun only where a run records (a sweep's batches do not): imported there
@@ -143,38 +144,40 @@ class GraspVariant:
 
     def __init__(self, scenario: Scenario) -> None:
         self.scenario = scenario
-        o = scenario["object"]
+        self.config = cfg = scenario.config
+        assert isinstance(cfg, GraspConfig)
+        o = cfg.object
         try:
-            self.obj = GraspObject(o["shape"], tuple(o["size"]), o["mass"], o["friction"], tuple(o["position"]))
+            self.obj = GraspObject(o.shape, tuple(o.size), o.mass, o.friction, (o.position[0], o.position[1]))
         except ScenarioError as exc:
             raise ScenarioError(f"{scenario.path}: [object] {exc}") from exc
         spec = load_spec(scenario.model)
         insert_object(spec, self.obj)
         add_contact_sensors(spec, [j.name[: -len("_mcp")] for j in spec.joints if j.name.endswith("_mcp")])
-        timestep = scenario["scenario"]["timestep"] or None
+        timestep = cfg.scenario.timestep or None
         self.sim = Simulation(scenario.model, spec=spec, timestep=timestep)
         model = self.sim.model
         self._check_on_table()
-        g = scenario["grasp"]
-        self.active = list(g["fingers"])
+        g = cfg.grasp
+        self.active = list(g.fingers)
         # The plan depends on the hand, the object's geometry and pose and the grasp table, not on
         # its mass, friction or the seed: a sweep over those plans once.
         key = (str(scenario.model), float(self.sim.timestep), self.obj.shape, self.obj.size, self.obj.position,
-               tuple(self.active), g["grip_force"], g["clearance"], tuple(g["gap"]), g["palm_offset"], g["contact_angle_max"])
+               tuple(self.active), g.grip_force, g.clearance, tuple(g.gap), g.palm_offset, g.contact_angle_max)
         plan = _PLANS.get(key)
         if plan is None:
-            plan = plan_grasp(self.sim, self.obj, self.active, g["grip_force"], g["clearance"], tuple(g["gap"]),
-                              g["palm_offset"], g["contact_angle_max"], str(scenario.path))
+            plan = plan_grasp(self.sim, self.obj, self.active, g.grip_force, g.clearance, (g.gap[0], g.gap[1]),
+                              g.palm_offset, g.contact_angle_max, str(scenario.path))
             if len(_PLANS) >= 256:
                 _PLANS.pop(next(iter(_PLANS)))
             _PLANS[key] = plan
         self.plan: GraspPlan = plan
         self.active_idx = np.array([self.sim.finger_names.index(f) for f in self.active])
         self._arc = {f: arc_lengths(fp.approach) for f, fp in self.plan.fingers.items()}
-        self.motion = m = scenario["motion"]
-        self.steps_per_tick = max(1, round(1.0 / (m["control_rate"] * self.sim.timestep)))
-        self.ticks_per_frame = max(1, round(m["control_rate"] / scenario["recording"]["rate"]))
-        self.durations = {p.name: float(m[p.name]) for p in PHASES}
+        self.motion = m = cfg.motion
+        self.steps_per_tick = max(1, round(1.0 / (m.control_rate * self.sim.timestep)))
+        self.ticks_per_frame = max(1, round(m.control_rate / cfg.recording.rate))
+        self.durations = {p.name: float(getattr(m, p.name)) for p in PHASES}  # the phases' names are [motion]'s keys
         self.open = np.array([open_pose(f) for f in self.sim.fingers])  # (F, 2) [rad]
         self.object_body = model.body(OBJECT_BODY).id
         self.object_geom = model.geom(OBJECT_BODY).id
@@ -189,8 +192,8 @@ class GraspVariant:
         self.reset_to_start()
         self.start = np.empty(mujoco.mj_stateSize(model, mujoco.mjtState.mjSTATE_INTEGRATION))
         mujoco.mj_getState(model, self.sim.data, self.start, mujoco.mjtState.mjSTATE_INTEGRATION)
-        ik = scenario["ik"]
-        self.ik_key = (ik["solver"], float(ik["tolerance"]), ik["error"], int(ik["max_iterations"]))
+        ik = cfg.ik
+        self.ik_key = (ik.solver, float(ik.tolerance), ik.error, int(ik.max_iterations))
         self.row_seeds = [(scenario.seed, int(k)) for k in self.active_idx]
 
     # -- trajectories -------------------------------------------------------------------------
@@ -211,8 +214,8 @@ class GraspVariant:
 
     def _palm(self, phase: Phase, s: np.ndarray) -> np.ndarray:
         """(T, 3) palm target [m] at phase fractions s (T,)."""
-        up = np.array([0.0, 0.0, self.motion["approach_height"]])
-        lift = np.array([0.0, 0.0, self.motion["lift_height"]])
+        up = np.array([0.0, 0.0, self.motion.approach_height])
+        lift = np.array([0.0, 0.0, self.motion.lift_height])
         return self.plan.palm + phase.above(s)[:, None] * up + phase.lifted(s)[:, None] * lift
 
     def phase_paths(self) -> list[tuple[Phase, np.ndarray, np.ndarray]]:
@@ -365,23 +368,23 @@ class GraspMonitor:
     def verdict(self, i: int, metrics: dict[str, Any]) -> list[str]:
         """The reasons simulation i failed its success criteria (none: ok)."""
         v = self.variants[i]
-        succ, lift, slip, deepest = v.scenario["success"], metrics["lift_m"], metrics["slip_during_hold_m"], metrics[
+        succ, lift, slip, deepest = v.config.success, metrics["lift_m"], metrics["slip_during_hold_m"], metrics[
             "max_penetration_m"]
         reasons = []
-        if lift < succ["min_lift"]:
+        if lift < succ.min_lift:
             weight = v.obj.mass * float(np.linalg.norm(v.sim.model.opt.gravity))
             normal = sum(fp.force for fp in v.plan.fingers.values())
             grip = v.obj.friction * normal
             hint = (f"; the grip's friction, μ {v.obj.friction:g} × {normal:.1f} N of planned normal force = "
                     f"{grip:.1f} N, is below the object's weight, {weight:.1f} N: raise [grasp] grip_force or the "
                     "friction, or lower [object] mass" if grip < weight else "")
-            reasons.append(f"object rose {lift * 1e3:.1f} mm, less than min_lift = {succ['min_lift'] * 1e3:.0f} mm "
+            reasons.append(f"object rose {lift * 1e3:.1f} mm, less than min_lift = {succ.min_lift * 1e3:.0f} mm "
                            f"(it slipped out of the hand{hint})")
-        if v.durations["hold"] > 0 and slip > succ["max_slip"]:
+        if v.durations["hold"] > 0 and slip > succ.max_slip:
             reasons.append(f"object slipped {slip * 1e3:.1f} mm relative to the palm during the hold "
-                           f"(allowed {succ['max_slip'] * 1e3:.1f} mm)")
-        if deepest > succ["max_penetration"]:
-            reasons.append(f"a contact penetrated {deepest * 1e3:.2f} mm (allowed {succ['max_penetration'] * 1e3:.1f} mm)")
+                           f"(allowed {succ.max_slip * 1e3:.1f} mm)")
+        if deepest > succ.max_penetration:
+            reasons.append(f"a contact penetrated {deepest * 1e3:.2f} mm (allowed {succ.max_penetration * 1e3:.1f} mm)")
         return reasons
 
 

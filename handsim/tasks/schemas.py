@@ -1,43 +1,32 @@
-"""The scenario tables of each task kind (the tables every kind has are ``handsim.scenario.COMMON``).
+"""The scenario tables of each task kind, one frozen dataclass per table, and each kind's config
+(its tables, the common ones included). The schema that validates a file, and the reference in
+docs/scenarios.md, are read from these declarations.
 
 Pure data, no MuJoCo: a scenario file is validated before anything heavy is imported.
 """
 
 from __future__ import annotations
 
-from handsim.scenario import COMMON, Check, Field, Schema, all_positive, between, non_negative, one_of, positive
+from dataclasses import dataclass
 
-__all__ = ["FINGER_PATH", "GRASP", "HAND_FINGERS"]
+from handsim.scenario import (
+    Check,
+    IKTable,
+    RecordingTable,
+    ScenarioTable,
+    Schema,
+    all_positive,
+    between,
+    key,
+    non_negative,
+    one_of,
+    positive,
+    schema_of,
+)
 
-FINGER_PATH: Schema = {
-    **COMMON,
-    "finger": {
-        "name": Field("string", "", doc="finger in the model ('' for the single finger)"),
-        "lengths": Field("numbers", None, check=all_positive, length=3, doc="override (l1, l2, l3) [m]"),
-        "coupling": Field("number", None, check=between(0, 1.5, lo_open=True), doc="override λ"),
-    },
-    "path": {
-        "curve": Field("string", "paper", check=one_of("paper", "points"), doc="eq. (10) or explicit points"),
-        "coefficients": Field("numbers", [-13.53, 0.86, 0.06], length=3, doc="(a, b, c) of y = a x² + b x + c [m]"),
-        "x_start": Field("number", 0.100, doc="first x [m]"),
-        "x_end": Field("number", 0.0, doc="last x [m]"),
-        "points": Field("integer", 21, check=between(2, 100000), doc="number of targets on the curve"),
-        "xy": Field("numbers", None, doc="explicit targets x0, y0, x1, y1, ... [m] when curve = 'points'"),
-    },
-    "control": {
-        "settle_tolerance": Field("number", 1e-6, check=between(1e-9, 1e-3), doc="tip within this of the IK pose [m]"),
-        "settle_speed": Field("number", 1e-3, check=positive, doc="joint speeds below this [rad/s]"),
-        "min_hold": Field("number", 0.05, check=non_negative, doc="hold each target at least [s]"),
-        "max_hold": Field("number", 1.0, check=positive, doc="hold each target at most [s]"),
-    },
-    "success": {
-        "max_sim_error": Field("number", 5e-4, check=positive, doc="simulated tip within this of each target [m]"),
-    },
-}
+__all__ = ["FingerPathConfig", "GraspConfig", "FINGER_PATH", "GRASP", "HAND_FINGERS"]
 
 HAND_FINGERS = ("index", "middle", "ring", "little", "thumb")
-
-
 _HAND = ", ".join(repr(f) for f in HAND_FINGERS)
 fingers_of_hand = Check(f"distinct names of {_HAND}",
                         lambda v: bool(v) and len(set(v)) == len(v) and all(f in HAND_FINGERS for f in v),
@@ -45,41 +34,119 @@ fingers_of_hand = Check(f"distinct names of {_HAND}",
 pair = Check("[min, max] with 0 <= min < max", lambda v: 0 <= v[0] < v[1])
 
 
-GRASP: Schema = {
-    **COMMON,
-    "object": {
-        "shape": Field("string", check=one_of("cylinder", "sphere", "box"), doc="object shape"),
-        "size": Field("numbers", check=all_positive,
-                      doc="cylinder: (radius, half_length), axis along y; sphere: (radius,); box: (hx, hy, hz) [m]"),
-        "mass": Field("number", check=positive, doc="mass [kg]"),
-        "friction": Field("number", 1.0, check=non_negative, doc="sliding friction coefficient"),
-        "position": Field("numbers", [0.0, 0.0], length=2, doc="(x, y) of its centre on the table [m]"),
-    },
-    "grasp": {
-        "fingers": Field("strings", list(HAND_FINGERS), check=fingers_of_hand, doc="fingers that close on the object"),
-        "grip_force": Field("number", 2.0, check=between(0, 50, lo_open=True), doc="normal force of each finger [N]"),
-        "clearance": Field("number", 0.01, check=between(0, 0.05), doc="pre-contact distance from the surface [m]"),
-        "gap": Field("numbers", [0.003, 0.03], length=2, check=pair, doc="palm height above the object, searched [m]"),
-        "palm_offset": Field("number", 0.03, check=between(0, 0.1), doc="palm x offset over the object, searched ± [m]"),
-        "contact_angle_max": Field("number", 1.0, check=between(0, 1.4), doc="contact below the equator up to [rad]"),
-    },
-    "motion": {
-        "approach_height": Field("number", 0.08, check=between(0, 0.3), doc="palm starts this high above the grasp [m]"),
-        "settle": Field("number", 0.2, check=non_negative, doc="duration of the settle phase, the hand high and open [s]"),
-        "descend": Field("number", 0.6, check=positive, doc="duration of the palm's descent to the grasp pose [s]"),
-        "close": Field("number", 0.8, check=positive, doc="duration of the fingers' approach paths [s]"),
-        "squeeze": Field("number", 0.4, check=positive, doc="duration of the squeeze to the planned forces [s]"),
-        "lift_height": Field("number", 0.12, check=between(0, 0.3), doc="how far the palm rises [m]"),
-        "lift": Field("number", 1.0, check=positive, doc="duration of the lift [s]"),
-        "hold": Field("number", 2.0, check=non_negative, doc="duration of the hold, the palm still [s]"),
-        "control_rate": Field("number", 100.0, check=between(1, 1000), doc="IK and servo targets per second [Hz]"),
-    },
-    "success": {
-        "min_lift": Field("number", 0.10, check=non_negative, doc="object raised at least [m]"),
-        "max_slip": Field("number", 0.005, check=positive, doc="object moves relative to the palm during the hold at most [m]"),
-        "max_penetration": Field("number", 0.002, check=positive, doc="deepest contact penetration [m]"),
-    },
-}
+# -- finger_path -----------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class FingerTable:
+    """``[finger]``: which finger of the model, and overrides of its parameters."""
+
+    name: str = key("string", "", doc="finger in the model ('' for the single finger)")
+    lengths: tuple[float, ...] | None = key("numbers", None, check=all_positive, length=3, doc="override (l1, l2, l3) [m]")
+    coupling: float | None = key("number", None, check=between(0, 1.5, lo_open=True), doc="override λ")
 
 
+@dataclass(frozen=True)
+class PathTable:
+    """``[path]``: the fingertip's targets."""
 
+    curve: str = key("string", "paper", check=one_of("paper", "points"), doc="eq. (10) or explicit points")
+    coefficients: tuple[float, ...] = key("numbers", [-13.53, 0.86, 0.06], length=3, doc="(a, b, c) of y = a x² + b x + c [m]")
+    x_start: float = key("number", 0.100, doc="first x [m]")
+    x_end: float = key("number", 0.0, doc="last x [m]")
+    points: int = key("integer", 21, check=between(2, 100000), doc="number of targets on the curve")
+    xy: tuple[float, ...] | None = key("numbers", None, doc="explicit targets x0, y0, x1, y1, ... [m] when curve = 'points'")
+
+
+@dataclass(frozen=True)
+class ControlTable:
+    """``[control]``: when a target counts as reached by the servos."""
+
+    settle_tolerance: float = key("number", 1e-6, check=between(1e-9, 1e-3), doc="tip within this of the IK pose [m]")
+    settle_speed: float = key("number", 1e-3, check=positive, doc="joint speeds below this [rad/s]")
+    min_hold: float = key("number", 0.05, check=non_negative, doc="hold each target at least [s]")
+    max_hold: float = key("number", 1.0, check=positive, doc="hold each target at most [s]")
+
+
+@dataclass(frozen=True)
+class PathSuccessTable:
+    """``[success]`` of a finger path."""
+
+    max_sim_error: float = key("number", 5e-4, check=positive, doc="simulated tip within this of each target [m]")
+
+
+@dataclass(frozen=True)
+class FingerPathConfig:
+    """A ``finger_path`` scenario: one finger's tip through a sequence of targets."""
+
+    scenario: ScenarioTable
+    ik: IKTable
+    recording: RecordingTable
+    finger: FingerTable
+    path: PathTable
+    control: ControlTable
+    success: PathSuccessTable
+
+
+# -- grasp -----------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class ObjectTable:
+    """``[object]``: what is grasped, and where it rests."""
+
+    shape: str = key("string", check=one_of("cylinder", "sphere", "box"), doc="object shape")
+    size: tuple[float, ...] = key("numbers", check=all_positive,
+                                  doc="cylinder: (radius, half_length), axis along y; sphere: (radius,); box: (hx, hy, hz) [m]")
+    mass: float = key("number", check=positive, doc="mass [kg]")
+    friction: float = key("number", 1.0, check=non_negative, doc="sliding friction coefficient")
+    position: tuple[float, ...] = key("numbers", [0.0, 0.0], length=2, doc="(x, y) of its centre on the table [m]")
+
+
+@dataclass(frozen=True)
+class GraspTable:
+    """``[grasp]``: which fingers, how hard, and the planner's search."""
+
+    fingers: tuple[str, ...] = key("strings", list(HAND_FINGERS), check=fingers_of_hand, doc="fingers that close on the object")
+    grip_force: float = key("number", 2.0, check=between(0, 50, lo_open=True), doc="normal force of each finger [N]")
+    clearance: float = key("number", 0.01, check=between(0, 0.05), doc="pre-contact distance from the surface [m]")
+    gap: tuple[float, ...] = key("numbers", [0.003, 0.03], length=2, check=pair, doc="palm height above the object, searched [m]")
+    palm_offset: float = key("number", 0.03, check=between(0, 0.1), doc="palm x offset over the object, searched ± [m]")
+    contact_angle_max: float = key("number", 1.0, check=between(0, 1.4), doc="contact below the equator up to [rad]")
+
+
+@dataclass(frozen=True)
+class MotionTable:
+    """``[motion]``: the phases' durations and the palm's path."""
+
+    approach_height: float = key("number", 0.08, check=between(0, 0.3), doc="palm starts this high above the grasp [m]")
+    settle: float = key("number", 0.2, check=non_negative, doc="duration of the settle phase, the hand high and open [s]")
+    descend: float = key("number", 0.6, check=positive, doc="duration of the palm's descent to the grasp pose [s]")
+    close: float = key("number", 0.8, check=positive, doc="duration of the fingers' approach paths [s]")
+    squeeze: float = key("number", 0.4, check=positive, doc="duration of the squeeze to the planned forces [s]")
+    lift_height: float = key("number", 0.12, check=between(0, 0.3), doc="how far the palm rises [m]")
+    lift: float = key("number", 1.0, check=positive, doc="duration of the lift [s]")
+    hold: float = key("number", 2.0, check=non_negative, doc="duration of the hold, the palm still [s]")
+    control_rate: float = key("number", 100.0, check=between(1, 1000), doc="IK and servo targets per second [Hz]")
+
+
+@dataclass(frozen=True)
+class GraspSuccessTable:
+    """``[success]`` of a grasp."""
+
+    min_lift: float = key("number", 0.10, check=non_negative, doc="object raised at least [m]")
+    max_slip: float = key("number", 0.005, check=positive, doc="object moves relative to the palm during the hold at most [m]")
+    max_penetration: float = key("number", 0.002, check=positive, doc="deepest contact penetration [m]")
+
+
+@dataclass(frozen=True)
+class GraspConfig:
+    """A ``grasp`` scenario: the hand descends onto an object, grasps, lifts and holds it."""
+
+    scenario: ScenarioTable
+    ik: IKTable
+    recording: RecordingTable
+    object: ObjectTable
+    grasp: GraspTable
+    motion: MotionTable
+    success: GraspSuccessTable
+
+
+FINGER_PATH: Schema = schema_of(FingerPathConfig)
+GRASP: Schema = schema_of(GraspConfig)
