@@ -337,21 +337,25 @@ class GraspMonitor:
         """One tick of the simulations ``ids`` (k,): their phase index (k,), whether the tick ends
         it (k,), object and palm positions (k, 3), joint angles (k, F, 3), couplings (F,) and the
         object's deepest contact (k,) [m]."""
-        np.maximum.at(self.deepest, ids, deepest)
+        # ids holds each simulation at most once: plain fancy-indexed updates are exact
+        self.deepest[ids] = np.maximum(self.deepest[ids], deepest)
         err = np.abs(q[:, :, 2] - lam * q[:, :, 1])
         self.coupling[ids] = np.maximum(self.coupling[ids], err)
+        lift_now = phase == _LIFT
+        hold_now = phase == _HOLD
+        if not (lift_now.any() or hold_now.any()):  # before the lift: nothing relative to the palm yet
+            return
         rel = obj - palm
-        lift, hold = _PHASE_INDEX["lift"], _PHASE_INDEX["hold"]
-        first_lift = (phase == lift) & np.isnan(self.lift_ref[ids, 0])
-        self.lift_ref[ids[first_lift]] = rel[first_lift]
-        end_lift = (phase == lift) & last_of_phase
-        self.lift_end[ids[end_lift]] = rel[end_lift]
-        in_hold = phase == hold
-        if in_hold.any():
-            h = ids[in_hold]
+        if lift_now.any():
+            first_lift = lift_now & np.isnan(self.lift_ref[ids, 0])
+            self.lift_ref[ids[first_lift]] = rel[first_lift]
+            end_lift = lift_now & last_of_phase
+            self.lift_end[ids[end_lift]] = rel[end_lift]
+        if hold_now.any():
+            h = ids[hold_now]
             first = np.isnan(self.hold_ref[h, 0])
-            self.hold_ref[h[first]] = rel[in_hold][first]
-            self.slip[h] = np.maximum(self.slip[h], np.linalg.norm(rel[in_hold] - self.hold_ref[h], axis=1))
+            self.hold_ref[h[first]] = rel[hold_now][first]
+            self.slip[h] = np.maximum(self.slip[h], np.linalg.norm(rel[hold_now] - self.hold_ref[h], axis=1))
 
     def metrics(self, i: int, obj_z: float) -> dict[str, Any]:
         v = self.variants[i]
@@ -390,6 +394,7 @@ class GraspMonitor:
 
 _PHASE_INDEX = {p.name: k for k, p in enumerate(PHASES)}
 _CLOSE = _PHASE_INDEX["close"]  # the first phase whose ticks run the IK
+_LIFT, _HOLD = _PHASE_INDEX["lift"], _PHASE_INDEX["hold"]
 
 
 @dataclass
@@ -601,7 +606,7 @@ class GraspBatch:
             finite = np.isfinite(qpos[ids]).all(axis=1) & np.isfinite(qvel[ids]).all(axis=1)
             deep_any = np.where(sens[ids, any_deep] > 0, -sens[ids, any_deep + 1], 0.0)
             unsound = reset | ~finite | (deep_any > bound[ids])
-            if unsound.any() or failed.keys() & set(sims.tolist()):
+            if failed or unsound.any():
                 for j in np.flatnonzero(unsound):
                     i = int(sims[j])
                     when = f"t = {t_expected[i] - tick_s:.4f}..{t_expected[i]:.4f} s"
