@@ -540,6 +540,7 @@ class GraspBatch:
         obj_deep = m0.sensor("object_deepest").adr[0]
         any_deep = m0.sensor("any_deepest").adr[0]
         bound = np.array([v.sim.max_penetration for v in self.variants])
+        bound_min = float(bound.min())
         live = np.ones(n, dtype=bool)
         failed: dict[int, str] = {}
         phases: list[list[dict[str, Any]]] = [[] for _ in range(n)]
@@ -554,12 +555,14 @@ class GraspBatch:
         tick_s = self.steps_per_tick * self.timestep
         xquat, site_xpos, xmat = (b.bind(f) for f in ("xquat", "site_xpos", "xmat")) if recorder is not None else (xpos,) * 3
         everyone = np.arange(n)
+        all_live, shortest = True, int(self.n_ticks.min())
+        half_step = 0.5 * self.timestep
         for k in range(int(self.n_ticks.max())):
             check()
             self._tick = k
-            if not live.all() or k >= self.n_ticks.min():
+            if not all_live or k >= shortest:
                 live &= self.n_ticks > k
-            all_live = bool(live.all())
+                all_live = bool(live.all())
             ids: Any = slice(None) if all_live else np.flatnonzero(live)  # a view when every simulation steps
             sims = everyone if all_live else ids
             if not len(sims):
@@ -602,11 +605,15 @@ class GraspBatch:
             t_expected[ids] += tick_s
             # the physics' health, per simulation: MuJoCo resets a simulation whose acceleration
             # blows up (its clock restarts), NaN, or a contact deeper than the divergence bound
-            reset = np.abs(tbind[ids] - t_expected[ids]) > 0.5 * self.timestep
-            finite = np.isfinite(qpos[ids]).all(axis=1) & np.isfinite(qvel[ids]).all(axis=1)
-            deep_any = np.where(sens[ids, any_deep] > 0, -sens[ids, any_deep + 1], 0.0)
-            unsound = reset | ~finite | (deep_any > bound[ids])
-            if failed or unsound.any():
+            # one cheap test of the whole batch first; per simulation only when it fails
+            t_now, q_now, v_now, deep_now = tbind[ids], qpos[ids], qvel[ids], sens[ids, any_deep + 1]
+            sound = (np.abs(t_now - t_expected[ids]).max() <= half_step and np.isfinite(q_now).all()
+                     and np.isfinite(v_now).all() and -deep_now.min() <= bound_min)
+            if failed or not sound:
+                reset = np.abs(t_now - t_expected[ids]) > half_step
+                finite = np.isfinite(q_now).all(axis=1) & np.isfinite(v_now).all(axis=1)
+                deep_any = np.where(sens[ids, any_deep] > 0, -deep_now, 0.0)
+                unsound = reset | ~finite | (deep_any > bound[ids])
                 for j in np.flatnonzero(unsound):
                     i = int(sims[j])
                     when = f"t = {t_expected[i] - tick_s:.4f}..{t_expected[i]:.4f} s"
@@ -624,6 +631,7 @@ class GraspBatch:
                     tbind[i] = t_expected[i]  # the clock the simulation reached
                     phases[i].append(self._phase_result(i, int(phase_k[i]), complete=False))
                 live[bad] = False
+                all_live = bool(live.all())
                 ids = sims = np.flatnonzero(live)
                 if recorder is not None and 0 in bad:
                     break
