@@ -93,9 +93,12 @@ def main() -> None:
     ok = sum(o.ok for o in outcomes)
 
     cmd = [sys.executable, "-m", "handsim", "sweep", str(path), "--out", str(tmp / "cli"), "--force"]
-    t0 = time.perf_counter()
-    subprocess.run(cmd, check=True, capture_output=True, cwd=ROOT)
-    sweep_cmd = time.perf_counter() - t0
+    cmds = []
+    for _ in range(3):  # fastest of 3, like the batch rows
+        t0 = time.perf_counter()
+        subprocess.run(cmd, check=True, capture_output=True, cwd=ROOT)
+        cmds.append(time.perf_counter() - t0)
+    sweep_cmd = min(cmds)
 
     singles = []
     for i in range(args.separate):
@@ -111,16 +114,16 @@ def main() -> None:
 
     print(f"Grasp sweep of {len(sweep)} variants (power_grasp_cylinder: 4 masses x 4 frictions x 4 seeds), {ok} ok; "
           f"{threads} threads; runs fastest of 3")
-    print("| what                                                   | wall [s] | per variant [ms] |")
-    print("|--------------------------------------------------------|----------|------------------|")
+    print("| what                                                         | wall [s] | per variant [ms] |")
+    print("|--------------------------------------------------------------|----------|------------------|")
     rows = [("bare batched physics (same models, inputs and threads)", bare_s),
             ("the sweep's batch: controller, batched IK, monitor", run_s),
             ("set-up: validating and planning the 64 variants", setup),
-            ("the whole `handsim sweep` command (a process)", sweep_cmd),
+            ("the whole `handsim sweep` command (a process, fastest of 3)", sweep_cmd),
             (f"one `handsim run` process (median of {args.separate})", single)]
     for name, wall in rows:
         per = wall * 1e3 / (1 if name.startswith("one") else len(sweep))
-        print(f"| {name:<54} | {wall:8.3f} | {per:16.1f} |")
+        print(f"| {name:<60} | {wall:8.3f} | {per:16.1f} |")
     print()
     print(f"sweep_vs_bare_batch: {run_s / bare_s:.2f}   (goal <= 1.3)")
     print(f"sweep_with_setup_vs_bare_batch: {(run_s + setup) / bare_s:.2f}")
