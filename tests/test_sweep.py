@@ -9,6 +9,7 @@ import os
 import signal
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from handsim.cli import main
@@ -127,3 +128,29 @@ def test_failed_variants_get_recordings(tmp_path: Path) -> None:
 @pytest.mark.parametrize("path", sorted((ROOT / "scenarios" / "sweeps").glob("*.toml")), ids=lambda p: p.name)
 def test_every_shipped_sweep_is_valid(path: Path) -> None:
     assert len(load_sweep(path)) >= 2
+
+
+def test_a_blown_up_simulation_fails_alone_naming_the_cause(tmp_path: Path, monkeypatch) -> None:
+    """Fault injection into one simulation of a batch at one tick: its joint speeds blown up (MuJoCo
+    rejects the acceleration and resets it, or the state goes non-finite), or NaN commands (MuJoCo
+    zeroes them with a warning). The row says so, with the time; the others finish untouched."""
+    from handsim.tasks import grasp
+
+    original = grasp.GraspBatch._command
+
+    def faulty(self, k, moving, ctrl, timing):  # noqa: ANN001
+        original(self, k, moving, ctrl, timing)
+        if k == 150:
+            self.batch.bind("qvel")[1] = 1e12
+            ctrl[2] = np.nan
+
+    path = sweep_file(tmp_path, '"object.mass" = [0.2, 0.25, 0.3, 0.35]')
+    clean = run_sweep(path, tmp_path / "clean", show_progress=False)
+    monkeypatch.setattr(grasp.GraspBatch, "_command", faulty)
+    outcome = run_sweep(path, tmp_path / "out", show_progress=False)
+    assert [r["ok"] for r in outcome.rows] == [True, False, False, True]
+    blown, nan = outcome.rows[1]["reasons"], outcome.rows[2]["reasons"]
+    assert blown.startswith("physics diverged at t = ") and ("mjWARN_BADQACC" in blown or "non-finite" in blown), blown
+    assert nan.startswith("physics diverged by t = ") and "mjWARN_BADCTRL" in nan, nan
+    for i in (0, 3):
+        assert outcome.rows[i] == clean.rows[i]

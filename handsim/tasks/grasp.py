@@ -555,6 +555,7 @@ class GraspBatch:
         tick_s = self.steps_per_tick * self.timestep
         xquat, site_xpos, xmat = (b.bind(f) for f in ("xquat", "site_xpos", "xmat")) if recorder is not None else (xpos,) * 3
         everyone = np.arange(n)
+        scratch = mujoco.MjData(m0)  # a simulation's whole MjData, read at the end of each phase
         all_live, shortest = True, int(self.n_ticks.min())
         half_step = 0.5 * self.timestep
         for k in range(int(self.n_ticks.max())):
@@ -575,19 +576,7 @@ class GraspBatch:
             mocap[ids, 0] = self.palm[k, ids]
             moving = self.moving[k] if all_live else self.moving[k] & live
             if moving.any():  # unchanged targets everywhere: the last solutions stand, no IK to run
-                t0 = time.perf_counter()
-                res = self.solver.track(self.targets[k])
-                dt = time.perf_counter() - t0
-                sel = moving[self.row_sim]
-                rs = self.row_sim[sel]
-                ctrl[rs, self.row_act[sel, 0]] = res.theta[sel, 0]
-                ctrl[rs, self.row_act[sel, 1]] = res.theta[sel, 1]
-                if not res.all_converged:
-                    np.add.at(mon.unconverged, rs, ~res.converged[sel])
-                if timing is not None:
-                    timing.ik += dt
-                self.ik_ticks.append(dt)
-                self.ik_moving.append(True)
+                self._command(k, moving, ctrl, timing)
             elif phase_k[0] >= _CLOSE:
                 self.ik_ticks.append(0.0)
                 self.ik_moving.append(False)
@@ -610,22 +599,8 @@ class GraspBatch:
             sound = (np.abs(t_now - t_expected[ids]).max() <= half_step and np.isfinite(q_now).all()
                      and np.isfinite(v_now).all() and -deep_now.min() <= bound_min)
             if failed or not sound:
-                reset = np.abs(t_now - t_expected[ids]) > half_step
-                finite = np.isfinite(q_now).all(axis=1) & np.isfinite(v_now).all(axis=1)
-                deep_any = np.where(sens[ids, any_deep] > 0, -deep_now, 0.0)
-                unsound = reset | ~finite | (deep_any > bound[ids])
-                for j in np.flatnonzero(unsound):
-                    i = int(sims[j])
-                    when = f"t = {t_expected[i] - tick_s:.4f}..{t_expected[i]:.4f} s"
-                    if i in failed:
-                        continue
-                    if reset[j]:
-                        failed[i] = f"physics diverged at {when}: MuJoCo warning mjWARN_BADQACC (it reset the simulation)"
-                    elif not finite[j]:
-                        failed[i] = f"physics diverged at {when}: non-finite state"
-                    else:
-                        failed[i] = (f"physics diverged at {when}: a contact penetrates {deep_any[j] * 1e3:.1f} mm "
-                                     f"(bound {bound[i] * 1e3:.0f} mm)")
+                self._diagnose(sims, t_now - t_expected[ids], q_now, v_now, sens[ids, any_deep] > 0, -deep_now, bound[ids],
+                               t_expected[ids], tick_s, failed)
                 bad = [int(i) for i in sims if int(i) in failed and live[i]]
                 for i in bad:
                     tbind[i] = t_expected[i]  # the clock the simulation reached
@@ -642,6 +617,13 @@ class GraspBatch:
             if last_k.any():
                 for i in sims[last_k]:
                     phases[i].append(self._phase_result(int(i), int(phase_k[i]), complete=True))
+                    self._warnings(int(i), PHASES[phase_k[i]].name, float(tbind[i]), scratch, failed)
+                if failed.keys() & set(sims[last_k].tolist()):
+                    bad = [int(i) for i in sims[last_k] if int(i) in failed]
+                    live[bad] = False
+                    all_live = bool(live.all())
+                    if recorder is not None and 0 in bad:
+                        break
             if recorder is not None and live[0] and (k % v0.ticks_per_frame == v0.ticks_per_frame - 1):
                 t_log = time.perf_counter()
                 t_now = float(tbind[0])
@@ -657,6 +639,53 @@ class GraspBatch:
                 recorder.maybe_flush()
         self.partial = (phases, failed)
         return self._outcomes(phases, failed)
+
+    def _warnings(self, i: int, phase: str, t: float, scratch: mujoco.MjData, failed: dict[int, str]) -> None:
+        """MuJoCo's warnings of simulation i (a batch exposes them only in its whole MjData, read
+        here at the end of each phase): any is a failure, as in a plain mj_step loop."""
+        counts = self.batch.get_data(i, scratch).warning.number
+        if counts.any() and i not in failed:
+            names = ", ".join(mujoco.mjtWarning(w).name for w in np.flatnonzero(counts))
+            failed[i] = f"physics diverged by t = {t:.4f} s (in the {phase} phase): MuJoCo warning {names}"
+
+    def _command(self, k: int, moving: np.ndarray, ctrl: np.ndarray, timing: Any) -> None:
+        """Tick k's IK over every simulation's rows; the commands of the simulations whose
+        targets moved. (A row whose target did not move stops at once, where it was.)"""
+        t0 = time.perf_counter()
+        res = self.solver.track(self.targets[k])
+        dt = time.perf_counter() - t0
+        sel = moving[self.row_sim]
+        rs = self.row_sim[sel]
+        ctrl[rs, self.row_act[sel, 0]] = res.theta[sel, 0]
+        ctrl[rs, self.row_act[sel, 1]] = res.theta[sel, 1]
+        if not res.all_converged:
+            np.add.at(self.monitor.unconverged, rs, ~res.converged[sel])
+        if timing is not None:
+            timing.ik += dt
+        self.ik_ticks.append(dt)
+        self.ik_moving.append(True)
+
+    @staticmethod
+    def _diagnose(sims: np.ndarray, clock_error: np.ndarray, q: np.ndarray, v: np.ndarray, touching: np.ndarray,
+                  depth: np.ndarray, bound: np.ndarray, t_end: np.ndarray, tick_s: float, failed: dict[int, str]) -> None:
+        """Why each of ``sims`` (k,) is unsound after a tick ending at ``t_end`` (k,) [s], if it is:
+        MuJoCo reset it (its clock is off: a bad acceleration), NaN, or a contact deeper than the
+        divergence bound. Adds the reasons to ``failed``."""
+        reset = np.abs(clock_error) > 1e-6  # a reset restarts the clock: off by at least a step
+        finite = np.isfinite(q).all(axis=1) & np.isfinite(v).all(axis=1)
+        deep = np.where(touching, depth, 0.0)
+        for j in np.flatnonzero(reset | ~finite | (deep > bound)):
+            i = int(sims[j])
+            if i in failed:
+                continue
+            when = f"t = {t_end[j] - tick_s:.4f}..{t_end[j]:.4f} s"
+            if reset[j]:
+                failed[i] = f"physics diverged at {when}: MuJoCo warning mjWARN_BADQACC (it reset the simulation)"
+            elif not finite[j]:
+                failed[i] = f"physics diverged at {when}: non-finite state"
+            else:
+                failed[i] = (f"physics diverged at {when}: a contact penetrates {deep[j] * 1e3:.1f} mm "
+                             f"(bound {bound[j] * 1e3:.0f} mm)")
 
     def in_progress(self) -> list[list[dict[str, Any]]]:
         """After an interrupt: each simulation's phases so far, the one in progress marked incomplete."""
