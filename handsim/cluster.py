@@ -62,8 +62,9 @@ class RayEngine:
 
         return _Local().plan(sweep)
 
-    def run(self, sweep: Any, variants: Sequence[Any], batches: list[list[int]],
-            check: Callable[[], None]) -> Iterator[dict[int, dict[str, Any]]]:
+    def run(self, sweep: Any, variants: Sequence[Any], batches: list[list[int]], check: Callable[[], None],
+            within: Callable[[float, int], None] | None = None) -> Iterator[dict[int, dict[str, Any]]]:
+        """The batches' rows as their tasks finish (progress by finished batches only)."""
         ray = self.ray
         pending = [self._task.remote(sweep, idx, 1) for idx in batches]  # one core each: the cluster spreads them
         try:

@@ -35,7 +35,7 @@ class Progress:
         filled = min(width, int(width * done / self.total + 1e-6))  # 4.9999/5 s shows full
         elapsed = time.perf_counter() - self.start
         bar = "#" * filled + "-" * (width - filled)
-        count = f"{done}/{self.total}" if isinstance(self.total, int) else f"{done:.2f}/{self.total:.2f} s"
+        count = f"{int(done)}/{self.total}" if isinstance(self.total, int) else f"{done:.2f}/{self.total:.2f} s"
         left = ""
         if self.eta and 0 < done < self.total:
             rest = elapsed * (self.total - done) / done

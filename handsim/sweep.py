@@ -265,10 +265,16 @@ def _run(path: str | Path, out_dir: str | Path, engine: str, address: str | None
     t0 = time.perf_counter()
     interrupted = False
     try:
-        for done_rows in runner.run(sweep, variants, batches, check=lambda: _check(flag)):
+        base = len(rows) - len(previous)
+
+        def within(fraction: float, size: int) -> None:  # the batch in progress, by its ticks
+            progress.update(base + fraction * size)
+
+        for done_rows in runner.run(sweep, variants, batches, check=lambda: _check(flag), within=within):
             rows.update(done_rows)
             _write_rows(out / RESULTS, sweep, rows)
-            progress.update(len(rows) - len(previous))
+            base = len(rows) - len(previous)
+            progress.update(base)
             if on_batch is not None:
                 on_batch(len(rows))
             _check(flag)
@@ -392,12 +398,16 @@ class _Local:
                 raise ScenarioError(f"{sweep.path}: variant {i} ({sweep.label(i)}) is refused: {exc}") from exc
         return out
 
-    def run(self, sweep: Sweep, variants: Sequence[Any], batches: list[list[int]],
-            check: Callable[[], None]) -> Iterator[dict[int, dict[str, Any]]]:
+    def run(self, sweep: Sweep, variants: Sequence[Any], batches: list[list[int]], check: Callable[[], None],
+            within: Callable[[float, int], None] | None = None) -> Iterator[dict[int, dict[str, Any]]]:
         from handsim.tasks.grasp import GraspBatch
 
         for idx in batches:
-            outcomes = GraspBatch([variants[i] for i in idx], threads=sweep.threads).run(check=check)
+            def ticked(fraction: float, size: int = len(idx)) -> None:
+                if within is not None:
+                    within(fraction, size)
+
+            outcomes = GraspBatch([variants[i] for i in idx], threads=sweep.threads).run(check=check, on_tick=ticked)
             yield {i: _row(sweep, i, o) for i, o in zip(idx, outcomes)}
 
     def close(self) -> None:

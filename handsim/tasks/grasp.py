@@ -515,7 +515,8 @@ class GraspBatch:
 
     def run(self, check: Callable[[], None] = lambda: None, recorder: Recorder | None = None,
             on_frame: Callable[[float], None] | None = None, timing: Any = None,
-            progress: Callable[[float, str], None] | None = None) -> list[GraspOutcome]:
+            progress: Callable[[float, str], None] | None = None,
+            on_tick: Callable[[float], None] | None = None) -> list[GraspOutcome]:
         """Run every simulation to the end of its schedule.
 
         Args:
@@ -525,6 +526,7 @@ class GraspBatch:
             on_frame: called at each recorded frame with the simulated time (the camera).
             timing: a ``Timing`` to add the IK and step wall times to.
             progress: called with simulation 0's time and phase at each recorded frame.
+            on_tick: called every 10 ticks with the fraction of the ticks done (a sweep's progress).
         """
         b, mon, n = self.batch, self.monitor, self.nsim
         v0 = self.variants[0]
@@ -558,9 +560,12 @@ class GraspBatch:
         scratch = mujoco.MjData(m0)  # a simulation's whole MjData, read at the end of each phase
         all_live, shortest = True, int(self.n_ticks.min())
         half_step = 0.5 * self.timestep
-        for k in range(int(self.n_ticks.max())):
+        t_max = int(self.n_ticks.max())
+        for k in range(t_max):
             check()
             self._tick = k
+            if on_tick is not None and k % 10 == 0:
+                on_tick(k / t_max)
             if not all_live or k >= shortest:
                 live &= self.n_ticks > k
                 all_live = bool(live.all())
