@@ -143,9 +143,36 @@ def _view(args: argparse.Namespace) -> int:
     from handsim import viewer
 
     path = viewer.recording_path(args.recording)
+    if args.screenshot:
+        return _screenshot(path, Path(args.screenshot), args.at, args.force)
     if args.web:
         return viewer.serve_web(path, port=args.port)
     return viewer.open_native(path, web_hint=f"{_self_command()} view --web {shlex.quote(args.recording)}")
+
+
+def _screenshot(recording: Path, out: Path, at: str, force: bool) -> int:
+    """The real viewer, headless, paused at ``at``; the whole window as a PNG."""
+    from handsim.playback import HeadlessViewer
+
+    if out.suffix.lower() != ".png":
+        raise HandsimError(f"--screenshot {str(out)!r} must name a .png file")
+    if out.exists() and not force:
+        raise HandsimError(f"{str(out)!r} exists; pass --force to overwrite it")
+    if not out.parent.is_dir():
+        raise HandsimError(f"--screenshot {str(out)!r}: the directory {str(out.parent)!r} does not exist")
+    if at not in ("start", "end"):
+        try:
+            float(at)
+        except ValueError:
+            raise HandsimError(f"--at must be 'start', 'end' or a number of simulated seconds, got {at!r}") from None
+    with HeadlessViewer() as v:
+        state = v.open(recording)
+        t = v.seek(at, state)
+        tmp = out.with_name(f".{out.name}.partial.png")
+        v.screenshot(tmp)
+        os.replace(tmp, out)
+    print(f"screenshot: {out}   (sim_time {t:.3f} s of {recording})")
+    return 0
 
 
 def _finite(text: str) -> float:
@@ -232,6 +259,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--web", action="store_true",
                    help="serve rerun's web viewer on 127.0.0.1 and print the URL to open (for headless machines)")
     p.add_argument("--port", type=_port, default=9090, help="with --web: the web viewer's HTTP port (default: %(default)s)")
+    p.add_argument("--screenshot", metavar="OUT.png", default=None,
+                   help="save what the viewer shows (rerun's real viewer, headless; needs a Vulkan driver)")
+    p.add_argument("--at", default="end", help="with --screenshot: 'start', 'end' or simulated seconds (default: end)")
+    p.add_argument("--force", action="store_true", help="with --screenshot: overwrite OUT.png")
     p.set_defaults(func=_view)
     return parser
 

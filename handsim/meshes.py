@@ -56,9 +56,10 @@ def _geom_mesh(model: mujoco.MjModel, g: int) -> trimesh.Trimesh | None:
 
 
 def body_meshes(model: mujoco.MjModel) -> list[BodyMesh]:
-    """A mesh per body with geoms: its visual geoms (group 2) if it has any, else all its geoms."""
+    """A mesh per body with geoms: its visual geoms (group 2) if it has any, else all its geoms.
+    The world body's (the table, say) is one of them; planes and heightfields are left out."""
     out = []
-    for b in range(1, model.nbody):
+    for b in range(model.nbody):
         geoms = np.flatnonzero(model.geom_bodyid == b)
         visual = [g for g in geoms if model.geom_group[g] == _VISUAL_GROUP]
         chosen = visual or list(geoms)

@@ -25,16 +25,33 @@ __all__ = ["Recorder", "TIMELINE", "layout"]
 TIMELINE = "sim_time"
 
 
-def layout(view: str, plots: list[tuple[str, str]]) -> rrb.Blueprint:
+def camera_eye(sim: Simulation, camera: str) -> rrb.EyeControls3D:
+    """The 3D view's eye where the model's camera is: its position and up, looking along its axis
+    at the point nearest the model's centre (``<statistic center>``)."""
+    m = sim.model
+    import mujoco
+
+    d = mujoco.MjData(m)
+    mujoco.mj_forward(m, d)
+    cid = m.camera(camera).id
+    pos = d.cam_xpos[cid].copy()
+    axes = d.cam_xmat[cid].reshape(3, 3)  # columns: the camera's x, y (up) and z (backwards)
+    forward, up = -axes[:, 2], axes[:, 1]
+    target = pos + max(0.05, float((m.stat.center - pos) @ forward)) * forward
+    return rrb.EyeControls3D(position=pos.tolist(), look_target=target.tolist(), eye_up=up.tolist())
+
+
+def layout(view: str, plots: list[tuple[str, str]], eye: rrb.EyeControls3D | None = None) -> rrb.Blueprint:
     """The default viewer layout: a 3D view of /world beside a column of time-series plots.
 
     Args:
         view: the 3D view's title.
         plots: (title, entity origin) of each plot, top to bottom.
+        eye: where the 3D view looks from (``camera_eye``); None: the viewer's own framing.
     """
     return rrb.Blueprint(
         rrb.Horizontal(
-            rrb.Spatial3DView(name=view, origin="/world"),
+            rrb.Spatial3DView(name=view, origin="/world", eye_controls=eye),
             rrb.Vertical(*(rrb.TimeSeriesView(name=title, origin=origin) for title, origin in plots)),
             column_shares=[3, 2],
         ),

@@ -17,7 +17,7 @@ import rerun.blueprint as rrb
 
 from handsim.curves import paper_curve
 from handsim.errors import ScenarioError
-from handsim.recording import Recorder, layout
+from handsim.recording import Recorder, camera_eye, layout
 from handsim.scenario import Scenario
 from handsim.sim import FingerOverride, Simulation
 from handsim.tasks.base import RunContext
@@ -81,8 +81,9 @@ class FingerPathTask:
         return len(self.targets)
 
     def blueprint(self) -> rrb.Blueprint:
-        return layout("finger", [("Fig. 4: fingertip x, y [m]", "/plots/fig4"), ("Fig. 5: joint angles [rad]", "/plots/fig5"),
-                                 ("IK per target", "/plots/ik")])
+        plots = [("Fig. 4: fingertip x, y [m]", "/plots/fig4"), ("Fig. 5: joint angles [rad]", "/plots/fig5"),
+                 ("IK per target", "/plots/ik")]
+        return layout("finger", plots, eye=camera_eye(self.sim, "side"))
 
     def summary_extra(self) -> dict[str, Any]:
         f = self.finger

@@ -839,10 +839,11 @@ class GraspTask:
         return self.variant.total()
 
     def blueprint(self) -> rrb.Blueprint:
-        from handsim.recording import layout
+        from handsim.recording import camera_eye, layout
 
-        return layout("hand", [("contact normal force [N]", "/plots/contact"), ("object height [m]", "/plots/object"),
-                               ("joint angles [rad]", "/plots/joints")])
+        plots = [("contact normal force [N]", "/plots/contact"), ("object height [m]", "/plots/object"),
+                 ("joint angles [rad]", "/plots/joints")]
+        return layout("hand", plots, eye=camera_eye(self.sim, "front"))
 
     def summary_extra(self) -> dict[str, Any]:
         return {**self.variant.describe(), "metrics": self.metrics}

@@ -1,0 +1,94 @@
+"""Recordings play back in rerun's real viewer as a user sees them (headless; Vulkan through
+Mesa's lavapipe on a machine without a GPU, Debian's mesa-vulkan-drivers, which .ci/run installs)."""
+
+from __future__ import annotations
+
+import io
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from handsim.playback import VIEWER_HINT, HeadlessViewer, vulkan_driver
+from handsim.runner import run_scenario
+from tests.conftest import ROOT
+
+pytestmark = pytest.mark.skipif(vulkan_driver() is None, reason=f"no Vulkan driver: {VIEWER_HINT}")
+SCENARIOS = ("paper_curve", "power_grasp_cylinder", "pinch_sphere", "box_grasp")
+
+
+def pixels(png: bytes) -> np.ndarray:
+    import matplotlib.image
+
+    return (matplotlib.image.imread(io.BytesIO(png), format="png")[..., :3] * 255).astype(int)  # (H, W, 3)
+
+
+def object_rows(img: np.ndarray) -> np.ndarray:
+    """Rows of the object's pixels (green: its colour, 0.2 0.6 0.3, shaded)."""
+    r, g, b = img[..., 0], img[..., 1], img[..., 2]
+    return np.nonzero((g > 80) & (g > 1.3 * r) & (g > 1.3 * b))[0]
+
+
+def finger_columns(img: np.ndarray) -> np.ndarray:
+    """Columns of the finger's pixels (skin: 0.93 0.78 0.66, shaded)."""
+    r, g, b = img[..., 0], img[..., 1], img[..., 2]
+    return np.nonzero((r > 150) & (r > g) & (g > b) & (r - b > 40))[1]
+
+
+@pytest.fixture(scope="module")
+def recordings(tmp_path_factory) -> dict[str, tuple[Path, dict]]:
+    out = {}
+    for name in SCENARIOS:
+        o = run_scenario(ROOT / "scenarios" / f"{name}.toml", tmp_path_factory.mktemp(name) / "run", show_progress=False)
+        out[name] = (o.recording, o.summary)
+    return out
+
+
+@pytest.fixture(scope="module")
+def viewer():
+    with HeadlessViewer() as v:
+        yield v
+
+
+@pytest.mark.parametrize("name", SCENARIOS)
+def test_every_shipped_recording_plays_back_in_the_real_viewer(viewer, recordings, name: str) -> None:
+    path, summary = recordings[name]
+    state = viewer.open(path)
+    start, end = viewer.span(state)
+    rate = 1 / 100  # [s] the recordings' frame period
+    assert start == pytest.approx(0.0, abs=rate) and end == pytest.approx(summary["timing"]["sim_s"], abs=rate)
+    views = {v.name: v for v in state.views}
+    assert len(views) == 4, "the default blueprint: a 3D view and three plots"
+    for v in views.values():
+        assert v.visible and not v.reports, (v.name, v.reports)
+    (view3d,) = [v for v in state.views if v.view_class == "3D"]
+    viewer.seek("start", state)
+    first = pixels(viewer.png(view3d.view_id))
+    viewer.seek("end", state)
+    last = pixels(viewer.png(view3d.view_id))
+    if name == "paper_curve":  # the tip travels from x = 0.1 m to 0: the finger's right edge moves left
+        a, b = finger_columns(first), finger_columns(last)
+        assert len(a) > 500 and len(b) > 500
+        assert np.percentile(b, 99) < np.percentile(a, 99) - 0.05 * first.shape[1]
+    else:  # lifted 12 cm: the object's region moves up the picture
+        a, b = object_rows(first), object_rows(last)
+        assert len(a) > 500 and len(b) > 500
+        assert np.median(b) < np.median(a) - 0.05 * first.shape[0]
+
+
+def test_view_screenshot_saves_what_the_viewer_shows(recordings, tmp_path: Path) -> None:
+    path, _ = recordings["paper_curve"]
+    out = tmp_path / "end.png"
+    cmd = [sys.executable, "-m", "handsim", "view", "--screenshot", str(out), str(path.parent), "--at", "end"]
+    res = subprocess.run(cmd, capture_output=True, text=True)
+    assert res.returncode == 0, res.stderr
+    img = pixels(out.read_bytes())
+    assert img.shape[0] >= 900 and img.shape[1] >= 1400 and img.std() > 10
+    again = subprocess.run(cmd, capture_output=True, text=True)
+    assert again.returncode == 2 and "pass --force" in again.stderr  # never overwritten silently
+    bad = subprocess.run(cmd[:-1] + ["9999"] + ["--force"], capture_output=True, text=True)
+    assert bad.returncode == 2 and "outside the recording's sim_time" in bad.stderr
+    assert json.loads((path.parent / "summary.json").read_text())["ok"]
