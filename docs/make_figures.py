@@ -2,8 +2,10 @@
 
     python docs/make_figures.py [--out docs/img]
 
-Runs the paper scenario headless, plots the equivalents of the paper's Fig. 4 (fingertip x, y:
-desired and simulated) and Fig. 5 (joint angles) from its recording, and renders frames of the
+Runs the scenarios headless: screenshots of their recordings in rerun's real viewer (headless;
+Vulkan), the grasps' frames and the cylinder's animation from their videos, the equivalents of the
+paper's Fig. 4 (fingertip x, y: desired and simulated) and Fig. 5 (joint angles) plotted from its
+recording, and frames of the
 finger with MuJoCo's offscreen renderer (EGL or OSMesa on a headless machine; without either it
 exits 2 with one line naming what to install).
 """
@@ -92,26 +94,43 @@ def paper_figures(out: Path) -> None:
 
 
 def grasp_figures(out: Path) -> None:
-    """Approach, closed and lifted frames of each grasp, rendered by MuJoCo during the run."""
-    import io
+    """Each grasp at the end of the descent, the squeeze and the hold, from the scenes' opposition
+    camera (the thumb opposing the fingers), taken from the run's own video; the cylinder's video
+    itself is the README's animation."""
+    import shutil
 
     from PIL import Image
 
     rows = []
     for name in ("power_grasp_cylinder", "pinch_sphere", "box_grasp"):
         with tempfile.TemporaryDirectory() as tmp:
-            outcome = run_scenario(SCENARIOS_DIR / f"{name}.toml", Path(tmp) / "run", camera=True, show_progress=False)
-            rec = read_recording(outcome.recording)
-        ends = {r["phase"]: r["t_end_s"] for r in outcome.summary["targets"]}
-        t, blobs = rec["/camera"]["EncodedImage:blob"]
-        frames = []
-        for phase in ("descend", "squeeze", "hold"):
-            i = int(np.argmin(np.abs(t - ends[phase] + 1e-9)))
-            frames.append(np.array(Image.open(io.BytesIO(bytes(blobs[i][0])))))
+            outcome = run_scenario(SCENARIOS_DIR / f"{name}.toml", Path(tmp) / "run", video=True, show_progress=False)
+            gif = Image.open(outcome.out_dir / "video.gif")
+            ends = {r["phase"]: r["t_end_s"] for r in outcome.summary["targets"]}
+            frames = []
+            for phase in ("descend", "squeeze", "hold"):
+                gif.seek(min(gif.n_frames - 1, int(round(ends[phase] * 10)) - 1))  # 10 frames per simulated second
+                frames.append(np.array(gif.convert("RGB").resize((427, 320))))
+            if name == "power_grasp_cylinder":
+                shutil.copy(outcome.out_dir / "video.gif", out / "grasp_cylinder.gif")
         rows.append(np.concatenate(frames, axis=1))
         print(f"{name}: ok={outcome.summary['ok']} lift {outcome.summary['metrics']['lift_m'] * 1e3:.1f} mm")
     plt.imsave(out / "grasps.png", np.concatenate(rows, axis=0))
-    print(f"wrote {out / 'grasps.png'}")
+    print(f"wrote {out / 'grasps.png'}, {out / 'grasp_cylinder.gif'}")
+
+
+def viewer_figures(out: Path) -> None:
+    """What a user sees in rerun's viewer (the real one, headless): the paper's finger with the
+    Figs. 4-5 plots, and the cylinder grasp at the end of its hold."""
+    from handsim.playback import HeadlessViewer
+
+    with tempfile.TemporaryDirectory() as tmp, HeadlessViewer(size=(1600, 1000)) as viewer:
+        for name, png in (("paper_curve", "viewer_paper.png"), ("power_grasp_cylinder", "viewer_grasp.png")):
+            outcome = run_scenario(SCENARIOS_DIR / f"{name}.toml", Path(tmp) / name, show_progress=False)
+            state = viewer.open(outcome.recording)
+            viewer.seek("end", state)
+            viewer.screenshot(out / png)
+            print(f"wrote {out / png}")
 
 
 def main() -> None:
@@ -121,6 +140,7 @@ def main() -> None:
     args.out.mkdir(parents=True, exist_ok=True)
     paper_figures(args.out)
     grasp_figures(args.out)
+    viewer_figures(args.out)
 
 
 if __name__ == "__main__":

@@ -96,13 +96,19 @@ def _run(args: argparse.Namespace) -> int:
 
     scenario = load_scenario(args.scenario)  # needs no MuJoCo: says whether the run renders
     check_output(args.out, args.force)  # a bad --out is refused before anything is imported or planned
-    if args.camera or scenario.config.recording.camera:
+    if args.camera or args.video or scenario.config.recording.camera:
         gl.select_backend()  # before MuJoCo is imported; RenderingUnavailable: exit 2, one line
     else:
         gl.without_rendering()
+    live = None
+    if args.spawn or args.connect:
+        from handsim import viewer
+
+        live = viewer.spawn_native() if args.spawn else viewer.live_url(args.connect)
     from handsim.runner import run_scenario
 
-    outcome = run_scenario(scenario, args.out, force=args.force, camera=True if args.camera else None)
+    outcome = run_scenario(scenario, args.out, force=args.force, camera=True if args.camera else None, video=args.video,
+                           live=live)
     s = outcome.summary
     state = "INTERRUPTED" if s["interrupted"] else ("ok" if s["ok"] else "FAILED")
     done = f"{len(s['targets'])} phases" if "plan" in s else f"{len(s['targets'])} targets"  # a grasp logs phases
@@ -113,6 +119,8 @@ def _run(args: argparse.Namespace) -> int:
         print(f"  {reason}")
     print(f"recording: {outcome.recording}")
     print(f"summary:   {outcome.out_dir / 'summary.json'}")
+    if (outcome.out_dir / "video.gif").is_file() and args.video:
+        print(f"video:     {outcome.out_dir / 'video.gif'}")
     print(f"play back: {_self_command()} view {shlex.quote(str(outcome.out_dir))}"
           f"   (headless: {_self_command()} view --web {shlex.quote(str(outcome.out_dir))})")
     return outcome.exit_code
@@ -238,6 +246,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--force", action="store_true", help="overwrite the results in an existing output directory")
     p.add_argument("--camera", action="store_true",
                    help="log MuJoCo-rendered frames into the recording (headless: needs EGL or OSMesa)")
+    stream = p.add_mutually_exclusive_group()
+    stream.add_argument("--spawn", action="store_true",
+                        help="start rerun's viewer and stream the run to it live (needs a display)")
+    stream.add_argument("--connect", metavar="URL", default=None,
+                        help="stream the run live to the viewer at URL, rerun+http://HOST:PORT/proxy (beside the file)")
+    p.add_argument("--video", action="store_true",
+                   help="write DIR/video.gif, 640x480 at 10 frames per simulated second (headless: needs EGL or OSMesa)")
     p.set_defaults(func=_run)
 
     p = sub.add_parser("sweep", help="run every combination of a sweep file's varied keys, in batches")

@@ -66,18 +66,23 @@ class Recorder:
         path: the .rrd file to write (streamed as the run goes).
         sim: the simulation whose bodies are drawn as meshes.
         blueprint: the default layout of the viewer.
-        application_id: rerun application id.
+        application_id: rerun application id (the viewer keeps one blueprint per application).
         meshes: the bodies' meshes, if already built from the model (``body_meshes``); else built here.
+        live: a viewer's gRPC URL (``rerun+http://HOST:PORT/proxy``) to stream to as well, beside
+            the file; None: the file only, and no connection is opened.
     """
 
     def __init__(self, path: Path, sim: Simulation, blueprint: rrb.Blueprint, application_id: str = "handsim",
-                 flush_interval: float = 2.0, meshes: list[BodyMesh] | None = None) -> None:
+                 flush_interval: float = 2.0, meshes: list[BodyMesh] | None = None, live: str | None = None) -> None:
         self.path = Path(path)
         self.flush_interval = flush_interval  # [s] of wall time between sends of the buffers
         self._last_flush = time.perf_counter()
         self.sim = sim
         self.rec = rr.RecordingStream(application_id, recording_id=uuid.uuid4())
-        self.rec.save(str(self.path), default_blueprint=blueprint)
+        if live is None:
+            self.rec.save(str(self.path), default_blueprint=blueprint)
+        else:
+            self.rec.set_sinks(rr.FileSink(str(self.path)), rr.GrpcSink(live), default_blueprint=blueprint)
         self._scalars: dict[str, tuple[list[float], list[float]]] = defaultdict(lambda: ([], []))
         self._points: dict[str, tuple[list[float], list[np.ndarray]]] = defaultdict(lambda: ([], []))
         self._frames_t: list[float] = []

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import os
 import warnings
+from pathlib import Path
 
 from handsim.gl import INSTALL_HINT, RenderingUnavailable, select_backend
 
@@ -79,3 +80,42 @@ class CameraLogger:
 
     def close(self) -> None:
         self.camera.close()
+
+
+class VideoWriter:
+    """Frames rendered at ``fps`` per simulated second, written as an animated GIF when closed
+    (atomically: ``.partial`` then renamed), played at real time.
+
+    Args:
+        sim: the simulation whose ``data`` is rendered.
+        path: the GIF to write.
+        camera: the model's camera (default: "opposition" where the scene has it, else its first).
+    """
+
+    def __init__(self, sim: Simulation, path: Path, fps: float = 10.0, width: int = 640, height: int = 480,
+                 camera: str | None = None) -> None:
+        model = sim.model
+        names = [model.camera(i).name for i in range(model.ncam)]
+        chosen = camera if camera is not None else ("opposition" if "opposition" in names else None)
+        self.sim, self.path, self.period = sim, Path(path), 1.0 / fps
+        self.next_t = 0.0
+        self.frames: list[np.ndarray] = []
+        self.camera = Camera(model, width, height, camera=chosen)
+
+    def __call__(self, t: float) -> None:
+        if t + 1e-12 < self.next_t:
+            return
+        self.next_t = t + self.period
+        self.frames.append(self.camera.render(self.sim.data))
+
+    def close(self) -> None:
+        self.camera.close()
+        if not self.frames:
+            return
+        from PIL import Image  # Pillow comes with matplotlib
+
+        images = [Image.fromarray(f).quantize(colors=128, method=Image.Quantize.MEDIANCUT) for f in self.frames]
+        tmp = self.path.with_name(f".{self.path.name}.partial")
+        images[0].save(tmp, format="GIF", save_all=True, append_images=images[1:], duration=int(1000 * self.period),
+                       loop=0, optimize=True)
+        os.replace(tmp, self.path)

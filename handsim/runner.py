@@ -33,6 +33,7 @@ __all__ = ["RunOutcome", "Interrupted", "run_scenario"]
 
 RECORDING = "recording.rrd"
 SUMMARY = "summary.json"
+VIDEO = "video.gif"
 
 
 @dataclass(frozen=True)
@@ -57,23 +58,28 @@ def run_scenario(
     out_dir: str | Path,
     force: bool = False,
     camera: bool | None = None,
+    video: bool = False,
+    live: str | None = None,
     show_progress: bool | None = None,
 ) -> RunOutcome:
     """Run a scenario headless; writes ``out_dir/recording.rrd`` and ``out_dir/summary.json``.
 
     Args:
         path: the scenario file, or a scenario already loaded from one.
+        camera: log rendered frames into the recording (None: as the scenario says).
+        video: write ``out_dir/video.gif``.
+        live: also stream the recording to the viewer at this gRPC URL as the run goes.
 
     Raises:
         ScenarioError, OutputExistsError: bad input, before anything is written.
     """
     flag: list[int] = []
     with catching_signals(flag):  # from the first line: a Ctrl-C anywhere ends cleanly
-        return _run(path, out_dir, force, camera, show_progress, flag)
+        return _run(path, out_dir, force, camera, show_progress, flag, video, live)
 
 
 def _run(path: str | Path | Scenario, out_dir: str | Path, force: bool, camera: bool | None, show_progress: bool | None,
-         flag: list[int]) -> RunOutcome:
+         flag: list[int], video: bool = False, live: str | None = None) -> RunOutcome:
     def check() -> None:
         if flag:
             raise Interrupted(flag[0])
@@ -86,7 +92,7 @@ def _run(path: str | Path | Scenario, out_dir: str | Path, force: bool, camera: 
     setup_s = time.perf_counter() - setup0
     renders = scenario.config.recording.camera if camera is None else camera  # the flag wins; the scenario stays as loaded
     check()  # interrupted while planning: nothing written yet
-    if renders:  # fail on a missing GL backend before anything is written
+    if renders or video:  # fail on a missing GL backend before anything is written
         from handsim.render import Camera
 
         Camera(task.sim.model, 16, 16).close()
@@ -95,9 +101,12 @@ def _run(path: str | Path | Scenario, out_dir: str | Path, force: bool, camera: 
     wall0 = time.perf_counter()
     timing = Timing()
     with timing.measure("log"):
-        recorder = Recorder(partial, task.sim, task.blueprint(), meshes=meshes)
+        # one application per kind: rerun keeps a blueprint per application, so a viewer showing a
+        # finger path and a grasp lays each out as its own
+        recorder = Recorder(partial, task.sim, task.blueprint(), application_id=f"handsim_{scenario.kind}",
+                            meshes=meshes, live=live)
     progress = Progress(task.total(), scenario.name, enabled=show_progress)
-    renderer = None
+    sinks: list[Any] = []  # what renders frames: the recording's camera, the video
     ctx = RunContext(recorder, timing, progress, _signal=flag)
     ok, interrupted, exit_code = False, False, 1
     reasons: list[str] = []
@@ -105,8 +114,17 @@ def _run(path: str | Path | Scenario, out_dir: str | Path, force: bool, camera: 
         if renders:
             from handsim.render import CameraLogger
 
-            renderer = CameraLogger(task.sim, recorder, scenario.config.recording.camera_rate)
-            ctx.camera = renderer
+            sinks.append(CameraLogger(task.sim, recorder, scenario.config.recording.camera_rate))
+        if video:
+            from handsim.render import VideoWriter
+
+            sinks.append(VideoWriter(task.sim, out / VIDEO))
+        if sinks:
+            def render(t: float) -> None:
+                for sink in sinks:
+                    sink(t)
+
+            ctx.camera = render
         ok, reasons = task.execute(ctx)
         exit_code = 0 if ok else 1
     except Interrupted as exc:
@@ -117,8 +135,8 @@ def _run(path: str | Path | Scenario, out_dir: str | Path, force: bool, camera: 
         ok, reasons, exit_code = False, [str(exc)], exc.exit_code
     finally:
         progress.close()
-        if renderer is not None:
-            renderer.close()
+        for sink in sinks:
+            sink.close()
         with timing.measure("log"):
             recorder.close()
         atomic_replace(partial, out / RECORDING)

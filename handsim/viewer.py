@@ -22,7 +22,7 @@ from urllib.parse import quote
 
 from handsim.errors import HandsimError
 
-__all__ = ["viewer_binary", "recording_path", "open_native", "serve_web", "web_url"]
+__all__ = ["viewer_binary", "recording_path", "open_native", "serve_web", "web_url", "live_url", "spawn_native"]
 
 RECORDING = "recording.rrd"
 
@@ -142,3 +142,35 @@ def serve_web(path: Path, port: int = 9090, ready_timeout: float = 30.0, stop_af
                     proc.wait()
             for s, h in previous.items():
                 signal.signal(s, h)
+
+
+def live_url(url: str) -> str:
+    """Check a viewer's gRPC URL (``rerun+http://HOST:PORT/proxy``) and that something answers there."""
+    from urllib.parse import urlparse
+
+    u = urlparse(url)
+    if u.scheme not in ("rerun", "rerun+http", "rerun+https") or u.path != "/proxy" or not u.hostname:
+        raise HandsimError(f"--connect {url!r} must look like rerun+http://HOST:PORT/proxy")
+    port = u.port or 9876
+    with socket.socket() as s:
+        s.settimeout(2.0)
+        if s.connect_ex((u.hostname, port)) != 0:
+            raise HandsimError(f"no viewer answers at {url}; start one (rerun, or handsim's --spawn) or check the address")
+    return url
+
+
+def spawn_native(port: int = 9876) -> str:
+    """Start rerun's native viewer for a live run (it needs a display); returns its gRPC URL."""
+    if not _has_display():
+        raise HandsimError("no display for --spawn (DISPLAY and WAYLAND_DISPLAY are unset); stream to a viewer "
+                           "elsewhere with --connect rerun+http://HOST:PORT/proxy, or play the recording back later")
+    if _listening(port):  # a viewer already there: use it
+        return f"rerun+http://127.0.0.1:{port}/proxy"
+    subprocess.Popen([str(viewer_binary()), "--port", str(port), "--hide-welcome-screen"], stdin=subprocess.DEVNULL,
+                     stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    deadline = time.monotonic() + 20
+    while not _listening(port):
+        if time.monotonic() > deadline:
+            raise HandsimError(f"the viewer spawned for --spawn did not answer on port {port}")
+        time.sleep(0.1)
+    return f"rerun+http://127.0.0.1:{port}/proxy"

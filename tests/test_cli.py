@@ -56,6 +56,8 @@ def test_camera_without_a_gl_backend_exits_2_before_writing(tmp_path) -> None:
         (("ik", "0.08", "0.04", "--model", str(HAND)), "has several fingers; choose one with --finger NAME, one of: 'index',"),
         (("ik", "0.08", "0.04", "--model", str(HAND), "--finger", "pinky"), "no finger 'pinky'; choose one with --finger NAME"),
         (("view", "--web", "missing", "--port", "0"), "must be in 1..65535"),
+        (("run", str(PAPER), "--out", "o", "--connect", "rerun+http://127.0.0.1:9/proxy"), "no viewer answers at"),
+        (("run", str(PAPER), "--out", "o", "--connect", "http://x"), "must look like rerun+http://HOST:PORT/proxy"),
         (("ik", "0.08", "0.04", "--tolerance", "-1"), "must be > 0"),
         (("frobnicate",), "invalid choice"),
         (("view", "missing/recording.rrd"), "does not exist"),
@@ -118,6 +120,14 @@ def test_version_is_the_packages_version() -> None:
 
     out = handsim("--version")
     assert out.returncode == 0 and out.stdout.strip() == f"handsim {version('handsim')}"
+
+
+def test_spawn_without_a_display_says_so_and_names_connect(tmp_path) -> None:
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
+    res = subprocess.run([sys.executable, "-m", "handsim", "run", str(PAPER), "--out", str(tmp_path / "o"), "--spawn"],
+                         capture_output=True, text=True, env=env)
+    assert res.returncode == 2 and "no display for --spawn" in res.stderr and "--connect" in res.stderr
+    assert len(res.stderr.strip().splitlines()) == 1 and not (tmp_path / "o").exists()
 
 
 def test_native_viewer_without_a_display_says_so_and_names_the_web_viewer(tmp_path) -> None:

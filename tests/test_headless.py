@@ -131,3 +131,23 @@ def test_camera_frames_are_rendered_headless_where_a_backend_loads(tmp_path: Pat
     sim_s = json.loads((out / "summary.json").read_text())["timing"]["sim_s"]
     assert len(blobs) >= int(5 * sim_s)  # 5 frames per simulated second, the scenario default
     assert len({bytes(b[0]) for b in blobs}) > 1, "the finger moves: the frames differ"
+
+
+@pytest.mark.skipif(not (gl.backend_loads("egl") or gl.backend_loads("osmesa")),
+                    reason="no offscreen GL backend here (neither EGL nor OSMesa loads): nothing to render with")
+def test_video_is_written_for_a_run_at_640x480_and_ten_frames_per_simulated_second(tmp_path: Path) -> None:
+    from PIL import Image
+
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY", "MUJOCO_GL")}
+    out = tmp_path / "run"
+    res = subprocess.run([*HANDSIM, "run", str(PAPER), "--out", str(out), "--video"], capture_output=True, text=True, env=env)
+    assert res.returncode == 0, res.stderr
+    sim_s = json.loads((out / "summary.json").read_text())["timing"]["sim_s"]
+    gif = Image.open(out / "video.gif")
+    assert gif.size == (640, 480)
+    assert abs(gif.n_frames - 10 * sim_s) <= 2
+    gif.seek(0)
+    first = gif.convert("RGB").tobytes()
+    gif.seek(gif.n_frames - 1)
+    assert gif.convert("RGB").tobytes() != first, "the finger moved"
+    assert not list(out.glob(".*partial*"))

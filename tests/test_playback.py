@@ -62,6 +62,8 @@ def test_every_shipped_recording_plays_back_in_the_real_viewer(viewer, recording
     assert start == pytest.approx(0.0, abs=rate) and end == pytest.approx(summary["timing"]["sim_s"], abs=rate)
     views = {v.name: v for v in state.views}
     assert len(views) == 4, "the default blueprint: a 3D view and three plots"
+    own = "Fig. 4: fingertip x, y [m]" if name == "paper_curve" else "contact normal force [N]"
+    assert own in views, f"the recording's own layout, not another's: {sorted(views)}"
     for v in views.values():
         assert v.visible and not v.reports, (v.name, v.reports)
     (view3d,) = [v for v in state.views if v.view_class == "3D"]
@@ -92,3 +94,47 @@ def test_view_screenshot_saves_what_the_viewer_shows(recordings, tmp_path: Path)
     bad = subprocess.run(cmd[:-1] + ["9999"] + ["--force"], capture_output=True, text=True)
     assert bad.returncode == 2 and "outside the recording's sim_time" in bad.stderr
     assert json.loads((path.parent / "summary.json").read_text())["ok"]
+
+
+def test_connect_streams_the_run_live_with_the_recordings_entities_and_layout(viewer, tmp_path: Path) -> None:
+    url = f"rerun+http://127.0.0.1:{viewer.port}/proxy"
+    out = tmp_path / "live"
+    res = subprocess.run([sys.executable, "-m", "handsim", "run", str(ROOT / "scenarios" / "pinch_sphere.toml"), "--out",
+                          str(out), "--connect", url], capture_output=True, text=True)
+    assert res.returncode == 0, res.stderr
+    state = viewer.client.get_state()
+    live = [r for r in state.recordings if r.store_id.startswith("Recording:handsim_grasp")]
+    assert live, [r.store_id for r in state.recordings]
+    streamed = next(t for t in live[-1].timelines if t.name == "sim_time")
+    summary = json.loads((out / "summary.json").read_text())
+    assert streamed.end / 1e9 == pytest.approx(summary["timing"]["sim_s"], abs=0.01)
+    from handsim.recording import read_recording
+
+    on_disk = read_recording(out / "recording.rrd")  # the file is written as well, whole
+    assert "/world/bodies/object" in on_disk and "/plots/contact/total" in on_disk
+
+
+def test_a_run_without_live_flags_opens_no_connection(tmp_path: Path) -> None:
+    import signal
+    import time
+
+    import psutil
+
+    long = tmp_path / "long.toml"
+    text = (ROOT / "scenarios" / "pinch_sphere.toml").read_text().replace('model = "../models', f'model = "{ROOT}/models')
+    long.write_text(text.replace("hold = 2.0 ", "hold = 600.0 "))
+    out = tmp_path / "run"
+    proc = subprocess.Popen([sys.executable, "-m", "handsim", "run", str(long), "--out", str(out)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 60
+        while not (out / ".recording.rrd.partial").exists():
+            assert proc.poll() is None and time.monotonic() < deadline, proc.communicate()
+            time.sleep(0.05)
+        time.sleep(1.0)  # mid-run
+        conns = psutil.Process(proc.pid).net_connections(kind="inet")
+        assert conns == [], conns
+    finally:
+        proc.send_signal(signal.SIGINT)
+        proc.communicate(timeout=60)
+    assert proc.returncode == 130

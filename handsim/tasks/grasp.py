@@ -634,7 +634,8 @@ class GraspBatch:
                 t_now = float(tbind[0])
                 self._frame(recorder, frames, k, t_now, sens[0, slot_normals].sum(axis=1), q[0], xpos[0], xquat[0],
                             site_xpos[0], xmat[0])
-                if on_frame is not None:
+                if on_frame is not None:  # it renders the variant's sim.data: the batch's state, copied there
+                    b.get_data(0, v0.sim.data)
                     on_frame(t_now)
                 if progress is not None:
                     progress(t_now, PHASES[phase_k[0]].name)
@@ -843,7 +844,7 @@ class GraspTask:
 
         plots = [("contact normal force [N]", "/plots/contact"), ("object height [m]", "/plots/object"),
                  ("joint angles [rad]", "/plots/joints")]
-        return layout("hand", plots, eye=camera_eye(self.sim, "front"))
+        return layout("hand", plots, eye=camera_eye(self.sim, "opposition"))
 
     def summary_extra(self) -> dict[str, Any]:
         return {**self.variant.describe(), "metrics": self.metrics}

@@ -33,5 +33,7 @@
     </body>
     <camera name="front" pos="0.45 -0.35 0.3" xyaxes="0.6 0.8 0 -0.3 0.22 0.93"/>
     <camera name="side" pos="0.0 -0.45 0.1" xyaxes="1 0 0 0 0 1" fovy="30"/>
+    <!-- along the cylinder's axis, a little from the front: the thumb opposing the fingers; it turns to the object -->
+    <camera name="opposition" pos="0.14 -0.40 0.17" mode="targetbodycom" target="object" fovy="42"/>
   </worldbody>
 </mujoco>
