@@ -30,7 +30,6 @@ bench: $(STAMP)
 	$(VENV)/bin/python benchmarks/bench_run.py
 	$(VENV)/bin/python benchmarks/bench_grasp.py
 	$(VENV)/bin/python benchmarks/bench_sweep.py
-	$(VENV)/bin/python benchmarks/physics_study.py
 
 figures: $(STAMP)
 	$(VENV)/bin/pip install --quiet -e '.[docs]'

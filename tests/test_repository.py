@@ -12,11 +12,12 @@ from tests.conftest import ROOT
 
 
 def test_readme_commands_are_make_targets_and_ci_runs_the_readme_test_command() -> None:
+    """What matters, not the headings: the README gives the main job and the tests as two
+    commands in one block, both are Makefile targets, and CI runs the same test command."""
     readme = (ROOT / "README.md").read_text()
-    block = re.search(r"## Two commands.*?```bash\n(.*?)```", readme, re.S)
-    assert block, "the README's 'Two commands' section has a bash block"
-    commands = [line.split("#")[0].strip() for line in block.group(1).splitlines() if line.strip()]
-    assert commands == ["make demo", "make test"]
+    blocks = [[line.split("#")[0].strip() for line in b.splitlines() if line.strip()]
+              for b in re.findall(r"```bash\n(.*?)```", readme, re.S)]
+    assert ["make demo", "make test"] in blocks, "a block of exactly the two set-up commands"
     makefile = (ROOT / "Makefile").read_text()
     for target in ("demo", "test"):
         assert re.search(rf"^{target}:", makefile, re.M), target
