@@ -794,18 +794,6 @@ class GraspBatch:
                                                                       radii=[0.0005]))
 
 
-def run_variants(variants: Sequence[GraspVariant], threads: int = 0) -> list[GraspOutcome]:
-    """Run grasp variants, in as few batches as their layouts allow; outcomes in their order."""
-    groups: dict[tuple, list[int]] = {}
-    for i, v in enumerate(variants):
-        groups.setdefault(v.batch_key(), []).append(i)
-    out: list[GraspOutcome | None] = [None] * len(variants)
-    for idx in groups.values():
-        for i, o in zip(idx, GraspBatch([variants[i] for i in idx], threads=threads).run()):
-            out[i] = o
-    return [o for o in out if o is not None]
-
-
 # -- the task ``handsim run`` drives -------------------------------------------------------------
 class GraspTask:
     """One grasp scenario as a run: a batch of one with its recording."""
