@@ -31,6 +31,7 @@ TABLE_GEOM = "table"  # the scene's table: a box whose top is at z = 0
 # 2.5 timesteps of the grasp scene, the stiffest that stays stable at its 2 ms step.
 CONTACT_TIMECONST = 0.005
 SIZES = {"cylinder": 2, "sphere": 1, "box": 3}
+CYLINDER_SECTIONS = 48  # facets of the cylinder's mesh
 
 
 @dataclass(frozen=True)
@@ -62,8 +63,13 @@ class GraspObject:
 
     @property
     def half_height(self) -> float:
-        """Half its extent along z [m]: its centre rests this high above the table."""
-        return float(self.size[2] if self.shape == "box" else self.size[0])
+        """How high above the table its centre rests [m]: the half height of a box, a sphere's
+        radius, and a cylinder's apothem (its mesh rests on a facet, not on an edge)."""
+        if self.shape == "box":
+            return float(self.size[2])
+        if self.shape == "cylinder":
+            return float(self.size[0] * np.cos(np.pi / CYLINDER_SECTIONS))
+        return float(self.size[0])
 
     @property
     def footprint(self) -> tuple[float, float]:
@@ -83,8 +89,10 @@ class GraspObject:
         """The object's surface in its body frame (centred at the origin)."""
         if self.shape == "cylinder":
             r, h = self.size
-            m = trimesh.creation.cylinder(radius=r, height=2 * h, sections=48)
+            m = trimesh.creation.cylinder(radius=r, height=2 * h, sections=CYLINDER_SECTIONS)
             m.apply_transform(trimesh.transformations.rotation_matrix(np.pi / 2, [1, 0, 0]))  # axis z -> y
+            # half a facet about the axis: a facet, not an edge, faces the table (no rocking)
+            m.apply_transform(trimesh.transformations.rotation_matrix(np.pi / CYLINDER_SECTIONS, [0, 1, 0]))
         elif self.shape == "sphere":
             m = trimesh.creation.icosphere(subdivisions=3, radius=self.size[0])
         else:
@@ -141,21 +149,29 @@ def insert_object(spec: mujoco.MjSpec, obj: GraspObject) -> None:
         m = spec.mesh(name)
         if m is not None:
             spec.delete(m)
+    body = spec.worldbody.add_body(name=OBJECT_BODY, pos=obj.centre.tolist())
+    body.add_freejoint(name="object_free")
+    common = dict(name=OBJECT_BODY, contype=1, conaffinity=3, priority=1, condim=4,
+                  friction=[obj.friction, 0.005 * obj.friction, 0.0001 * obj.friction], rgba=list(obj.rgba), mass=0,
+                  density=0)
+    body.explicitinertial = True
+    body.mass = obj.mass
+    if obj.shape == "sphere":  # MuJoCo's primitive: a faceted sphere rests on a vertex and rolls
+        i = 0.4 * obj.mass * obj.size[0] ** 2  # a solid sphere's moment of inertia [kg m^2]
+        body.ipos = [0.0, 0.0, 0.0]
+        body.fullinertia = [i, i, i, 0.0, 0.0, 0.0]
+        body.add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[obj.size[0], 0, 0], solref=[CONTACT_TIMECONST, 1.0],
+                      **common)
+        return
     mesh = obj.mesh()
     spec.add_mesh(name="object_mesh", uservert=np.asarray(mesh.vertices, dtype=float).ravel().tolist(),
                   userface=np.asarray(mesh.faces, dtype=int).ravel().tolist())
-    body = spec.worldbody.add_body(name=OBJECT_BODY, pos=obj.centre.tolist())
-    body.add_freejoint(name="object_free")
     # The mesh's own inertia, scaled to the scenario's mass (uniform density).
     density = obj.mass / mesh.volume
     inertia = np.asarray(mesh.moment_inertia) * density  # (3, 3) [kg m^2] about the centre of mass
-    body.explicitinertial = True
-    body.mass = obj.mass
     body.ipos = np.asarray(mesh.center_mass, dtype=float)
     body.fullinertia = [inertia[0, 0], inertia[1, 1], inertia[2, 2], inertia[0, 1], inertia[0, 2], inertia[1, 2]]
     body.add_geom(
-        name=OBJECT_BODY, type=mujoco.mjtGeom.mjGEOM_MESH, meshname="object_mesh", contype=1, conaffinity=3,
-        priority=1, condim=4, friction=[obj.friction, 0.005 * obj.friction, 0.0001 * obj.friction],
-        solref=[CONTACT_TIMECONST, 1.0],
-        rgba=list(obj.rgba), mass=0, density=0,
+        type=mujoco.mjtGeom.mjGEOM_MESH, meshname="object_mesh",
+        solref=[CONTACT_TIMECONST, 1.0], **common,
     )

@@ -203,3 +203,38 @@ def test_approach_paths_are_followed_by_arc_length_with_a_minimum_jerk_profile()
     assert profile[0] == 0.0 and profile[-1] == 1.0 and np.all(np.diff(profile) >= 0)
     np.testing.assert_allclose(min_jerk(np.array([0.5])), [0.5], atol=1e-15)  # symmetric about the middle
     assert np.all(min_jerk(np.array([-0.5, 1.5])) == [0.0, 1.0])  # clamped outside [0, 1]
+
+
+def test_objects_rest_before_the_hand_touches_them(grasp_run) -> None:
+    """A sphere primitive, a cylinder on a facet, a box on a face: nothing rolls or rocks while the
+    hand approaches (bounds: 0.5 mm and 1°, about a tenth of the slip allowed in the hold)."""
+    before = grasp_run["summary"]["metrics"]["before_contact"]
+    assert before["displacement_m"] <= 5e-4 and before["rotation_rad"] <= np.radians(1.0), before
+
+
+def test_end_of_hold_contacts_name_finger_link_force_and_an_outward_normal(grasp_run) -> None:
+    s = grasp_run["summary"]
+    contacts, per_link = s["metrics"]["contacts"], s["metrics"]["contacts_per_link"]
+    assert contacts and sum(per_link.values()) == len(contacts)
+    task = grasp_run["task"]
+    m, d = task.sim.model, task.sim.data  # the end of the hold
+    centre = d.xipos[task._object_body]
+    for c in contacts:
+        assert c["finger"] in (*FINGERS, "palm") and c["link"].startswith(c["finger"]) and c["force_n"] > 0
+        n = np.array(c["normal"])
+        assert abs(np.linalg.norm(n) - 1) < 1e-9
+        link = d.xpos[m.body(c["link"]).id]
+        assert n @ (link - centre) > 0, "from the object into the hand"
+    assert set(s["plan"]["fingers"]) <= {c["finger"] for c in contacts}, "every planned finger touches"
+
+
+def test_rotation_during_the_hold_is_bounded_and_reported(grasp_run, tmp_path: Path) -> None:
+    m = grasp_run["summary"]["metrics"]
+    assert 0 <= m["rotation_during_hold_rad"] <= np.radians(5)
+    if grasp_run["name"] != "power_grasp_cylinder":
+        return
+    text = (ROOT / "scenarios" / "power_grasp_cylinder.toml").read_text().replace('model = "../models', f'model = "{MODELS}')
+    path = tmp_path / "strict.toml"
+    path.write_text(text.replace("[success]\n", "[success]\nmax_rotation = 1e-4\n"))
+    s = run_scenario(path, tmp_path / "run", show_progress=False).summary
+    assert not s["ok"] and any(r.startswith("object turned") and "relative to the palm" in r for r in s["reasons"])

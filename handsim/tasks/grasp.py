@@ -313,6 +313,20 @@ class GraspVariant:
 
 
 # -- metrics per simulation ------------------------------------------------------------------------
+def quat_relative(qa: np.ndarray, qb: np.ndarray) -> np.ndarray:
+    """(k, 4) conj(qa) ⊗ qb, wxyz: the orientation of b in a's frame, for (k, 4) unit quaternions."""
+    w1, x1, y1, z1 = qa[:, 0], -qa[:, 1], -qa[:, 2], -qa[:, 3]
+    w2, x2, y2, z2 = qb[:, 0], qb[:, 1], qb[:, 2], qb[:, 3]
+    return np.stack([w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2, w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+                     w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2, w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2], axis=1)
+
+
+def quat_angle(qa: np.ndarray, qb: np.ndarray) -> np.ndarray:
+    """(k,) the rotation angle [rad] between (k, 4) unit quaternions (either sign)."""
+    return 2.0 * np.arccos(np.clip(np.abs(np.einsum("ki,ki->k", qa, qb)), 0.0, 1.0))
+
+
+
 class GraspMonitor:
     """The grasp metrics of every simulation of a batch, updated each tick from ``(nsim, ...)``
     arrays, and the verdict at the end."""
@@ -328,9 +342,59 @@ class GraspMonitor:
         self.lift_ref = np.full((n, 3), np.nan)
         self.lift_end = np.full((n, 3), np.nan)
         self.unconverged = np.zeros(n, dtype=int)
+        self.hold_rot_ref = np.full((n, 4), np.nan)  # the object's orientation in the palm's frame at the hold's start
+        self.rotation = np.zeros(n)  # the largest turn from it during the hold [rad]
+        self.start_pos = np.zeros((n, 3))
+        self.start_quat = np.zeros((n, 4))
+        self.touched = np.zeros(n, dtype=bool)  # the hand has touched the object
+        self.moved_before = np.zeros(n)  # how far the object moved before that [m]
+        self.turned_before = np.zeros(n)  # and turned [rad]
+        self.contacts: list[list[dict[str, Any]]] = [[] for _ in range(n)]  # at the end of the hold
 
-    def start(self, obj_pos: np.ndarray) -> None:
+    def start(self, obj_pos: np.ndarray, obj_quat: np.ndarray) -> None:
         self.z0[:] = obj_pos[:, 2]
+        self.start_pos[:] = obj_pos
+        self.start_quat[:] = obj_quat
+
+    def update_rest(self, ids: np.ndarray, obj: np.ndarray, obj_quat: np.ndarray, touching: np.ndarray) -> None:
+        """Before the hand first touches it, the object should not move: the largest motion so far."""
+        self.touched[ids] |= touching
+        free = ~self.touched[ids]
+        if free.any():
+            f = ids[free]
+            self.moved_before[f] = np.maximum(self.moved_before[f], np.linalg.norm(obj[free] - self.start_pos[f], axis=1))
+            self.turned_before[f] = np.maximum(self.turned_before[f], quat_angle(obj_quat[free], self.start_quat[f]))
+
+    def update_rotation(self, ids: np.ndarray, hold_now: np.ndarray, obj_quat: np.ndarray, palm_quat: np.ndarray) -> None:
+        """The object's turn relative to the palm during the hold."""
+        if not hold_now.any():
+            return
+        h = ids[hold_now]
+        rel = quat_relative(palm_quat[hold_now], obj_quat[hold_now])
+        first = np.isnan(self.hold_rot_ref[h, 0])
+        self.hold_rot_ref[h[first]] = rel[first]
+        self.rotation[h] = np.maximum(self.rotation[h], quat_angle(rel, self.hold_rot_ref[h]))
+
+    def record_contacts(self, i: int, model: mujoco.MjModel, data: mujoco.MjData, finger_of_body: dict[int, str]) -> None:
+        """The hand's contacts with the object in simulation i's whole state (the end of its hold)."""
+        v = self.variants[i]
+        obj = v.object_geom
+        f6 = np.zeros(6)
+        out = []
+        for k in range(data.ncon):
+            c = data.contact[k]
+            g1, g2 = int(c.geom[0]), int(c.geom[1])
+            if obj not in (g1, g2):
+                continue
+            other = g2 if g1 == obj else g1
+            body = int(model.geom_bodyid[other])
+            if body not in finger_of_body:
+                continue  # the table, say: not the hand
+            mujoco.mj_contactForce(model, data, k, f6)
+            normal = c.frame[:3] * (1.0 if g1 == obj else -1.0)  # the frame's normal points from geom1 to geom2
+            out.append({"finger": finger_of_body[body], "link": model.body(body).name, "force_n": float(f6[0]),
+                        "normal": normal.tolist()})
+        self.contacts[i] = out
 
     def update(self, ids: np.ndarray, phase: np.ndarray, last_of_phase: np.ndarray, obj: np.ndarray, palm: np.ndarray,
                q: np.ndarray, lam: np.ndarray, deepest: np.ndarray) -> None:
@@ -360,9 +424,16 @@ class GraspMonitor:
     def metrics(self, i: int, obj_z: float) -> dict[str, Any]:
         v = self.variants[i]
         lift_slip = float(np.linalg.norm(self.lift_end[i] - self.lift_ref[i])) if not np.isnan(self.lift_end[i, 0]) else None
+        links: dict[str, int] = {}
+        for c in self.contacts[i]:
+            links[c["link"]] = links.get(c["link"], 0) + 1
         return {
             "lift_m": float(obj_z - self.z0[i]),
             "slip_during_hold_m": float(self.slip[i]),
+            "rotation_during_hold_rad": float(self.rotation[i]),
+            "before_contact": {"displacement_m": float(self.moved_before[i]), "rotation_rad": float(self.turned_before[i])},
+            "contacts": self.contacts[i],
+            "contacts_per_link": links,
             "slip_during_lift_m": lift_slip,
             "max_penetration_m": float(self.deepest[i]),
             "coupling_max_error_rad": {n: float(e) for n, e in zip(v.sim.finger_names, self.coupling[i])},
@@ -387,6 +458,10 @@ class GraspMonitor:
         if v.durations["hold"] > 0 and slip > succ.max_slip:
             reasons.append(f"object slipped {slip * 1e3:.1f} mm relative to the palm during the hold "
                            f"(allowed {succ.max_slip * 1e3:.1f} mm)")
+        turn = metrics["rotation_during_hold_rad"]
+        if v.durations["hold"] > 0 and turn > succ.max_rotation:
+            reasons.append(f"object turned {np.degrees(turn):.1f}° relative to the palm during the hold "
+                           f"(allowed {np.degrees(succ.max_rotation):.1f}°, max_rotation = {succ.max_rotation:.4g} rad)")
         if deepest > succ.max_penetration:
             reasons.append(f"a contact penetrated {deepest * 1e3:.2f} mm (allowed {succ.max_penetration * 1e3:.1f} mm)")
         return reasons
@@ -534,7 +609,10 @@ class GraspBatch:
         qpos, ctrl, mocap, tbind = b.bind("qpos"), b.bind("ctrl"), b.bind("mocap_pos"), b.bind("time")
         qvel, xpos, sens = b.bind("qvel"), b.bind("xpos"), b.bind("sensordata")
         ob, pb = v0.object_body, v0.palm_body
-        mon.start(xpos[:, ob].copy())
+        xquat_all = b.bind("xquat")
+        mon.start(xpos[:, ob].copy(), xquat_all[:, ob].copy())
+        finger_of_body = {v0.sim.model.body(f"{n}_{part}").id: n for n in v0.sim.finger_names
+                          for part in ("proximal", "middle", "distal")} | {pb: "palm"}
         qadr = v0.sim._qadr  # (F, 3)
         m0 = v0.sim.model
         contact_adr = np.array([m0.sensor(f"contact_{f}").adr[0] for f in [*v0.sim.finger_names, "palm"]])
@@ -619,10 +697,16 @@ class GraspBatch:
             deep = np.where(sens[ids, obj_deep] > 0, -sens[ids, obj_deep + 1], 0.0)
             last_k = self.last[k, ids]
             mon.update(sims, phase_k[ids], last_k, xpos[ids, ob], xpos[ids, pb], q, self.couplings, deep)
+            obj_quat = xquat_all[ids, ob]
+            if not mon.touched.all():
+                mon.update_rest(sims, xpos[ids, ob], obj_quat, (sens[ids][:, contact_adr] > 0).any(axis=1))
+            mon.update_rotation(sims, phase_k[ids] == _HOLD, obj_quat, xquat_all[ids, pb])
             if last_k.any():
                 for i in sims[last_k]:
                     phases[i].append(self._phase_result(int(i), int(phase_k[i]), complete=True))
                     self._warnings(int(i), PHASES[phase_k[i]].name, float(tbind[i]), scratch, failed)
+                    if phase_k[i] == _HOLD:  # the scratch holds its whole state now: its contacts
+                        mon.record_contacts(int(i), self.variants[int(i)].sim.model, scratch, finger_of_body)
                 if failed.keys() & set(sims[last_k].tolist()):
                     bad = [int(i) for i in sims[last_k] if int(i) in failed]
                     live[bad] = False
