@@ -5,7 +5,8 @@
 For each grasp scenario: the headless run with its recording (timing split from summary.json),
 then a bare ``mj_step`` loop of the same compiled scene that replays the run's own inputs (the
 hand's mocap target and the servo targets of every control tick) for the same simulated duration:
-the same physics, contacts included, without IK, checks or logging. All in this one run.
+the same physics, contacts included, without IK, checks or logging. All in this one run. Both
+without the perturbation test after the hold ([evaluation] perturbation = false): the grasp itself.
 """
 
 from __future__ import annotations
@@ -27,6 +28,14 @@ REPEATS = 3  # runs and bare loops each: the best of 3 (this machine's timings v
 
 
 FULL = mujoco.mjtState.mjSTATE_FULLPHYSICS
+
+
+def grasp_only(name: str, tmp: Path) -> Path:
+    """The shipped scenario without its perturbation test: the grasp, as the bare loop replays it."""
+    text = (SCENARIOS_DIR / f"{name}.toml").read_text().replace('model = "../models', f'model = "{SCENARIOS_DIR.parent}/models')
+    path = tmp / f"{name}_grasp_only.toml"
+    path.write_text(text + "\n[evaluation]\nperturbation = false\n")
+    return path
 
 
 def start_state(task: GraspTask) -> np.ndarray:
@@ -70,7 +79,7 @@ def main() -> None:
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         for name in GRASPS:
-            runs = [run_scenario(SCENARIOS_DIR / f"{name}.toml", Path(tmp) / f"{name}{k}", show_progress=False)
+            runs = [run_scenario(grasp_only(name, Path(tmp)), Path(tmp) / f"{name}{k}", show_progress=False)
                     for k in range(REPEATS)]
             out = min(runs, key=lambda r: r.summary["timing"]["wall_s"])  # each column from the fastest run
             s = out.summary

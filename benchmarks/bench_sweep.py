@@ -3,6 +3,9 @@ the same variants run as separate ``handsim run`` processes. Ratios measured in 
 
     python benchmarks/bench_sweep.py [--separate 6]
 
+Both sides without the perturbation test after the hold (``[evaluation] perturbation = false``),
+which would add 9 s of simulated trials to each 5 s grasp.
+
 - sweep_vs_bare_batch: the sweep's batch (controller, batched neural IK, monitor) against a
   ``mujoco.batch.Batch`` of the same 64 models replaying the sweep's own inputs (mocap and
   controls per tick) on the same threads: the physics alone. Also with the sweep's set-up
@@ -41,6 +44,7 @@ threads = 0
 "object.mass" = [0.1, 0.2, 0.5, 1.0]
 "object.friction" = [0.3, 0.5, 1.0, 1.5]
 "scenario.seed" = [0, 1, 2, 3]
+"evaluation.perturbation" = [false]  # the grasp only: what the bare replay replays
 """
 
 
@@ -105,7 +109,7 @@ def main() -> None:
         scenario_file = tmp / f"variant{i}.toml"
         base = (ROOT / "scenarios" / "power_grasp_cylinder.toml").read_text()
         scenario_file.write_text(base.replace('model = "../models', f'model = "{ROOT}/models')
-                                 .replace("seed = 0", f"seed = {i % 4}"))
+                                 .replace("seed = 0", f"seed = {i % 4}") + "\n[evaluation]\nperturbation = false\n")
         t0 = time.perf_counter()
         subprocess.run([sys.executable, "-m", "handsim", "run", str(scenario_file), "--out", str(tmp / f"single{i}")],
                        check=True, capture_output=True, cwd=ROOT)

@@ -238,3 +238,29 @@ def test_rotation_during_the_hold_is_bounded_and_reported(grasp_run, tmp_path: P
     path.write_text(text.replace("[success]\n", "[success]\nmax_rotation = 1e-4\n"))
     s = run_scenario(path, tmp_path / "run", show_progress=False).summary
     assert not s["ok"] and any(r.startswith("object turned") and "relative to the palm" in r for r in s["reasons"])
+
+
+def test_every_shipped_grasp_survives_the_perturbation_test(grasp_run) -> None:
+    """1 g along each of ±x, ±y, ±z for 1 s from the end of the hold, commands frozen: the object
+    stays within 2 cm and 15° of its pose relative to the palm and still touches the hand."""
+    p = grasp_run["summary"]["metrics"]["perturbation"]
+    assert set(p) == {"+x", "-x", "+y", "-y", "+z", "-z", "shake_x", "shake_y", "shake_z"}
+    for name in ("+x", "-x", "+y", "-y", "+z", "-z"):
+        r = p[name]
+        assert r["pass"] and r["contact"] and r["displacement_m"] <= 0.02 and r["rotation_rad"] <= np.radians(15), (name, r)
+    for name in ("shake_x", "shake_y", "shake_z"):  # reported beside it
+        assert "pass" not in p[name] and np.isfinite(p[name]["displacement_m"])
+
+
+def test_a_grasp_that_only_holds_still_fails_the_perturbation_test_with_its_reason(tmp_path: Path) -> None:
+    """μ 0.3 lifts and holds the cylinder (the fingers cage it from below), but pushed along its
+    axis it slides out: ok is false, and the reason names the direction."""
+    text = (ROOT / "scenarios" / "power_grasp_cylinder.toml").read_text().replace('model = "../models', f'model = "{MODELS}')
+    path = tmp_path / "slippery.toml"
+    path.write_text(text.replace("friction = 1.0", "friction = 0.3"))
+    s = run_scenario(path, tmp_path / "run", show_progress=False).summary
+    m = s["metrics"]
+    assert m["lift_m"] >= 0.10 and m["slip_during_hold_m"] <= 0.005, "it held still"
+    assert not s["ok"]
+    failed = [d for d, r in m["perturbation"].items() if r.get("pass") is False]
+    assert failed and all(any(r.startswith(f"perturbation {d}:") for r in s["reasons"]) for d in failed)

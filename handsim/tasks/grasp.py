@@ -458,6 +458,17 @@ class GraspMonitor:
         if v.durations["hold"] > 0 and slip > succ.max_slip:
             reasons.append(f"object slipped {slip * 1e3:.1f} mm relative to the palm during the hold "
                            f"(allowed {succ.max_slip * 1e3:.1f} mm)")
+        tests = metrics.get("perturbation") or {}
+        ev = v.config.evaluation
+        for name, r in tests.items():
+            if "pass" in r and not r["pass"]:
+                why = [] if r["contact"] else ["lost contact with the hand"]
+                if r["displacement_m"] > ev.max_displacement:
+                    why.append(f"moved {r['displacement_m'] * 1e3:.1f} mm (allowed {ev.max_displacement * 1e3:.0f})")
+                if r["rotation_rad"] > ev.max_rotation:
+                    why.append(f"turned {np.degrees(r['rotation_rad']):.1f}° (allowed {np.degrees(ev.max_rotation):.0f}°)")
+                reasons.append(f"perturbation {name}: pushed with {ev.perturbation_g:g} × its weight for {ev.duration:g} s "
+                               f"the object {', '.join(why)} relative to the palm")
         turn = metrics["rotation_during_hold_rad"]
         if v.durations["hold"] > 0 and turn > succ.max_rotation:
             reasons.append(f"object turned {np.degrees(turn):.1f}° relative to the palm during the hold "
@@ -515,6 +526,7 @@ class GraspBatch:
         v0 = variants[0]
         n = self.nsim = len(variants)
         models = [v.sim.model for v in variants]
+        self.threads = threads
         self.batch = mujoco.batch.Batch(models[0], n, threads, persistent=True)
         if any(m is not models[0] for m in models[1:]):
             self.batch.set_models(models)
@@ -728,6 +740,11 @@ class GraspBatch:
             if recorder is not None and self.last[k, 0]:
                 recorder.maybe_flush()
         self.partial = (phases, failed)
+        from handsim.tasks.evaluation import perturb
+
+        tested = [i for i in range(n) if i not in failed and self.variants[i].config.evaluation.perturbation
+                  and self.n_ticks[i] > 0]
+        self.perturbation = perturb(self, tested, self.threads, check)
         return self._outcomes(phases, failed)
 
     def _warnings(self, i: int, phase: str, t: float, scratch: mujoco.MjData, failed: dict[int, str]) -> None:
@@ -799,6 +816,7 @@ class GraspBatch:
         xpos, tbind = self.batch.bind("xpos"), self.batch.bind("time")
         for i, v in enumerate(self.variants):
             metrics = self.monitor.metrics(i, float(xpos[i, v.object_body, 2]))
+            metrics["perturbation"] = getattr(self, "perturbation", {}).get(i)
             reasons = [failed[i]] if i in failed else self.monitor.verdict(i, metrics)
             out.append(GraspOutcome(not reasons, reasons, metrics, phases[i], float(tbind[i]), failed=i in failed))
         return out

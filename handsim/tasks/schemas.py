@@ -138,6 +138,21 @@ class GraspSuccessTable:
 
 
 @dataclass(frozen=True)
+class EvaluationTable:
+    """``[evaluation]``: the perturbation test after the hold (part of ``ok``) and the palm shake
+    reported beside it (handsim/tasks/evaluation.py)."""
+
+    perturbation: bool = key("bool", True, doc="push the held object along ±x, ±y, ±z after the hold, part of ok")
+    perturbation_g: float = key("number", 1.0, check=between(0, 10),
+                                doc="the push, in multiples of the object's weight, on top of gravity")
+    duration: float = key("number", 1.0, check=between(0.01, 10), doc="each push, and the shake, lasts [s]")
+    max_displacement: float = key("number", 0.02, check=positive, doc="the object moves relative to the palm at most [m]")
+    max_rotation: float = key("number", 0.2618, check=positive, doc="and turns at most (15°) [rad]")
+    shake: float = key("number", 0.02, check=between(0, 0.1), doc="palm shake amplitude, along each axis, reported [m]")
+    shake_frequency: float = key("number", 2.0, check=between(0.1, 20), doc="palm shake frequency [Hz]")
+
+
+@dataclass(frozen=True)
 class GraspConfig:
     """A ``grasp`` scenario: the hand descends onto an object, grasps, lifts and holds it."""
 
@@ -148,6 +163,7 @@ class GraspConfig:
     grasp: GraspTable
     motion: MotionTable
     success: GraspSuccessTable
+    evaluation: EvaluationTable
 
 
 FINGER_PATH: Schema = schema_of(FingerPathConfig)
