@@ -54,6 +54,7 @@ class GraspObject:
     friction: float
     position: tuple[float, float] = (0.0, 0.0)
     rgba: tuple[float, float, float, float] = (0.2, 0.6, 0.3, 1.0)
+    yaw: float = 0.0  # [rad] about the vertical through its centre (0: the axes above)
 
     def __post_init__(self) -> None:
         if self.shape not in SIZES:
@@ -73,12 +74,13 @@ class GraspObject:
 
     @property
     def footprint(self) -> tuple[float, float]:
-        """Half its extents along world x and y [m] (the cylinder lies with its axis along y)."""
-        if self.shape == "cylinder":
-            return float(self.size[0]), float(self.size[1])
+        """Half its extents along world x and y [m] (the cylinder lies with its axis along y; a
+        yawed object, the box bounding its turned footprint)."""
         if self.shape == "sphere":
             return float(self.size[0]), float(self.size[0])
-        return float(self.size[0]), float(self.size[1])
+        fx, fy = float(self.size[0]), float(self.size[1])
+        c, s = abs(np.cos(self.yaw)), abs(np.sin(self.yaw))
+        return c * fx + s * fy, s * fx + c * fy
 
     @property
     def centre(self) -> np.ndarray:
@@ -149,7 +151,8 @@ def insert_object(spec: mujoco.MjSpec, obj: GraspObject) -> None:
         m = spec.mesh(name)
         if m is not None:
             spec.delete(m)
-    body = spec.worldbody.add_body(name=OBJECT_BODY, pos=obj.centre.tolist())
+    half = 0.5 * obj.yaw
+    body = spec.worldbody.add_body(name=OBJECT_BODY, pos=obj.centre.tolist(), quat=[np.cos(half), 0.0, 0.0, np.sin(half)])
     body.add_freejoint(name="object_free")
     common = dict(name=OBJECT_BODY, contype=1, conaffinity=3, priority=1, condim=4,
                   friction=[obj.friction, 0.005 * obj.friction, 0.0001 * obj.friction], rgba=list(obj.rgba), mass=0,

@@ -264,3 +264,26 @@ def test_a_grasp_that_only_holds_still_fails_the_perturbation_test_with_its_reas
     assert not s["ok"]
     failed = [d for d, r in m["perturbation"].items() if r.get("pass") is False]
     assert failed and all(any(r.startswith(f"perturbation {d}:") for r in s["reasons"]) for d in failed)
+
+
+def test_the_planner_is_told_the_perceived_pose_and_the_physics_keeps_the_true_one(tmp_path: Path) -> None:
+    from handsim.tasks.grasp import GraspVariant
+
+    def variant(extra: str) -> GraspVariant:
+        text = (ROOT / "scenarios" / "power_grasp_cylinder.toml").read_text().replace('model = "../models',
+                                                                                      f'model = "{MODELS}')
+        path = tmp_path / f"p{abs(hash(extra))}.toml"
+        path.write_text(text + "\n[perception]\n" + extra)
+        return GraspVariant(load_scenario(path))
+
+    exact, shifted = variant(""), variant("position_error = [0.01, -0.005]\n")
+    np.testing.assert_allclose(np.array(shifted.plan.palm) - exact.plan.palm, [0.01, -0.005, 0.0], atol=1e-12)
+    m, d = shifted.sim.model, shifted.sim.data
+    shifted.reset_to_start()
+    np.testing.assert_allclose(d.xpos[m.body("object").id][:2], [0.0, 0.0], atol=1e-12)  # the truth did not move
+    turned = variant("yaw_error = 0.2618\n")
+    q = turned.sim.data.xquat[turned.sim.model.body("object").id]
+    assert 2 * np.arccos(abs(q[0])) == pytest.approx(0.2618, abs=1e-9)  # the true object turned against the planner's
+    a, b = variant("noise = [0.005, 0.09]\n"), variant("noise = [0.005, 0.09]\n")
+    assert a.perception_error == b.perception_error != (0.0, 0.0, 0.0)  # drawn from the seed: reproducible
+    assert all(abs(e) < 5 * s for e, s in zip(a.perception_error, (0.005, 0.005, 0.09)))

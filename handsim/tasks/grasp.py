@@ -25,6 +25,7 @@ physics stays sound (finite, not reset by MuJoCo, no contact deeper than the div
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -129,6 +130,21 @@ def add_contact_sensors(spec: mujoco.MjSpec, fingers: Sequence[str]) -> None:
 
 
 # -- one variant -----------------------------------------------------------------------------------
+def perceive(obj: GraspObject, p: Any, seed: int) -> tuple[GraspObject, tuple[float, float, float]]:
+    """The object as the planner is told it, and the error (dx [m], dy [m], dyaw [rad]): the
+    scenario's fixed errors plus Gaussian noise drawn from its seed (its own stream)."""
+    dx, dy = p.position_error
+    dyaw = p.yaw_error
+    sxy, syaw = p.noise
+    if sxy > 0 or syaw > 0:
+        rng = np.random.default_rng((seed, 0x9E3779B9))
+        nx, ny, nyaw = rng.normal(0.0, 1.0, 3)
+        dx, dy, dyaw = dx + sxy * nx, dy + sxy * ny, dyaw + syaw * nyaw
+    told = dataclasses.replace(obj, position=(obj.position[0] + dx, obj.position[1] + dy))
+    return told, (float(dx), float(dy), float(dyaw))
+
+
+
 _PLANS: dict[tuple, GraspPlan] = {}  # plans by what they depend on (GraspPlan is frozen)
 
 
@@ -149,10 +165,14 @@ class GraspVariant:
         o = cfg.object
         try:
             self.obj = GraspObject(o.shape, tuple(o.size), o.mass, o.friction, (o.position[0], o.position[1]))
+            self.perceived, self.perception_error = perceive(self.obj, cfg.perception, scenario.seed)
         except ScenarioError as exc:
             raise ScenarioError(f"{scenario.path}: [object] {exc}") from exc
         spec = load_spec(scenario.model)
-        insert_object(spec, self.obj)
+        # the physics has the true object; the planner's frame is the perceived one, its axes
+        # aligned: relative to it the true object is turned by minus the perceived yaw
+        self.true_obj = dataclasses.replace(self.obj, yaw=-self.perception_error[2]) if self.perception_error[2] else self.obj
+        insert_object(spec, self.true_obj)
         add_contact_sensors(spec, [j.name[: -len("_mcp")] for j in spec.joints if j.name.endswith("_mcp")])
         timestep = cfg.scenario.timestep or None
         self.sim = Simulation(scenario.model, spec=spec, timestep=timestep)
@@ -162,11 +182,11 @@ class GraspVariant:
         self.active = list(g.fingers)
         # The plan depends on the hand, the object's geometry and pose and the grasp table, not on
         # its mass, friction or the seed: a sweep over those plans once.
-        key = (str(scenario.model), float(self.sim.timestep), self.obj.shape, self.obj.size, self.obj.position,
+        key = (str(scenario.model), float(self.sim.timestep), self.perceived.shape, self.perceived.size, self.perceived.position,
                tuple(self.active), g.grip_force, g.clearance, tuple(g.gap), g.palm_offset, g.contact_angle_max)
         plan = _PLANS.get(key)
         if plan is None:
-            plan = plan_grasp(self.sim, self.obj, self.active, g.grip_force, g.clearance, (g.gap[0], g.gap[1]),
+            plan = plan_grasp(self.sim, self.perceived, self.active, g.grip_force, g.clearance, (g.gap[0], g.gap[1]),
                               g.palm_offset, g.contact_angle_max, str(scenario.path))
             if len(_PLANS) >= 256:
                 _PLANS.pop(next(iter(_PLANS)))
@@ -264,7 +284,7 @@ class GraspVariant:
         if abs(centre[2] + half[2]) > 1e-9:
             raise ScenarioError(f"{source}: the scene's table top must be at z = 0 (objects rest there), "
                                 f"it is at {centre[2] + half[2]:g} m")
-        problem = check_on_table(self.obj, centre[:2], half[:2])
+        problem = check_on_table(self.true_obj, centre[:2], half[:2])
         if problem:
             raise ScenarioError(f"{source}: [object] {problem}")
 
@@ -289,9 +309,12 @@ class GraspVariant:
     def describe(self) -> dict[str, Any]:
         """The object and the plan, for the summary."""
         o = self.obj
+        dx, dy, dyaw = self.perception_error
         return {
             "object": {"shape": o.shape, "size_m": list(o.size), "mass_kg": o.mass, "friction": o.friction,
-                       "position_m": list(o.position)},
+                       "position_m": list(o.position),
+                       "perceived": {"position_m": list(self.perceived.position), "yaw_rad": dyaw,
+                                     "error": {"dx_m": dx, "dy_m": dy, "yaw_rad": dyaw}}},
             "plan": {
                 "palm_m": self.plan.palm.tolist(),
                 "contact_angle_rad": self.plan.contact_angle,

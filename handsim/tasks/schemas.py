@@ -32,6 +32,7 @@ fingers_of_hand = Check(f"distinct names of {_HAND}",
                         lambda v: bool(v) and len(set(v)) == len(v) and all(f in HAND_FINGERS for f in v),
                         f"must list distinct fingers of {_HAND}")
 pair = Check("[min, max] with 0 <= min < max", lambda v: 0 <= v[0] < v[1])
+all_nonnegative = Check("each >= 0", lambda v: all(x >= 0 for x in v), "must all be >= 0")
 
 
 # -- finger_path -----------------------------------------------------------------------------------
@@ -153,6 +154,18 @@ class EvaluationTable:
 
 
 @dataclass(frozen=True)
+class PerceptionTable:
+    """``[perception]``: what the planner is told of the object's pose. The physics has the true pose
+    (``[object] position``, axes aligned); the planner is told it shifted by ``position_error`` and
+    turned by ``yaw_error``, plus noise drawn from the scenario's seed."""
+
+    position_error: tuple[float, ...] = key("numbers", [0.0, 0.0], length=2, doc="(dx, dy) told to the planner [m]")
+    yaw_error: float = key("number", 0.0, check=between(-3.1416, 3.1416), doc="yaw told to the planner [rad]")
+    noise: tuple[float, ...] = key("numbers", [0.0, 0.0], length=2, check=all_nonnegative,
+                                   doc="(σ_xy [m], σ_yaw [rad]) of Gaussian errors added, from the seed")
+
+
+@dataclass(frozen=True)
 class GraspConfig:
     """A ``grasp`` scenario: the hand descends onto an object, grasps, lifts and holds it."""
 
@@ -164,6 +177,7 @@ class GraspConfig:
     motion: MotionTable
     success: GraspSuccessTable
     evaluation: EvaluationTable
+    perception: PerceptionTable
 
 
 FINGER_PATH: Schema = schema_of(FingerPathConfig)
