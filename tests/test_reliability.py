@@ -126,7 +126,8 @@ GRASP_CASES = {
     "unknown finger": ('fingers = ["index", "thumb"]', 'fingers = ["index", "pinky"]', "must list distinct fingers"),
     "negative friction": ("friction = 1.0", "friction = -1.0", "[object] friction must be >= 0"),
     "misspelt table": ("[grasp]", "[grap]", "did you mean 'grasp'?"),
-    "negative perception noise": ("[object]", "[perception]\nnoise = [-0.01, 0.0]\n\n[object]", "[perception] noise must all be >= 0"),
+    "negative perception noise": ("[object]", "[perception]\nnoise = [-0.01, 0.0]\n\n[object]",
+                                  "[perception] noise must all be >= 0"),
     "perturbation too strong": ("[object]", "[evaluation]\nperturbation_g = 50.0\n\n[object]", "[evaluation] perturbation_g must be in"),
 }
 
