@@ -128,7 +128,8 @@ GRASP_CASES = {
     "misspelt table": ("[grasp]", "[grap]", "did you mean 'grasp'?"),
     "negative perception noise": ("[object]", "[perception]\nnoise = [-0.01, 0.0]\n\n[object]",
                                   "[perception] noise must all be >= 0"),
-    "perturbation too strong": ("[object]", "[evaluation]\nperturbation_g = 50.0\n\n[object]", "[evaluation] perturbation_g must be in"),
+    "perturbation too strong": ("[object]", "[evaluation]\nperturbation_g = 50.0\n\n[object]",
+                                "[evaluation] perturbation_g must be in"),
 }
 
 
