@@ -82,3 +82,24 @@ def test_matrix_product_fk_equals_elementwise_fk(n: int) -> None:
     # the same sums of the same products in another order: a few ulps of 0.1 m
     np.testing.assert_allclose(tip_rows, tip, rtol=0, atol=1e-16)
     np.testing.assert_allclose(jac_rows, jac, rtol=0, atol=1e-16)
+
+
+def test_quaternion_helpers_agree_with_mujoco() -> None:
+    """The grasp metrics' relative orientation and angle, against MuJoCo's own quaternion maths."""
+    import mujoco
+
+    from handsim.quat import quat_angle, quat_relative
+
+    rng = np.random.default_rng(11)
+    qa, qb = (q / np.linalg.norm(q, axis=1, keepdims=True) for q in rng.normal(size=(2, 200, 4)))
+    ref = np.empty((200, 4))
+    conj, axis_angle = np.empty(4), np.empty(3)
+    for k in range(200):
+        mujoco.mju_negQuat(conj, qa[k])
+        mujoco.mju_mulQuat(ref[k], conj, qb[k])
+    np.testing.assert_allclose(quat_relative(qa, qb), ref, rtol=0, atol=1e-12)
+    angles = quat_angle(qa, qb)
+    for k in range(200):  # the angle of the relative rotation, from MuJoCo's axis-angle
+        rel = ref[k] if ref[k, 0] >= 0 else -ref[k]
+        mujoco.mju_quat2Vel(axis_angle, rel, 1.0)
+        assert angles[k] == pytest.approx(np.linalg.norm(axis_angle), abs=1e-7)

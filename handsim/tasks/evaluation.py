@@ -20,23 +20,14 @@ import mujoco
 import mujoco.batch
 import numpy as np
 
+from handsim.quat import quat_angle, quat_relative
+
 __all__ = ["DIRECTIONS", "SHAKES", "perturb"]
 
 DIRECTIONS: dict[str, tuple[float, float, float]] = {
     "+x": (1, 0, 0), "-x": (-1, 0, 0), "+y": (0, 1, 0), "-y": (0, -1, 0), "+z": (0, 0, 1), "-z": (0, 0, -1)}
 SHAKES: dict[str, int] = {"shake_x": 0, "shake_y": 1, "shake_z": 2}
 _STATE = mujoco.mjtState.mjSTATE_INTEGRATION
-
-
-def _quat_angle(qa: np.ndarray, qb: np.ndarray) -> np.ndarray:
-    return 2.0 * np.arccos(np.clip(np.abs(np.einsum("ki,ki->k", qa, qb)), 0.0, 1.0))
-
-
-def _relative(qa: np.ndarray, qb: np.ndarray) -> np.ndarray:
-    w1, x1, y1, z1 = qa[:, 0], -qa[:, 1], -qa[:, 2], -qa[:, 3]
-    w2, x2, y2, z2 = qb[:, 0], qb[:, 1], qb[:, 2], qb[:, 3]
-    return np.stack([w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2, w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
-                     w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2, w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2], axis=1)
 
 
 def perturb(batch: Any, sims: Sequence[int], threads: int, check: Callable[[], None] | None = None) -> dict[int, dict[str, Any]]:
@@ -76,7 +67,7 @@ def perturb(batch: Any, sims: Sequence[int], threads: int, check: Callable[[], N
             force = np.array([e.perturbation_g * v.obj.mass * g for e, v in zip(ev, variants)])
             xfrc[rows, ob, :3] += force[:, None] * np.array(DIRECTIONS[name])
     rel0 = xpos[:, ob] - xpos[:, pb]
-    q0 = _relative(xquat[:, pb], xquat[:, ob])
+    q0 = quat_relative(xquat[:, pb], xquat[:, ob])
     palm0 = mocap[:, 0].copy()
     shake_axis = np.array([SHAKES.get(trials[k], -1) for k in kind])
     amplitude = np.array([ev[j].shake for j in per])
@@ -102,7 +93,7 @@ def perturb(batch: Any, sims: Sequence[int], threads: int, check: Callable[[], N
         ok = np.isfinite(rel).all(axis=1)
         bad |= ~ok
         disp = np.where(bad, np.inf, np.maximum(disp, np.linalg.norm(rel - rel0, axis=1)))
-        rot = np.where(bad, np.inf, np.maximum(rot, _quat_angle(_relative(xquat[:, pb], xquat[:, ob]), q0)))
+        rot = np.where(bad, np.inf, np.maximum(rot, quat_angle(quat_relative(xquat[:, pb], xquat[:, ob]), q0)))
     touching = (sens[:, contact_adr] > 0).any(axis=1) & ~bad
     out: dict[int, dict[str, Any]] = {}
     for j, i in enumerate(sims):

@@ -38,6 +38,7 @@ import numpy as np
 from handsim.errors import Interrupted, ScenarioError
 from handsim.grasp_planner import GraspPlan, open_pose, plan_grasp
 from handsim.objects import OBJECT_BODY, TABLE_GEOM, GraspObject, check_on_table, insert_object
+from handsim.quat import quat_angle, quat_relative
 from handsim.scenario import Scenario
 from handsim.sim import Simulation, load_spec
 from handsim.tasks.base import RunContext
@@ -336,20 +337,6 @@ class GraspVariant:
 
 
 # -- metrics per simulation ------------------------------------------------------------------------
-def quat_relative(qa: np.ndarray, qb: np.ndarray) -> np.ndarray:
-    """(k, 4) conj(qa) ⊗ qb, wxyz: the orientation of b in a's frame, for (k, 4) unit quaternions."""
-    w1, x1, y1, z1 = qa[:, 0], -qa[:, 1], -qa[:, 2], -qa[:, 3]
-    w2, x2, y2, z2 = qb[:, 0], qb[:, 1], qb[:, 2], qb[:, 3]
-    return np.stack([w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2, w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
-                     w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2, w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2], axis=1)
-
-
-def quat_angle(qa: np.ndarray, qb: np.ndarray) -> np.ndarray:
-    """(k,) the rotation angle [rad] between (k, 4) unit quaternions (either sign)."""
-    return 2.0 * np.arccos(np.clip(np.abs(np.einsum("ki,ki->k", qa, qb)), 0.0, 1.0))
-
-
-
 class GraspMonitor:
     """The grasp metrics of every simulation of a batch, updated each tick from ``(nsim, ...)``
     arrays, and the verdict at the end."""
@@ -672,6 +659,7 @@ class GraspBatch:
         everyone = np.arange(n)
         scratch = mujoco.MjData(m0)  # a simulation's whole MjData, read at the end of each phase
         all_live, shortest = True, int(self.n_ticks.min())
+        untouched_done = False
         half_step = 0.5 * self.timestep
         t_max = int(self.n_ticks.max())
         for k in range(t_max):
@@ -732,10 +720,12 @@ class GraspBatch:
             deep = np.where(sens[ids, obj_deep] > 0, -sens[ids, obj_deep + 1], 0.0)
             last_k = self.last[k, ids]
             mon.update(sims, phase_k[ids], last_k, xpos[ids, ob], xpos[ids, pb], q, self.couplings, deep)
-            obj_quat = xquat_all[ids, ob]
-            if not mon.touched.all():
-                mon.update_rest(sims, xpos[ids, ob], obj_quat, (sens[ids][:, contact_adr] > 0).any(axis=1))
-            mon.update_rotation(sims, phase_k[ids] == _HOLD, obj_quat, xquat_all[ids, pb])
+            if not untouched_done:  # until the hand has touched every object
+                mon.update_rest(sims, xpos[ids, ob], xquat_all[ids, ob], (sens[ids][:, contact_adr] > 0).any(axis=1))
+                untouched_done = bool(mon.touched.all())
+            hold_now = phase_k[ids] == _HOLD
+            if hold_now.any():
+                mon.update_rotation(sims, hold_now, xquat_all[ids, ob], xquat_all[ids, pb])
             if last_k.any():
                 for i in sims[last_k]:
                     phases[i].append(self._phase_result(int(i), int(phase_k[i]), complete=True))
