@@ -338,52 +338,85 @@ class GraspVariant:
 
 # -- metrics per simulation ------------------------------------------------------------------------
 class GraspMonitor:
-    """The grasp metrics of every simulation of a batch, updated each tick from ``(nsim, ...)``
-    arrays, and the verdict at the end."""
+    """The grasp metrics of every simulation of a batch. Each tick stores the raw ``(nsim, ...)``
+    state it needs (a few array copies); ``finish`` reduces the whole run at once, per simulation.
 
-    def __init__(self, variants: Sequence[GraspVariant]) -> None:
+    Args:
+        variants: the batch's variants.
+        phase: (T, nsim) each tick's phase index (-1: the simulation's schedule has ended).
+    """
+
+    def __init__(self, variants: Sequence[GraspVariant], phase: np.ndarray) -> None:
         n, nf = len(variants), len(variants[0].sim.finger_names)
+        t = phase.shape[0]
         self.variants = variants
-        self.z0 = np.zeros(n)
-        self.deepest = np.zeros(n)
-        self.coupling = np.zeros((n, nf))
-        self.hold_ref = np.full((n, 3), np.nan)
-        self.slip = np.zeros(n)
-        self.lift_ref = np.full((n, 3), np.nan)
-        self.lift_end = np.full((n, 3), np.nan)
+        self.phase = phase
+        self.obj = np.full((t, n, 3), np.nan)  # object and palm positions [m]
+        self.palm = np.full((t, n, 3), np.nan)
+        self.obj_quat = np.full((t, n, 4), np.nan)
+        self.palm_quat = np.full((t, n, 4), np.nan)
+        self.dip_error = np.full((t, n, nf), np.nan)  # |DIP - λ PIP| [rad]
+        self.deep = np.zeros((t, n))  # the object's deepest contact [m]
+        self.touching = np.zeros((t, n), dtype=bool)  # the hand touches the object
         self.unconverged = np.zeros(n, dtype=int)
-        self.hold_rot_ref = np.full((n, 4), np.nan)  # the object's orientation in the palm's frame at the hold's start
-        self.rotation = np.zeros(n)  # the largest turn from it during the hold [rad]
+        self.contacts: list[list[dict[str, Any]]] = [[] for _ in range(n)]  # at the end of the hold
         self.start_pos = np.zeros((n, 3))
         self.start_quat = np.zeros((n, 4))
-        self.touched = np.zeros(n, dtype=bool)  # the hand has touched the object
-        self.moved_before = np.zeros(n)  # how far the object moved before that [m]
-        self.turned_before = np.zeros(n)  # and turned [rad]
-        self.contacts: list[list[dict[str, Any]]] = [[] for _ in range(n)]  # at the end of the hold
 
     def start(self, obj_pos: np.ndarray, obj_quat: np.ndarray) -> None:
-        self.z0[:] = obj_pos[:, 2]
         self.start_pos[:] = obj_pos
         self.start_quat[:] = obj_quat
 
-    def update_rest(self, ids: np.ndarray, obj: np.ndarray, obj_quat: np.ndarray, touching: np.ndarray) -> None:
-        """Before the hand first touches it, the object should not move: the largest motion so far."""
-        self.touched[ids] |= touching
-        free = ~self.touched[ids]
-        if free.any():
-            f = ids[free]
-            self.moved_before[f] = np.maximum(self.moved_before[f], np.linalg.norm(obj[free] - self.start_pos[f], axis=1))
-            self.turned_before[f] = np.maximum(self.turned_before[f], quat_angle(obj_quat[free], self.start_quat[f]))
+    def record(self, k: int, ids: Any, obj: np.ndarray, palm: np.ndarray, obj_quat: np.ndarray, palm_quat: np.ndarray,
+               q: np.ndarray, lam: np.ndarray, deep: np.ndarray, touching: np.ndarray) -> None:
+        """Tick k of the simulations ``ids`` (a slice or indices): object and palm positions
+        (k, 3) and orientations (k, 4), joint angles (k, F, 3), couplings (F,), the object's
+        deepest contact (k,) [m], whether the hand touches it (k,)."""
+        self.obj[k, ids] = obj
+        self.palm[k, ids] = palm
+        self.obj_quat[k, ids] = obj_quat
+        self.palm_quat[k, ids] = palm_quat
+        self.dip_error[k, ids] = np.abs(q[:, :, 2] - lam * q[:, :, 1])
+        self.deep[k, ids] = deep
+        self.touching[k, ids] = touching
 
-    def update_rotation(self, ids: np.ndarray, hold_now: np.ndarray, obj_quat: np.ndarray, palm_quat: np.ndarray) -> None:
-        """The object's turn relative to the palm during the hold."""
-        if not hold_now.any():
-            return
-        h = ids[hold_now]
-        rel = quat_relative(palm_quat[hold_now], obj_quat[hold_now])
-        first = np.isnan(self.hold_rot_ref[h, 0])
-        self.hold_rot_ref[h[first]] = rel[first]
-        self.rotation[h] = np.maximum(self.rotation[h], quat_angle(rel, self.hold_rot_ref[h]))
+    def finish(self) -> None:
+        """Reduce the stored ticks to each simulation's metrics."""
+        t, n = self.phase.shape
+        rel = self.obj - self.palm  # (T, n, 3) the object relative to the palm
+        rel_q = quat_relative(self.palm_quat.reshape(-1, 4), self.obj_quat.reshape(-1, 4)).reshape(t, n, 4)
+        ticks = np.arange(t)[:, None]
+
+        def first_and_last(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+            has = np.asarray(mask.any(axis=0))
+            first = np.where(has, mask.argmax(axis=0), 0)
+            last = np.where(has, t - 1 - mask[::-1].argmax(axis=0), 0)
+            return has, first, last
+
+        cols = np.arange(n)
+        recorded = ~np.isnan(self.obj[..., 0])  # (T, n): the tick ran (not after a divergence)
+        lift, hold = (self.phase == _LIFT) & recorded, (self.phase == _HOLD) & recorded
+        has_lift, lift0, lift1 = first_and_last(lift)
+        self.lift_ref = np.where(has_lift[:, None], rel[lift0, cols], np.nan)
+        self.lift_end = np.where(has_lift[:, None], rel[lift1, cols], np.nan)
+        has_hold, hold0, _ = first_and_last(hold)
+        ref, ref_q = rel[hold0, cols], rel_q[hold0, cols]  # (n, 3), (n, 4) at the hold's first tick
+        with np.errstate(invalid="ignore"):
+            drift = np.nan_to_num(np.linalg.norm(rel - ref, axis=2))
+        turn = quat_angle(rel_q.reshape(-1, 4), np.broadcast_to(ref_q, (t, n, 4)).reshape(-1, 4)).reshape(t, n)
+        self.slip = np.where(has_hold, np.where(hold, drift, 0.0).max(axis=0), 0.0)
+        self.rotation = np.where(has_hold, np.where(hold, turn, 0.0).max(axis=0), 0.0)
+        self.deepest = self.deep.max(axis=0)
+        self.coupling = np.where(np.isnan(self.dip_error), 0.0, self.dip_error).max(axis=0)
+        # before the hand first touches it the object should not move
+        touched, first_touch, _ = first_and_last(self.touching)
+        before = ticks < np.where(touched, first_touch, t)[None, :]
+        moved = np.linalg.norm(self.obj - self.start_pos, axis=2)
+        turned = quat_angle(self.obj_quat.reshape(-1, 4),
+                            np.broadcast_to(self.start_quat, (t, n, 4)).reshape(-1, 4)).reshape(t, n)
+        self.moved_before = np.where(before & recorded, moved, 0.0).max(axis=0)
+        self.turned_before = np.where(before & recorded, turned, 0.0).max(axis=0)
+        self.z0 = self.start_pos[:, 2]
 
     def record_contacts(self, i: int, model: mujoco.MjModel, data: mujoco.MjData, finger_of_body: dict[int, str]) -> None:
         """The hand's contacts with the object in simulation i's whole state (the end of its hold)."""
@@ -405,31 +438,6 @@ class GraspMonitor:
             out.append({"finger": finger_of_body[body], "link": model.body(body).name, "force_n": float(f6[0]),
                         "normal": normal.tolist()})
         self.contacts[i] = out
-
-    def update(self, ids: np.ndarray, phase: np.ndarray, last_of_phase: np.ndarray, obj: np.ndarray, palm: np.ndarray,
-               q: np.ndarray, lam: np.ndarray, deepest: np.ndarray) -> None:
-        """One tick of the simulations ``ids`` (k,): their phase index (k,), whether the tick ends
-        it (k,), object and palm positions (k, 3), joint angles (k, F, 3), couplings (F,) and the
-        object's deepest contact (k,) [m]."""
-        # ids holds each simulation at most once: plain fancy-indexed updates are exact
-        self.deepest[ids] = np.maximum(self.deepest[ids], deepest)
-        err = np.abs(q[:, :, 2] - lam * q[:, :, 1])
-        self.coupling[ids] = np.maximum(self.coupling[ids], err)
-        lift_now = phase == _LIFT
-        hold_now = phase == _HOLD
-        if not (lift_now.any() or hold_now.any()):  # before the lift: nothing relative to the palm yet
-            return
-        rel = obj - palm
-        if lift_now.any():
-            first_lift = lift_now & np.isnan(self.lift_ref[ids, 0])
-            self.lift_ref[ids[first_lift]] = rel[first_lift]
-            end_lift = lift_now & last_of_phase
-            self.lift_end[ids[end_lift]] = rel[end_lift]
-        if hold_now.any():
-            h = ids[hold_now]
-            first = np.isnan(self.hold_ref[h, 0])
-            self.hold_ref[h[first]] = rel[hold_now][first]
-            self.slip[h] = np.maximum(self.slip[h], np.linalg.norm(rel[hold_now] - self.hold_ref[h], axis=1))
 
     def metrics(self, i: int, obj_z: float) -> dict[str, Any]:
         v = self.variants[i]
@@ -543,7 +551,7 @@ class GraspBatch:
         self.steps_per_tick = v0.steps_per_tick
         self.timestep = float(models[0].opt.timestep)
         self.keep_inputs = keep_inputs
-        self.monitor = GraspMonitor(variants)
+
         sim0 = v0.sim
         self.couplings = sim0.couplings
         # rows of the one IK: every simulation's active fingers, each seeded by its variant
@@ -562,6 +570,7 @@ class GraspBatch:
         else:
             self.solver.track(open_targets)
         self._build_schedule()
+        self.monitor = GraspMonitor(variants, self.phase)
         self.ik_ticks: list[float] = []  # wall time of each tick's IK [s] (0 where none ran)
         self.ik_moving: list[bool] = []
         self.inputs: list[tuple[np.ndarray, np.ndarray]] = []
@@ -572,7 +581,7 @@ class GraspBatch:
         self.n_ticks = np.array([v.n_ticks for v in self.variants])
         t_max = int(self.n_ticks.max())
         self.palm = np.empty((t_max, n, 3))
-        self.phase = np.full((t_max, n), -1)
+        self.phase: np.ndarray = np.full((t_max, n), -1)
         self.last = np.zeros((t_max, n), dtype=bool)  # the tick ends its phase
         self.targets = np.empty((t_max, rows, 2))
         start = 0
@@ -659,7 +668,6 @@ class GraspBatch:
         everyone = np.arange(n)
         scratch = mujoco.MjData(m0)  # a simulation's whole MjData, read at the end of each phase
         all_live, shortest = True, int(self.n_ticks.min())
-        untouched_done = False
         half_step = 0.5 * self.timestep
         t_max = int(self.n_ticks.max())
         for k in range(t_max):
@@ -719,13 +727,8 @@ class GraspBatch:
             q = qpos[ids][:, qadr]  # (k, F, 3)
             deep = np.where(sens[ids, obj_deep] > 0, -sens[ids, obj_deep + 1], 0.0)
             last_k = self.last[k, ids]
-            mon.update(sims, phase_k[ids], last_k, xpos[ids, ob], xpos[ids, pb], q, self.couplings, deep)
-            if not untouched_done:  # until the hand has touched every object
-                mon.update_rest(sims, xpos[ids, ob], xquat_all[ids, ob], (sens[ids][:, contact_adr] > 0).any(axis=1))
-                untouched_done = bool(mon.touched.all())
-            hold_now = phase_k[ids] == _HOLD
-            if hold_now.any():
-                mon.update_rotation(sims, hold_now, xquat_all[ids, ob], xquat_all[ids, pb])
+            mon.record(k, ids, xpos[ids, ob], xpos[ids, pb], xquat_all[ids, ob], xquat_all[ids, pb], q, self.couplings,
+                       deep, (sens[ids][:, contact_adr] > 0).any(axis=1))
             if last_k.any():
                 for i in sims[last_k]:
                     phases[i].append(self._phase_result(int(i), int(phase_k[i]), complete=True))
@@ -753,6 +756,7 @@ class GraspBatch:
             if recorder is not None and self.last[k, 0]:
                 recorder.maybe_flush()
         self.partial = (phases, failed)
+        mon.finish()
         from handsim.tasks.evaluation import perturb
 
         tested = [i for i in range(n) if i not in failed and self.variants[i].config.evaluation.perturbation
