@@ -252,18 +252,41 @@ def test_every_shipped_grasp_survives_the_perturbation_test(grasp_run) -> None:
         assert "pass" not in p[name] and np.isfinite(p[name]["displacement_m"])
 
 
-def test_a_grasp_that_only_holds_still_fails_the_perturbation_test_with_its_reason(tmp_path: Path) -> None:
-    """μ 0.3 lifts and holds the cylinder (the fingers cage it from below), but pushed along its
-    axis it slides out: ok is false, and the reason names the direction."""
+def test_a_grasp_that_only_holds_still_fails_the_perturbation_test_and_the_closed_loop_holds_it(tmp_path: Path) -> None:
+    """μ 0.3, open loop: the cylinder lifts and holds still (the fingers cage it from below), but
+    pushed along its axis it slides out: not ok, the reason names the direction. The closed loop,
+    which squeezes to the planned forces, holds the same cylinder through every push."""
     text = (ROOT / "scenarios" / "power_grasp_cylinder.toml").read_text().replace('model = "../models', f'model = "{MODELS}')
-    path = tmp_path / "slippery.toml"
-    path.write_text(text.replace("friction = 1.0", "friction = 0.3"))
-    s = run_scenario(path, tmp_path / "run", show_progress=False).summary
+    text = text.replace("friction = 1.0", "friction = 0.3")
+    runs = {}
+    for loop in ("open", "closed"):
+        path = tmp_path / f"{loop}.toml"
+        path.write_text(text.replace("[grasp]\n", f'[grasp]\nloop = "{loop}"\n'))
+        runs[loop] = run_scenario(path, tmp_path / loop, show_progress=False).summary
+    s = runs["open"]
     m = s["metrics"]
     assert m["lift_m"] >= 0.10 and m["slip_during_hold_m"] <= 0.005, "it held still"
     assert not s["ok"]
     failed = [d for d, r in m["perturbation"].items() if r.get("pass") is False]
     assert failed and all(any(r.startswith(f"perturbation {d}:") for r in s["reasons"]) for d in failed)
+    assert runs["closed"]["ok"], runs["closed"]["reasons"]
+
+
+def test_the_closed_loop_squeezes_each_finger_to_its_planned_force(grasp_run) -> None:
+    """By the end of the lift (the loop regulates through the squeeze and the lift) each finger's
+    normal force on the object, from its contact sensor, is its planned force within 10% (the
+    loop's dead band is 5%); the squeeze itself ends 20-45% over (a finger stops a little inside,
+    the servo lagging its target, and 0.4 s is shorter than the loop settles). In the hold the
+    commands stand still; the forces there agree with the contact list's."""
+    s = grasp_run["summary"]
+    sensed = s["metrics"]["normal_force_n"]
+    for f, plan in s["plan"]["fingers"].items():
+        assert sensed["end_of_lift"][f] == pytest.approx(plan["planned_force_N"], rel=0.10), (f, sensed, plan)
+    listed: dict[str, float] = {}
+    for c in s["metrics"]["contacts"]:
+        listed[c["finger"]] = listed.get(c["finger"], 0.0) + c["force_n"]
+    for f, value in listed.items():
+        assert sensed["end_of_hold"][f] == pytest.approx(value, rel=1e-6), "the sensor and the contact list agree"
 
 
 def test_the_planner_is_told_the_perceived_pose_and_the_physics_keeps_the_true_one(tmp_path: Path) -> None:

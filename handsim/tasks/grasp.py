@@ -55,7 +55,13 @@ __all__ = ["GraspVariant", "GraspBatch", "GraspOutcome", "GraspTask", "PHASES", 
 FINGER_COLOURS = {"index": (220, 60, 60), "middle": (60, 170, 60), "ring": (60, 90, 220), "little": (200, 150, 30),
                   "thumb": (170, 60, 200)}
 CONTACT_SLOTS = 8  # contacts a contact sensor reports per finger (the largest forces first)
-_FOUND, _FORCE, _DIST = 1, 2, 8  # mjtConDataField bits: found, force (3), dist
+# the closed loop's force regulation: target motion per newton short of the planned force, per
+# tick [m/N] (the servo-held fingertip is a spring of ~1 kN/m: a fifth of the error per tick),
+# its largest step per tick and its largest offset from where the finger stopped [m]
+FORCE_GAIN, STEP_MAX, OFFSET_MAX = 2e-4, 5e-4, 0.015
+FORCE_DEADBAND = 0.05  # a force within 5% of the plan is left as it is
+_FOUND, _FORCE, _DIST, _NORMAL = 1, 2, 8, 32  # mjtConDataField bits: found, force (3), dist, normal (3)
+_SLOT = 7  # floats per contact of a finger's sensor: found, force (3), normal (3)
 _MINDIST, _MAXFORCE = 1, 2  # contact sensor reductions
 
 
@@ -122,9 +128,9 @@ def add_contact_sensors(spec: mujoco.MjSpec, fingers: Sequence[str]) -> None:
     for f in fingers:
         spec.add_sensor(name=f"contact_{f}", type=mujoco.mjtSensor.mjSENS_CONTACT, objtype=xbody,
                         objname=f"{f}_proximal", reftype=body, refname=OBJECT_BODY,
-                        intprm=[_FOUND | _FORCE, _MAXFORCE, CONTACT_SLOTS])
+                        intprm=[_FOUND | _FORCE | _NORMAL, _MAXFORCE, CONTACT_SLOTS])
     spec.add_sensor(name="contact_palm", type=mujoco.mjtSensor.mjSENS_CONTACT, objtype=body, objname="palm",
-                    reftype=body, refname=OBJECT_BODY, intprm=[_FOUND | _FORCE, _MAXFORCE, CONTACT_SLOTS])
+                    reftype=body, refname=OBJECT_BODY, intprm=[_FOUND | _FORCE | _NORMAL, _MAXFORCE, CONTACT_SLOTS])
     spec.add_sensor(name="object_deepest", type=mujoco.mjtSensor.mjSENS_CONTACT, objtype=body, objname=OBJECT_BODY,
                     intprm=[_FOUND | _DIST, _MINDIST, 1])
     spec.add_sensor(name="any_deepest", type=mujoco.mjtSensor.mjSENS_CONTACT, intprm=[_FOUND | _DIST, _MINDIST, 1])
@@ -216,6 +222,8 @@ class GraspVariant:
         ik = cfg.ik
         self.ik_key = (ik.solver, float(ik.tolerance), ik.error, int(ik.max_iterations))
         self.row_seeds = [(scenario.seed, int(k)) for k in self.active_idx]
+        self.closed_loop = cfg.grasp.loop == "closed"
+        self.planned_force = np.array([self.plan.fingers[f].force for f in self.active])  # (A,) [N]
 
     # -- trajectories -------------------------------------------------------------------------
     def _fingers(self, kind: str, s: np.ndarray) -> np.ndarray:
@@ -358,6 +366,7 @@ class GraspMonitor:
         self.dip_error = np.full((t, n, nf), np.nan)  # |DIP - λ PIP| [rad]
         self.deep = np.zeros((t, n))  # the object's deepest contact [m]
         self.touching = np.zeros((t, n), dtype=bool)  # the hand touches the object
+        self.forces = np.zeros((t, n, nf + 1))  # each finger's and the palm's normal force on it [N]
         self.unconverged = np.zeros(n, dtype=int)
         self.contacts: list[list[dict[str, Any]]] = [[] for _ in range(n)]  # at the end of the hold
         self.start_pos = np.zeros((n, 3))
@@ -368,10 +377,11 @@ class GraspMonitor:
         self.start_quat[:] = obj_quat
 
     def record(self, k: int, ids: Any, obj: np.ndarray, palm: np.ndarray, obj_quat: np.ndarray, palm_quat: np.ndarray,
-               q: np.ndarray, lam: np.ndarray, deep: np.ndarray, touching: np.ndarray) -> None:
+               q: np.ndarray, lam: np.ndarray, deep: np.ndarray, touching: np.ndarray, forces: np.ndarray) -> None:
         """Tick k of the simulations ``ids`` (a slice or indices): object and palm positions
         (k, 3) and orientations (k, 4), joint angles (k, F, 3), couplings (F,), the object's
-        deepest contact (k,) [m], whether the hand touches it (k,)."""
+        deepest contact (k,) [m], whether the hand touches it (k,), the fingers' and the palm's
+        normal forces on it (k, F + 1) [N]."""
         self.obj[k, ids] = obj
         self.palm[k, ids] = palm
         self.obj_quat[k, ids] = obj_quat
@@ -379,6 +389,7 @@ class GraspMonitor:
         self.dip_error[k, ids] = np.abs(q[:, :, 2] - lam * q[:, :, 1])
         self.deep[k, ids] = deep
         self.touching[k, ids] = touching
+        self.forces[k, ids] = forces
 
     def finish(self) -> None:
         """Reduce the stored ticks to each simulation's metrics."""
@@ -399,7 +410,11 @@ class GraspMonitor:
         has_lift, lift0, lift1 = first_and_last(lift)
         self.lift_ref = np.where(has_lift[:, None], rel[lift0, cols], np.nan)
         self.lift_end = np.where(has_lift[:, None], rel[lift1, cols], np.nan)
-        has_hold, hold0, _ = first_and_last(hold)
+        has_squeeze, _, squeeze1 = first_and_last((self.phase == _SQUEEZE) & recorded)
+        self.force_squeezed = np.where(has_squeeze[:, None], self.forces[squeeze1, cols], np.nan)  # (n, F + 1)
+        self.force_lifted = np.where(has_lift[:, None], self.forces[lift1, cols], np.nan)
+        has_hold, hold0, hold1 = first_and_last(hold)
+        self.force_held = np.where(has_hold[:, None], self.forces[hold1, cols], np.nan)
         ref, ref_q = rel[hold0, cols], rel_q[hold0, cols]  # (n, 3), (n, 4) at the hold's first tick
         with np.errstate(invalid="ignore"):
             drift = np.nan_to_num(np.linalg.norm(rel - ref, axis=2))
@@ -451,6 +466,10 @@ class GraspMonitor:
             "rotation_during_hold_rad": float(self.rotation[i]),
             "before_contact": {"displacement_m": float(self.moved_before[i]), "rotation_rad": float(self.turned_before[i])},
             "contacts": self.contacts[i],
+            "normal_force_n": {when: {n: float(f) for n, f in zip([*v.sim.finger_names, "palm"], forces[i]) if f > 0}
+                               for when, forces in (("end_of_squeeze", self.force_squeezed),
+                                                    ("end_of_lift", self.force_lifted),
+                                                    ("end_of_hold", self.force_held))},
             "contacts_per_link": links,
             "slip_during_lift_m": lift_slip,
             "max_penetration_m": float(self.deepest[i]),
@@ -498,7 +517,7 @@ class GraspMonitor:
 
 _PHASE_INDEX = {p.name: k for k, p in enumerate(PHASES)}
 _CLOSE = _PHASE_INDEX["close"]  # the first phase whose ticks run the IK
-_LIFT, _HOLD = _PHASE_INDEX["lift"], _PHASE_INDEX["hold"]
+_SQUEEZE, _LIFT, _HOLD = _PHASE_INDEX["squeeze"], _PHASE_INDEX["lift"], _PHASE_INDEX["hold"]
 
 
 @dataclass
@@ -571,6 +590,13 @@ class GraspBatch:
             self.solver.track(open_targets)
         self._build_schedule()
         self.monitor = GraspMonitor(variants, self.phase)
+        # the closed loop's state per IK row: where its finger stopped on touching, and the offset
+        # along the sensed normal that holds its planned force
+        self.row_closed = np.concatenate([np.full(len(v.active), v.closed_loop) for v in variants])
+        self.row_force = np.concatenate([v.planned_force for v in variants])
+        self.row_stopped = np.zeros(len(self.row_sim), dtype=bool)
+        self.row_stop = np.zeros((len(self.row_sim), 2))
+        self.row_offset = np.zeros((len(self.row_sim), 2))
         self.ik_ticks: list[float] = []  # wall time of each tick's IK [s] (0 where none ran)
         self.ik_moving: list[bool] = []
         self.inputs: list[tuple[np.ndarray, np.ndarray]] = []
@@ -640,14 +666,14 @@ class GraspBatch:
         qpos, ctrl, mocap, tbind = b.bind("qpos"), b.bind("ctrl"), b.bind("mocap_pos"), b.bind("time")
         qvel, xpos, sens = b.bind("qvel"), b.bind("xpos"), b.bind("sensordata")
         ob, pb = v0.object_body, v0.palm_body
-        xquat_all = b.bind("xquat")
+        xquat_all, xmat_all = b.bind("xquat"), b.bind("xmat")
         mon.start(xpos[:, ob].copy(), xquat_all[:, ob].copy())
         finger_of_body = {v0.sim.model.body(f"{n}_{part}").id: n for n in v0.sim.finger_names
                           for part in ("proximal", "middle", "distal")} | {pb: "palm"}
         qadr = v0.sim._qadr  # (F, 3)
         m0 = v0.sim.model
         contact_adr = np.array([m0.sensor(f"contact_{f}").adr[0] for f in [*v0.sim.finger_names, "palm"]])
-        slot_normals = contact_adr[:, None] + 1 + 4 * np.arange(CONTACT_SLOTS)[None, :]  # (F+1, K) normal of each slot
+        slot_normals = contact_adr[:, None] + 1 + _SLOT * np.arange(CONTACT_SLOTS)[None, :]  # (F+1, K) normal force of each slot
         obj_deep = m0.sensor("object_deepest").adr[0]
         any_deep = m0.sensor("any_deepest").adr[0]
         bound = np.array([v.sim.max_penetration for v in self.variants])
@@ -689,6 +715,8 @@ class GraspBatch:
                 recorder.log_at("/events", float(tbind[0]), rr.TextLog(f"phase {PHASES[phase_k[0]].name}"))
             mocap[ids, 0] = self.palm[k, ids]
             moving = self.moving[k] if all_live else self.moving[k] & live
+            if self.row_closed.any() and k > 0:
+                moving = moving | self._close_loop(k, sens, xpos, xmat_all, contact_adr, live)
             if moving.any():  # unchanged targets everywhere: the last solutions stand, no IK to run
                 self._command(k, moving, ctrl, timing)
             elif phase_k[0] >= _CLOSE:
@@ -727,8 +755,9 @@ class GraspBatch:
             q = qpos[ids][:, qadr]  # (k, F, 3)
             deep = np.where(sens[ids, obj_deep] > 0, -sens[ids, obj_deep + 1], 0.0)
             last_k = self.last[k, ids]
+            sens_k = sens[ids]
             mon.record(k, ids, xpos[ids, ob], xpos[ids, pb], xquat_all[ids, ob], xquat_all[ids, pb], q, self.couplings,
-                       deep, (sens[ids][:, contact_adr] > 0).any(axis=1))
+                       deep, (sens_k[:, contact_adr] > 0).any(axis=1), sens_k[:, slot_normals].sum(axis=2))
             if last_k.any():
                 for i in sims[last_k]:
                     phases[i].append(self._phase_result(int(i), int(phase_k[i]), complete=True))
@@ -772,11 +801,59 @@ class GraspBatch:
             names = ", ".join(mujoco.mjtWarning(w).name for w in np.flatnonzero(counts))
             failed[i] = f"physics diverged by t = {t:.4f} s (in the {phase} phase): MuJoCo warning {names}"
 
+    def tick_targets(self, k: int) -> np.ndarray:
+        """(R, 2) the IK rows' targets at tick k: the plan's, or where the closed loop has them."""
+        if not self.row_closed.any():
+            return self.targets[k]
+        base = np.where(self.row_stopped[:, None], self.row_stop, self.targets[k])
+        return base + self.row_offset
+
+    def _close_loop(self, k: int, sens: np.ndarray, xpos: np.ndarray, xmat: np.ndarray, contact_adr: np.ndarray,
+                    live: np.ndarray) -> np.ndarray:
+        """The closed loop on the hand's contact sensors, for tick k: a finger that touches during
+        the close stops there; in the squeeze and the lift its target moves along the sensed contact
+        normal so that its normal force approaches the planned one. Returns the
+        simulations whose targets changed."""
+        rows = np.flatnonzero(self.row_closed & live[self.row_sim] & (self.phase[k, self.row_sim] >= _CLOSE))
+        if not len(rows):
+            return np.zeros(self.nsim, dtype=bool)
+        sims, fingers = self.row_sim[rows], self.row_finger[rows]
+        adr = contact_adr[fingers]  # the first slot of each row's finger sensor
+        found = sens[sims, adr] > 0
+        slots = adr[:, None] + _SLOT * np.arange(CONTACT_SLOTS)[None, :]
+        force = sens[sims[:, None], slots + 1].sum(axis=1)  # (r,) the normal force [N]
+        normal = sens[sims[:, None], adr[:, None] + 4 + np.arange(3)]  # (r, 3) slot 0's, from the finger into the object
+        # touching in the close: stop where the finger is (its current target)
+        new = found & ~self.row_stopped[rows] & (self.phase[k, sims] == _CLOSE)
+        if new.any():
+            r = rows[new]
+            self.row_stop[r] = self.targets[k - 1, r]
+            self.row_stopped[r] = True
+        # in the squeeze and the lift, the planned force along the sensed normal, in the finger's
+        # plane; in the hold the commands stand still (the held object comes to rest)
+        regulate = found & ((self.phase[k, sims] == _SQUEEZE) | (self.phase[k, sims] == _LIFT))
+        changed = new.copy()
+        if regulate.any():
+            r, sm, fg = rows[regulate], sims[regulate], fingers[regulate]
+            v0 = self.variants[0]
+            frames = v0.sim._rot_local[fg]  # (r, 3, 2) plane axes in the base body's frame
+            r_body = xmat[sm, v0.sim._base[fg]].reshape(-1, 3, 3)
+            axes = np.einsum("rij,rjk->rik", r_body, frames)  # (r, 3, 2) world-from-plane
+            push = np.einsum("rik,ri->rk", axes, normal[regulate])  # the normal in the plane
+            err = self.row_force[r] - force[regulate]  # [N] short of the plan: push further in
+            err[np.abs(err) < FORCE_DEADBAND * self.row_force[r]] = 0.0  # close enough: no new IK
+            step = np.clip(FORCE_GAIN * err, -STEP_MAX, STEP_MAX)
+            self.row_offset[r] = np.clip(self.row_offset[r] + step[:, None] * push, -OFFSET_MAX, OFFSET_MAX)
+            changed[regulate] = step != 0.0
+        out = np.zeros(self.nsim, dtype=bool)
+        out[sims[changed]] = True
+        return out
+
     def _command(self, k: int, moving: np.ndarray, ctrl: np.ndarray, timing: Any) -> None:
         """Tick k's IK over every simulation's rows; the commands of the simulations whose
         targets moved. (A row whose target did not move stops at once, where it was.)"""
         t0 = time.perf_counter()
-        res = self.solver.track(self.targets[k])
+        res = self.solver.track(self.tick_targets(k))
         dt = time.perf_counter() - t0
         sel = moving[self.row_sim]
         rs = self.row_sim[sel]
