@@ -1,0 +1,199 @@
+"""The grasp metrics of every simulation of a batch, and each simulation's verdict."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import mujoco
+import mujoco.batch
+import numpy as np
+
+from handsim.quat import quat_angle, quat_relative
+from handsim.tasks.grasp.phases import _HOLD, _LIFT, _SQUEEZE
+from handsim.tasks.grasp.variant import GraspVariant
+
+
+class GraspMonitor:
+    """The grasp metrics of every simulation of a batch. Each tick stores the raw ``(nsim, ...)``
+    state it needs (a few array copies); ``finish`` reduces the whole run at once, per simulation.
+
+    Args:
+        variants: the batch's variants.
+        phase: (T, nsim) each tick's phase index (-1: the simulation's schedule has ended).
+    """
+
+    def __init__(self, variants: Sequence[GraspVariant], phase: np.ndarray) -> None:
+        n, nf = len(variants), len(variants[0].sim.finger_names)
+        t = phase.shape[0]
+        self.variants = variants
+        self.phase = phase
+        self.obj = np.full((t, n, 3), np.nan)  # object and palm positions [m]
+        self.palm = np.full((t, n, 3), np.nan)
+        self.obj_quat = np.full((t, n, 4), np.nan)
+        self.palm_quat = np.full((t, n, 4), np.nan)
+        self.dip_error = np.full((t, n, nf), np.nan)  # |DIP - λ PIP| [rad]
+        self.deep = np.zeros((t, n))  # the object's deepest contact [m]
+        self.touching = np.zeros((t, n), dtype=bool)  # the hand touches the object
+        self.forces = np.zeros((t, n, nf + 1))  # each finger's and the palm's normal force on it [N]
+        self.unconverged = np.zeros(n, dtype=int)
+        self.contacts: list[list[dict[str, Any]]] = [[] for _ in range(n)]  # at the end of the hold
+        self.start_pos = np.zeros((n, 3))
+        self.start_quat = np.zeros((n, 4))
+
+    def start(self, obj_pos: np.ndarray, obj_quat: np.ndarray) -> None:
+        self.start_pos[:] = obj_pos
+        self.start_quat[:] = obj_quat
+
+    def record(self, k: int, ids: Any, obj: np.ndarray, palm: np.ndarray, obj_quat: np.ndarray, palm_quat: np.ndarray,
+               q: np.ndarray, lam: np.ndarray, deep: np.ndarray, touching: np.ndarray, forces: np.ndarray) -> None:
+        """Tick k of the simulations ``ids`` (a slice or indices): object and palm positions
+        (k, 3) and orientations (k, 4), joint angles (k, F, 3), couplings (F,), the object's
+        deepest contact (k,) [m], whether the hand touches it (k,), the fingers' and the palm's
+        normal forces on it (k, F + 1) [N]."""
+        self.obj[k, ids] = obj
+        self.palm[k, ids] = palm
+        self.obj_quat[k, ids] = obj_quat
+        self.palm_quat[k, ids] = palm_quat
+        self.dip_error[k, ids] = np.abs(q[:, :, 2] - lam * q[:, :, 1])
+        self.deep[k, ids] = deep
+        self.touching[k, ids] = touching
+        self.forces[k, ids] = forces
+
+    def finish(self) -> None:
+        """Reduce the stored ticks to each simulation's metrics."""
+        t, n = self.phase.shape
+        rel = self.obj - self.palm  # (T, n, 3) the object relative to the palm
+        rel_q = quat_relative(self.palm_quat.reshape(-1, 4), self.obj_quat.reshape(-1, 4)).reshape(t, n, 4)
+        ticks = np.arange(t)[:, None]
+
+        def first_and_last(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+            has = np.asarray(mask.any(axis=0))
+            first = np.where(has, mask.argmax(axis=0), 0)
+            last = np.where(has, t - 1 - mask[::-1].argmax(axis=0), 0)
+            return has, first, last
+
+        cols = np.arange(n)
+        recorded = ~np.isnan(self.obj[..., 0])  # (T, n): the tick ran (not after a divergence)
+        lift, hold = (self.phase == _LIFT) & recorded, (self.phase == _HOLD) & recorded
+        has_lift, lift0, lift1 = first_and_last(lift)
+        self.lift_ref = np.where(has_lift[:, None], rel[lift0, cols], np.nan)
+        self.lift_end = np.where(has_lift[:, None], rel[lift1, cols], np.nan)
+        has_squeeze, _, squeeze1 = first_and_last((self.phase == _SQUEEZE) & recorded)
+        self.force_squeezed = np.where(has_squeeze[:, None], self.forces[squeeze1, cols], np.nan)  # (n, F + 1)
+        self.force_lifted = np.where(has_lift[:, None], self.forces[lift1, cols], np.nan)
+        has_hold, hold0, hold1 = first_and_last(hold)
+        self.force_held = np.where(has_hold[:, None], self.forces[hold1, cols], np.nan)
+        ref, ref_q = rel[hold0, cols], rel_q[hold0, cols]  # (n, 3), (n, 4) at the hold's first tick
+        with np.errstate(invalid="ignore"):
+            drift = np.nan_to_num(np.linalg.norm(rel - ref, axis=2))
+        turn = quat_angle(rel_q.reshape(-1, 4), np.broadcast_to(ref_q, (t, n, 4)).reshape(-1, 4)).reshape(t, n)
+        self.slip = np.where(has_hold, np.where(hold, drift, 0.0).max(axis=0), 0.0)
+        self.rotation = np.where(has_hold, np.where(hold, turn, 0.0).max(axis=0), 0.0)
+        self.deepest = self.deep.max(axis=0)
+        self.coupling = np.where(np.isnan(self.dip_error), 0.0, self.dip_error).max(axis=0)
+        # before the hand first touches it the object should not move
+        touched, first_touch, _ = first_and_last(self.touching)
+        before = ticks < np.where(touched, first_touch, t)[None, :]
+        moved = np.linalg.norm(self.obj - self.start_pos, axis=2)
+        turned = quat_angle(self.obj_quat.reshape(-1, 4),
+                            np.broadcast_to(self.start_quat, (t, n, 4)).reshape(-1, 4)).reshape(t, n)
+        self.moved_before = np.where(before & recorded, moved, 0.0).max(axis=0)
+        self.turned_before = np.where(before & recorded, turned, 0.0).max(axis=0)
+        self.z0 = self.start_pos[:, 2]
+
+    def record_contacts(self, i: int, model: mujoco.MjModel, data: mujoco.MjData, finger_of_body: dict[int, str]) -> None:
+        """The hand's contacts with the object in simulation i's whole state (the end of its hold)."""
+        v = self.variants[i]
+        obj = v.object_geom
+        f6 = np.zeros(6)
+        out = []
+        for k in range(data.ncon):
+            c = data.contact[k]
+            g1, g2 = int(c.geom[0]), int(c.geom[1])
+            if obj not in (g1, g2):
+                continue
+            other = g2 if g1 == obj else g1
+            body = int(model.geom_bodyid[other])
+            if body not in finger_of_body:
+                continue  # the table, say: not the hand
+            mujoco.mj_contactForce(model, data, k, f6)
+            normal = c.frame[:3] * (1.0 if g1 == obj else -1.0)  # the frame's normal points from geom1 to geom2
+            out.append({"finger": finger_of_body[body], "link": model.body(body).name, "force_n": float(f6[0]),
+                        "normal": normal.tolist()})
+        self.contacts[i] = out
+
+    def metrics(self, i: int, obj_z: float) -> dict[str, Any]:
+        v = self.variants[i]
+        lift_slip = float(np.linalg.norm(self.lift_end[i] - self.lift_ref[i])) if not np.isnan(self.lift_end[i, 0]) else None
+        links: dict[str, int] = {}
+        for c in self.contacts[i]:
+            links[c["link"]] = links.get(c["link"], 0) + 1
+        return {
+            "lift_m": float(obj_z - self.z0[i]),
+            "slip_during_hold_m": float(self.slip[i]),
+            "rotation_during_hold_rad": float(self.rotation[i]),
+            "before_contact": {"displacement_m": float(self.moved_before[i]), "rotation_rad": float(self.turned_before[i])},
+            "contacts": self.contacts[i],
+            "normal_force_n": {when: {n: float(f) for n, f in zip([*v.sim.finger_names, "palm"], forces[i]) if f > 0}
+                               for when, forces in (("end_of_squeeze", self.force_squeezed),
+                                                    ("end_of_lift", self.force_lifted),
+                                                    ("end_of_hold", self.force_held))},
+            "contacts_per_link": links,
+            "slip_during_lift_m": lift_slip,
+            "max_penetration_m": float(self.deepest[i]),
+            "coupling_max_error_rad": {n: float(e) for n, e in zip(v.sim.finger_names, self.coupling[i])},
+            "ik_unconverged": int(self.unconverged[i]),
+        }
+
+    def verdict(self, i: int, metrics: dict[str, Any]) -> list[str]:
+        """The reasons simulation i failed its success criteria (none: ok)."""
+        v = self.variants[i]
+        succ, lift, slip, deepest = v.config.success, metrics["lift_m"], metrics["slip_during_hold_m"], metrics[
+            "max_penetration_m"]
+        reasons = []
+        if lift < succ.min_lift:
+            weight = v.obj.mass * float(np.linalg.norm(v.sim.model.opt.gravity))
+            normal = sum(fp.force for fp in v.plan.fingers.values())
+            grip = v.obj.friction * normal
+            hint = (f"; the grip's friction, μ {v.obj.friction:g} × {normal:.1f} N of planned normal force = "
+                    f"{grip:.1f} N, is below the object's weight, {weight:.1f} N: raise [grasp] grip_force or the "
+                    "friction, or lower [object] mass" if grip < weight else "")
+            reasons.append(f"object rose {lift * 1e3:.1f} mm, less than min_lift = {succ.min_lift * 1e3:.0f} mm "
+                           f"(it slipped out of the hand{hint})")
+        if v.durations["hold"] > 0 and slip > succ.max_slip:
+            reasons.append(f"object slipped {slip * 1e3:.1f} mm relative to the palm during the hold "
+                           f"(allowed {succ.max_slip * 1e3:.1f} mm)")
+        tests = metrics.get("perturbation") or {}
+        ev = v.config.evaluation
+        for name, r in tests.items():
+            if "pass" in r and not r["pass"]:
+                why = [] if r["contact"] else ["lost contact with the hand"]
+                if r["displacement_m"] > ev.max_displacement:
+                    why.append(f"moved {r['displacement_m'] * 1e3:.1f} mm (allowed {ev.max_displacement * 1e3:.0f})")
+                if r["rotation_rad"] > ev.max_rotation:
+                    why.append(f"turned {np.degrees(r['rotation_rad']):.1f}° (allowed {np.degrees(ev.max_rotation):.0f}°)")
+                reasons.append(f"perturbation {name}: pushed with {ev.perturbation_g:g} × its weight for {ev.duration:g} s "
+                               f"the object {', '.join(why)} relative to the palm")
+        turn = metrics["rotation_during_hold_rad"]
+        if v.durations["hold"] > 0 and turn > succ.max_rotation:
+            reasons.append(f"object turned {np.degrees(turn):.1f}° relative to the palm during the hold "
+                           f"(allowed {np.degrees(succ.max_rotation):.1f}°, max_rotation = {succ.max_rotation:.4g} rad)")
+        if deepest > succ.max_penetration:
+            reasons.append(f"a contact penetrated {deepest * 1e3:.2f} mm (allowed {succ.max_penetration * 1e3:.1f} mm)")
+        return reasons
+
+
+@dataclass
+class GraspOutcome:
+    """One simulation's result: its verdict, metrics and phases (``targets`` in the summary)."""
+
+    ok: bool
+    reasons: list[str]
+    metrics: dict[str, Any]
+    phases: list[dict[str, Any]]
+    sim_s: float
+    failed: bool = False  # the physics diverged (a reason says where)
+
+

@@ -1,0 +1,33 @@
+"""The MuJoCo contact sensors a grasp's monitor and closed loop read (a batch exposes sensordata,
+not the contact list)."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import mujoco
+import mujoco.batch
+
+from handsim.objects import OBJECT_BODY
+
+CONTACT_SLOTS = 8  # contacts a contact sensor reports per finger (the largest forces first)
+_FOUND, _FORCE, _DIST, _NORMAL = 1, 2, 8, 32  # mjtConDataField bits: found, force (3), dist, normal (3)
+_SLOT = 7  # floats per contact of a finger's sensor: found, force (3), normal (3)
+_MINDIST, _MAXFORCE = 1, 2  # contact sensor reductions
+
+
+def add_contact_sensors(spec: mujoco.MjSpec, fingers: Sequence[str]) -> None:
+    """MuJoCo contact sensors the monitor reads (a batch exposes sensordata, not the contact
+    list): per finger (its proximal subtree) and for the palm, the normal forces of its contacts
+    with the object; the object's deepest contact; and the deepest contact of all."""
+    xbody, body = mujoco.mjtObj.mjOBJ_XBODY, mujoco.mjtObj.mjOBJ_BODY
+    for f in fingers:
+        spec.add_sensor(name=f"contact_{f}", type=mujoco.mjtSensor.mjSENS_CONTACT, objtype=xbody,
+                        objname=f"{f}_proximal", reftype=body, refname=OBJECT_BODY,
+                        intprm=[_FOUND | _FORCE | _NORMAL, _MAXFORCE, CONTACT_SLOTS])
+    spec.add_sensor(name="contact_palm", type=mujoco.mjtSensor.mjSENS_CONTACT, objtype=body, objname="palm",
+                    reftype=body, refname=OBJECT_BODY, intprm=[_FOUND | _FORCE | _NORMAL, _MAXFORCE, CONTACT_SLOTS])
+    spec.add_sensor(name="object_deepest", type=mujoco.mjtSensor.mjSENS_CONTACT, objtype=body, objname=OBJECT_BODY,
+                    intprm=[_FOUND | _DIST, _MINDIST, 1])
+    spec.add_sensor(name="any_deepest", type=mujoco.mjtSensor.mjSENS_CONTACT, intprm=[_FOUND | _DIST, _MINDIST, 1])
+
