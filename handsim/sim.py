@@ -145,12 +145,33 @@ class Simulation:
         )  # (F, 3)
         self._site = np.array([m.site(_prefix(n) + "tip").id for n in names], dtype=int)  # (F,)
         act_of_joint = {int(m.actuator_trnid[i, 0]): i for i in range(m.nu) if m.actuator_trntype[i] == mujoco.mjtTrn.mjTRN_JOINT}
-        try:
-            self._act = np.array(
-                [[act_of_joint[m.joint(_prefix(n) + j).id] for j in ("mcp", "pip")] for n in names], dtype=int
-            )  # (F, 2)
-        except KeyError as exc:
-            raise ScenarioError(f"{self.path}: every driven finger needs position actuators on its MCP and PIP") from exc
+        act_of_tendon = {int(m.actuator_trnid[i, 0]): i for i in range(m.nu)
+                         if m.actuator_trntype[i] == mujoco.mjtTrn.mjTRN_TENDON}
+        acts, scales = [], []
+        for n, finger in zip(names, self.fingers):
+            mcp, pip, dip = (m.joint(_prefix(n) + j).id for j in ("mcp", "pip", "dip"))
+            if mcp not in act_of_joint:
+                raise ScenarioError(f"{self.path}: every driven finger needs a position actuator on its MCP ({n or 'finger'})")
+            if pip in act_of_joint:
+                acts.append([act_of_joint[mcp], act_of_joint[pip]])
+                scales.append([1.0, 1.0])
+                continue
+            found = None
+            for t, a in act_of_tendon.items():
+                adr, num = m.tendon_adr[t], m.tendon_num[t]
+                coef = {int(m.wrap_objid[adr + w]): float(m.wrap_prm[adr + w]) for w in range(num)}
+                if set(coef) == {pip, dip}:
+                    # the length that holds θ2 with θ3 = λ θ2 against the springs: the tendon's pull
+                    # F = k_pip θ2 / a_pip, so L = (a_pip + a_dip λ) θ2 + F / kp
+                    kp = float(m.actuator_gainprm[a, 0])
+                    found = (a, coef[pip] + coef[dip] * finger.coupling + float(m.jnt_stiffness[pip]) / (coef[pip] * kp))
+            if found is None:
+                raise ScenarioError(f"{self.path}: finger {n or 'finger'!r} needs a position actuator on its PIP or on a "
+                                    "tendon over its PIP and DIP")
+            acts.append([act_of_joint[mcp], found[0]])
+            scales.append([1.0, found[1]])
+        self._act = np.array(acts, dtype=int)  # (F, 2) the actuators of each finger's MCP and PIP
+        self._ctrl_scale = np.array(scales)  # (F, 2) command per radian of θ1, θ2 (a tendon's length for a tendon)
         self._dadr = np.array(
             [[m.joint(_prefix(n) + j).dofadr[0] for j in ("mcp", "pip", "dip")] for n in names], dtype=int
         )  # (F, 3)
@@ -171,8 +192,9 @@ class Simulation:
         return float(self.model.opt.timestep)
 
     def command(self, theta12: np.ndarray) -> None:
-        """Write (F, 2) MCP and PIP position targets [rad]; each DIP follows through its coupling."""
-        self.data.ctrl[self._act.ravel()] = np.asarray(theta12, dtype=float).ravel()
+        """Write (F, 2) MCP and PIP position targets [rad]; each DIP follows through its coupling
+        (a tendon-driven PIP gets the tendon length those angles need)."""
+        self.data.ctrl[self._act.ravel()] = (np.asarray(theta12, dtype=float) * self._ctrl_scale).ravel()
 
     def step(self, n: int = 1) -> None:
         """Advance n steps, then check the state: NaN/inf or a MuJoCo warning ends the run.

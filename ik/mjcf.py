@@ -17,7 +17,7 @@ import numpy as np
 
 from ik.errors import FingerNotFoundError, ModelError
 
-__all__ = ["read_finger", "read_finger_file", "finger_names"]
+__all__ = ["read_finger", "read_finger_file", "finger_names", "tendon_coupling"]
 
 _PARALLEL = 1e-9  # |a x b| below which two unit joint axes count as parallel
 _IN_LINE = 1e-9  # [m] offset below which the straight finger counts as a straight line
@@ -47,6 +47,27 @@ def finger_names(model) -> list[str]:  # noqa: ANN001 - a mujoco.MjModel
         elif n.endswith("_mcp"):
             out.append(n[: -len("_mcp")])
     return out
+
+
+def tendon_coupling(model, pip: int, dip: int) -> float | None:  # noqa: ANN001 - a mujoco.MjModel
+    """λ of a tendon coupling, or None: a fixed tendon over exactly the PIP and DIP joints (coefs a,
+    b: the tendon's moment arms) pulled by an actuator, against joint springs k_pip, k_dip with rest
+    angle 0. At rest in free motion each joint's spring balances the tendon's pull on it,
+    k_pip θ2 = a F and k_dip θ3 = b F, so θ3 = λ θ2 with λ = (b k_pip) / (a k_dip)."""
+    import mujoco
+
+    for t in range(model.ntendon):
+        adr, num = model.tendon_adr[t], model.tendon_num[t]
+        if num != 2 or any(model.wrap_type[adr + w] != mujoco.mjtWrap.mjWRAP_JOINT for w in range(num)):
+            continue
+        coef = {int(model.wrap_objid[adr + w]): float(model.wrap_prm[adr + w]) for w in range(num)}
+        if set(coef) != {pip, dip}:
+            continue
+        k_pip, k_dip = float(model.jnt_stiffness[pip]), float(model.jnt_stiffness[dip])
+        if k_pip <= 0 or k_dip <= 0 or coef[pip] <= 0 or coef[dip] <= 0:
+            continue
+        return coef[dip] * k_pip / (coef[pip] * k_dip)
+    return None
 
 
 def read_finger(model, finger: str | None = None, source: str = "model", data=None) -> dict[str, Any]:  # noqa: ANN001
@@ -83,7 +104,11 @@ def read_finger(model, finger: str | None = None, source: str = "model", data=No
                 raise ModelError(f"{source}: coupling of {prefix}dip to {prefix}pip must be polycoef='0 λ 0 0 0', got {c}")
             lam = float(c[1])
     if lam is None:
-        raise ModelError(f"{source}: no joint equality with joint1={prefix + 'dip'!r} and joint2={prefix + 'pip'!r}")
+        lam = tendon_coupling(model, j[1], j[2])
+    if lam is None:
+        raise ModelError(f"{source}: no coupling of {prefix}dip to {prefix}pip: neither a joint equality with "
+                         f"joint1={prefix + 'dip'!r} and joint2={prefix + 'pip'!r}, nor a fixed tendon over both joints "
+                         "with joint stiffness on each")
 
     for i, n in zip(j, ("mcp", "pip", "dip")):
         if not model.jnt_limited[i]:

@@ -70,7 +70,7 @@ def test_model_without_coupling_is_refused(tmp_path, finger_scene) -> None:
     spec.delete(spec.equality("dip_coupling"))
     path = tmp_path / "uncoupled.xml"
     path.write_text(spec.to_xml())
-    with pytest.raises(ModelError, match="no joint equality"):
+    with pytest.raises(ModelError, match="no coupling of dip to pip: neither a joint equality"):
         Finger.from_mjcf(path)
 
 

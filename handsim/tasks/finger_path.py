@@ -64,6 +64,7 @@ class FingerPathTask:
         self.solver = make_solver(ik.solver, self.finger, tolerance=ik.tolerance, seed=scenario.seed,
                                   max_iterations=ik.max_iterations, error=ik.error)
         self.results: list[dict[str, Any]] = []
+        self.coupling_error = 0.0  # [rad] the largest |θ3 - λ θ2| of the logged frames
         rate = cfg.recording.rate
         self.steps_per_frame = max(1, round(1.0 / (rate * self.sim.timestep)))
         self._targets_world = self.sim.to_world(self.targets[None])[0]  # (N, 3)
@@ -91,6 +92,10 @@ class FingerPathTask:
             "finger": {"name": f.name, "lengths_m": list(f.lengths), "coupling": f.coupling,
                        "limits_rad": [list(lim) for lim in f.limits]},
             "frame": "finger plane: origin at the MCP axis, x_f along the straight finger, y_f the flexion direction",
+            "metrics": {"coupling_max_error_rad": self.coupling_error,  # max |θ3 - λ θ2| over the logged frames
+                        "coupling_error_settled_rad": max((abs(t["sim_joint_angles"][2] - self.finger.coupling
+                                                               * t["sim_joint_angles"][1]) for t in self.results),
+                                                          default=0.0)},
         }
 
     def _style(self, rec: Recorder) -> None:
@@ -120,7 +125,9 @@ class FingerPathTask:
         self._buf_t.append(d.time)
         self._buf_target.append(target)
         self._buf_tip.append(d.site_xpos[self._site].copy())
-        self._buf_q.append(d.qpos[self._qpos].copy())  # a slice: the single finger's joints are contiguous
+        q = d.qpos[self._qpos].copy()  # a slice: the single finger's joints are contiguous
+        self._buf_q.append(q)
+        self.coupling_error = max(self.coupling_error, abs(float(q[2]) - self.finger.coupling * float(q[1])))
         ctx.recorder.frame()
 
     def _send_frames(self) -> None:

@@ -1,5 +1,6 @@
 <!--
-  The paper's three-joint planar finger (../shared/seed-paper.txt, Sec. 3).
+  The paper's three-joint planar finger ("Inverse Kinematics of Robot Fingers with Three Joints
+  Using Neural Network", Sec. 3).
 
   Single source of truth for the finger: link lengths, the DIP/PIP coupling ratio and the joint
   limits are read from this file by ik.Finger.from_mjcf; nothing restates them in Python.

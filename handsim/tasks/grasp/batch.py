@@ -76,6 +76,7 @@ class GraspBatch:
         self.row_finger = np.concatenate([v.active_idx for v in variants])
         act = sim0._act  # (F, 2) actuators of each finger's MCP and PIP (one layout for all)
         self.row_act = act[self.row_finger]  # (R, 2)
+        self.row_scale = sim0._ctrl_scale[self.row_finger]  # (R, 2) command per radian (a tendon's length)
         kind, tol, error, max_iter = v0.ik_key
         self.solver = make_solver(kind, [v.sim.fingers[k] for v in variants for k in v.active_idx], tolerance=tol,
                                   error=error, max_iterations=max_iter, row_seeds=[s for v in variants for s in v.row_seeds])
@@ -355,8 +356,8 @@ class GraspBatch:
         dt = time.perf_counter() - t0
         sel = moving[self.row_sim]
         rs = self.row_sim[sel]
-        ctrl[rs, self.row_act[sel, 0]] = res.theta[sel, 0]
-        ctrl[rs, self.row_act[sel, 1]] = res.theta[sel, 1]
+        ctrl[rs, self.row_act[sel, 0]] = res.theta[sel, 0] * self.row_scale[sel, 0]
+        ctrl[rs, self.row_act[sel, 1]] = res.theta[sel, 1] * self.row_scale[sel, 1]
         if not res.all_converged:
             np.add.at(self.monitor.unconverged, rs, ~res.converged[sel])
         if timing is not None:
