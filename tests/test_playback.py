@@ -17,7 +17,7 @@ from handsim.runner import run_scenario
 from tests.conftest import ROOT
 
 pytestmark = pytest.mark.skipif(vulkan_driver() is None, reason=f"no Vulkan driver: {VIEWER_HINT}")
-SCENARIOS = ("paper_curve", "power_grasp_cylinder", "pinch_sphere", "box_grasp")
+SCENARIOS = tuple(sorted(p.stem for p in (ROOT / "scenarios").glob("*.toml")))  # every shipped one
 
 
 def pixels(png: bytes) -> np.ndarray:
@@ -62,7 +62,8 @@ def test_every_shipped_recording_plays_back_in_the_real_viewer(viewer, recording
     assert start == pytest.approx(0.0, abs=rate) and end == pytest.approx(summary["timing"]["sim_s"], abs=rate)
     views = {v.name: v for v in state.views}
     assert len(views) == 4, "the default blueprint: a 3D view and three plots"
-    own = "Fig. 4: fingertip x, y [m]" if name == "paper_curve" else "contact normal force [N]"
+    finger = name.startswith("paper_curve")
+    own = "Fig. 4: fingertip x, y [m]" if finger else "contact normal force [N]"
     assert own in views, f"the recording's own layout, not another's: {sorted(views)}"
     for v in views.values():
         assert v.visible and not v.reports, (v.name, v.reports)
@@ -71,7 +72,7 @@ def test_every_shipped_recording_plays_back_in_the_real_viewer(viewer, recording
     first = pixels(viewer.png(view3d.view_id))
     viewer.seek("end", state)
     last = pixels(viewer.png(view3d.view_id))
-    if name == "paper_curve":  # the tip travels from x = 0.1 m to 0: the finger's right edge moves left
+    if finger:  # the tip travels from x = 0.1 m to 0: the finger's right edge moves left
         a, b = finger_columns(first), finger_columns(last)
         assert len(a) > 500 and len(b) > 500
         assert np.percentile(b, 99) < np.percentile(a, 99) - 0.05 * first.shape[1]
