@@ -310,3 +310,37 @@ def test_the_planner_is_told_the_perceived_pose_and_the_physics_keeps_the_true_o
     a, b = variant("noise = [0.005, 0.09]\n"), variant("noise = [0.005, 0.09]\n")
     assert a.perception_error == b.perception_error != (0.0, 0.0, 0.0)  # drawn from the seed: reproducible
     assert all(abs(e) < 5 * s for e, s in zip(a.perception_error, (0.005, 0.005, 0.09)))
+
+
+def test_the_hands_geoms_collide_with_each_other_and_closing_fully_interpenetrates_nowhere() -> None:
+    """Fingers against fingers and the thumb against the fingers are live contact pairs (MuJoCo
+    leaves out only a body and its parent, counting welded bodies as one: a phalanx and the palm
+    its base is welded to); commanded to their full flexion for 3 s, no two of the hand's other
+    collision geoms overlap by more than 1 mm (their distance from mj_geomDistance, independent of
+    the contacts) and MuJoCo warns of nothing."""
+    m = mujoco.MjModel.from_xml_path(str(HAND))
+    d = mujoco.MjData(m)
+    geoms = [g for g in range(m.ngeom) if m.geom_contype[g] == 2 and m.geom_group[g] == 3]  # the hand's collision geoms
+    weld = m.body_weldid[m.geom_bodyid]  # each geom's body, welded bodies merged (MuJoCo's parent filter)
+    parent = m.body_weldid[m.body_parentid[weld]]
+
+    def adjacent(a: int, b: int) -> bool:
+        return bool(weld[a] == weld[b] or weld[a] == parent[b] or weld[b] == parent[a])
+
+    pairs = [(a, b) for i, a in enumerate(geoms) for b in geoms[i + 1 :] if not adjacent(a, b)]
+    ct, ca = m.geom_contype, m.geom_conaffinity
+    live = [(a, b) for a, b in pairs if (ct[a] & ca[b]) or (ct[b] & ca[a])]
+    assert pairs and live == pairs, "every pair of non-adjacent hand geoms can collide"
+    names = {m.geom(g).name for pair in pairs for g in pair}
+    assert {"thumb_distal_collision", "index_distal_collision", "middle_distal_collision"} <= names
+    d.mocap_pos[0] = [0.0, 0.0, 0.3]  # high above the table
+    d.ctrl[:] = m.actuator_ctrlrange[:, 1]
+    fromto = np.zeros(6)
+    worst = 0.0
+    for _ in range(15):
+        mujoco.mj_step(m, d, nstep=100)
+        for a, b in pairs:
+            worst = max(worst, -mujoco.mj_geomDistance(m, d, a, b, 0.01, fromto))
+    assert worst <= 1e-3, f"{worst * 1e3:.2f} mm"
+    assert not d.warning.number.any()
+    assert d.qpos[m.jnt_qposadr[m.joint("index_pip").id]] > 1.5, "the fingers did close"

@@ -24,8 +24,10 @@
   forward under the palm, opposing the fingers in the same family of x-z planes.
 
   Contacts: Menagerie-style elliptic cones with impratio 10 (in scene_grasp.xml), condim 4 on the
-  fingertips and palm (torsional friction); hand geoms do not collide with each other
-  (contype 2 / conaffinity 1) but do with the object and the table (contype 1).
+  fingertips and palm (torsional friction); hand geoms collide with each other (contype 2 /
+  conaffinity 3), with the object and with the table. MuJoCo leaves out the pairs that touch by
+  construction, a body and its parent (phalanx and phalanx, phalanx and palm); no other pair
+  touches in the open pose nor when the hand closes fully (tested in tests/test_hand.py).
   Actuators: position servos on every MCP and PIP, kp 3 N m/rad (thumb 4), torque limited to
   1.5 N m (thumb 2 N m); DIPs follow through the equalities. Gravity: gravcomp on every phalanx.
 -->
@@ -34,7 +36,10 @@
 
   <default>
     <default class="hand">
-      <geom contype="2" conaffinity="1"/>
+      <!-- solref 0.004: the hand's own contacts stiff (4 ms, the 2 steps MuJoCo allows), so that
+           fingers pressing on fingers or the palm sink < 1 mm; contacts with the object use the
+           object's parameters (its geom has priority 1) -->
+      <geom contype="2" conaffinity="3" solref="0.004 1"/>
       <default class="visual">
         <geom type="capsule" contype="0" conaffinity="0" group="2" density="0" rgba="0.93 0.78 0.66 1"/>
       </default>
