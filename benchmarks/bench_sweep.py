@@ -25,12 +25,10 @@ import tempfile
 import time
 from pathlib import Path
 
-import mujoco
-import mujoco.batch
-
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from handsim.batching import batch_of, start_from  # noqa: E402
 from handsim.sweep import chunks, load_sweep  # noqa: E402
 from handsim.tasks import KINDS  # noqa: E402
 from handsim.tasks.grasp import GraspBatch  # noqa: E402
@@ -50,17 +48,8 @@ threads = 0
 
 def bare(batch: GraspBatch, threads: int) -> float:
     """Wall [s] of a batch of the same models replaying the recorded inputs: physics only."""
-    models = [v.sim.model for v in batch.variants]
-    b = mujoco.batch.Batch(models[0], len(models), threads, persistent=True)
-    if any(m is not models[0] for m in models[1:]):
-        b.set_models(models)
-    b.reset(stage=mujoco.mjtStage.mjSTAGE_NONE)
-    for i, v in enumerate(batch.variants):
-        d = b.get_data(i)
-        mujoco.mj_setState(v.sim.model, d, v.start, mujoco.mjtState.mjSTATE_INTEGRATION)
-        for name in ("qpos", "qvel", "act", "ctrl", "mocap_pos", "mocap_quat", "qacc_warmstart", "time"):
-            b.bind(name)[i] = getattr(d, name)
-    b.forward()
+    b = batch_of([v.sim.model for v in batch.variants], threads)
+    start_from(b, [(v.sim.model, v.start) for v in batch.variants])
     mocap, ctrl = b.bind("mocap_pos"), b.bind("ctrl")
     t0 = time.perf_counter()
     for palm, c in batch.inputs:

@@ -20,6 +20,7 @@ import mujoco
 import mujoco.batch
 import numpy as np
 
+from handsim.batching import STATE, batch_of, start_from
 from handsim.quat import quat_angle, quat_relative
 
 __all__ = ["DIRECTIONS", "SHAKES", "perturb"]
@@ -27,7 +28,6 @@ __all__ = ["DIRECTIONS", "SHAKES", "perturb"]
 DIRECTIONS: dict[str, tuple[float, float, float]] = {
     "+x": (1, 0, 0), "-x": (-1, 0, 0), "+y": (0, 1, 0), "-y": (0, -1, 0), "+z": (0, 0, 1), "-z": (0, 0, -1)}
 SHAKES: dict[str, int] = {"shake_x": 0, "shake_y": 1, "shake_z": 2}
-_STATE = mujoco.mjtState.mjSTATE_INTEGRATION
 
 
 def perturb(batch: Any, sims: Sequence[int], threads: int, check: Callable[[], None] | None = None) -> dict[int, dict[str, Any]]:
@@ -39,21 +39,15 @@ def perturb(batch: Any, sims: Sequence[int], threads: int, check: Callable[[], N
     variants = [batch.variants[i] for i in sims]
     trials = [*DIRECTIONS, *SHAKES]
     models = [v.sim.model for v in variants for _ in trials]
-    b = mujoco.batch.Batch(models[0], len(models), threads, persistent=True)
-    if any(m is not models[0] for m in models[1:]):
-        b.set_models(models)
-    b.reset(stage=mujoco.mjtStage.mjSTAGE_NONE)
+    b = batch_of(models, threads)
     data = mujoco.MjData(variants[0].sim.model)
-    state = np.empty(mujoco.mj_stateSize(variants[0].sim.model, _STATE))
-    for j, i in enumerate(sims):
+    states = []
+    for i in sims:  # each simulation's end-of-hold state, once per trial
         batch.batch.get_data(i, data)
-        mujoco.mj_getState(batch.variants[i].sim.model, data, state, _STATE)
-        for k in range(len(trials)):
-            d = b.get_data(j * len(trials) + k)
-            mujoco.mj_setState(batch.variants[i].sim.model, d, state, _STATE)
-            for name in ("qpos", "qvel", "act", "ctrl", "mocap_pos", "mocap_quat", "qacc_warmstart", "time", "xfrc_applied"):
-                b.bind(name)[j * len(trials) + k] = getattr(d, name)
-    b.forward()
+        state = np.empty(mujoco.mj_stateSize(batch.variants[i].sim.model, STATE))
+        mujoco.mj_getState(batch.variants[i].sim.model, data, state, STATE)
+        states += [(batch.variants[i].sim.model, state)] * len(trials)
+    start_from(b, states)
     v0 = variants[0]
     ob, pb = v0.object_body, v0.palm_body
     xfrc, mocap, xpos, xquat, sens = (b.bind(f) for f in ("xfrc_applied", "mocap_pos", "xpos", "xquat", "sensordata"))

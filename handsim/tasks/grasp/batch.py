@@ -12,6 +12,7 @@ import mujoco
 import mujoco.batch
 import numpy as np
 
+from handsim.batching import batch_of, start_from
 from handsim.tasks.grasp.monitor import GraspMonitor, GraspOutcome
 from handsim.tasks.grasp.phases import _CLOSE, _HOLD, _LIFT, _PHASE_INDEX, _SQUEEZE, PHASES
 from handsim.tasks.grasp.sensors import _SLOT, CONTACT_SLOTS
@@ -59,12 +60,10 @@ class GraspBatch:
             raise ValueError("variants of one batch must share their model layout, timestep, tick and IK settings")
         self.variants = list(variants)
         v0 = variants[0]
-        n = self.nsim = len(variants)
+        self.nsim = len(variants)
         models = [v.sim.model for v in variants]
         self.threads = threads
-        self.batch = mujoco.batch.Batch(models[0], n, threads, persistent=True)
-        if any(m is not models[0] for m in models[1:]):
-            self.batch.set_models(models)
+        self.batch = batch_of(models, threads)
         self.steps_per_tick = v0.steps_per_tick
         self.timestep = float(models[0].opt.timestep)
         self.keep_inputs = keep_inputs
@@ -134,15 +133,7 @@ class GraspBatch:
         self.moving = ik_phase & (changed | first_ik)  # (T, n): this tick's IK targets moved
 
     def _reset(self) -> None:
-        b = self.batch
-        b.reset(stage=mujoco.mjtStage.mjSTAGE_NONE)
-        spec = mujoco.mjtState.mjSTATE_INTEGRATION
-        for i, v in enumerate(self.variants):  # each simulation from its variant's start state
-            d = b.get_data(i)
-            mujoco.mj_setState(v.sim.model, d, v.start, spec)
-            for name in ("qpos", "qvel", "act", "ctrl", "mocap_pos", "mocap_quat", "qacc_warmstart", "time"):
-                b.bind(name)[i] = getattr(d, name)
-        b.forward()
+        start_from(self.batch, [(v.sim.model, v.start) for v in self.variants])  # each from its start state
 
     def run(self, check: Callable[[], None] = lambda: None, recorder: Recorder | None = None,
             on_frame: Callable[[float], None] | None = None, timing: Any = None,

@@ -10,6 +10,7 @@ import mujoco
 import mujoco.batch
 import numpy as np
 
+from handsim.batching import STATE
 from handsim.errors import ScenarioError
 from handsim.grasp_planner import GraspPlan, open_pose, plan_grasp
 from handsim.objects import OBJECT_BODY, TABLE_GEOM, GraspObject, check_on_table, insert_object
@@ -99,8 +100,8 @@ class GraspVariant:
         self._check_start_clear()
         # the start state, as MuJoCo's state vector (a run starts there, alone or in a batch)
         self.reset_to_start()
-        self.start = np.empty(mujoco.mj_stateSize(model, mujoco.mjtState.mjSTATE_INTEGRATION))
-        mujoco.mj_getState(model, self.sim.data, self.start, mujoco.mjtState.mjSTATE_INTEGRATION)
+        self.start = np.empty(mujoco.mj_stateSize(model, STATE))
+        mujoco.mj_getState(model, self.sim.data, self.start, STATE)
         ik = cfg.ik
         self.ik_key = (ik.solver, float(ik.tolerance), ik.error, int(ik.max_iterations))
         self.row_seeds = [(scenario.seed, int(k)) for k in self.active_idx]
