@@ -8,7 +8,7 @@ import os
 import shlex
 import signal
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from handsim import __version__, gl
@@ -200,24 +200,19 @@ def _positive(text: str) -> float:
     return value
 
 
-def _points(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
-    if value < 2:
-        raise argparse.ArgumentTypeError(f"{text!r}: a curve needs at least 2 points")
-    return value
+def _whole(lo: int, hi: int) -> Callable[[str], int]:
+    """An argparse type: a whole number in lo..hi."""
 
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+        if not lo <= value <= hi:
+            raise argparse.ArgumentTypeError(f"{text!r} must be in {lo}..{hi}")
+        return value
 
-def _port(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a port number") from None
-    if not 1 <= value <= 65535:
-        raise argparse.ArgumentTypeError(f"{text!r} must be in 1..65535")
-    return value
+    return parse
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -227,7 +222,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("curve", help="solve the points of the paper's eq. (10) with the exact IK and print them")
     p.add_argument("--model", default=DEFAULT_MODEL, help="MJCF model (default: %(default)s)")
     p.add_argument("--finger", default=None, help="finger name in a hand model")
-    p.add_argument("--points", type=_points, default=21, help="number of points, >= 2 (default: %(default)s)")
+    p.add_argument("--points", type=_whole(2, 100_000), default=21, help="number of points, >= 2 (default: %(default)s)")
     p.set_defaults(func=_curve)
 
     p = sub.add_parser("ik", help="solve one fingertip target with the neural IK")
@@ -273,7 +268,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("recording", help="a recording.rrd, or the run directory holding one")
     p.add_argument("--web", action="store_true",
                    help="serve rerun's web viewer on 127.0.0.1 and print the URL to open (for headless machines)")
-    p.add_argument("--port", type=_port, default=9090, help="with --web: the web viewer's HTTP port (default: %(default)s)")
+    p.add_argument("--port", type=_whole(1, 65535), default=9090,
+                   help="with --web: the web viewer's HTTP port (default: %(default)s)")
     p.add_argument("--screenshot", metavar="OUT.png", default=None,
                    help="save what the viewer shows (rerun's real viewer, headless; needs a Vulkan driver)")
     p.add_argument("--at", default="end", help="with --screenshot: 'start', 'end' or simulated seconds (default: end)")
