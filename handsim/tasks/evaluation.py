@@ -22,6 +22,7 @@ import numpy as np
 
 from handsim.batching import STATE, batch_of, start_from
 from handsim.quat import quat_angle, quat_relative
+from handsim.tasks.grasp.sensors import contact_addresses
 
 __all__ = ["DIRECTIONS", "SHAKES", "perturb"]
 
@@ -72,7 +73,7 @@ def perturb(batch: Any, sims: Sequence[int], threads: int, check: Callable[[], N
     disp = np.zeros(len(models))
     rot = np.zeros(len(models))
     bad = np.zeros(len(models), dtype=bool)
-    contact_adr = np.array([v0.sim.model.sensor(f"contact_{f}").adr[0] for f in [*v0.sim.finger_names, "palm"]])
+    contact_adr = contact_addresses(v0.sim.model, v0.sim.finger_names)
     for k in range(1, n_ticks + 1):
         if check is not None:
             check()

@@ -15,7 +15,7 @@ import numpy as np
 from handsim.batching import batch_of, start_from
 from handsim.tasks.grasp.monitor import GraspMonitor, GraspOutcome
 from handsim.tasks.grasp.phases import _CLOSE, _HOLD, _LIFT, _PHASE_INDEX, _SQUEEZE, PHASES
-from handsim.tasks.grasp.sensors import _SLOT, CONTACT_SLOTS
+from handsim.tasks.grasp.sensors import _SLOT, CONTACT_SLOTS, contact_addresses
 from handsim.tasks.grasp.variant import GraspVariant
 from ik import NeuralIK, make_solver
 
@@ -162,7 +162,7 @@ class GraspBatch:
                           for part in ("proximal", "middle", "distal")} | {pb: "palm"}
         qadr = v0.sim._qadr  # (F, 3)
         m0 = v0.sim.model
-        contact_adr = np.array([m0.sensor(f"contact_{f}").adr[0] for f in [*v0.sim.finger_names, "palm"]])
+        contact_adr = contact_addresses(m0, v0.sim.finger_names)
         slot_normals = contact_adr[:, None] + 1 + _SLOT * np.arange(CONTACT_SLOTS)[None, :]  # (F+1, K) normal force of each slot
         obj_deep = m0.sensor("object_deepest").adr[0]
         any_deep = m0.sensor("any_deepest").adr[0]

@@ -7,7 +7,6 @@ from dataclasses import dataclass
 from typing import Any
 
 import mujoco
-import mujoco.batch
 import numpy as np
 
 from handsim.quat import quat_angle, quat_relative

@@ -6,7 +6,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import mujoco
-import mujoco.batch
+import numpy as np
 
 from handsim.objects import OBJECT_BODY
 
@@ -31,3 +31,8 @@ def add_contact_sensors(spec: mujoco.MjSpec, fingers: Sequence[str]) -> None:
                     intprm=[_FOUND | _DIST, _MINDIST, 1])
     spec.add_sensor(name="any_deepest", type=mujoco.mjtSensor.mjSENS_CONTACT, intprm=[_FOUND | _DIST, _MINDIST, 1])
 
+
+
+def contact_addresses(model: mujoco.MjModel, fingers: Sequence[str]) -> np.ndarray:
+    """(F + 1,) where each finger's contact sensor, then the palm's, starts in ``sensordata``."""
+    return np.array([model.sensor(f"contact_{f}").adr[0] for f in [*fingers, "palm"]])

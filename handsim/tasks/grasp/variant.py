@@ -7,7 +7,6 @@ import dataclasses
 from typing import Any
 
 import mujoco
-import mujoco.batch
 import numpy as np
 
 from handsim.batching import STATE
