@@ -1,7 +1,10 @@
 """Grasp planning: from the object's geometry and pose, where each finger goes and how.
 
-For every active finger the object's cross-section by that finger's plane (all the hand's
-finger planes are vertical x-z planes) gives a contact point: on the side of the object the
+Every finger's plane is made vertical first: a plane joint about a horizontal axis (the thumb's
+CMC abduction) is set where its plane stands upright (opposition), and one about the vertical (a
+finger's MCP abduction) turns its plane through a sphere's centre, so that a pinch is pad to pad
+(planes across a cylinder's or box's axis otherwise). For every active finger the object's
+cross-section by that finger's plane gives a contact point: on the side of the object the
 finger is on, ``φ`` below the equator (circles) or ``sin φ`` of the half height below the middle
 of the side face (boxes). The fingertip site is sent to
 
@@ -54,6 +57,7 @@ class FingerPlan:
     theta_squeeze: np.ndarray  # (3,) exact IK of the squeeze target [rad]
     path_kind: str  # "paper curve", "joint sweep" or "curl, then swing"
     force: float  # planned normal force on the object [N]
+    theta_open: np.ndarray  # (2,) the open pose the approach starts from [rad]
 
 
 @dataclass(frozen=True)
@@ -62,6 +66,92 @@ class GraspPlan:
     contact_angle: float  # φ [rad]
     margin: float  # smallest distance of any target's joints from their limits [rad]
     fingers: dict[str, FingerPlan]
+    plane_angles: np.ndarray  # (F,) every finger's plane joint (abduction) angle [rad], 0 where none
+
+
+def _rotate(axis: np.ndarray, angle: float, v: np.ndarray) -> np.ndarray:
+    """Rodrigues: ``v`` (..., 3) turned by ``angle`` about the unit ``axis``."""
+    c, s = np.cos(angle), np.sin(angle)
+    return v * c + np.cross(axis, v) * s + np.outer(v @ axis, axis).reshape(v.shape) * (1 - c)
+
+
+@dataclass(frozen=True)
+class _PlaneJoint:
+    """A finger's plane joint at the palm's start pose, all joints at zero: its world axis and
+    anchor, its range, and the finger's plane frame there."""
+
+    axis: np.ndarray | None  # (3,) unit, None: no plane joint
+    anchor: np.ndarray
+    limits: tuple[float, float]
+    origin: np.ndarray  # (3,) the plane's origin at angle 0
+    rot: np.ndarray  # (3, 2) its axes at angle 0
+
+    def frame(self, angle: float) -> tuple[np.ndarray, np.ndarray]:
+        if self.axis is None:
+            return self.origin, self.rot
+        origin = self.anchor + _rotate(self.axis, angle, self.origin - self.anchor)
+        return origin, _rotate(self.axis, angle, self.rot.T).T
+
+    def upright(self) -> float | None:
+        """The angle in range that makes the plane vertical (its normal horizontal): 0 if it
+        already is and the axis is vertical (any angle would do), else the solution of
+        n_z(ψ) = 0 nearest the middle of the range; None if there is none."""
+        n0 = np.cross(self.rot[:, 0], self.rot[:, 1])
+        if self.axis is None:
+            return 0.0 if abs(n0[2]) < 1e-9 else None
+        a = self.axis
+        # n(ψ) = n0 cos ψ + (a × n0) sin ψ + a (a·n0)(1 - cos ψ)
+        A = n0[2] - a[2] * (a @ n0)
+        B = np.cross(a, n0)[2]
+        C = a[2] * (a @ n0)
+        R = float(np.hypot(A, B))
+        if R < 1e-9:
+            return 0.0 if abs(C) < 1e-9 else None
+        if abs(C) > R:
+            return None
+        base, half = float(np.arctan2(B, A)), float(np.arccos(-C / R))
+        lo, hi = self.limits
+        mid = 0.5 * (lo + hi)
+        sols = [psi for b in (base + half, base - half) for k in (-1, 0, 1)
+                if lo - 1e-9 <= (psi := b + 2 * np.pi * k) <= hi + 1e-9]
+        return float(np.clip(min(sols, key=lambda x: abs(x - mid)), lo, hi)) if sols else None
+
+    def turns_about_vertical(self) -> bool:
+        return self.axis is not None and abs(abs(self.axis[2]) - 1.0) < 1e-9
+
+    def aim(self, target: np.ndarray, shift: np.ndarray) -> float:
+        """The angle (clipped to range) that turns a plane about a vertical axis through the
+        vertical line of ``target``, with the hand shifted by ``shift``."""
+        assert self.axis is not None
+        d = (target - (self.origin + shift))[:2]
+        u0 = self.rot[:2, 0] / np.linalg.norm(self.rot[:2, 0])
+        angle = float(np.arctan2(u0[0] * d[1] - u0[1] * d[0], u0 @ d))
+        angle = (angle + np.pi / 2) % np.pi - np.pi / 2  # a plane, not a ray: the target may lie behind the MCP
+        return float(np.clip(angle * np.sign(self.axis[2]), *self.limits))
+
+
+def plane_joints(sim: Simulation) -> list[_PlaneJoint]:
+    """Every finger's plane joint, read from ``sim.data`` at the palm's start pose with every
+    finger joint at zero (set by the caller)."""
+    origin0, rot0 = sim.plane_frames()
+    out = []
+    m, d = sim.model, sim.data
+    for k, j in enumerate(sim._plane_joint):
+        if j < 0:
+            out.append(_PlaneJoint(None, origin0[k], (0.0, 0.0), origin0[k], rot0[k]))
+        else:
+            out.append(_PlaneJoint(d.xaxis[j].copy(), d.xanchor[j].copy(), (float(m.jnt_range[j, 0]), float(m.jnt_range[j, 1])),
+                                   origin0[k], rot0[k]))
+    return out
+
+
+def horizontal(rot: np.ndarray) -> np.ndarray:
+    """(3,) the horizontal unit vector of a vertical plane with axes ``rot`` (3, 2), pointing
+    along the plane's x axis where that has a horizontal part."""
+    n = np.cross(rot[:, 0], rot[:, 1])
+    u = np.cross(n, [0.0, 0.0, 1.0])
+    u = u / np.linalg.norm(u)
+    return u if u @ rot[:, 0] >= 0 else -u
 
 
 def _contact(section: tuple[str, np.ndarray, np.ndarray], side: float, phi: float) -> tuple[np.ndarray, np.ndarray]:
@@ -119,37 +209,53 @@ OPEN_FLEXION = 0.15  # [rad] PIP flexion of the relaxed open hand
 OPEN_MARGIN = 0.1  # [rad] the open pose keeps this far inside the MCP range
 
 
-def open_pose(finger: Finger) -> np.ndarray:
-    """(2,) the relaxed open finger before a grasp [rad]: nearly straight, slightly flexed and
-    strictly inside the limits (the neural IK is slowest at θ2 = 0, where eq. (5)'s θ2 = u2²
-    has no gradient, and on a limit); a finger whose base points downwards (the thumb) is extended
-    towards its MCP limit, so that it starts level rather than reaching for the table."""
+def open_pose(finger: Finger, rot: np.ndarray) -> np.ndarray:
+    """(2,) the relaxed open finger before a grasp [rad], in its plane with axes ``rot`` (3, 2):
+    nearly straight, slightly flexed and strictly inside the limits (the neural IK is slowest at
+    θ2 = 0, where eq. (5)'s θ2 = u2² has no gradient, and on a limit); a finger whose base points
+    downwards (the opposed thumb) is extended towards its θ1 limit, away from the object."""
     lo1 = finger.limits[0][0]
-    pointing_down = finger.rotation[2, 0] < -1e-6  # the plane's x axis has a downward component
+    pointing_down = rot[2, 0] < -1e-6  # the plane's x axis has a downward component
     lo2 = finger.theta2_range[0]
     return np.array([lo1 + OPEN_MARGIN if pointing_down else 0.0, lo2 + OPEN_FLEXION])
+
+
+def open_poses(finger: Finger, rot: np.ndarray) -> list[np.ndarray]:
+    """Open poses a plan may start from, the relaxed one first: a finger pointing downwards (the
+    opposed thumb) may also start curled, its tip higher above the table, in steps of its θ2 range."""
+    first = open_pose(finger, rot)
+    if rot[2, 0] >= -1e-6:
+        return [first]
+    lo2, hi2 = finger.theta2_range
+    return [first] + [np.array([first[0], t]) for t in np.linspace(first[1], hi2 - OPEN_MARGIN, 5)[1:]]
 
 
 def _finger_plan(finger: Finger, origin: np.ndarray, rot: np.ndarray, obj: GraspObject, phi: float, force: float,
                  clearance: float, r_tip: float, table_top: float, kp: np.ndarray,
                  torque_limit: np.ndarray) -> tuple[FingerPlan, float] | None:
-    y = origin[1]
-    section = obj.section(y)
+    """One finger's contact, squeeze target and approach path in its vertical plane (origin,
+    axes ``rot``); points on the plane are worked in (s, z), s = p·u along its horizontal u."""
+    u = horizontal(rot)
+    section = obj.section(origin, u)
     if section is None:
         return None
-    side = 1.0 if origin[0] > section[1][0] else -1.0
+    s0 = float(origin @ u)
+    side = 1.0 if s0 > section[1][0] else -1.0
     p, n = _contact(section, side, phi)
 
-    def plane(xz: np.ndarray) -> np.ndarray:
-        w = np.column_stack([xz[:, 0], np.full(len(xz), y), xz[:, 1]])
-        return (w - origin) @ rot
+    def world(sz: np.ndarray) -> np.ndarray:
+        return origin + np.outer(sz[:, 0] - s0, u) + np.outer(sz[:, 1] - origin[2], [0.0, 0.0, 1.0])
+
+    def plane(sz: np.ndarray) -> np.ndarray:
+        return (world(sz) - origin) @ rot
 
     pre_xz = p + n * r_tip + np.array([side * clearance, 0.0])  # approach sideways, then press along -n
     touch_xz = p + n * r_tip  # the pad just touching
     if min(pre_xz[1], touch_xz[1]) - r_tip < table_top + TABLE_CLEARANCE:
         return None
     pre, touch = plane(np.array([pre_xz, touch_xz]))
-    n_plane = (np.array([n[0], 0.0, n[1]]) @ rot)  # outward normal in the finger plane
+    normal_world = n[0] * u + np.array([0.0, 0.0, n[1]])
+    n_plane = normal_world @ rot  # outward normal in the finger plane
     at_touch = solve_exact(finger, touch[None], best_effort=True)
     if not at_touch.converged[0]:
         return None
@@ -162,39 +268,54 @@ def _finger_plan(finger: Finger, origin: np.ndarray, rot: np.ndarray, obj: Grasp
     if not ends.converged.all():
         return None
     margin = min(_margin(finger, ends.theta[0]), _margin(finger, ends.theta[1]))
-    theta_open = open_pose(finger)
-    open_tip = finger.tip(theta_open[None])[0]
-
     def world_xz(points: np.ndarray) -> np.ndarray:
         w = origin + points @ rot.T
-        return w[:, [0, 2]]
+        return np.column_stack([w @ u, w[:, 2]])
 
     def clear(points: np.ndarray, margin: float) -> bool:
         xz = world_xz(points)
         return bool(_outside(section, xz, margin).all() and (xz[:, 1] - r_tip >= table_top + TABLE_CLEARANCE).all())
 
-    # Candidate approach paths, most human-like first.
+    def descends_clear(tip: np.ndarray) -> bool:
+        """The open fingertip, lowered onto the grasp from above, passes beside the object (on
+        the finger's side of it) or stays above it."""
+        sz = world_xz(tip[None])[0]
+        kind, c, dims = section
+        half_width = dims[0]
+        beside = side * (sz[0] - c[0]) >= half_width + 0.5 * r_tip
+        above = sz[1] - r_tip >= c[1] + (dims[0] if kind == "circle" else dims[1])
+        return bool(beside or above)
+
     s = np.linspace(0.0, 1.0, PATH_POINTS)[:, None]
     goal = ends.theta[0, :2]
     half = np.clip(2 * s, 0, 1), np.clip(2 * s - 1, 0, 1)
-    curl_then_swing = np.column_stack([theta_open[0] + half[1][:, 0] * (goal[0] - theta_open[0]),
-                                       theta_open[1] + half[0][:, 0] * (goal[1] - theta_open[1])])
-    candidates = [
-        ("paper curve", _similarity_path(open_tip, pre, PATH_POINTS), True),
-        ("joint sweep", finger.tip(theta_open + s * (goal - theta_open)), False),
-        ("curl, then swing", finger.tip(curl_then_swing), False),
-    ]
+
     def usable(path: np.ndarray, needs_ik: bool) -> bool:
         reachable = not needs_ik or bool(solve_exact(finger, path, best_effort=True).converged.all())
         return reachable and clear(path[:-1], 0.5 * r_tip)
 
-    chosen = next(((kind, path) for kind, path, needs_ik in candidates if usable(path, needs_ik)), None)
+    chosen = None
+    for theta_open in open_poses(finger, rot):
+        open_tip = finger.tip(theta_open[None])[0]
+        if not descends_clear(open_tip):
+            continue
+        # Candidate approach paths, most human-like first.
+        curl_then_swing = np.column_stack([theta_open[0] + half[1][:, 0] * (goal[0] - theta_open[0]),
+                                           theta_open[1] + half[0][:, 0] * (goal[1] - theta_open[1])])
+        candidates = [
+            ("paper curve", _similarity_path(open_tip, pre, PATH_POINTS), True),
+            ("joint sweep", finger.tip(theta_open + s * (goal - theta_open)), False),
+            ("curl, then swing", finger.tip(curl_then_swing), False),
+        ]
+        chosen = next(((kind, path, theta_open) for kind, path, needs_ik in candidates if usable(path, needs_ik)), None)
+        if chosen is not None:
+            break
     if chosen is None:
         return None
-    kind, path = chosen
-    contact_world = np.array([p[0], y, p[1]])
-    normal_world = np.array([n[0], 0.0, n[1]])
-    return FingerPlan(finger.name, contact_world, normal_world, path, sq, ends.theta[1], kind, float(force)), margin
+    kind, path, theta_open = chosen
+    contact_world = world(p[None])[0]
+    return FingerPlan(finger.name, contact_world, normal_world, path, sq, ends.theta[1], kind, float(force),
+                      theta_open), margin
 
 
 def _torque_weights(origin: np.ndarray, idx: list[int], fingers: list[str], sides: dict[str, float],
@@ -225,7 +346,9 @@ def plan_grasp(sim: Simulation, obj: GraspObject, fingers: list[str], grip_force
         ScenarioError: no placement reaches every contact (the object is out of the hand's range).
     """
     idx = [sim.finger_names.index(f) for f in fingers]
-    origin0, rot = sim.plane_frames()  # at the palm's initial pose
+    if np.any(sim.plane_angles() != 0) or np.any(sim.joint_angles() != 0):
+        raise ValueError("plan_grasp reads the hand at its model pose (qpos0): plan before moving it")
+    joints = plane_joints(sim)  # at the palm's initial pose, every joint at zero
     palm0 = sim.data.xpos[sim.model.body("palm").id].copy()
     palm_half = float(sim.model.geom_size[sim.model.geom("palm_collision").id][2])
     r_tips = {f: float(sim.model.geom_size[sim.model.geom(f"{f}_distal_collision").id][0]) for f in fingers}
@@ -237,13 +360,29 @@ def plan_grasp(sim: Simulation, obj: GraspObject, fingers: list[str], grip_force
                     for k, f in zip(idx, fingers)}
     centre = obj.centre
     top = centre[2] + obj.half_height
+    dims = ", ".join(f"{v:g}" for v in obj.size)
+    # Every finger's plane upright; those that turn about the vertical aim at a sphere's centre.
+    psi0 = np.zeros(len(joints))
+    for k, j in enumerate(joints):
+        up = j.upright()
+        if up is None:
+            if k in idx:
+                raise ScenarioError(f"{source}: finger {sim.finger_names[k]!r}: no angle of its plane joint within its "
+                                    "range stands its plane upright, as the grasp planner needs")
+            continue
+        psi0[k] = up
+    aims = [k for k in idx if joints[k].turns_about_vertical() and obj.shape == "sphere"]
+    origin0 = np.array([joints[k].frame(psi0[k])[0] for k in range(len(joints))])
+    rot = np.array([joints[k].frame(psi0[k])[1] for k in range(len(joints))])
     # Which side of the object each finger is on: the larger group presses with grip_force.
     sides = {f: (1.0 if origin0[k][0] - palm0[0] > 0 else -1.0) for k, f in zip(idx, fingers)}
     majority = 1.0 if sum(sides.values()) >= 0 else -1.0
-    # Palm y: the active fingers' planes centred on the object.
-    palm_y = centre[1] - float(np.mean(origin0[idx, 1] - palm0[1]))
-    dims = ", ".join(f"{v:g}" for v in obj.size)
-    missed = sorted(f for k, f in zip(idx, fingers) if obj.section(origin0[k][1] + palm_y - palm0[1]) is None)
+    # Palm y: the active fingers' planes centred on the object (on a sphere, the planes that
+    # cannot turn to it through its centre).
+    fixed = [k for k in idx if k not in aims] or idx
+    palm_y = centre[1] - float(np.mean(origin0[fixed, 1] - palm0[1]))
+    missed = sorted(f for k, f in zip(idx, fingers) if k not in aims and
+                    obj.section(origin0[k] + [0.0, palm_y - palm0[1], 0.0], horizontal(rot[k])) is None)
     if missed:
         raise ScenarioError(f"{source}: [object] {obj.shape} of size [{dims}] m is missed by the plane of finger(s) "
                             f"{', '.join(missed)}; make it longer or use fewer [grasp] fingers")
@@ -254,18 +393,22 @@ def plan_grasp(sim: Simulation, obj: GraspObject, fingers: list[str], grip_force
     def candidate(dx: float, g: float, phi: float) -> GraspPlan | None:
         palm = np.array([centre[0] + dx, palm_y, top + g + palm_half])
         shift = palm - palm0
+        psi = psi0.copy()
+        for k in aims:
+            psi[k] = joints[k].aim(centre, shift)
         plans: dict[str, FingerPlan] = {}
         margin = np.inf
         pushed = 0.0  # x force of the majority side [N]
         for k, f in order:
-            o = origin0[k] + shift
+            o, r = joints[k].frame(psi[k])
+            o = o + shift
             if sides[f] == majority:
                 force = grip_force * weights[f]
             else:
-                sec = obj.section(o[1])
+                sec = obj.section(o, horizontal(r))
                 nx = abs(_contact(sec, sides[f], phi)[1][0]) if sec is not None else 1.0
                 force = pushed / (len(minority) * max(nx, 1e-3))
-            fp = _finger_plan(sim.fingers[k], o, rot[k], obj, phi, force, clearance, r_tips[f], table_top,
+            fp = _finger_plan(sim.fingers[k], o, r, obj, phi, force, clearance, r_tips[f], table_top,
                               kp[f], torque_limit[f])
             if fp is None:
                 return None
@@ -273,7 +416,7 @@ def plan_grasp(sim: Simulation, obj: GraspObject, fingers: list[str], grip_force
                 pushed += force * abs(fp[0].normal_world[0])
             plans[f] = fp[0]
             margin = min(margin, fp[1])
-        return GraspPlan(palm, float(phi), float(margin), plans) if margin >= MIN_MARGIN else None
+        return GraspPlan(palm, float(phi), float(margin), plans, psi) if margin >= MIN_MARGIN else None
 
     # The plan kept maximises (φ, -gap, margin) in that order, so search φ from high to low and the
     # gap from low to high: the first (φ, gap) with a feasible palm offset holds the answer.

@@ -101,23 +101,32 @@ class GraspObject:
             m = trimesh.creation.box(extents=2 * np.asarray(self.size))
         return m
 
-    def section(self, y: float) -> tuple[str, np.ndarray, np.ndarray] | None:
-        """The cross-section by the vertical plane at world y, in world (x, z).
+    def section(self, point: np.ndarray, u: np.ndarray) -> tuple[str, np.ndarray, np.ndarray] | None:
+        """The cross-section by the vertical plane through ``point`` (3,) along the horizontal unit
+        ``u`` (3,), in plane coordinates (s, z) with s = p·u for a world point p.
+
+        A sphere is cut by any vertical plane; a cylinder or box only by planes across its y axis
+        (u = ±x: the fingers' planes at zero abduction), which is all the planner asks of them.
 
         Returns:
             ("circle", centre (2,), [radius]) or ("box", centre (2,), half extents (2,)), or None
-            where the plane misses the object.
+            where the plane misses the object (or cuts a cylinder or box obliquely).
         """
         c = self.centre
-        dy = y - c[1]
-        if self.shape == "cylinder":
-            r, h = self.size
-            return ("circle", c[[0, 2]], np.array([r])) if abs(dy) < h else None
+        u = np.asarray(u, dtype=float)
+        v = np.array([-u[1], u[0], 0.0])  # horizontal, normal to the plane
+        d = float((c - np.asarray(point, dtype=float)) @ v)  # the centre's distance from the plane
+        centre = np.array([float(c @ u), c[2]])
         if self.shape == "sphere":
             r = self.size[0]
-            return ("circle", c[[0, 2]], np.array([np.sqrt(r * r - dy * dy)])) if abs(dy) < r else None
+            return ("circle", centre, np.array([np.sqrt(r * r - d * d)])) if abs(d) < r else None
+        if abs(u[1]) > 1e-9:
+            return None
+        if self.shape == "cylinder":
+            r, h = self.size
+            return ("circle", centre, np.array([r])) if abs(d) < h else None
         hx, hy, hz = self.size
-        return ("box", c[[0, 2]], np.array([hx, hz])) if abs(dy) < hy else None
+        return ("box", centre, np.array([hx, hz])) if abs(d) < hy else None
 
 
 def check_on_table(obj: GraspObject, table_centre: np.ndarray, table_half: np.ndarray) -> str | None:

@@ -16,7 +16,7 @@ import numpy as np
 
 from handsim.errors import ScenarioError, SimulationError
 from ik import Finger, ModelError
-from ik.mjcf import finger_names
+from ik.mjcf import chain_joints, finger_names
 
 __all__ = ["FingerOverride", "Simulation", "load_spec"]
 
@@ -57,9 +57,10 @@ def apply_override(spec: mujoco.MjSpec, finger: str | None, override: FingerOver
     """Change a finger's link lengths and coupling in a spec, before compiling."""
     p = _prefix(finger)
     try:
-        joints = [spec.joint(p + n) for n in ("mcp", "pip", "dip")]
+        names = chain_joints(spec, finger)
+        joints = [spec.joint(n) for n in names]
         site = spec.site(p + "tip")
-    except (KeyError, ValueError) as exc:
+    except (KeyError, ValueError, ModelError) as exc:
         raise ScenarioError(f"{source}: model has no finger {finger!r} to override") from exc
     if any(j is None for j in joints) or site is None:
         raise ScenarioError(f"{source}: model has no finger {finger!r} to override")
@@ -71,13 +72,13 @@ def apply_override(spec: mujoco.MjSpec, finger: str | None, override: FingerOver
         site.pos = _scale_link(spec, dist, site.pos, l3)
     if override.coupling is not None:
         for eq in spec.equalities:
-            if eq.type == mujoco.mjtEq.mjEQ_JOINT and eq.name1 == p + "dip" and eq.name2 == p + "pip":
+            if eq.type == mujoco.mjtEq.mjEQ_JOINT and eq.name1 == names[2] and eq.name2 == names[1]:
                 data = np.array(eq.data)
                 data[1] = override.coupling
                 eq.data = data
                 break
         else:
-            raise ScenarioError(f"{source}: finger {finger!r} has no DIP/PIP equality to set λ on")
+            raise ScenarioError(f"{source}: finger {finger!r} has no {names[2]}/{names[1]} equality to set λ on")
 
 
 def load_spec(path: str | Path) -> mujoco.MjSpec:
@@ -140,16 +141,16 @@ class Simulation:
         self.finger_names = names
         self.couplings = np.array([f.coupling for f in self.fingers])  # (F,) λ of each finger, from the model
         m = self.model
-        self._qadr = np.array(
-            [[m.joint(_prefix(n) + j).qposadr[0] for j in ("mcp", "pip", "dip")] for n in names], dtype=int
-        )  # (F, 3)
+        self.chains = [chain_joints(m, n or None) for n in names]  # (F,) each finger's θ1, θ2, θ3 joint names
+        self._jnt = np.array([[m.joint(j).id for j in chain] for chain in self.chains], dtype=int)  # (F, 3)
+        self._qadr = m.jnt_qposadr[self._jnt]  # (F, 3)
         self._site = np.array([m.site(_prefix(n) + "tip").id for n in names], dtype=int)  # (F,)
         act_of_joint = {int(m.actuator_trnid[i, 0]): i for i in range(m.nu) if m.actuator_trntype[i] == mujoco.mjtTrn.mjTRN_JOINT}
         act_of_tendon = {int(m.actuator_trnid[i, 0]): i for i in range(m.nu)
                          if m.actuator_trntype[i] == mujoco.mjtTrn.mjTRN_TENDON}
         acts, scales = [], []
-        for n, finger in zip(names, self.fingers):
-            mcp, pip, dip = (m.joint(_prefix(n) + j).id for j in ("mcp", "pip", "dip"))
+        for n, finger, chain in zip(names, self.fingers, self.chains):
+            mcp, pip, dip = (m.joint(j).id for j in chain)
             if mcp not in act_of_joint:
                 raise ScenarioError(f"{self.path}: every driven finger needs a position actuator on its MCP ({n or 'finger'})")
             if pip in act_of_joint:
@@ -172,16 +173,62 @@ class Simulation:
             scales.append([1.0, found[1]])
         self._act = np.array(acts, dtype=int)  # (F, 2) the actuators of each finger's MCP and PIP
         self._ctrl_scale = np.array(scales)  # (F, 2) command per radian of θ1, θ2 (a tendon's length for a tendon)
-        self._dadr = np.array(
-            [[m.joint(_prefix(n) + j).dofadr[0] for j in ("mcp", "pip", "dip")] for n in names], dtype=int
-        )  # (F, 3)
-        # Each finger's plane frame, fixed in the body that carries its MCP (the palm or base),
-        # so that it follows the hand when the hand moves. Computed at qpos0, where Finger was read.
-        self._base = np.array([m.body_parentid[m.jnt_bodyid[m.joint(_prefix(n) + "mcp").id]] for n in names], dtype=int)
+        self._dadr = np.array([[m.joint(j).dofadr[0] for j in chain] for chain in self.chains], dtype=int)  # (F, 3)
+        # Each finger's plane frame, fixed in the body that carries its θ1 joint's body (the palm,
+        # a base, or a knuckle that an abduction hinge turns), so that it follows the hand and the
+        # abduction every tick. Computed at qpos0, where Finger was read.
+        self._base = np.array([m.body_parentid[m.jnt_bodyid[m.joint(chain[0]).id]] for chain in self.chains], dtype=int)
+        # The plane joint of each finger: a hinge on that base body (its MCP abduction, a thumb's CMC
+        # abduction), with its position actuator; -1 where the plane is fixed.
+        plane_j, plane_a = [], []
+        for n, b in zip(names, self._base):
+            hinges = [j for j in range(m.body_jntadr[b], m.body_jntadr[b] + m.body_jntnum[b])
+                      if m.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE] if m.body_jntnum[b] else []
+            if len(hinges) > 1:
+                raise ScenarioError(f"{self.path}: finger {n!r}: its knuckle has {len(hinges)} hinges; one turns the plane")
+            j = hinges[0] if hinges else -1
+            if j >= 0 and j not in act_of_joint:
+                raise ScenarioError(f"{self.path}: finger {n!r}: its plane joint {m.joint(j).name!r} needs a position actuator")
+            plane_j.append(j)
+            plane_a.append(act_of_joint[j] if j >= 0 else -1)
+        self._plane_joint = np.array(plane_j, dtype=int)  # (F,)
+        self._plane_act = np.array(plane_a, dtype=int)  # (F,)
         r_body = d0.xmat[self._base].reshape(-1, 3, 3)  # (F, 3, 3) world-from-body
         self._rot_local = np.einsum("fji,fjk->fik", r_body, np.array([f.rotation[:, :2] for f in self.fingers]))  # (F, 3, 2)
         self._origin_local = np.einsum("fji,fj->fi", r_body, np.array([f.origin for f in self.fingers]) - d0.xpos[self._base])
         mujoco.mj_forward(self.model, self.data)
+
+    def link_bodies(self) -> np.ndarray:
+        """(F, 3) the body ids of each finger's three links (the bodies of its θ1, θ2, θ3 joints)."""
+        return self.model.jnt_bodyid[self._jnt]
+
+    def plane_joints(self) -> list[str | None]:
+        """(F,) the name of each finger's plane joint (abduction), None where its plane is fixed."""
+        return [self.model.joint(j).name if j >= 0 else None for j in self._plane_joint]
+
+    def plane_limits(self) -> np.ndarray:
+        """(F, 2) each plane joint's range [rad] ((0, 0) where the plane is fixed)."""
+        out = np.zeros((len(self._plane_joint), 2))
+        has = self._plane_joint >= 0
+        out[has] = self.model.jnt_range[self._plane_joint[has]]
+        return out
+
+    def set_plane_angles(self, psi: np.ndarray) -> None:
+        """Place each finger's plane joint at (F,) angles [rad] and command its servo there
+        (fingers without one are skipped); the kinematics are brought level."""
+        psi = np.asarray(psi, dtype=float)
+        has = self._plane_joint >= 0
+        self.data.qpos[self.model.jnt_qposadr[self._plane_joint[has]]] = psi[has]
+        self.data.qvel[self.model.jnt_dofadr[self._plane_joint[has]]] = 0.0
+        self.data.ctrl[self._plane_act[has]] = psi[has]
+        mujoco.mj_kinematics(self.model, self.data)
+
+    def plane_angles(self) -> np.ndarray:
+        """(F,) each finger's plane joint angle [rad] (0 where the plane is fixed)."""
+        out = np.zeros(len(self._plane_joint))
+        has = self._plane_joint >= 0
+        out[has] = self.data.qpos[self.model.jnt_qposadr[self._plane_joint[has]]]
+        return out
 
     @property
     def time(self) -> float:

@@ -17,7 +17,7 @@ import numpy as np
 
 from ik.errors import FingerNotFoundError, ModelError
 
-__all__ = ["read_finger", "read_finger_file", "finger_names", "tendon_coupling"]
+__all__ = ["CHAINS", "chain_joints", "read_finger", "read_finger_file", "finger_names", "tendon_coupling"]
 
 _PARALLEL = 1e-9  # |a x b| below which two unit joint axes count as parallel
 _IN_LINE = 1e-9  # [m] offset below which the straight finger counts as a straight line
@@ -37,16 +37,42 @@ def _compile(path: str | Path):  # -> mujoco.MjModel
         raise ModelError(f"model file {str(p)!r} does not compile: {str(exc).strip().splitlines()[0]}") from exc
 
 
-def finger_names(model) -> list[str]:  # noqa: ANN001 - a mujoco.MjModel
-    """Names of the fingers in a compiled model: '' for joints mcp/pip/dip, else the prefixes."""
-    names = [model.joint(i).name for i in range(model.njnt)]
+#: The three in-plane joints of a finger (θ1, θ2, θ3 of the paper), by the suffix of their names:
+#: a finger's MCP, PIP, DIP; a thumb's CMC flexion, MCP, IP.
+CHAINS: tuple[tuple[str, str, str], ...] = (("mcp", "pip", "dip"), ("cmc", "mcp", "ip"))
+
+
+def _joint_names(model) -> list[str]:  # noqa: ANN001 - a mujoco.MjModel or MjSpec
+    if hasattr(model, "njnt"):
+        return [model.joint(i).name for i in range(model.njnt)]
+    return [j.name for j in model.joints]
+
+
+def finger_names(model) -> list[str]:  # noqa: ANN001 - a mujoco.MjModel or mujoco.MjSpec
+    """Names of the fingers in a model, in joint order: '' for the single finger's unprefixed
+    joints, else the prefixes; a finger is named by its distal joint (``dip``, or a thumb's ``ip``
+    beside a ``cmc``)."""
+    names = _joint_names(model)
+    have = set(names)
     out = []
     for n in names:
-        if n == "mcp":
-            out.append("")
-        elif n.endswith("_mcp"):
-            out.append(n[: -len("_mcp")])
+        for chain in CHAINS:
+            if n == chain[2] and chain[0] in have:
+                out.append("")
+            elif n.endswith("_" + chain[2]) and n[: -len(chain[2])] + chain[0] in have:
+                out.append(n[: -len(chain[2]) - 1])
     return out
+
+
+def chain_joints(model, finger: str | None) -> tuple[str, str, str]:  # noqa: ANN001 - a mujoco.MjModel or MjSpec
+    """The names of a finger's θ1, θ2, θ3 joints (see :data:`CHAINS`)."""
+    prefix = f"{finger}_" if finger else ""
+    have = set(_joint_names(model))
+    for chain in CHAINS:
+        names = tuple(prefix + j for j in chain)
+        if names[2] in have:
+            return names  # type: ignore[return-value]
+    raise FingerNotFoundError("model", finger, finger_names(model))
 
 
 def tendon_coupling(model, pip: int, dip: int) -> float | None:  # noqa: ANN001 - a mujoco.MjModel
@@ -90,7 +116,8 @@ def read_finger(model, finger: str | None = None, source: str = "model", data=No
             raise ModelError(f"{source}: joint {name!r} must be a hinge")
         return int(i)
 
-    j = [jid(prefix + n) for n in ("mcp", "pip", "dip")]
+    jnames = chain_joints(model, finger)
+    j = [jid(n) for n in jnames]
     sid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, prefix + "tip")
     if sid < 0:
         raise ModelError(f"{source}: finger {finger!r} has no fingertip site {prefix + 'tip'!r}")
@@ -101,20 +128,20 @@ def read_finger(model, finger: str | None = None, source: str = "model", data=No
         if model.eq_type[e] == mujoco.mjtEq.mjEQ_JOINT and model.eq_obj1id[e] == j[2] and model.eq_obj2id[e] == j[1]:
             c = np.asarray(model.eq_data[e][:5])
             if np.any(c[[0, 2, 3, 4]] != 0):
-                raise ModelError(f"{source}: coupling of {prefix}dip to {prefix}pip must be polycoef='0 λ 0 0 0', got {c}")
+                raise ModelError(f"{source}: coupling of {jnames[2]} to {jnames[1]} must be polycoef='0 λ 0 0 0', got {c}")
             lam = float(c[1])
     if lam is None:
         lam = tendon_coupling(model, j[1], j[2])
     if lam is None:
-        raise ModelError(f"{source}: no coupling of {prefix}dip to {prefix}pip: neither a joint equality with "
-                         f"joint1={prefix + 'dip'!r} and joint2={prefix + 'pip'!r}, nor a fixed tendon over both joints "
+        raise ModelError(f"{source}: no coupling of {jnames[2]} to {jnames[1]}: neither a joint equality with "
+                         f"joint1={jnames[2]!r} and joint2={jnames[1]!r}, nor a fixed tendon over both joints "
                          "with joint stiffness on each")
 
-    for i, n in zip(j, ("mcp", "pip", "dip")):
+    for i, n in zip(j, jnames):
         if not model.jnt_limited[i]:
-            raise ModelError(f"{source}: joint {prefix + n!r} must have a range")
+            raise ModelError(f"{source}: joint {n!r} must have a range")
         if model.qpos0[model.jnt_qposadr[i]] != 0:
-            raise ModelError(f"{source}: joint {prefix + n!r} must have ref 0 (the straight finger)")
+            raise ModelError(f"{source}: joint {n!r} must have ref 0 (the straight finger)")
     limits = tuple((float(model.jnt_range[i, 0]), float(model.jnt_range[i, 1])) for i in j)
 
     if data is None:
@@ -125,7 +152,7 @@ def read_finger(model, finger: str | None = None, source: str = "model", data=No
     tip = np.array(data.site_xpos[sid])
     for k in (1, 2):
         if np.linalg.norm(np.cross(axes[0], axes[k])) > _PARALLEL or axes[0] @ axes[k] < 0:
-            raise ModelError(f"{source}: finger {finger!r} is not planar: joint axes of mcp and joint {k} differ")
+            raise ModelError(f"{source}: finger {finger!r} is not planar: the axes of {jnames[0]} and {jnames[k]} differ")
     points = np.vstack([anchors, tip])  # MCP, PIP, DIP, tip
     seg = np.diff(points, axis=0)
     lengths = np.linalg.norm(seg, axis=1)

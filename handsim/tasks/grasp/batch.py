@@ -158,8 +158,8 @@ class GraspBatch:
         ob, pb = v0.object_body, v0.palm_body
         xquat_all, xmat_all = b.bind("xquat"), b.bind("xmat")
         mon.start(xpos[:, ob].copy(), xquat_all[:, ob].copy())
-        finger_of_body = {v0.sim.model.body(f"{n}_{part}").id: n for n in v0.sim.finger_names
-                          for part in ("proximal", "middle", "distal")} | {pb: "palm"}
+        finger_of_body = {int(b): n for n, links in zip(v0.sim.finger_names, v0.sim.link_bodies())
+                          for b in links} | {pb: "palm"}
         qadr = v0.sim._qadr  # (F, 3)
         m0 = v0.sim.model
         contact_adr = contact_addresses(m0, v0.sim.finger_names)

@@ -33,8 +33,7 @@ class GraspTask:
         v = self.variant
         self.obj, self._object_body, self._object_geom = v.obj, v.object_body, v.object_geom
         model = self.sim.model
-        body_finger = {model.body(f"{n}_{p}").id: k for k, n in enumerate(self.sim.finger_names)
-                       for p in ("proximal", "middle", "distal")}
+        body_finger = {int(b): k for k, links in enumerate(self.sim.link_bodies()) for b in links}
         nf = len(self.sim.finger_names)
         self._geom_slot = np.array([body_finger.get(int(model.geom_bodyid[g]), nf + 1) for g in range(model.ngeom)])
         self._geom_slot[model.geom("palm_collision").id] = nf

@@ -12,6 +12,7 @@ import numpy as np
 from handsim.batching import STATE
 from handsim.errors import ScenarioError
 from handsim.grasp_planner import GraspPlan, open_pose, plan_grasp
+from ik.mjcf import finger_names
 from handsim.objects import OBJECT_BODY, TABLE_GEOM, GraspObject, check_on_table, insert_object
 from handsim.scenario import Scenario
 from handsim.sim import Simulation, load_spec
@@ -62,7 +63,7 @@ class GraspVariant:
         # aligned: relative to it the true object is turned by minus the perceived yaw
         self.true_obj = dataclasses.replace(self.obj, yaw=-self.perception_error[2]) if self.perception_error[2] else self.obj
         insert_object(spec, self.true_obj)
-        add_contact_sensors(spec, [j.name[: -len("_mcp")] for j in spec.joints if j.name.endswith("_mcp")])
+        add_contact_sensors(spec, finger_names(spec))
         timestep = cfg.scenario.timestep or None
         self.sim = Simulation(scenario.model, spec=spec, timestep=timestep)
         model = self.sim.model
@@ -87,7 +88,10 @@ class GraspVariant:
         self.steps_per_tick = max(1, round(1.0 / (m.control_rate * self.sim.timestep)))
         self.ticks_per_frame = max(1, round(m.control_rate / cfg.recording.rate))
         self.durations = {p.name: float(getattr(m, p.name)) for p in PHASES}  # the phases' names are [motion]'s keys
-        self.open = np.array([open_pose(f) for f in self.sim.fingers])  # (F, 2) [rad]
+        self.sim.set_plane_angles(self.plan.plane_angles)
+        _, rot = self.sim.plane_frames()  # the planes as the plan turned them
+        self.open = np.array([self.plan.fingers[f.name].theta_open if f.name in self.plan.fingers else open_pose(f, r)
+                              for f, r in zip(self.sim.fingers, rot)])  # (F, 2) [rad]
         self.object_body = model.body(OBJECT_BODY).id
         self.object_geom = model.geom(OBJECT_BODY).id
         self.palm_body = model.body("palm").id
@@ -157,6 +161,7 @@ class GraspVariant:
         mujoco.mj_resetData(sim.model, d)
         d.mocap_pos[0] = self._palm(PHASES[0], np.zeros(1))[0]
         d.qpos[self._palm_qadr : self._palm_qadr + 3] = d.mocap_pos[0]
+        sim.set_plane_angles(self.plan.plane_angles)
         sim.set_pose(self.open)
         sim.command(self.open)
         mujoco.mj_forward(sim.model, d)
