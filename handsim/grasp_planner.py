@@ -1,10 +1,10 @@
 """Grasp planning: from the object's geometry and pose, where each finger goes and how.
 
 Every finger's plane is made vertical first: a plane joint about a horizontal axis (the thumb's
-CMC abduction) is set where its plane stands upright (opposition), and one about the vertical (a
-finger's MCP abduction) turns its plane through a sphere's centre, so that a pinch is pad to pad
-(planes across a cylinder's or box's axis otherwise). For every active finger the object's
-cross-section by that finger's plane gives a contact point: on the side of the object the
+CMC abduction) is set where its plane stands upright (opposition: the thumb's plane is then the
+x-z plane through its CMC, parallel to the fingers'), one about the vertical (a finger's MCP
+abduction) is left at 0. For every active finger the object's cross-section by that finger's
+plane gives a contact point: on the side of the object the
 finger is on, ``φ`` below the equator (circles) or ``sin φ`` of the half height below the middle
 of the side face (boxes). The fingertip site is sent to
 
@@ -115,19 +115,6 @@ class _PlaneJoint:
         sols = [psi for b in (base + half, base - half) for k in (-1, 0, 1)
                 if lo - 1e-9 <= (psi := b + 2 * np.pi * k) <= hi + 1e-9]
         return float(np.clip(min(sols, key=lambda x: abs(x - mid)), lo, hi)) if sols else None
-
-    def turns_about_vertical(self) -> bool:
-        return self.axis is not None and abs(abs(self.axis[2]) - 1.0) < 1e-9
-
-    def aim(self, target: np.ndarray, shift: np.ndarray) -> float:
-        """The angle (clipped to range) that turns a plane about a vertical axis through the
-        vertical line of ``target``, with the hand shifted by ``shift``."""
-        assert self.axis is not None
-        d = (target - (self.origin + shift))[:2]
-        u0 = self.rot[:2, 0] / np.linalg.norm(self.rot[:2, 0])
-        angle = float(np.arctan2(u0[0] * d[1] - u0[1] * d[0], u0 @ d))
-        angle = (angle + np.pi / 2) % np.pi - np.pi / 2  # a plane, not a ray: the target may lie behind the MCP
-        return float(np.clip(angle * np.sign(self.axis[2]), *self.limits))
 
 
 def plane_joints(sim: Simulation) -> list[_PlaneJoint]:
@@ -361,7 +348,7 @@ def plan_grasp(sim: Simulation, obj: GraspObject, fingers: list[str], grip_force
     centre = obj.centre
     top = centre[2] + obj.half_height
     dims = ", ".join(f"{v:g}" for v in obj.size)
-    # Every finger's plane upright; those that turn about the vertical aim at a sphere's centre.
+    # Every finger's plane upright (a thumb opposed); a finger's abduction stays at 0.
     psi0 = np.zeros(len(joints))
     for k, j in enumerate(joints):
         up = j.upright()
@@ -371,18 +358,17 @@ def plan_grasp(sim: Simulation, obj: GraspObject, fingers: list[str], grip_force
                                     "range stands its plane upright, as the grasp planner needs")
             continue
         psi0[k] = up
-    aims = [k for k in idx if joints[k].turns_about_vertical() and obj.shape == "sphere"]
     origin0 = np.array([joints[k].frame(psi0[k])[0] for k in range(len(joints))])
     rot = np.array([joints[k].frame(psi0[k])[1] for k in range(len(joints))])
     # Which side of the object each finger is on: the larger group presses with grip_force.
     sides = {f: (1.0 if origin0[k][0] - palm0[0] > 0 else -1.0) for k, f in zip(idx, fingers)}
     majority = 1.0 if sum(sides.values()) >= 0 else -1.0
-    # Palm y: the active fingers' planes centred on the object (on a sphere, the planes that
-    # cannot turn to it through its centre).
-    fixed = [k for k in idx if k not in aims] or idx
-    palm_y = centre[1] - float(np.mean(origin0[fixed, 1] - palm0[1]))
-    missed = sorted(f for k, f in zip(idx, fingers) if k not in aims and
-                    obj.section(origin0[k] + [0.0, palm_y - palm0[1], 0.0], horizontal(rot[k])) is None)
+    # Palm y: the active fingers' planes centred on the object. For a pinch between two parallel
+    # planes a distance Δ apart this puts the contacts antipodal but for 2 asin(Δ / 2r): the
+    # best a pair of parallel planes can do (turning one by abduction would part the normals more).
+    palm_y = centre[1] - float(np.mean(origin0[idx, 1] - palm0[1]))
+    missed = sorted(f for k, f in zip(idx, fingers)
+                    if obj.section(origin0[k] + [0.0, palm_y - palm0[1], 0.0], horizontal(rot[k])) is None)
     if missed:
         raise ScenarioError(f"{source}: [object] {obj.shape} of size [{dims}] m is missed by the plane of finger(s) "
                             f"{', '.join(missed)}; make it longer or use fewer [grasp] fingers")
@@ -393,9 +379,7 @@ def plan_grasp(sim: Simulation, obj: GraspObject, fingers: list[str], grip_force
     def candidate(dx: float, g: float, phi: float) -> GraspPlan | None:
         palm = np.array([centre[0] + dx, palm_y, top + g + palm_half])
         shift = palm - palm0
-        psi = psi0.copy()
-        for k in aims:
-            psi[k] = joints[k].aim(centre, shift)
+        psi = psi0
         plans: dict[str, FingerPlan] = {}
         margin = np.inf
         pushed = 0.0  # x force of the majority side [N]
@@ -423,7 +407,7 @@ def plan_grasp(sim: Simulation, obj: GraspObject, fingers: list[str], grip_force
     for phi in np.linspace(0.0, phi_max, 7)[::-1]:
         for g in np.linspace(gap[0], gap[1], 5):
             best: GraspPlan | None = None
-            for dx in np.linspace(-palm_offset, palm_offset, 7):
+            for dx in np.linspace(-palm_offset, palm_offset, 13):
                 plan = candidate(float(dx), float(g), float(phi))
                 if plan is not None and (best is None or plan.margin > best.margin):
                     best = plan

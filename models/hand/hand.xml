@@ -204,7 +204,7 @@
         </body>
       </body>
 
-      <body name="thumb_knuckle" pos="-0.055 0.03 0.008" gravcomp="1">
+      <body name="thumb_knuckle" pos="-0.055 0.02 0.008" gravcomp="1">
         <inertial pos="0 0 0" mass="0.002" diaginertia="1e-7 1e-7 1e-7"/>
         <joint name="thumb_abduction" class="thumb_abduction"/>
         <body name="thumb_metacarpal" xyaxes="0.3420 0.9397 0 0 0 -1" gravcomp="1">
