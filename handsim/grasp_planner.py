@@ -348,15 +348,14 @@ def plan_grasp(sim: Simulation, obj: GraspObject, fingers: list[str], grip_force
     centre = obj.centre
     top = centre[2] + obj.half_height
     dims = ", ".join(f"{v:g}" for v in obj.size)
-    # Every finger's plane upright (a thumb opposed); a finger's abduction stays at 0.
+    # Every active finger's plane upright (a thumb opposed); a finger's abduction stays at 0, an
+    # idle thumb lies in the palm's plane.
     psi0 = np.zeros(len(joints))
-    for k, j in enumerate(joints):
-        up = j.upright()
+    for k in idx:
+        up = joints[k].upright()
         if up is None:
-            if k in idx:
-                raise ScenarioError(f"{source}: finger {sim.finger_names[k]!r}: no angle of its plane joint within its "
-                                    "range stands its plane upright, as the grasp planner needs")
-            continue
+            raise ScenarioError(f"{source}: finger {sim.finger_names[k]!r}: no angle of its plane joint within its "
+                                "range stands its plane upright, as the grasp planner needs")
         psi0[k] = up
     origin0 = np.array([joints[k].frame(psi0[k])[0] for k in range(len(joints))])
     rot = np.array([joints[k].frame(psi0[k])[1] for k in range(len(joints))])

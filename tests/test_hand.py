@@ -12,6 +12,7 @@ import pytest
 from handsim.errors import ScenarioError
 from handsim.runner import run_scenario
 from handsim.scenario import load_scenario
+from handsim.sim import Simulation
 from ik import Finger
 from tests.conftest import MODELS, ROOT, random_theta12
 
@@ -21,28 +22,70 @@ GRASPS = ("power_grasp_cylinder", "pinch_sphere", "box_grasp")
 
 
 @pytest.mark.parametrize("name", FINGERS)
-def test_hand_finger_fk_matches_mujoco_sites(name: str) -> None:
-    finger = Finger.from_mjcf(HAND, name)
-    model = mujoco.MjModel.from_xml_path(str(HAND))
-    data = mujoco.MjData(model)
-    qadr = [model.joint(f"{name}_{j}").qposadr[0] for j in ("mcp", "pip", "dip")]
-    site = model.site(f"{name}_tip").id
+def test_hand_finger_fk_matches_mujoco_sites_at_any_abduction(name: str) -> None:
+    """The paper's planar FK in the finger's plane, placed by the plane frame that the simulation
+    reads from the knuckle body, lands on MuJoCo's fingertip site for random flexion *and*
+    abduction (a thumb's CMC abduction): the frames the IK uses follow the abduction."""
+    sim = Simulation(HAND)
+    k = sim.finger_names.index(name)
+    finger, chain = sim.fingers[k], sim.chains[k]
+    m, d = sim.model, sim.data
+    qadr = [m.joint(j).qposadr[0] for j in chain]
+    plane = m.joint(sim.plane_joints()[k]).qposadr[0]
+    lo, hi = sim.plane_limits()[k]
+    assert hi - lo > 0.5, "every finger has an abduction hinge with a range"
     rng = np.random.default_rng(30)
-    for t in finger.coupled(random_theta12(finger, 300, rng)):
-        data.qpos[qadr] = t
-        mujoco.mj_kinematics(model, data)
-        np.testing.assert_allclose(finger.to_world(finger.forward(t)[:2]), data.site_xpos[site], rtol=0, atol=1e-9)
+    for t, psi in zip(finger.coupled(random_theta12(finger, 300, rng)), rng.uniform(lo, hi, 300)):
+        d.qpos[qadr], d.qpos[plane] = t, psi
+        mujoco.mj_kinematics(m, d)
+        origin, rot = sim.plane_frames()
+        np.testing.assert_allclose(origin[k] + rot[k] @ finger.forward(t)[:2], d.site_xpos[sim._site[k]], rtol=0, atol=1e-9)
 
 
 def test_hand_fingers_have_anthropometric_lengths_and_their_own_coupling() -> None:
     fingers = {n: Finger.from_mjcf(HAND, n) for n in FINGERS}
     for n in ("index", "middle", "ring", "little"):
         assert fingers[n].coupling == 0.62
-    assert fingers["thumb"].coupling == 0.8
+    assert fingers["thumb"].coupling == 1.0
     total = {n: sum(f.lengths) for n, f in fingers.items()}
     assert total["middle"] > total["ring"] > total["index"] > total["little"]  # human ordering
-    for f in fingers.values():  # the thumb opposes the fingers: its plane's x axis points backwards
-        assert (f.rotation[0, 0] < 0) == (f.name == "thumb")
+    sim = Simulation(HAND)
+    assert sim.plane_joints() == ["index_abduction", "middle_abduction", "ring_abduction", "little_abduction",
+                                  "thumb_abduction"]
+    assert sim.chains[-1] == ("thumb_cmc", "thumb_mcp", "thumb_ip")
+
+
+def _tips(sim: Simulation, k: int, n: int, rng: np.random.Generator) -> np.ndarray:
+    """(n, 3) fingertip sites of finger k at n random poses (abduction and flexion) in range."""
+    m, d = sim.model, sim.data
+    finger = sim.fingers[k]
+    qadr = [m.joint(j).qposadr[0] for j in sim.chains[k]]
+    plane = m.joint(sim.plane_joints()[k]).qposadr[0]
+    lo, hi = sim.plane_limits()[k]
+    out = np.empty((n, 3))
+    for i, (t, psi) in enumerate(zip(finger.coupled(random_theta12(finger, n, rng)), rng.uniform(lo, hi, n))):
+        d.qpos[qadr], d.qpos[plane] = t, psi
+        mujoco.mj_kinematics(m, d)
+        out[i] = d.site_xpos[sim._site[k]]
+    return out
+
+
+@pytest.mark.parametrize("name", ("index", "middle", "ring"))
+def test_the_thumb_opposes_the_index_middle_and_ring_fingertips(name: str) -> None:
+    """Some pose within the joint ranges brings the thumb's tip to the finger's tip: the two
+    fingertip sites (each at the end of its distal capsule's axis) within the sum of the pads'
+    radii plus 3 mm, i.e. the pads touch or nearly, pad to pad. Searched over 4000 random poses
+    of each (the chains are independent). The little finger stays ~25 mm short: a human reaches
+    it by cupping the palm (the 4th and 5th carpometacarpal joints), which this palm, one rigid
+    body, cannot (docs/hand.md)."""
+    sim = Simulation(HAND)
+    rng = np.random.default_rng(7)
+    k, t = sim.finger_names.index(name), sim.finger_names.index("thumb")
+    finger_tips, thumb_tips = _tips(sim, k, 4000, rng), _tips(sim, t, 4000, rng)
+    best = min(float(np.min(np.linalg.norm(chunk[:, None] - thumb_tips[None], axis=2)))
+               for chunk in np.array_split(finger_tips, 20))
+    radius = {g: float(sim.model.geom_size[sim.model.geom(f"{g}_distal_collision").id][0]) for g in (name, "thumb")}
+    assert best <= radius[name] + radius["thumb"] + 0.003, f"closest {best * 1e3:.1f} mm"
 
 
 @pytest.fixture(scope="module", params=GRASPS)
@@ -314,18 +357,28 @@ def test_the_planner_is_told_the_perceived_pose_and_the_physics_keeps_the_true_o
 
 def test_the_hands_geoms_collide_with_each_other_and_closing_fully_interpenetrates_nowhere() -> None:
     """Fingers against fingers and the thumb against the fingers are live contact pairs (MuJoCo
-    leaves out only a body and its parent, counting welded bodies as one: a phalanx and the palm
-    its base is welded to); commanded to their full flexion for 3 s, no two of the hand's other
+    leaves out only a body and its parent, counting welded bodies as one, and the model's
+    ``<exclude>`` pairs, each of which touches in the model pose: a phalanx and the palm across a
+    knuckle); commanded to their full flexion and abduction for 3 s, no two of the hand's other
     collision geoms overlap by more than 1 mm (their distance from mj_geomDistance, independent of
     the contacts) and MuJoCo warns of nothing."""
     m = mujoco.MjModel.from_xml_path(str(HAND))
     d = mujoco.MjData(m)
+    mujoco.mj_forward(m, d)
     geoms = [g for g in range(m.ngeom) if m.geom_contype[g] == 2 and m.geom_group[g] == 3]  # the hand's collision geoms
     weld = m.body_weldid[m.geom_bodyid]  # each geom's body, welded bodies merged (MuJoCo's parent filter)
     parent = m.body_weldid[m.body_parentid[weld]]
+    excluded = {(int(s >> 16) - 1, int(s & 0xFFFF) - 1) for s in m.exclude_signature}
+    fromto = np.zeros(6)
+    for b1, b2 in excluded:  # each excluded pair touches by construction
+        g1 = [g for g in geoms if m.geom_bodyid[g] == b1]
+        g2 = [g for g in geoms if m.geom_bodyid[g] == b2]
+        assert min(mujoco.mj_geomDistance(m, d, a, b, 0.01, fromto) for a in g1 for b in g2) < 0, (m.body(b1).name, m.body(b2).name)
 
     def adjacent(a: int, b: int) -> bool:
-        return bool(weld[a] == weld[b] or weld[a] == parent[b] or weld[b] == parent[a])
+        ba, bb = int(m.geom_bodyid[a]), int(m.geom_bodyid[b])
+        return bool(weld[a] == weld[b] or weld[a] == parent[b] or weld[b] == parent[a]
+                    or (min(ba, bb), max(ba, bb)) in excluded)
 
     pairs = [(a, b) for i, a in enumerate(geoms) for b in geoms[i + 1 :] if not adjacent(a, b)]
     ct, ca = m.geom_contype, m.geom_conaffinity
@@ -335,7 +388,6 @@ def test_the_hands_geoms_collide_with_each_other_and_closing_fully_interpenetrat
     assert {"thumb_distal_collision", "index_distal_collision", "middle_distal_collision"} <= names
     d.mocap_pos[0] = [0.0, 0.0, 0.3]  # high above the table
     d.ctrl[:] = m.actuator_ctrlrange[:, 1]
-    fromto = np.zeros(6)
     worst = 0.0
     for _ in range(15):
         mujoco.mj_step(m, d, nstep=100)

@@ -49,8 +49,8 @@
   fingertips and palm (torsional friction); the hand's geoms collide with each other (contype 2 /
   conaffinity 3), with the object and with the table. MuJoCo leaves out a body and its parent;
   the <exclude>s below add the pairs that touch by construction across a knuckle (a proximal
-  phalanx or the thumb's metacarpal and the palm). The distal phalanges are the fingertip pads:
-  softer contacts than the bones (class fingertip).
+  phalanx or the thumb's metacarpal and the palm). The distal phalanges (class fingertip) grip
+  with more friction than the bones, at the same contact stiffness.
   Actuators: position servos on every MCP, PIP and abduction hinge, kp 3 N m/rad (thumb 4), torque
   limited to 1.5 N m (thumb 2 N m); DIPs follow through the equalities. Gravity: gravcomp on every
   moving body of the hand.
@@ -62,10 +62,9 @@
     <default class="hand">
       <!-- solref 0.004: the hand's own contacts stiff (4 ms, the 2 steps MuJoCo allows), so that
            fingers pressing on fingers or the palm sink < 1 mm; contacts with the object use the
-           object's parameters (its geom has priority 1), except the pads' (explicit pairs that
-           handsim.objects adds with the pad's solref and the object's friction) -->
-      <geom contype="2" conaffinity="3" solref="0.004 1"/>
-      <joint type="hinge" axis="0 1 0" damping="0.01" armature="1e-5"/>
+           object's parameters (its geom has priority 1) -->
+      <geom contype="2" conaffinity="3" solref="0.004 1" solimp="0.95 0.99 0.001 0.5 2"/>
+      <joint type="hinge" axis="0 1 0" damping="0.01" armature="5e-5"/>
       <default class="visual">
         <geom type="capsule" contype="0" conaffinity="0" group="2" density="0" rgba="0.93 0.78 0.66 1"/>
         <default class="nail">
@@ -76,9 +75,7 @@
         <geom type="capsule" group="3" density="1000" friction="1 0.005 0.0001" condim="4" rgba="0.6 0.3 0.3 0.4"/>
       </default>
       <default class="fingertip">
-        <!-- the pad: 8 ms and a wider solimp transition than the bones' 4 ms -->
-        <geom type="capsule" group="3" density="1000" friction="1.2 0.01 0.0002" condim="4" rgba="0.6 0.3 0.3 0.4"
-              solref="0.008 1" solimp="0.9 0.95 0.002 0.5 2"/>
+        <geom type="capsule" group="3" density="1000" friction="1.2 0.01 0.0002" condim="4" rgba="0.6 0.3 0.3 0.4"/>
       </default>
       <default class="finger">
         <position kp="3" kv="0.05" inheritrange="1" forcerange="-1.5 1.5"/>
@@ -239,11 +236,11 @@
 
   <equality>
     <weld name="palm_weld" body1="palm" body2="hand_target" solref="0.01 1"/>
-    <joint name="index_coupling" joint1="index_dip" joint2="index_pip" polycoef="0 0.62 0 0 0" solref="0.004 1"/>
-    <joint name="middle_coupling" joint1="middle_dip" joint2="middle_pip" polycoef="0 0.62 0 0 0" solref="0.004 1"/>
-    <joint name="ring_coupling" joint1="ring_dip" joint2="ring_pip" polycoef="0 0.62 0 0 0" solref="0.004 1"/>
-    <joint name="little_coupling" joint1="little_dip" joint2="little_pip" polycoef="0 0.62 0 0 0" solref="0.004 1"/>
-    <joint name="thumb_coupling" joint1="thumb_ip" joint2="thumb_mcp" polycoef="0 1.0 0 0 0" solref="0.004 1"/>
+    <joint name="index_coupling" joint1="index_dip" joint2="index_pip" polycoef="0 0.62 0 0 0" solref="0.004 1" solimp="0.99 0.999 0.001 0.5 2"/>
+    <joint name="middle_coupling" joint1="middle_dip" joint2="middle_pip" polycoef="0 0.62 0 0 0" solref="0.004 1" solimp="0.99 0.999 0.001 0.5 2"/>
+    <joint name="ring_coupling" joint1="ring_dip" joint2="ring_pip" polycoef="0 0.62 0 0 0" solref="0.004 1" solimp="0.99 0.999 0.001 0.5 2"/>
+    <joint name="little_coupling" joint1="little_dip" joint2="little_pip" polycoef="0 0.62 0 0 0" solref="0.004 1" solimp="0.99 0.999 0.001 0.5 2"/>
+    <joint name="thumb_coupling" joint1="thumb_ip" joint2="thumb_mcp" polycoef="0 1.0 0 0 0" solref="0.004 1" solimp="0.99 0.999 0.001 0.5 2"/>
   </equality>
 
   <actuator>

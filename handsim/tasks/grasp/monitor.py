@@ -103,7 +103,12 @@ class GraspMonitor:
         self.z0 = self.start_pos[:, 2]
 
     def record_contacts(self, i: int, model: mujoco.MjModel, data: mujoco.MjData, finger_of_body: dict[int, str]) -> None:
-        """The hand's contacts with the object in simulation i's whole state (the end of its hold)."""
+        """The hand's contacts with the object in simulation i's whole state (the end of its hold).
+
+        The batch steps with ``stage=mjSTAGE_VEL``, which leaves the constraint arrays of the new
+        positions beside the forces of the old ones: ``mj_forward`` brings the forces level first
+        (``data`` is a scratch copy; the simulation goes on unchanged)."""
+        mujoco.mj_forward(model, data)
         v = self.variants[i]
         obj = v.object_geom
         f6 = np.zeros(6)
