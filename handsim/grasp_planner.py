@@ -31,6 +31,7 @@ cannot grasp (no candidate reaches every contact) is refused before the run.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -58,6 +59,7 @@ class FingerPlan:
     path_kind: str  # "paper curve", "joint sweep" or "curl, then swing"
     force: float  # planned normal force on the object [N]
     theta_open: np.ndarray  # (2,) the open pose the approach starts from [rad]
+    balancing: bool = False  # opposes the other fingers with the force that balances theirs (the thumb)
 
 
 @dataclass(frozen=True)
@@ -362,16 +364,21 @@ def plan_grasp(sim: Simulation, obj: GraspObject, fingers: list[str], grip_force
     # Which side of the object each finger is on: the larger group presses with grip_force.
     sides = {f: (1.0 if origin0[k][0] - palm0[0] > 0 else -1.0) for k, f in zip(idx, fingers)}
     majority = 1.0 if sum(sides.values()) >= 0 else -1.0
-    # Palm y: the active fingers' planes centred on the object. For a pinch between two parallel
-    # planes a distance Δ apart this puts the contacts antipodal but for 2 asin(Δ / 2r): the
-    # best a pair of parallel planes can do (turning one by abduction would part the normals more).
-    palm_y = centre[1] - float(np.mean(origin0[idx, 1] - palm0[1]))
+    # Palm y: the object's centre under the centroid of the planned forces (each finger's plane
+    # weighted by the force it will press with; the opposing fingers share the others' sum), so
+    # that the grip carries the weight without a roll about x. For a pinch between two parallel
+    # planes a distance Δ apart this is midway: the contacts antipodal but for 2 asin(Δ / 2r), the
+    # best a pair of parallel planes can do.
+    weights = _torque_weights(origin0, idx, fingers, sides, majority)
+    pressing = {f: weights[f] for f in fingers if sides[f] == majority}
+    share = sum(pressing.values()) / max(1, len(fingers) - len(pressing))
+    planned = np.array([pressing.get(f, share) for f in fingers])
+    palm_y = centre[1] - float(planned @ (origin0[idx, 1] - palm0[1]) / planned.sum())
     missed = sorted(f for k, f in zip(idx, fingers)
                     if obj.section(origin0[k] + [0.0, palm_y - palm0[1], 0.0], horizontal(rot[k])) is None)
     if missed:
         raise ScenarioError(f"{source}: [object] {obj.shape} of size [{dims}] m is missed by the plane of finger(s) "
                             f"{', '.join(missed)}; make it longer or use fewer [grasp] fingers")
-    weights = _torque_weights(origin0, idx, fingers, sides, majority)
     order = sorted(zip(idx, fingers), key=lambda kf: sides[kf[1]] != majority)  # majority first
     minority = [f for f in fingers if sides[f] != majority]
 
@@ -397,7 +404,7 @@ def plan_grasp(sim: Simulation, obj: GraspObject, fingers: list[str], grip_force
                 return None
             if sides[f] == majority:
                 pushed += force * abs(fp[0].normal_world[0])
-            plans[f] = fp[0]
+            plans[f] = dataclasses.replace(fp[0], balancing=sides[f] != majority)
             margin = min(margin, fp[1])
         return GraspPlan(palm, float(phi), float(margin), plans, psi) if margin >= MIN_MARGIN else None
 

@@ -40,10 +40,15 @@
     little 0.206 0.117 0.093   thumb (metacarpal, proximal, distal) 0.251 0.196 0.158
   Coupling: DIP = 0.62 PIP in every finger (the paper's lambda, its ref. [9]).
 
-  Dynamics (see docs/hand.md): bone density 1000 kg/m^3 over the capsules (a distal phalanx of
-  ~4 g); joint damping 0.01 N m s/rad; armature 1e-5 kg m^2, the smallest that keeps the stiffest
-  servo stable at the scene's 2 ms step with a margin (Menagerie's Shadow hand: armature 2e-4,
-  damping 0.05, the reflected inertia of its motors; a human finger has no rotor).
+  Dynamics (docs/hand.md; `python benchmarks/bench_armature.py` reruns the study): bone density
+  1000 kg/m^3 over the capsules (a distal phalanx of ~4 g, ~5e-7 kg m^2 about its DIP); joint
+  damping 0.01 N m s/rad; armature 1e-4 kg m^2 on every hinge. A human finger has no rotor: the
+  armature here stands for the muscles' and tendons' share of the inertia and keeps the explicit
+  servo stiffness stable at the scene's 2 ms step (omega dt = 0.35 at most; below 1e-5 it
+  exceeds 1). Menagerie's Shadow hand uses 2e-4 (damping 0.05), the reflected inertia of its
+  motors; 1e-4 is the smallest of the values tried for which every shipped grasp passes, the
+  DIP-PIP equalities lagging by < 5e-3 rad (at 1e-5 .. 5e-5 the pinch fails the perturbation
+  test or the coupling bound).
 
   Contacts: Menagerie-style elliptic cones with impratio 10 (in scene_grasp.xml), condim 4 on the
   fingertips and palm (torsional friction); the hand's geoms collide with each other (contype 2 /
@@ -64,7 +69,7 @@
            fingers pressing on fingers or the palm sink < 1 mm; contacts with the object use the
            object's parameters (its geom has priority 1) -->
       <geom contype="2" conaffinity="3" solref="0.004 1" solimp="0.95 0.99 0.001 0.5 2"/>
-      <joint type="hinge" axis="0 1 0" damping="0.01" armature="5e-5"/>
+      <joint type="hinge" axis="0 1 0" damping="0.01" armature="1e-4"/>
       <default class="visual">
         <geom type="capsule" contype="0" conaffinity="0" group="2" density="0" rgba="0.93 0.78 0.66 1"/>
         <default class="nail">

@@ -28,7 +28,7 @@ FINGER_COLOURS = {"index": (220, 60, 60), "middle": (60, 170, 60), "ring": (60, 
 # the closed loop's force regulation: target motion per newton short of the planned force, per
 # tick [m/N] (the servo-held fingertip is a spring of ~1 kN/m: a fifth of the error per tick),
 # its largest step per tick and its largest offset from where the finger stopped [m]
-FORCE_GAIN, STEP_MAX, OFFSET_MAX = 2e-4, 5e-4, 0.015
+FORCE_GAIN, STEP_MAX, OFFSET_MAX = 4e-4, 5e-4, 0.015
 FORCE_DEADBAND = 0.05  # a force within 5% of the plan is left as it is
 
 

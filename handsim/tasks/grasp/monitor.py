@@ -145,6 +145,9 @@ class GraspMonitor:
                                                     ("end_of_lift", self.force_lifted),
                                                     ("end_of_hold", self.force_held))},
             "contacts_per_link": links,
+            # planned fingers off the object at the end of the hold (lost in the lift, say): the
+            # grasp may still hold, and the count says on how many fingers
+            "fingers_without_contact": sorted(set(v.active) - {c["finger"] for c in self.contacts[i]}),
             "slip_during_lift_m": lift_slip,
             "max_penetration_m": float(self.deepest[i]),
             "coupling_max_error_rad": {n: float(e) for n, e in zip(v.sim.finger_names, self.coupling[i])},

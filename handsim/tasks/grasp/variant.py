@@ -217,7 +217,7 @@ class GraspVariant:
                 "joint_margin_rad": self.plan.margin,
                 "fingers": {f: {"contact_world_m": fp.contact_world.tolist(), "squeeze_target_m": fp.squeeze.tolist(),
                                 "theta_squeeze_rad": fp.theta_squeeze.tolist(), "approach": fp.path_kind,
-                                "planned_force_N": fp.force}
+                                "planned_force_N": fp.force, "balancing": fp.balancing}
                             for f, fp in self.plan.fingers.items()},
             },
         }
