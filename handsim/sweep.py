@@ -51,7 +51,19 @@ SWEEP_JSON = "sweep.json"
 PLOT = "success.png"
 #: The metric columns of results.csv, after the index and the varied keys.
 COLUMNS = ("ok", "reasons", "lift_m", "slip_m", "slip_during_lift_m", "max_penetration_m", "coupling_max_error_rad",
-           "ik_unconverged", "sim_s")
+           "ik_unconverged", "sim_s", "rotation_during_hold_rad", "perturbation_worst_displacement_m",
+           "perturbation_worst_rotation_rad", "contacts_distal", "contacts_proximal_or_middle", "contacts_palm",
+           "fingers_without_contact")
+_LINKS = {"distal": "contacts_distal", "middle": "contacts_proximal_or_middle", "proximal": "contacts_proximal_or_middle",
+          "metacarpal": "contacts_proximal_or_middle", "palm": "contacts_palm"}
+
+
+def _contact_counts(per_link: dict[str, int]) -> dict[str, int]:
+    """Contacts at the end of the hold, by the kind of link (its body name's last word)."""
+    out = {c: 0 for c in set(_LINKS.values())}
+    for link, n in per_link.items():
+        out[_LINKS.get(link.rsplit("_", 1)[-1], "contacts_proximal_or_middle")] += n
+    return out
 
 _SCHEMA = {"sweep": {
     "scenario": _Field("string", doc="the base scenario, relative to the sweep file"),
@@ -158,7 +170,13 @@ def _row(sweep: Sweep, i: int, outcome: Any) -> dict[str, Any]:
                 "slip_m": m["slip_during_hold_m"], "slip_during_lift_m": m["slip_during_lift_m"],
                 "max_penetration_m": m["max_penetration_m"],
                 "coupling_max_error_rad": max(m["coupling_max_error_rad"].values()),
-                "ik_unconverged": m["ik_unconverged"], "sim_s": outcome.sim_s})
+                "ik_unconverged": m["ik_unconverged"], "sim_s": outcome.sim_s,
+                "rotation_during_hold_rad": m.get("rotation_during_hold_rad")})
+    tested = [r for r in (m.get("perturbation") or {}).values() if isinstance(r, dict) and "displacement_m" in r]
+    row["perturbation_worst_displacement_m"] = max((r["displacement_m"] for r in tested), default=None)
+    row["perturbation_worst_rotation_rad"] = max((r["rotation_rad"] for r in tested), default=None)
+    row.update(_contact_counts(m.get("contacts_per_link") or {}))
+    row["fingers_without_contact"] = len(m.get("fingers_without_contact") or [])
     return row
 
 
@@ -187,7 +205,9 @@ def _read_rows(path: Path, sweep: Sweep) -> dict[int, dict[str, Any]]:
             for c in COLUMNS:
                 v = r[c]
                 row[c] = v == "True" if c == "ok" else (v if c == "reasons" else (None if v == "" else float(v)))
-            row["ik_unconverged"] = int(row["ik_unconverged"]) if row["ik_unconverged"] is not None else 0
+            for c in ("ik_unconverged", "contacts_distal", "contacts_proximal_or_middle", "contacts_palm",
+                      "fingers_without_contact"):
+                row[c] = int(row[c]) if row[c] is not None else 0
             rows[row["index"]] = row
     for k in rows:  # the same sweep: the variant values agree
         expect = {key: (json.dumps(v) if isinstance(v, list) else v) for key, v in zip(sweep.keys, sweep.values[k])}

@@ -270,7 +270,8 @@ def test_end_of_hold_contacts_name_finger_link_force_and_an_outward_normal(grasp
         assert n @ (link - centre) > 0, "from the object into the hand"
     touching = {c["finger"] for c in contacts}
     off = set(s["metrics"]["fingers_without_contact"])
-    assert touching - {"palm"} | off == set(s["plan"]["fingers"]) and not touching & off, "each planned finger touches or is listed"
+    assert touching - {"palm"} | off == set(s["plan"]["fingers"]), "each planned finger touches or is listed"
+    assert not touching & off
     assert len(off) <= 1, "at most one finger lost (the box's little finger, as the box tilts in the lift)"
 
 
@@ -299,12 +300,12 @@ def test_every_shipped_grasp_survives_the_perturbation_test(grasp_run) -> None:
 
 
 def test_a_grasp_that_only_holds_still_fails_the_perturbation_test(tmp_path: Path) -> None:
-    """μ 0.2: the cylinder lifts and holds still (the fingers cage it from below, the thumb
-    under its back), but pushed down with its weight again it slides out: not ok, and the reason
-    names each failed direction."""
+    """μ 0.15: the cylinder lifts and holds still (the fingers cage it from below, the thumb
+    under its back), but pushed along its axis with its weight it slides out: not ok, and the
+    reason names each failed direction."""
     text = (ROOT / "scenarios" / "power_grasp_cylinder.toml").read_text().replace('model = "../models', f'model = "{MODELS}')
     path = tmp_path / "slippery.toml"
-    path.write_text(text.replace("friction = 1.0", "friction = 0.2"))
+    path.write_text(text.replace("friction = 1.0", "friction = 0.15"))
     s = run_scenario(path, tmp_path / "out", show_progress=False).summary
     m = s["metrics"]
     assert m["lift_m"] >= 0.10 and m["slip_during_hold_m"] <= 0.005, "it held still"
@@ -314,18 +315,19 @@ def test_a_grasp_that_only_holds_still_fails_the_perturbation_test(tmp_path: Pat
 
 
 def test_the_closed_loop_squeezes_each_finger_to_its_planned_force(grasp_run) -> None:
-    """By the end of the lift (the loop regulates through the squeeze and the lift) each pressing
-    finger's normal force on the object, from its contact sensor, is its planned force within 10%
-    or 0.1 N (the loop's dead band is 5%; the smallest planned forces, ~0.4 N, ride the lift's
-    accelerations), where it touches. The balancing thumb's force is what the others' leave to
+    """Over the last 0.3 s of the lift (the loop regulates through the squeeze and the lift) each
+    pressing finger's mean normal force on the object, from its contact sensor, is its planned
+    force within 10% (the loop's dead band is 5%) or 0.1 N (the smallest planned forces, ~0.4 N,
+    ride the lift's accelerations by ±0.15 N), where it touches. The balancing thumb's force is what the others' leave to
     balance (tested by the held object's static equilibrium). In the hold the commands stand
     still; the forces there agree with the contact list's."""
     s = grasp_run["summary"]
     sensed = s["metrics"]["normal_force_n"]
     for f, plan in s["plan"]["fingers"].items():
-        if plan["balancing"] or f not in sensed["end_of_lift"]:
+        if plan["balancing"] or f not in sensed["last_0.3_s_of_lift_mean"]:
             continue
-        assert sensed["end_of_lift"][f] == pytest.approx(plan["planned_force_N"], rel=0.10, abs=0.1), (f, sensed, plan)
+        mean = sensed["last_0.3_s_of_lift_mean"][f]
+        assert mean == pytest.approx(plan["planned_force_N"], rel=0.10, abs=0.1), (f, sensed, plan)
     listed: dict[str, float] = {}
     for c in s["metrics"]["contacts"]:
         listed[c["finger"]] = listed.get(c["finger"], 0.0) + c["force_n"]
@@ -376,7 +378,8 @@ def test_the_hands_geoms_collide_with_each_other_and_closing_fully_interpenetrat
     for b1, b2 in excluded:  # each excluded pair touches by construction
         g1 = [g for g in geoms if m.geom_bodyid[g] == b1]
         g2 = [g for g in geoms if m.geom_bodyid[g] == b2]
-        assert min(mujoco.mj_geomDistance(m, d, a, b, 0.01, fromto) for a in g1 for b in g2) < 0, (m.body(b1).name, m.body(b2).name)
+        closest = min(mujoco.mj_geomDistance(m, d, a, b, 0.01, fromto) for a in g1 for b in g2)
+        assert closest < 0, (m.body(b1).name, m.body(b2).name)
 
     def adjacent(a: int, b: int) -> bool:
         ba, bb = int(m.geom_bodyid[a]), int(m.geom_bodyid[b])

@@ -92,6 +92,8 @@ class GraspBatch:
         # along the sensed normal that holds its planned force
         self.row_closed = np.concatenate([np.full(len(v.active), v.closed_loop) for v in variants])
         self.row_force = np.concatenate([v.planned_force for v in variants])
+        self.row_inward = np.concatenate([v.planned_inward for v in variants])  # (R, 2)
+        self.row_touched = np.zeros(len(self.row_sim), dtype=bool)  # has touched since the close began
         self.row_stopped = np.zeros(len(self.row_sim), dtype=bool)
         self.row_stop = np.zeros((len(self.row_sim), 2))
         self.row_offset = np.zeros((len(self.row_sim), 2))
@@ -302,7 +304,8 @@ class GraspBatch:
                     live: np.ndarray) -> np.ndarray:
         """The closed loop on the hand's contact sensors, for tick k: a finger that touches during
         the close stops there; in the squeeze and the lift its target moves along the sensed contact
-        normal so that its normal force approaches the planned one. Returns the
+        normal so that its normal force approaches the planned one; one that reached its squeeze
+        target without touching closes further along its planned pressing direction. Returns the
         simulations whose targets changed."""
         rows = np.flatnonzero(self.row_closed & live[self.row_sim] & (self.phase[k, self.row_sim] >= _CLOSE))
         if not len(rows):
@@ -313,6 +316,7 @@ class GraspBatch:
         slots = adr[:, None] + _SLOT * np.arange(CONTACT_SLOTS)[None, :]
         force = sens[sims[:, None], slots + 1].sum(axis=1)  # (r,) the normal force [N]
         normal = sens[sims[:, None], adr[:, None] + 4 + np.arange(3)]  # (r, 3) slot 0's, from the finger into the object
+        self.row_touched[rows[found]] = True
         # touching in the close: stop where the finger is (its current target)
         new = found & ~self.row_stopped[rows] & (self.phase[k, sims] == _CLOSE)
         if new.any():
@@ -335,6 +339,15 @@ class GraspBatch:
             step = np.clip(FORCE_GAIN * err, -STEP_MAX, STEP_MAX)
             self.row_offset[r] = np.clip(self.row_offset[r] + step[:, None] * push, -OFFSET_MAX, OFFSET_MAX)
             changed[regulate] = step != 0.0
+        # a finger that reached its squeeze target without touching (the object is not where the
+        # planner was told) closes further in the lift, along its planned pressing direction,
+        # until it touches (bounded like the regulation's offset)
+        seek = ~self.row_touched[rows] & (self.phase[k, sims] == _LIFT)
+        if seek.any():
+            r = rows[seek]
+            before = self.row_offset[r].copy()
+            self.row_offset[r] = np.clip(self.row_offset[r] + STEP_MAX * self.row_inward[r], -OFFSET_MAX, OFFSET_MAX)
+            changed[seek] = np.any(self.row_offset[r] != before, axis=1)
         out = np.zeros(self.nsim, dtype=bool)
         out[sims[changed]] = True
         return out

@@ -13,6 +13,8 @@ from handsim.quat import quat_angle, quat_relative
 from handsim.tasks.grasp.phases import _HOLD, _LIFT, _SQUEEZE
 from handsim.tasks.grasp.variant import GraspVariant
 
+LIFT_WINDOW = 0.3  # [s] the end of the lift over which the regulated forces are averaged
+
 
 class GraspMonitor:
     """The grasp metrics of every simulation of a batch. Each tick stores the raw ``(nsim, ...)``
@@ -82,6 +84,13 @@ class GraspMonitor:
         has_squeeze, _, squeeze1 = first_and_last((self.phase == _SQUEEZE) & recorded)
         self.force_squeezed = np.where(has_squeeze[:, None], self.forces[squeeze1, cols], np.nan)  # (n, F + 1)
         self.force_lifted = np.where(has_lift[:, None], self.forces[lift1, cols], np.nan)
+        # the regulated forces' mean over the lift's last LIFT_WINDOW seconds (the instant at its end
+        # rides the lift's accelerations: ±0.15 N on the smallest, ~0.4 N, planned forces)
+        window = max(1, round(LIFT_WINDOW * self.variants[0].motion.control_rate))
+        late = lift & (ticks > lift1[None, :] - window)  # (T, n)
+        with np.errstate(invalid="ignore"):
+            self.force_lifted_mean = np.where(has_lift[:, None], (self.forces * late[..., None]).sum(axis=0)
+                                              / np.maximum(late.sum(axis=0), 1)[:, None], np.nan)
         has_hold, hold0, hold1 = first_and_last(hold)
         self.force_held = np.where(has_hold[:, None], self.forces[hold1, cols], np.nan)
         ref, ref_q = rel[hold0, cols], rel_q[hold0, cols]  # (n, 3), (n, 4) at the hold's first tick
@@ -143,6 +152,7 @@ class GraspMonitor:
             "normal_force_n": {when: {n: float(f) for n, f in zip([*v.sim.finger_names, "palm"], forces[i]) if f > 0}
                                for when, forces in (("end_of_squeeze", self.force_squeezed),
                                                     ("end_of_lift", self.force_lifted),
+                                                    (f"last_{LIFT_WINDOW:g}_s_of_lift_mean", self.force_lifted_mean),
                                                     ("end_of_hold", self.force_held))},
             "contacts_per_link": links,
             # planned fingers off the object at the end of the hold (lost in the lift, say): the

@@ -12,13 +12,13 @@ import numpy as np
 from handsim.batching import STATE
 from handsim.errors import ScenarioError
 from handsim.grasp_planner import GraspPlan, open_pose, plan_grasp
-from ik.mjcf import finger_names
 from handsim.objects import OBJECT_BODY, TABLE_GEOM, GraspObject, check_on_table, insert_object
 from handsim.scenario import Scenario
 from handsim.sim import Simulation, load_spec
 from handsim.tasks.grasp.phases import PHASES, Phase, along, arc_lengths, min_jerk
 from handsim.tasks.grasp.sensors import add_contact_sensors
 from handsim.tasks.schemas import GraspConfig
+from ik.mjcf import finger_names
 
 
 def perceive(obj: GraspObject, p: Any, seed: int) -> tuple[GraspObject, tuple[float, float, float]]:
@@ -90,6 +90,7 @@ class GraspVariant:
         self.durations = {p.name: float(getattr(m, p.name)) for p in PHASES}  # the phases' names are [motion]'s keys
         self.sim.set_plane_angles(self.plan.plane_angles)
         _, rot = self.sim.plane_frames()  # the planes as the plan turned them
+        self._plan_rot = rot
         self.open = np.array([self.plan.fingers[f.name].theta_open if f.name in self.plan.fingers else open_pose(f, r)
                               for f, r in zip(self.sim.fingers, rot)])  # (F, 2) [rad]
         self.object_body = model.body(OBJECT_BODY).id
@@ -110,6 +111,10 @@ class GraspVariant:
         self.row_seeds = [(scenario.seed, int(k)) for k in self.active_idx]
         self.closed_loop = cfg.grasp.loop == "closed"
         self.planned_force = np.array([self.plan.fingers[f].force for f in self.active])  # (A,) [N]
+        # (A, 2) each active finger's planned pressing direction (the inward normal) in its plane
+        inward = np.array([-(self.plan.fingers[f].normal_world @ self._plan_rot[k])
+                           for f, k in zip(self.active, self.active_idx)])
+        self.planned_inward = inward / np.linalg.norm(inward, axis=1, keepdims=True)
 
     # -- trajectories -------------------------------------------------------------------------
     def _fingers(self, kind: str, s: np.ndarray) -> np.ndarray:
