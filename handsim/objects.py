@@ -32,6 +32,7 @@ TABLE_GEOM = "table"  # the scene's table: a box whose top is at z = 0
 CONTACT_TIMECONST = 0.005
 SIZES = {"cylinder": 2, "sphere": 1, "box": 3}
 CYLINDER_SECTIONS = 48  # facets of the cylinder's mesh
+PAD_CLASS, FINGERTIP_CLASS = "pad", "fingertip"  # the hand model's default classes of pad pairs and pad geoms
 
 
 @dataclass(frozen=True)
@@ -174,6 +175,7 @@ def insert_object(spec: mujoco.MjSpec, obj: GraspObject) -> None:
         body.fullinertia = [i, i, i, 0.0, 0.0, 0.0]
         body.add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[obj.size[0], 0, 0], solref=[CONTACT_TIMECONST, 1.0],
                       **common)
+        _pad_pairs(spec, obj)
         return
     mesh = obj.mesh()
     spec.add_mesh(name="object_mesh", uservert=np.asarray(mesh.vertices, dtype=float).ravel().tolist(),
@@ -187,3 +189,21 @@ def insert_object(spec: mujoco.MjSpec, obj: GraspObject) -> None:
         type=mujoco.mjtGeom.mjGEOM_MESH, meshname="object_mesh",
         solref=[CONTACT_TIMECONST, 1.0], **common,
     )
+    _pad_pairs(spec, obj)
+
+
+def _pad_pairs(spec: mujoco.MjSpec, obj: GraspObject) -> None:
+    """The fingertip pads touch the object softly: where the model defines a default class
+    ``pad`` for contact pairs (hand.xml does), each pad geom (class ``fingertip``) meets the
+    object through an explicit pair of that class, with the object's friction, instead of the
+    contact the object's priority would give (its own stiffness); the pads' contacts with the
+    rest of the hand stay as stiff as the bones'."""
+    pad = spec.find_default(PAD_CLASS)
+    if pad is None:
+        return
+    friction = [obj.friction, obj.friction, 0.005 * obj.friction, 0.0001 * obj.friction, 0.0001 * obj.friction]
+    for geom in spec.geoms:
+        if geom.classname.name != FINGERTIP_CLASS:
+            continue
+        spec.add_exclude(bodyname1=OBJECT_BODY, bodyname2=geom.parent.name)
+        spec.add_pair(pad, name=f"pad_{geom.name}", geomname1=geom.name, geomname2=OBJECT_BODY, friction=friction)

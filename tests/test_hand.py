@@ -275,6 +275,28 @@ def test_end_of_hold_contacts_name_finger_link_force_and_an_outward_normal(grasp
     assert len(off) <= 1, "at most one finger lost (the box's little finger, as the box tilts in the lift)"
 
 
+def test_the_fingertip_pads_touch_the_object_more_softly_than_the_bones(grasp_run) -> None:
+    """At the end of the hold every contact of a pad (a distal phalanx) with the object comes
+    from the pad's pair, with the model's pad solref (softer: a longer time constant than the
+    object's and the bones'), and every other contact of the hand with it has the object's own."""
+    task = grasp_run["task"]
+    m, d = task.sim.model, task.sim.data
+    obj = m.geom("object").id
+    pad = m.pair_solref[0, 0]
+    assert m.npair >= 2 and np.all(m.pair_solref[:, 0] == pad)
+    assert pad > m.geom_solref[obj, 0] and pad > m.geom_solref[m.geom("index_proximal_collision").id, 0]
+    seen = 0
+    for i in range(d.ncon):
+        c = d.contact[i]
+        if obj not in c.geom or m.geom_contype[c.geom[0] + c.geom[1] - obj] != 2:
+            continue
+        other = m.geom(int(c.geom[0] + c.geom[1] - obj)).name
+        expected = pad if other.endswith("_distal_collision") else m.geom_solref[obj, 0]
+        assert c.solref[0] == pytest.approx(expected), other
+        seen += 1
+    assert seen >= 2
+
+
 def test_rotation_during_the_hold_is_bounded_and_reported(grasp_run, tmp_path: Path) -> None:
     m = grasp_run["summary"]["metrics"]
     assert 0 <= m["rotation_during_hold_rad"] <= np.radians(5)

@@ -44,18 +44,19 @@
   1000 kg/m^3 over the capsules (a distal phalanx of ~4 g, ~5e-7 kg m^2 about its DIP); joint
   damping 0.01 N m s/rad; armature 1e-4 kg m^2 on every hinge. A human finger has no rotor: the
   armature here stands for the muscles' and tendons' share of the inertia and keeps the explicit
-  servo stiffness stable at the scene's 2 ms step (omega dt = 0.35 at most; below 1e-5 it
-  exceeds 1). Menagerie's Shadow hand uses 2e-4 (damping 0.05), the reflected inertia of its
-  motors; 1e-4 is the smallest of the values tried for which every shipped grasp passes, the
-  DIP-PIP equalities lagging by < 5e-3 rad (at 1e-5 .. 5e-5 the pinch fails the perturbation
-  test or the coupling bound).
+  servo stiffness stable at the scene's 2 ms step (omega dt = 0.37 at most; 1.0 at 1e-5).
+  Menagerie's Shadow hand uses 2e-4 (damping 0.05), the reflected inertia of its motors. Of the
+  values tried, 3e-5 .. 1e-4 pass every shipped grasp (the pinch fails at 1e-5 and at 2e-4);
+  1e-4 keeps the DIP-PIP equalities' lag smallest (<= 1.8e-3 rad against the tests' 5e-3; 4.1e-3
+  at 3e-5).
 
   Contacts: Menagerie-style elliptic cones with impratio 10 (in scene_grasp.xml), condim 4 on the
   fingertips and palm (torsional friction); the hand's geoms collide with each other (contype 2 /
   conaffinity 3), with the object and with the table. MuJoCo leaves out a body and its parent;
   the <exclude>s below add the pairs that touch by construction across a knuckle (a proximal
-  phalanx or the thumb's metacarpal and the palm). The distal phalanges (class fingertip) grip
-  with more friction than the bones, at the same contact stiffness.
+  phalanx or the thumb's metacarpal and the palm). The distal phalanges (class fingertip) are the
+  pads: against a grasped object they touch through pairs of class pad, softer than the bones
+  (against the hand and the table, as stiff as the bones).
   Actuators: position servos on every MCP, PIP and abduction hinge, kp 3 N m/rad (thumb 4), torque
   limited to 1.5 N m (thumb 2 N m); DIPs follow through the equalities. Gravity: gravcomp on every
   moving body of the hand.
@@ -81,6 +82,13 @@
       </default>
       <default class="fingertip">
         <geom type="capsule" group="3" density="1000" friction="1.2 0.01 0.0002" condim="4" rgba="0.6 0.3 0.3 0.4"/>
+      </default>
+      <!-- the fingertip pads against a grasped object (handsim.objects adds a pair of this class
+           per pad, with the object's friction): softer than the bones' (4 ms) and the object's
+           own contacts (5 ms), a 7 ms time constant and a wider impedance transition (1.5 mm
+           against 1 mm); 10 ms sank the pinch's pads 2 mm and let its sphere go when pushed -->
+      <default class="pad">
+        <pair condim="4" solref="0.007 1" solimp="0.9 0.95 0.0015 0.5 2"/>
       </default>
       <default class="finger">
         <position kp="3" kv="0.05" inheritrange="1" forcerange="-1.5 1.5"/>

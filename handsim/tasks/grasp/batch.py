@@ -419,8 +419,13 @@ class GraspBatch:
         return out
 
     def final_data(self, i: int, data: mujoco.MjData) -> mujoco.MjData:
-        """Simulation i's whole MjData at the end (contacts included), written into ``data``."""
-        return self.batch.get_data(i, data)
+        """Simulation i's whole MjData at the end (contacts included), written into ``data``, its
+        derived fields brought level with its state by ``mj_forward`` (the batch steps with
+        ``stage=mjSTAGE_VEL``, which leaves the constraint forces of the step before beside the
+        contacts of the state reached)."""
+        self.batch.get_data(i, data)
+        mujoco.mj_forward(self.variants[i].sim.model, data)
+        return data
 
     # -- the recording of simulation 0 --------------------------------------------------------
     def _style(self, rec: Recorder) -> None:

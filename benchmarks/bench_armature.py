@@ -1,0 +1,70 @@
+"""Why the hand's joints have armature 1e-4 kg m^2: the study behind models/hand/hand.xml.
+
+    .venv/bin/python benchmarks/bench_armature.py      # ~1 min on 2 cores
+
+For each armature value (set on every hinge of hand.xml, nothing else changed) it prints the
+stiffest servo's omega dt (omega = sqrt(kp / I), I the joint's effective inertia 1 / (M^-1)_jj at
+the model pose, dt the scene's 2 ms step: the explicit servo spring is unstable above 2) and, for
+each shipped grasp, whether it is ok (the perturbation test included) and its largest
+|DIP - lambda PIP| during the run (the coupling equalities' lag; the tests bound it by 5e-3 rad).
+"""
+
+from __future__ import annotations
+
+import shutil
+import sys
+import tempfile
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from handsim.runner import run_scenario  # noqa: E402
+
+VALUES = ("1e-05", "3e-05", "5e-05", "1e-4", "2e-4")
+GRASPS = ("power_grasp_cylinder", "box_grasp", "pinch_sphere")
+
+
+def omega_dt(scene: Path) -> float:
+    m = mujoco.MjModel.from_xml_path(str(scene))
+    d = mujoco.MjData(m)
+    mujoco.mj_forward(m, d)
+    full = np.zeros((m.nv, m.nv))
+    mujoco.mj_fullM(m, d, full)
+    inv = np.linalg.inv(full)
+    worst = 0.0
+    for a in range(m.nu):
+        if m.actuator_trntype[a] != mujoco.mjtTrn.mjTRN_JOINT:
+            continue
+        dof = m.jnt_dofadr[m.actuator_trnid[a, 0]]
+        worst = max(worst, float(np.sqrt(m.actuator_gainprm[a, 0] * inv[dof, dof]) * m.opt.timestep))
+    return worst
+
+
+def main() -> None:
+    text = (ROOT / "models" / "hand" / "hand.xml").read_text()
+    current = 'armature="1e-4"'
+    assert current in text, "hand.xml's armature is no longer 1e-4: update VALUES and this study"
+    print("| armature [kg m^2] | max omega dt | " + " | ".join(GRASPS) + " |")
+    print("|---|---|" + "---|" * len(GRASPS))
+    for value in VALUES:
+        tmp = Path(tempfile.mkdtemp(prefix="armature-"))
+        (tmp / "hand.xml").write_text(text.replace(current, f'armature="{value}"'))
+        shutil.copy(ROOT / "models" / "hand" / "scene_grasp.xml", tmp / "scene_grasp.xml")
+        cells = []
+        for name in GRASPS:
+            scenario = (ROOT / "scenarios" / f"{name}.toml").read_text()
+            scenario = scenario.replace('model = "../models/hand/scene_grasp.xml"', f'model = "{tmp / "scene_grasp.xml"}"')
+            (tmp / f"{name}.toml").write_text(scenario)
+            s = run_scenario(tmp / f"{name}.toml", tmp / name, show_progress=False).summary
+            lag = max(s["metrics"]["coupling_max_error_rad"].values())
+            cells.append(f"{'ok' if s['ok'] else 'not ok'}, {lag:.4f} rad")
+        print(f"| {value} | {omega_dt(tmp / 'scene_grasp.xml'):.2f} | " + " | ".join(cells) + " |")
+        shutil.rmtree(tmp)
+
+
+if __name__ == "__main__":
+    main()
