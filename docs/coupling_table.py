@@ -31,7 +31,8 @@ def _median(values: list[float]) -> float:
 
 def main() -> None:
     out = Path(sys.argv[1]) if len(sys.argv) > 1 else Path(tempfile.mkdtemp(prefix="couplings-"))
-    lines = ["| grasp | coupling | ok | worst push: displacement [mm] | rotation [°] | contacts distal / proximal, middle / palm | max \\|DIP − λ PIP\\| [rad] |",
+    lines = ["| grasp | coupling | ok | worst push: displacement [mm] | rotation [°] "
+             "| contacts distal / proximal, middle / palm | max \\|DIP − λ PIP\\| [rad] |",
              "|---|---|---|---|---|---|---|"]
     for scenario, short in GRASPS:
         outcome = run_sweep(ROOT / "scenarios" / "sweeps" / f"coupling_{short}.toml", out / short, force=True,
