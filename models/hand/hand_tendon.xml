@@ -49,9 +49,9 @@
   armature here stands for the muscles' and tendons' share of the inertia and keeps the explicit
   servo stiffness stable at the scene's 2 ms step (omega dt = 0.37 at most; 1.0 at 1e-5).
   Menagerie's Shadow hand uses 2e-4 (damping 0.05), the reflected inertia of its motors. Of the
-  values tried, 3e-5 .. 1e-4 pass every shipped grasp (the pinch fails at 1e-5 and at 2e-4);
-  1e-4 keeps the DIP-PIP equalities' lag smallest (<= 1.8e-3 rad against the tests' 5e-3; 4.1e-3
-  at 3e-5).
+  values tried, 5e-5 .. 2e-4 pass every shipped grasp (the pinch fails at 1e-5 and 3e-5); 1e-4,
+  half Shadow's, keeps the DIP-PIP equalities' lag at <= 1.8e-3 rad (4.1e-3 at 5e-5, near the
+  tests' 5e-3 bound).
 
   Contacts: Menagerie-style elliptic cones with impratio 10 (in scene_grasp.xml), condim 4 on the
   fingertips and palm (torsional friction); the hand's geoms collide with each other (contype 2 /
