@@ -126,8 +126,15 @@ def test_failed_variants_get_recordings(tmp_path: Path) -> None:
 
 
 @pytest.mark.parametrize("path", sorted((ROOT / "scenarios" / "sweeps").glob("*.toml")), ids=lambda p: p.name)
-def test_every_shipped_sweep_is_valid(path: Path) -> None:
-    assert len(load_sweep(path)) >= 2
+def test_every_shipped_sweep_is_valid_and_every_variant_is_planned(path: Path) -> None:
+    """A shipped sweep whose variant the planner refuses (an object out of the hand's range) would
+    be refused as a whole when run: each loads, and every variant plans."""
+    from handsim.tasks.grasp import GraspVariant
+
+    sweep = load_sweep(path)
+    assert len(sweep) >= 2
+    for scenario in sweep.scenarios:
+        GraspVariant(scenario)  # plans, or raises ScenarioError naming the object
 
 
 def test_a_blown_up_simulation_fails_alone_naming_the_cause(tmp_path: Path, monkeypatch) -> None:
@@ -154,3 +161,4 @@ def test_a_blown_up_simulation_fails_alone_naming_the_cause(tmp_path: Path, monk
     assert nan.startswith("physics diverged by t = ") and "mjWARN_BADCTRL" in nan, nan
     for i in (0, 3):
         assert outcome.rows[i] == clean.rows[i]
+
