@@ -424,3 +424,18 @@ def test_the_hands_geoms_collide_with_each_other_and_closing_fully_interpenetrat
     assert worst <= 1e-3, f"{worst * 1e3:.2f} mm"
     assert not d.warning.number.any()
     assert d.qpos[m.jnt_qposadr[m.joint("index_pip").id]] > 1.5, "the fingers did close"
+
+
+def test_a_sphere_sensed_off_its_perceived_centre_is_re_centred_and_held(tmp_path: Path) -> None:
+    """Told the sphere is 1 cm off in y, the pinch's first touch gives its centre (the contact
+    point plus the radius along the sensed normal): the palm moves by the error, within 1 mm, and
+    the grasp holds, perturbation included. Without an error nothing moves."""
+    text = (ROOT / "scenarios" / "pinch_sphere.toml").read_text().replace('model = "../models', f'model = "{MODELS}')
+    path = tmp_path / "off.toml"
+    path.write_text(text + "\n[perception]\nposition_error = [0.0, -0.01]\n")
+    s = run_scenario(path, tmp_path / "off", show_progress=False).summary
+    assert s["ok"], s["reasons"]
+    np.testing.assert_allclose(s["metrics"]["recentred_m"], [0.0, 0.01], atol=1e-3)
+    exact = tmp_path / "exact.toml"
+    exact.write_text(text)
+    assert run_scenario(exact, tmp_path / "exact", show_progress=False).summary["metrics"]["recentred_m"] is None

@@ -14,8 +14,8 @@ import numpy as np
 
 from handsim.batching import batch_of, start_from
 from handsim.tasks.grasp.monitor import GraspMonitor, GraspOutcome
-from handsim.tasks.grasp.phases import _CLOSE, _HOLD, _LIFT, _PHASE_INDEX, _SQUEEZE, PHASES
-from handsim.tasks.grasp.sensors import _SLOT, CONTACT_SLOTS, contact_addresses
+from handsim.tasks.grasp.phases import _CLOSE, _HOLD, _LIFT, _PHASE_INDEX, _SQUEEZE, PHASES, min_jerk
+from handsim.tasks.grasp.sensors import _SLOT, CONTACT_SLOTS, OFF_FORCE, OFF_NORMAL, OFF_POS, contact_addresses
 from handsim.tasks.grasp.variant import GraspVariant
 from ik import NeuralIK, make_solver
 
@@ -30,6 +30,10 @@ FINGER_COLOURS = {"index": (220, 60, 60), "middle": (60, 170, 60), "ring": (60, 
 # its largest step per tick and its largest offset from where the finger stopped [m]
 FORCE_GAIN, STEP_MAX, OFFSET_MAX = 4e-4, 5e-4, 0.015
 FORCE_DEADBAND = 0.05  # a force within 5% of the plan is left as it is
+# re-centring on a sphere's first touch: the palm moves to the sensed centre over RECENTRE_TICKS,
+# by at most RECENTRE_MAX [m] a side, the touching fingers backed off by BACKOFF [m] meanwhile
+RECENTRE_TICKS, RECENTRE_MAX, BACKOFF = 15, 0.02, 0.004
+RECENTRE_MIN = 0.002  # [m] a sensed centre nearer than this to the perceived one is left alone
 
 
 @dataclass
@@ -94,6 +98,15 @@ class GraspBatch:
         self.row_force = np.concatenate([v.planned_force for v in variants])
         self.row_inward = np.concatenate([v.planned_inward for v in variants])  # (R, 2)
         self.row_touched = np.zeros(len(self.row_sim), dtype=bool)  # has touched since the close began
+        # re-centring, per simulation (spheres, closed loop): the palm's shift towards the sensed
+        # centre, when it began (-1: not yet), and the perceived centre and radius it corrects
+        self.recentre_on = np.array([v.closed_loop and v.perceived.shape == "sphere" for v in variants])
+        self.recentre_at = np.full(self.nsim, -1)
+        self.shift_goal = np.zeros((self.nsim, 3))
+        self.shift = np.zeros((self.nsim, 3))
+        self.perceived_centre = np.array([v.perceived.centre for v in variants])
+        self.perceived_radius = np.array([float(v.perceived.size[0]) for v in variants])
+        self.row_backed = np.zeros(len(self.row_sim), dtype=bool)  # backed off while its palm moves
         self.row_stopped = np.zeros(len(self.row_sim), dtype=bool)
         self.row_stop = np.zeros((len(self.row_sim), 2))
         self.row_offset = np.zeros((len(self.row_sim), 2))
@@ -165,7 +178,8 @@ class GraspBatch:
         qadr = v0.sim._qadr  # (F, 3)
         m0 = v0.sim.model
         contact_adr = contact_addresses(m0, v0.sim.finger_names)
-        slot_normals = contact_adr[:, None] + 1 + _SLOT * np.arange(CONTACT_SLOTS)[None, :]  # (F+1, K) normal force of each slot
+        # (F+1, K) where each slot's normal force is
+        slot_normals = contact_adr[:, None] + OFF_FORCE + _SLOT * np.arange(CONTACT_SLOTS)[None, :]
         obj_deep = m0.sensor("object_deepest").adr[0]
         any_deep = m0.sensor("any_deepest").adr[0]
         bound = np.array([v.sim.max_penetration for v in self.variants])
@@ -205,10 +219,10 @@ class GraspBatch:
                 import rerun as rr
 
                 recorder.log_at("/events", float(tbind[0]), rr.TextLog(f"phase {PHASES[phase_k[0]].name}"))
-            mocap[ids, 0] = self.palm[k, ids]
             moving = self.moving[k] if all_live else self.moving[k] & live
             if self.row_closed.any() and k > 0:
                 moving = moving | self._close_loop(k, sens, xpos, xmat_all, contact_adr, live)
+            mocap[ids, 0] = self.palm[k, ids] + self.shift[ids]
             if moving.any():  # unchanged targets everywhere: the last solutions stand, no IK to run
                 self._command(k, moving, ctrl, timing)
             elif phase_k[0] >= _CLOSE:
@@ -314,9 +328,12 @@ class GraspBatch:
         adr = contact_adr[fingers]  # the first slot of each row's finger sensor
         found = sens[sims, adr] > 0
         slots = adr[:, None] + _SLOT * np.arange(CONTACT_SLOTS)[None, :]
-        force = sens[sims[:, None], slots + 1].sum(axis=1)  # (r,) the normal force [N]
-        normal = sens[sims[:, None], adr[:, None] + 4 + np.arange(3)]  # (r, 3) slot 0's, from the finger into the object
+        force = sens[sims[:, None], slots + OFF_FORCE].sum(axis=1)  # (r,) the normal force [N]
+        normal = sens[sims[:, None], adr[:, None] + OFF_NORMAL + np.arange(3)]  # (r, 3) slot 0's, from the finger into the object
         self.row_touched[rows[found]] = True
+        changed_sims = self._recentre(k, rows, sims, adr, found, normal, sens)
+        ramping = (self.recentre_at[sims] >= 0) & (k - self.recentre_at[sims] <= RECENTRE_TICKS)
+        found = found & ~ramping  # while the palm moves the fingers wait, backed off
         # touching in the close: stop where the finger is (its current target)
         new = found & ~self.row_stopped[rows] & (self.phase[k, sims] == _CLOSE)
         if new.any():
@@ -342,7 +359,7 @@ class GraspBatch:
         # a finger that reached its squeeze target without touching (the object is not where the
         # planner was told) closes further in the lift, along its planned pressing direction,
         # until it touches (bounded like the regulation's offset)
-        seek = ~self.row_touched[rows] & (self.phase[k, sims] == _LIFT)
+        seek = ~self.row_touched[rows] & (self.phase[k, sims] == _LIFT) & ~ramping
         if seek.any():
             r = rows[seek]
             before = self.row_offset[r].copy()
@@ -350,7 +367,58 @@ class GraspBatch:
             changed[seek] = np.any(self.row_offset[r] != before, axis=1)
         out = np.zeros(self.nsim, dtype=bool)
         out[sims[changed]] = True
+        out[changed_sims] = True
         return out
+
+    def _recentre(self, k: int, rows: np.ndarray, sims: np.ndarray, adr: np.ndarray, found: np.ndarray,
+                  normal: np.ndarray, sens: np.ndarray) -> np.ndarray:
+        """Re-centre the palm on a sphere sensed where the planner was not told: on a simulation's
+        first touch in the close or the squeeze, its centre is the contact point plus the radius
+        along the sensed normal; the palm then moves by the horizontal difference from the
+        perceived centre (min-jerk over RECENTRE_TICKS), every finger waiting where it is and the
+        touching ones backed off along their pressing direction meanwhile, and they go on with
+        their plan from the moved palm.
+        Returns the simulations whose finger targets changed."""
+        out: list[int] = []
+        if not self.recentre_on.any():
+            return np.array(out, dtype=int)
+        phase = self.phase[k, sims]
+        closing = (phase == _CLOSE) | (phase == _SQUEEZE)
+        first = found & self.recentre_on[sims] & (self.recentre_at[sims] == -1) & closing
+        if first.any():
+            idx = np.flatnonzero(first)
+            new_sims, at = np.unique(sims[idx], return_index=True)
+            sel = idx[at]  # each simulation's first touching row
+            pos = sens[sims[sel, None], adr[sel, None] + OFF_POS + np.arange(3)]
+            centre = pos + self.perceived_radius[new_sims, None] * normal[sel]
+            goal = centre - self.perceived_centre[new_sims]
+            goal[:, 2] = 0.0
+            far = np.linalg.norm(goal, axis=1) >= RECENTRE_MIN
+            self.recentre_at[new_sims[~far]] = -2  # sensed where planned: nothing to correct, ever
+            new_sims, goal = new_sims[far], goal[far]
+            self.shift_goal[new_sims] = np.clip(goal, -RECENTRE_MAX, RECENTRE_MAX)
+            self.recentre_at[new_sims] = k
+            hold = np.flatnonzero(np.isin(self.row_sim, new_sims))  # every finger waits where it is
+            self.row_stop[hold] = np.where(self.row_stopped[hold, None], self.row_stop[hold], self.targets[k - 1, hold])
+            self.row_stopped[hold] = True
+            back = hold[self.row_touched[hold]]
+            self.row_backed[back] = True
+            self.row_offset[back] -= BACKOFF * self.row_inward[back]
+            out.extend(new_sims.tolist())
+        going = np.flatnonzero(self.recentre_at >= 0)
+        if len(going):
+            s = np.clip((k - self.recentre_at[going]) / RECENTRE_TICKS, 0.0, 1.0)
+            self.shift[going] = min_jerk(s)[:, None] * self.shift_goal[going]
+            done = going[k - self.recentre_at[going] == RECENTRE_TICKS]
+            if len(done):  # the palm is there: the backed-off fingers go on with their plan
+                r = np.flatnonzero(np.isin(self.row_sim, done) & self.row_backed)
+                self.row_offset[r] += BACKOFF * self.row_inward[r]
+                self.row_backed[r] = False
+                r = np.flatnonzero(np.isin(self.row_sim, done))
+                self.row_stopped[r] = False
+                self.row_touched[r] = False
+                out.extend(done.tolist())
+        return np.array(sorted(set(out)), dtype=int)
 
     def _command(self, k: int, moving: np.ndarray, ctrl: np.ndarray, timing: Any) -> None:
         """Tick k's IK over every simulation's rows; the commands of the simulations whose
@@ -414,6 +482,7 @@ class GraspBatch:
         for i, v in enumerate(self.variants):
             metrics = self.monitor.metrics(i, float(xpos[i, v.object_body, 2]))
             metrics["perturbation"] = getattr(self, "perturbation", {}).get(i)
+            metrics["recentred_m"] = self.shift_goal[i, :2].tolist() if self.recentre_at[i] >= 0 else None  # None: not moved
             reasons = [failed[i]] if i in failed else self.monitor.verdict(i, metrics)
             out.append(GraspOutcome(not reasons, reasons, metrics, phases[i], float(tbind[i]), failed=i in failed))
         return out

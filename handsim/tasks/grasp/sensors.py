@@ -12,8 +12,9 @@ from handsim.objects import OBJECT_BODY
 from ik.mjcf import chain_joints
 
 CONTACT_SLOTS = 8  # contacts a contact sensor reports per finger (the largest forces first)
-_FOUND, _FORCE, _DIST, _NORMAL = 1, 2, 8, 32  # mjtConDataField bits: found, force (3), dist, normal (3)
-_SLOT = 7  # floats per contact of a finger's sensor: found, force (3), normal (3)
+_FOUND, _FORCE, _DIST, _POS, _NORMAL = 1, 2, 8, 16, 32  # mjtConDataField bits: found, force (3), dist, pos (3), normal (3)
+_SLOT = 10  # floats per contact of a finger's sensor, in MuJoCo's order: found, force (3), pos (3), normal (3)
+OFF_FORCE, OFF_POS, OFF_NORMAL = 1, 4, 7  # where each field starts within a slot
 _MINDIST, _MAXFORCE = 1, 2  # contact sensor reductions
 
 
@@ -26,9 +27,9 @@ def add_contact_sensors(spec: mujoco.MjSpec, fingers: Sequence[str]) -> None:
     for f in fingers:
         spec.add_sensor(name=f"contact_{f}", type=mujoco.mjtSensor.mjSENS_CONTACT, objtype=xbody,
                         objname=finger_root(spec, f), reftype=body, refname=OBJECT_BODY,
-                        intprm=[_FOUND | _FORCE | _NORMAL, _MAXFORCE, CONTACT_SLOTS])
+                        intprm=[_FOUND | _FORCE | _POS | _NORMAL, _MAXFORCE, CONTACT_SLOTS])
     spec.add_sensor(name="contact_palm", type=mujoco.mjtSensor.mjSENS_CONTACT, objtype=body, objname="palm",
-                    reftype=body, refname=OBJECT_BODY, intprm=[_FOUND | _FORCE | _NORMAL, _MAXFORCE, CONTACT_SLOTS])
+                    reftype=body, refname=OBJECT_BODY, intprm=[_FOUND | _FORCE | _POS | _NORMAL, _MAXFORCE, CONTACT_SLOTS])
     spec.add_sensor(name="object_deepest", type=mujoco.mjtSensor.mjSENS_CONTACT, objtype=body, objname=OBJECT_BODY,
                     intprm=[_FOUND | _DIST, _MINDIST, 1])
     spec.add_sensor(name="any_deepest", type=mujoco.mjtSensor.mjSENS_CONTACT, intprm=[_FOUND | _DIST, _MINDIST, 1])
