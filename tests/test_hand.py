@@ -56,28 +56,34 @@ def test_hand_fingers_have_anthropometric_lengths_and_their_own_coupling() -> No
 
 
 def _tips(sim: Simulation, k: int, n: int, rng: np.random.Generator) -> np.ndarray:
-    """(n, 3) fingertip sites of finger k at n random poses (abduction and flexion) in range."""
+    """(n, 3) fingertip sites of finger k at n random poses in range: its flexion, its plane
+    joint and every other hinge between it and the palm (the little finger's cupping CMC)."""
     m, d = sim.model, sim.data
     finger = sim.fingers[k]
     qadr = [m.joint(j).qposadr[0] for j in sim.chains[k]]
-    plane = m.joint(sim.plane_joints()[k]).qposadr[0]
-    lo, hi = sim.plane_limits()[k]
+    extra = []  # hinges above the chain, up to the palm
+    body = int(m.body_parentid[m.jnt_bodyid[m.joint(sim.chains[k][0]).id]])
+    while m.body(body).name != "palm":
+        extra += [j for j in range(m.body_jntadr[body], m.body_jntadr[body] + m.body_jntnum[body])]
+        body = int(m.body_parentid[body])
+    lo, hi = m.jnt_range[extra, 0], m.jnt_range[extra, 1]
     out = np.empty((n, 3))
-    for i, (t, psi) in enumerate(zip(finger.coupled(random_theta12(finger, n, rng)), rng.uniform(lo, hi, n))):
-        d.qpos[qadr], d.qpos[plane] = t, psi
+    for i, t in enumerate(finger.coupled(random_theta12(finger, n, rng))):
+        d.qpos[qadr] = t
+        d.qpos[m.jnt_qposadr[extra]] = rng.uniform(lo, hi)
         mujoco.mj_kinematics(m, d)
         out[i] = d.site_xpos[sim._site[k]]
+    d.qpos[m.jnt_qposadr[extra]] = 0.0
     return out
 
 
-@pytest.mark.parametrize("name", ("index", "middle", "ring"))
-def test_the_thumb_opposes_the_index_middle_and_ring_fingertips(name: str) -> None:
+@pytest.mark.parametrize("name", ("index", "middle", "ring", "little"))
+def test_the_thumb_opposes_each_fingertip(name: str) -> None:
     """Some pose within the joint ranges brings the thumb's tip to the finger's tip: the two
     fingertip sites (each at the end of its distal capsule's axis) within the sum of the pads'
     radii plus 3 mm, i.e. the pads touch or nearly, pad to pad. Searched over 4000 random poses
-    of each (the chains are independent). The little finger stays ~25 mm short: a human reaches
-    it by cupping the palm (the 4th and 5th carpometacarpal joints), which this palm, one rigid
-    body, cannot (docs/hand.md)."""
+    of each (the chains are independent); the little finger's with the thumb turned past 90° of
+    CMC abduction, across the palm."""
     sim = Simulation(HAND)
     rng = np.random.default_rng(7)
     k, t = sim.finger_names.index(name), sim.finger_names.index("thumb")

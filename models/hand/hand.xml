@@ -21,7 +21,8 @@
     thumb_abduction  CMC (palmar) abduction, about the hand's long axis (-x) at the thenar
                      position: 0 lays the thumb in the palm's plane, 90 deg turns its flexion
                      plane perpendicular to the palm (opposition: palmar abduction and the
-                     metacarpal's pronation lumped into one hinge), range 0..100 deg;
+                     metacarpal's pronation lumped into one hinge), range 0..115 deg (past
+                     90 deg the thumb turns across the palm, to the little finger);
     thumb_cmc        CMC flexion, about the palm normal at 0 abduction: swings the metacarpal
                      across the palm, -35..50 deg;
     thumb_mcp        MCP flexion, 0..69 deg;     thumb_ip  IP flexion, 0..80 deg.
@@ -100,7 +101,7 @@
       <default class="thumb">
         <position kp="4" kv="0.07" inheritrange="1" forcerange="-2 2"/>
       </default>
-      <default class="thumb_abduction"><joint axis="-1 0 0" range="0 1.745"/></default>
+      <default class="thumb_abduction"><joint axis="-1 0 0" range="0 2.0"/></default>
       <default class="thumb_cmc"><joint range="-0.611 0.873"/></default>
       <default class="thumb_mcp"><joint range="0 1.2"/></default>
       <default class="thumb_ip"><joint range="0 1.396"/></default>
