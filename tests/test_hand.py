@@ -18,7 +18,7 @@ from tests.conftest import MODELS, ROOT, random_theta12
 
 HAND = MODELS / "hand" / "scene_grasp.xml"
 FINGERS = ("index", "middle", "ring", "little", "thumb")
-GRASPS = ("power_grasp_cylinder", "pinch_sphere", "box_grasp")
+GRASPS = ("power_grasp_cylinder", "pinch_sphere", "box_grasp", "envelop_cylinder")
 
 
 @pytest.mark.parametrize("name", FINGERS)
@@ -445,3 +445,13 @@ def test_a_sphere_sensed_off_its_perceived_centre_is_re_centred_and_held(tmp_pat
     exact = tmp_path / "exact.toml"
     exact.write_text(text)
     assert run_scenario(exact, tmp_path / "exact", show_progress=False).summary["metrics"]["recentred_m"] is None
+
+
+@pytest.mark.parametrize("grasp_run", ["envelop_cylinder"], indirect=True)
+def test_the_enveloping_grasp_holds_the_object_on_the_palm_as_well_as_the_fingertips(grasp_run) -> None:
+    """Named for what it is: in envelop_cylinder the palm presses on the object at the end of the
+    hold (the sensor's and the contact list's palm force > 0.05 N); the fingertip grasps hold it on
+    the fingers' links alone or with a touch of the palm."""
+    m = grasp_run["summary"]["metrics"]
+    assert m["normal_force_n"]["end_of_hold"].get("palm", 0.0) > 0.05
+    assert m["contacts_per_link"].get("palm", 0) >= 1
