@@ -455,3 +455,15 @@ def test_the_enveloping_grasp_holds_the_object_on_the_palm_as_well_as_the_finger
     m = grasp_run["summary"]["metrics"]
     assert m["normal_force_n"]["end_of_hold"].get("palm", 0.0) > 0.05
     assert m["contacts_per_link"].get("palm", 0) >= 1
+
+
+@pytest.mark.parametrize("grasp_run", ["pinch_sphere"], indirect=True)
+def test_the_pinch_is_pad_to_pad(grasp_run) -> None:
+    """Index and thumb touch the sphere with their distal pads only, and at the end of the hold
+    their contact normals are within 30° of opposite (the grasp issue's bound; the planes 7 mm
+    apart allow 20° at best, 25° is measured)."""
+    contacts = grasp_run["summary"]["metrics"]["contacts"]
+    assert {c["link"] for c in contacts} == {"index_distal", "thumb_distal"}
+    normal = {c["finger"]: np.array(c["normal"]) for c in contacts}
+    angle = np.degrees(np.arccos(np.clip(-normal["index"] @ normal["thumb"], -1.0, 1.0)))
+    assert angle <= 30.0, angle
