@@ -23,7 +23,7 @@ from handsim.runner import run_scenario
 from handsim.scenario import load_scenario
 from handsim.tasks.grasp import GraspTask
 
-GRASPS = ("power_grasp_cylinder", "envelop_cylinder", "pinch_sphere", "box_grasp")
+GRASPS = ("power_grasp_cylinder", "envelop_cylinder", "pinch_sphere", "box_grasp", "tripod_sphere")
 REPEATS = 3  # runs and bare loops each: the best of 3 (this machine's timings vary by about ±20%)
 
 

@@ -21,7 +21,8 @@ sys.path.insert(0, str(ROOT))
 
 from handsim.sweep import run_sweep  # noqa: E402
 
-GRASPS = (("power_grasp_cylinder", "cylinder"), ("envelop_cylinder", "envelop"), ("box_grasp", "box"), ("pinch_sphere", "sphere"))
+GRASPS = (("power_grasp_cylinder", "cylinder"), ("envelop_cylinder", "envelop"), ("box_grasp", "box"), ("pinch_sphere", "sphere"),
+          ("tripod_sphere", "tripod"))
 COUPLING = {"scene_grasp.xml": "joint equality", "scene_grasp_tendon.xml": "tendon + springs"}
 
 

@@ -94,6 +94,19 @@ class _PlaneJoint:
         origin = self.anchor + _rotate(self.axis, angle, self.origin - self.anchor)
         return origin, _rotate(self.axis, angle, self.rot.T).T
 
+    def turns_about_vertical(self) -> bool:
+        return self.axis is not None and abs(abs(self.axis[2]) - 1.0) < 1e-9
+
+    def aim(self, target: np.ndarray, shift: np.ndarray) -> float:
+        """The angle (clipped to range) that turns a plane about a vertical axis through the
+        vertical line of ``target``, with the hand shifted by ``shift``."""
+        assert self.axis is not None
+        d = (target - (self.origin + shift))[:2]
+        u0 = self.rot[:2, 0] / np.linalg.norm(self.rot[:2, 0])
+        angle = float(np.arctan2(u0[0] * d[1] - u0[1] * d[0], u0 @ d))
+        angle = (angle + np.pi / 2) % np.pi - np.pi / 2  # a plane, not a ray: the target may lie behind the MCP
+        return float(np.clip(angle * np.sign(self.axis[2]), *self.limits))
+
     def upright(self) -> float | None:
         """The angle in range that makes the plane vertical (its normal horizontal): 0 if it
         already is and the axis is vertical (any angle would do), else the solution of
@@ -328,8 +341,13 @@ def _torque_weights(origin: np.ndarray, idx: list[int], fingers: list[str], side
 
 
 def plan_grasp(sim: Simulation, obj: GraspObject, fingers: list[str], grip_force: float, clearance: float,
-               gap: tuple[float, float], palm_offset: float, phi_max: float, source: str) -> GraspPlan:
+               gap: tuple[float, float], palm_offset: float, phi_max: float, source: str,
+               converge: bool = False) -> GraspPlan:
     """Search palm placements and contact angles for a grasp of ``obj`` with ``fingers``.
+
+    ``converge``: around a sphere, each finger whose plane turns about the vertical (MCP
+    abduction) turns it through the sphere's centre (clipped to its range), so that its contact
+    normal lies in its plane; the fingers whose planes cannot turn (the thumb) centre the palm.
 
     Raises:
         ScenarioError: no placement reaches every contact (the object is out of the hand's range).
@@ -374,8 +392,13 @@ def plan_grasp(sim: Simulation, obj: GraspObject, fingers: list[str], grip_force
     share = sum(pressing.values()) / max(1, len(fingers) - len(pressing))
     planned = np.array([pressing.get(f, share) for f in fingers])
     palm_y = centre[1] - float(planned @ (origin0[idx, 1] - palm0[1]) / planned.sum())
-    missed = sorted(f for k, f in zip(idx, fingers)
-                    if obj.section(origin0[k] + [0.0, palm_y - palm0[1], 0.0], horizontal(rot[k])) is None)
+    aims = [k for k in idx if converge and obj.shape == "sphere" and joints[k].turns_about_vertical()]
+    fixed = [k for k in idx if k not in aims]
+    idle = [k for k in range(len(joints)) if k not in idx and joints[k].turns_about_vertical()]
+    if aims and fixed:  # the planes that cannot turn through the centre, centred on it
+        palm_y = centre[1] - float(np.mean(origin0[fixed, 1] - palm0[1]))
+    missed = sorted(f for k, f in zip(idx, fingers) if k not in aims
+                    and obj.section(origin0[k] + [0.0, palm_y - palm0[1], 0.0], horizontal(rot[k])) is None)
     if missed:
         raise ScenarioError(f"{source}: [object] {obj.shape} of size [{dims}] m is missed by the plane of finger(s) "
                             f"{', '.join(missed)}; make it longer or use fewer [grasp] fingers")
@@ -386,6 +409,13 @@ def plan_grasp(sim: Simulation, obj: GraspObject, fingers: list[str], grip_force
         palm = np.array([centre[0] + dx, palm_y, top + g + palm_half])
         shift = palm - palm0
         psi = psi0
+        if aims:
+            psi = psi0.copy()
+            for k in aims:
+                psi[k] = joints[k].aim(centre, shift)
+            for k in idle:  # an idle finger turns with its nearest converging neighbour, out of its way
+                near = min(aims, key=lambda a: abs(joints[a].origin[1] - joints[k].origin[1]))
+                psi[k] = float(np.clip(psi[near], *joints[k].limits))
         plans: dict[str, FingerPlan] = {}
         margin = np.inf
         pushed = 0.0  # x force of the majority side [N]

@@ -18,7 +18,7 @@ from tests.conftest import MODELS, ROOT, random_theta12
 
 HAND = MODELS / "hand" / "scene_grasp.xml"
 FINGERS = ("index", "middle", "ring", "little", "thumb")
-GRASPS = ("power_grasp_cylinder", "pinch_sphere", "box_grasp", "envelop_cylinder")
+GRASPS = ("power_grasp_cylinder", "pinch_sphere", "box_grasp", "envelop_cylinder", "tripod_sphere")
 
 
 @pytest.mark.parametrize("name", FINGERS)
@@ -467,3 +467,23 @@ def test_the_pinch_is_pad_to_pad(grasp_run) -> None:
     normal = {c["finger"]: np.array(c["normal"]) for c in contacts}
     angle = np.degrees(np.arccos(np.clip(-normal["index"] @ normal["thumb"], -1.0, 1.0)))
     assert angle <= 30.0, angle
+
+
+@pytest.mark.parametrize("grasp_run", ["tripod_sphere"], indirect=True)
+def test_abduction_turns_the_tripods_fingers_through_the_sphere_and_that_is_what_holds_it(grasp_run, tmp_path: Path) -> None:
+    """The planner uses MCP abduction where it helps: in the tripod (thumb, index, middle around a
+    3 cm sphere, `abduction = "converge"`) the index and middle planes are turned towards the
+    sphere's centre (to their ±20° limits here), and the grasp is ok. The same grasp with the
+    planes parallel fails the perturbation test: pushed along y, the fingers' off-centre contacts
+    let the sphere go (the sweep tripod_abduction.toml holds the comparison over sizes)."""
+    s = grasp_run["summary"]
+    assert s["ok"], s["reasons"]
+    angles = dict(zip(grasp_run["task"].sim.finger_names, grasp_run["task"].variant.plan.plane_angles))
+    assert angles["index"] > 0.1 and angles["middle"] < -0.1, angles  # towards the centre, from either side
+    text = (ROOT / "scenarios" / "tripod_sphere.toml").read_text().replace('model = "../models', f'model = "{MODELS}')
+    path = tmp_path / "parallel.toml"
+    path.write_text(text.replace('abduction = "converge"', 'abduction = "parallel"'))
+    parallel = run_scenario(path, tmp_path / "parallel", show_progress=False).summary
+    assert not parallel["ok"]
+    failed = {d for d, r in parallel["metrics"]["perturbation"].items() if r.get("pass") is False}
+    assert failed & {"+y", "-y"}, parallel["reasons"]

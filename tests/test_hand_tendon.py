@@ -16,7 +16,7 @@ from tests.conftest import MODELS, ROOT
 
 SCENE = MODELS / "hand" / "scene_grasp.xml"
 TENDON_SCENE = MODELS / "hand" / "scene_grasp_tendon.xml"
-GRASPS = ("power_grasp_cylinder", "pinch_sphere", "box_grasp", "envelop_cylinder")
+GRASPS = ("power_grasp_cylinder", "pinch_sphere", "box_grasp", "envelop_cylinder", "tripod_sphere")
 
 
 def test_the_committed_tendon_hand_is_the_one_written_from_hand_xml() -> None:
@@ -74,7 +74,7 @@ def test_every_shipped_grasp_holds_with_the_tendon_coupling_and_reports_each_fin
 def test_the_coupling_sweeps_compare_both_models_over_the_same_variants() -> None:
     from handsim.sweep import load_sweep
 
-    for short in ("cylinder", "envelop", "box", "sphere"):
+    for short in ("cylinder", "envelop", "box", "sphere", "tripod"):
         sweep = load_sweep(Path(ROOT / "scenarios" / "sweeps" / f"coupling_{short}.toml"))
         models = {str(v[sweep.keys.index("scenario.model")]) for v in sweep.values}
         assert {Path(m).name for m in models} == {"scene_grasp.xml", "scene_grasp_tendon.xml"}

@@ -110,6 +110,10 @@ class GraspTable:
     gap: tuple[float, ...] = key("numbers", [0.003, 0.03], length=2, check=pair, doc="palm height above the object, searched [m]")
     palm_offset: float = key("number", 0.03, check=between(0, 0.1), doc="palm x offset over the object, searched ± [m]")
     contact_angle_max: float = key("number", 1.0, check=between(0, 1.4), doc="contact below the equator up to [rad]")
+    abduction: str = key("string", "parallel", check=one_of("parallel", "converge"),
+                         doc="parallel: the fingers' planes stay parallel (MCP abduction 0); converge: around a sphere each "
+                             "finger's MCP abduction turns its plane through the centre, so that it presses along the "
+                             "surface normal")
     loop: str = key("string", "closed", check=one_of("open", "closed"),
                     doc="open: follow the plan; closed: stop each finger where it touches, then, in the squeeze and "
                         "lift, reach its planned normal force by moving its target along the sensed contact normal")

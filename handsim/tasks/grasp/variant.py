@@ -73,11 +73,11 @@ class GraspVariant:
         # The plan depends on the hand, the object's geometry and pose and the grasp table, not on
         # its mass, friction or the seed: a sweep over those plans once.
         key = (str(scenario.model), float(self.sim.timestep), self.perceived.shape, self.perceived.size, self.perceived.position,
-               tuple(self.active), g.grip_force, g.clearance, tuple(g.gap), g.palm_offset, g.contact_angle_max)
+               tuple(self.active), g.grip_force, g.clearance, tuple(g.gap), g.palm_offset, g.contact_angle_max, g.abduction)
         plan = _PLANS.get(key)
         if plan is None:
             plan = plan_grasp(self.sim, self.perceived, self.active, g.grip_force, g.clearance, (g.gap[0], g.gap[1]),
-                              g.palm_offset, g.contact_angle_max, str(scenario.path))
+                              g.palm_offset, g.contact_angle_max, str(scenario.path), converge=g.abduction == "converge")
             if len(_PLANS) >= 256:
                 _PLANS.pop(next(iter(_PLANS)))
             _PLANS[key] = plan
