@@ -136,15 +136,11 @@ def plane_joints(sim: Simulation) -> list[_PlaneJoint]:
     """Every finger's plane joint, read from ``sim.data`` at the palm's start pose with every
     finger joint at zero (set by the caller)."""
     origin0, rot0 = sim.plane_frames()
-    out = []
-    m, d = sim.model, sim.data
-    for k, j in enumerate(sim._plane_joint):
-        if j < 0:
-            out.append(_PlaneJoint(None, origin0[k], (0.0, 0.0), origin0[k], rot0[k]))
-        else:
-            out.append(_PlaneJoint(d.xaxis[j].copy(), d.xanchor[j].copy(), (float(m.jnt_range[j, 0]), float(m.jnt_range[j, 1])),
-                                   origin0[k], rot0[k]))
-    return out
+    limits = sim.plane_limits()
+    d = sim.data
+    return [_PlaneJoint(d.xaxis[j].copy() if j >= 0 else None, d.xanchor[j].copy() if j >= 0 else origin0[k],
+                        (float(limits[k, 0]), float(limits[k, 1])), origin0[k], rot0[k])
+            for k, j in enumerate(sim._plane_joint)]
 
 
 def horizontal(rot: np.ndarray) -> np.ndarray:
@@ -420,7 +416,7 @@ def plan_grasp(sim: Simulation, obj: GraspObject, fingers: list[str], grip_force
         margin = np.inf
         pushed = 0.0  # x force of the majority side [N]
         for k, f in order:
-            o, r = joints[k].frame(psi[k])
+            o, r = (origin0[k], rot[k]) if psi is psi0 else joints[k].frame(psi[k])  # psi0's frames computed once
             o = o + shift
             if sides[f] == majority:
                 force = grip_force * weights[f]

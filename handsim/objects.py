@@ -165,7 +165,7 @@ def insert_object(spec: mujoco.MjSpec, obj: GraspObject) -> None:
     body = spec.worldbody.add_body(name=OBJECT_BODY, pos=obj.centre.tolist(), quat=[np.cos(half), 0.0, 0.0, np.sin(half)])
     body.add_freejoint(name="object_free")
     common = dict(name=OBJECT_BODY, contype=1, conaffinity=3, priority=1, condim=4,
-                  friction=[obj.friction, 0.005 * obj.friction, 0.0001 * obj.friction], rgba=list(obj.rgba), mass=0,
+                  friction=_friction(obj), rgba=list(obj.rgba), mass=0,
                   density=0)
     body.explicitinertial = True
     body.mass = obj.mass
@@ -192,6 +192,11 @@ def insert_object(spec: mujoco.MjSpec, obj: GraspObject) -> None:
     _pad_pairs(spec, obj)
 
 
+def _friction(obj: GraspObject) -> list[float]:
+    """The object's sliding, torsional and rolling friction (MuJoCo's defaults scaled by its μ)."""
+    return [obj.friction, 0.005 * obj.friction, 0.0001 * obj.friction]
+
+
 def _pad_pairs(spec: mujoco.MjSpec, obj: GraspObject) -> None:
     """The fingertip pads touch the object softly: where the model defines a default class
     ``pad`` for contact pairs (hand.xml does), each pad geom (class ``fingertip``) meets the
@@ -201,7 +206,8 @@ def _pad_pairs(spec: mujoco.MjSpec, obj: GraspObject) -> None:
     pad = spec.find_default(PAD_CLASS)
     if pad is None:
         return
-    friction = [obj.friction, obj.friction, 0.005 * obj.friction, 0.0001 * obj.friction, 0.0001 * obj.friction]
+    slide, torsion, rolling = _friction(obj)
+    friction = [slide, slide, torsion, rolling, rolling]  # a pair's five coefficients
     for geom in spec.geoms:
         if geom.classname.name != FINGERTIP_CLASS:
             continue

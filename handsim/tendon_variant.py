@@ -40,13 +40,13 @@ def tendon_variant(text: str) -> str:
         kind = "thumb" if finger == "thumb" else "finger"
         k2 = SPRING[kind]
         k3 = k2 / float(lam)
-        classes[middle.split("_", 1)[1] if kind == "thumb" else "pip"] = (kind, k2)
-        classes[distal.split("_", 1)[1] if kind == "thumb" else "dip"] = (kind, k3)
+        role2, role3 = middle.split("_", 1)[1], distal.split("_", 1)[1]  # pip, dip; a thumb's mcp, ip
+        classes[role2] = (kind, k2)
+        classes[role3] = (kind, k3)
         tendons.append(f'    <fixed name="{finger}_flexor">\n      <joint joint="{middle}" coef="1"/>\n'
                        f'      <joint joint="{distal}" coef="1"/>\n    </fixed>\n')
         kp = float(re.search(rf'<default class="{kind}">\s*<position kp="([0-9.]+)"', out).group(1))  # type: ignore[union-attr]
-        hi = float(re.search(rf'<default class="{kind}_{"mcp" if kind == "thumb" else "pip"}"><joint range="[-0-9.]+ ([0-9.]+)"',
-                             out).group(1))  # type: ignore[union-attr]
+        hi = float(re.search(rf'<default class="{kind}_{role2}"><joint range="[-0-9.]+ ([0-9.]+)"', out).group(1))  # type: ignore[union-attr]
         act = re.compile(rf'    <position name="{middle}" joint="{middle}" class="{kind}"/>\n')
         ctrl = (1.0 + float(lam) + k2 / kp) * hi
         out, n = act.subn(f'    <position name="{middle}" tendon="{finger}_flexor" class="{kind}" inheritrange="0" '

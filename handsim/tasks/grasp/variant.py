@@ -90,7 +90,6 @@ class GraspVariant:
         self.durations = {p.name: float(getattr(m, p.name)) for p in PHASES}  # the phases' names are [motion]'s keys
         self.sim.set_plane_angles(self.plan.plane_angles)
         _, rot = self.sim.plane_frames()  # the planes as the plan turned them
-        self._plan_rot = rot
         self.open = np.array([self.plan.fingers[f.name].theta_open if f.name in self.plan.fingers else open_pose(f, r)
                               for f, r in zip(self.sim.fingers, rot)])  # (F, 2) [rad]
         self.object_body = model.body(OBJECT_BODY).id
@@ -112,7 +111,7 @@ class GraspVariant:
         self.closed_loop = cfg.grasp.loop == "closed"
         self.planned_force = np.array([self.plan.fingers[f].force for f in self.active])  # (A,) [N]
         # (A, 2) each active finger's planned pressing direction (the inward normal) in its plane
-        inward = np.array([-(self.plan.fingers[f].normal_world @ self._plan_rot[k])
+        inward = np.array([-(self.plan.fingers[f].normal_world @ rot[k])
                            for f, k in zip(self.active, self.active_idx)])
         self.planned_inward = inward / np.linalg.norm(inward, axis=1, keepdims=True)
 
