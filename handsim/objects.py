@@ -129,6 +129,36 @@ class GraspObject:
         hx, hy, hz = self.size
         return ("box", centre, np.array([hx, hz])) if abs(d) < hy else None
 
+    def offset_from_contact(self, point: np.ndarray, normal: np.ndarray, face: np.ndarray) -> np.ndarray:
+        """Where the object is relative to this (perceived) one, from one sensed contact: the
+        horizontal shift (3,) [m] that puts ``point`` (3,) on its surface, with ``normal`` (3,) the
+        sensed unit normal from the hand into the object and ``face`` (3,) the outward normal
+        where the touching finger was planned to press.
+
+        A sphere's centre is the point plus its radius along the normal (both horizontal
+        components); a cylinder's axis likewise, across it (x; nothing is learned along the axis).
+        A box: the point's distance beyond the face the finger was to press, along that face's
+        normal (nothing is learned along the face); a touch on the top face (a fingertip landing
+        on the edge of a box nearer than perceived) says the box reaches at least that far. The
+        estimate assumes the object is turned as perceived."""
+        p, n = np.asarray(point, dtype=float), np.asarray(normal, dtype=float)
+        c = self.centre
+        out = np.zeros(3)
+        if self.shape in ("sphere", "cylinder"):
+            out[:2] = (p + self.size[0] * n - c)[:2]
+            if self.shape == "cylinder":
+                out[1] = 0.0
+            return out
+        cy, sy = np.cos(self.yaw), np.sin(self.yaw)
+        axes = np.array([[cy, sy, 0.0], [-sy, cy, 0.0]])  # the box's horizontal axes (rows), world
+        along = axes @ np.asarray(face, dtype=float)
+        a = int(np.argmax(np.abs(along)))
+        u = np.sign(along[a]) * axes[a]  # the pressed face's outward normal
+        beyond = float((p - c) @ u) - float(self.size[a])
+        if abs(n[2]) > np.sqrt(0.5):  # on the top face: at least this far
+            beyond = max(beyond, 0.0)
+        return beyond * u
+
 
 def check_on_table(obj: GraspObject, table_centre: np.ndarray, table_half: np.ndarray) -> str | None:
     """None if the object's whole footprint lies on the table top, else what is wrong and what is allowed.

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from handsim.errors import ScenarioError
+from handsim.objects import GraspObject
 from handsim.runner import run_scenario
 from handsim.scenario import load_scenario
 from handsim.sim import Simulation
@@ -432,19 +433,51 @@ def test_the_hands_geoms_collide_with_each_other_and_closing_fully_interpenetrat
     assert d.qpos[m.jnt_qposadr[m.joint("index_pip").id]] > 1.5, "the fingers did close"
 
 
-def test_a_sphere_sensed_off_its_perceived_centre_is_re_centred_and_held(tmp_path: Path) -> None:
-    """Told the sphere is 1 cm off in y, the pinch's first touch gives its centre (the contact
-    point plus the radius along the sensed normal): the palm moves by the error, within 1 mm, and
-    the grasp holds, perturbation included. Without an error nothing moves."""
-    text = (ROOT / "scenarios" / "pinch_sphere.toml").read_text().replace('model = "../models', f'model = "{MODELS}')
+@pytest.mark.parametrize(("grasp", "error"), [("pinch_sphere", [0.0, -0.01]), ("box_grasp", [-0.01, 0.0])])
+def test_an_object_sensed_off_its_perceived_pose_is_re_centred_and_held(tmp_path: Path, grasp: str,
+                                                                         error: list[float]) -> None:
+    """Told the object is 1 cm off, the first touch gives where it is (a sphere's centre is the
+    contact point plus the radius along the sensed normal; the box's little fingertip lands on
+    the top edge of the face it was to press, nearer than told): the palm moves by minus the
+    error, within 1 mm, and the grasp holds, perturbation included. Without an error nothing
+    moves."""
+    text = (ROOT / "scenarios" / f"{grasp}.toml").read_text().replace('model = "../models', f'model = "{MODELS}')
     path = tmp_path / "off.toml"
-    path.write_text(text + "\n[perception]\nposition_error = [0.0, -0.01]\n")
+    path.write_text(text + f"\n[perception]\nposition_error = {error}\n")
     s = run_scenario(path, tmp_path / "off", show_progress=False).summary
     assert s["ok"], s["reasons"]
-    np.testing.assert_allclose(s["metrics"]["recentred_m"], [0.0, 0.01], atol=1e-3)
+    np.testing.assert_allclose(s["metrics"]["recentred_m"], -np.array(error), atol=1e-3)
     exact = tmp_path / "exact.toml"
     exact.write_text(text)
     assert run_scenario(exact, tmp_path / "exact", show_progress=False).summary["metrics"]["recentred_m"] is None
+
+
+@pytest.mark.parametrize("shape", ["sphere", "cylinder", "box"])
+def test_the_offset_sensed_from_one_contact_is_the_objects_shift(shape: str) -> None:
+    """A contact on the surface of the object shifted by (dx, dy) gives back the components a
+    single contact can tell: both for a sphere, x across a cylinder's axis (y), along the pressed
+    face's normal for a box (turned 0.3 rad), also from a touch on the box's top edge; nothing
+    from a touch on the top face's inside."""
+    size = {"sphere": (0.02,), "cylinder": (0.03, 0.06), "box": (0.025, 0.05, 0.03)}[shape]
+    told = GraspObject(shape, size, 0.1, 1.0, (0.01, -0.02), yaw=0.3 if shape == "box" else 0.0)
+    shift = np.array([0.007, -0.004, 0.0])
+    true_centre = told.centre + shift
+    if shape == "box":
+        u = np.array([np.cos(0.3), np.sin(0.3), 0.0])  # the box's +x face, outward
+        point = true_centre + size[0] * u + np.array([-u[1], u[0], 0.0]) * 0.01
+        expected = (shift @ u) * u
+        np.testing.assert_allclose(told.offset_from_contact(point, -u, u), expected, atol=1e-12)
+        edge = true_centre + size[0] * u + np.array([0.0, 0.0, size[2]])
+        np.testing.assert_allclose(told.offset_from_contact(edge, np.array([0.0, 0.0, -1.0]), u), expected, atol=1e-12)
+        inside = true_centre + np.array([0.0, 0.0, size[2]])
+        np.testing.assert_allclose(told.offset_from_contact(inside, np.array([0.0, 0.0, -1.0]), u), 0.0, atol=1e-12)
+        return
+    n = np.array([-np.cos(2.0), 0.0, -np.sin(2.0)])  # from the hand into the object: a touch above-left
+    if shape == "sphere":
+        n = np.array([0.6, -0.48, -0.64])
+    point = true_centre - size[0] * n
+    expected = shift if shape == "sphere" else np.array([shift[0], 0.0, 0.0])
+    np.testing.assert_allclose(told.offset_from_contact(point, n, -n), expected, atol=1e-12)
 
 
 @pytest.mark.parametrize("grasp_run", ["envelop_cylinder"], indirect=True)

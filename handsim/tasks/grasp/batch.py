@@ -30,10 +30,13 @@ FINGER_COLOURS = {"index": (220, 60, 60), "middle": (60, 170, 60), "ring": (60, 
 # its largest step per tick and its largest offset from where the finger stopped [m]
 FORCE_GAIN, STEP_MAX, OFFSET_MAX = 4e-4, 5e-4, 0.015
 FORCE_DEADBAND = 0.05  # a force within 5% of the plan is left as it is
-# re-centring on a sphere's first touch: the palm moves to the sensed centre over RECENTRE_TICKS,
-# by at most RECENTRE_MAX [m] a side, the touching fingers backed off by BACKOFF [m] meanwhile
+# re-centring on the first touch: the palm moves by where the object was sensed over
+# RECENTRE_TICKS, by at most RECENTRE_MAX [m] a side, the touching fingers backed off by BACKOFF
+# [m] meanwhile; for these shapes (a cylinder's first touch comes on its top, by the wrapping
+# little finger pressing it while the palm moves: measured worse, see docs/grasping.md)
 RECENTRE_TICKS, RECENTRE_MAX, BACKOFF = 15, 0.02, 0.004
-RECENTRE_MIN = 0.002  # [m] a sensed centre nearer than this to the perceived one is left alone
+RECENTRE_SHAPES = ("sphere", "box")
+RECENTRE_MIN = 0.002  # [m] an object sensed nearer than this to where it was perceived is left alone
 
 
 @dataclass
@@ -98,14 +101,12 @@ class GraspBatch:
         self.row_force = np.concatenate([v.planned_force for v in variants])
         self.row_inward = np.concatenate([v.planned_inward for v in variants])  # (R, 2)
         self.row_touched = np.zeros(len(self.row_sim), dtype=bool)  # has touched since the close began
-        # re-centring, per simulation (spheres, closed loop): the palm's shift towards the sensed
-        # centre, when it began (-1: not yet), and the perceived centre and radius it corrects
-        self.recentre_on = np.array([v.closed_loop and v.perceived.shape == "sphere" for v in variants])
+        # re-centring, per simulation (RECENTRE_SHAPES, closed loop): the palm's shift towards where
+        # the object was sensed, and when it began (-1: not yet)
+        self.recentre_on = np.array([v.closed_loop and v.perceived.shape in RECENTRE_SHAPES for v in variants])
         self.recentre_at = np.full(self.nsim, -1)
         self.shift_goal = np.zeros((self.nsim, 3))
         self.shift = np.zeros((self.nsim, 3))
-        self.perceived_centre = np.array([v.perceived.centre for v in variants])
-        self.perceived_radius = np.array([float(v.perceived.size[0]) for v in variants])
         self.row_backed = np.zeros(len(self.row_sim), dtype=bool)  # backed off while its palm moves
         self.row_stopped = np.zeros(len(self.row_sim), dtype=bool)
         self.row_stop = np.zeros((len(self.row_sim), 2))
@@ -372,12 +373,12 @@ class GraspBatch:
 
     def _recentre(self, k: int, rows: np.ndarray, sims: np.ndarray, adr: np.ndarray, found: np.ndarray,
                   normal: np.ndarray, sens: np.ndarray) -> np.ndarray:
-        """Re-centre the palm on a sphere sensed where the planner was not told: on a simulation's
-        first touch in the close or the squeeze, its centre is the contact point plus the radius
-        along the sensed normal; the palm then moves by the horizontal difference from the
-        perceived centre (min-jerk over RECENTRE_TICKS), every finger waiting where it is and the
-        touching ones backed off along their pressing direction meanwhile, and they go on with
-        their plan from the moved palm.
+        """Re-centre the palm on an object sensed where the planner was not told: on a simulation's
+        first touch in the close or the squeeze, the sensed contact point and normal give the
+        object's horizontal offset from its perceived pose (``GraspObject.offset_from_contact``: a
+        sphere's centre, a box's face); the palm then moves by it (min-jerk over RECENTRE_TICKS),
+        every finger waiting where it is and the touching ones backed off along their pressing
+        direction meanwhile, and they go on with their plan from the moved palm.
         Returns the simulations whose finger targets changed."""
         out: list[int] = []
         if not self.recentre_on.any():
@@ -390,9 +391,8 @@ class GraspBatch:
             new_sims, at = np.unique(sims[idx], return_index=True)
             sel = idx[at]  # each simulation's first touching row
             pos = sens[sims[sel, None], adr[sel, None] + OFF_POS + np.arange(3)]
-            centre = pos + self.perceived_radius[new_sims, None] * normal[sel]
-            goal = centre - self.perceived_centre[new_sims]
-            goal[:, 2] = 0.0
+            goal = np.array([self._sensed_offset(int(i), int(f), p, nrm)
+                             for i, f, p, nrm in zip(new_sims, self.row_finger[rows[sel]], pos, normal[sel])]).reshape(-1, 3)
             far = np.linalg.norm(goal, axis=1) >= RECENTRE_MIN
             self.recentre_at[new_sims[~far]] = -2  # sensed where planned: nothing to correct, ever
             new_sims, goal = new_sims[far], goal[far]
@@ -419,6 +419,13 @@ class GraspBatch:
                 self.row_touched[r] = False
                 out.extend(done.tolist())
         return np.array(sorted(set(out)), dtype=int)
+
+    def _sensed_offset(self, i: int, finger: int, point: np.ndarray, normal: np.ndarray) -> np.ndarray:
+        """Simulation i's object offset from its perceived pose (3,) [m], sensed by ``finger``'s
+        contact at ``point`` with ``normal`` (from the finger into the object)."""
+        v = self.variants[i]
+        planned = v.plan.fingers[v.sim.finger_names[finger]].normal_world
+        return v.perceived.offset_from_contact(point, normal, planned)
 
     def _command(self, k: int, moving: np.ndarray, ctrl: np.ndarray, timing: Any) -> None:
         """Tick k's IK over every simulation's rows; the commands of the simulations whose
