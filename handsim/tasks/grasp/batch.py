@@ -35,7 +35,9 @@ FORCE_DEADBAND = 0.05  # a force within 5% of the plan is left as it is
 # [m] meanwhile; for these shapes (a cylinder's first touch comes on its top, by the wrapping
 # little finger pressing it while the palm moves: measured worse, see docs/grasping.md)
 RECENTRE_TICKS, RECENTRE_MAX, BACKOFF = 15, 0.02, 0.004
-RECENTRE_SHAPES = ("sphere", "box")
+RECENTRE_SHAPES = ("sphere", "box", "cylinder")
+WAIT_MAX = 50  # ticks the closed loop may hold a simulation's schedule, in all (0.5 s at 100 Hz)
+RESUME_STEP = 2.5e-4  # [m] a tick: how fast the fingers go back to their plan after a re-centring
 RECENTRE_MIN = 0.002  # [m] an object sensed nearer than this to where it was perceived is left alone
 
 
@@ -107,7 +109,7 @@ class GraspBatch:
         self.recentre_at = np.full(self.nsim, -1)
         self.shift_goal = np.zeros((self.nsim, 3))
         self.shift = np.zeros((self.nsim, 3))
-        self.row_backed = np.zeros(len(self.row_sim), dtype=bool)  # backed off while its palm moves
+        self.row_resuming = np.zeros(len(self.row_sim), dtype=bool)  # going back to its plan after a re-centring
         self.row_stopped = np.zeros(len(self.row_sim), dtype=bool)
         self.row_stop = np.zeros((len(self.row_sim), 2))
         self.row_offset = np.zeros((len(self.row_sim), 2))
@@ -119,7 +121,9 @@ class GraspBatch:
         """Per tick and simulation: palm target, phase, and (per IK row) fingertip target."""
         n, rows = self.nsim, len(self.row_sim)
         self.n_ticks = np.array([v.n_ticks for v in self.variants])
-        t_max = int(self.n_ticks.max())
+        # room for the closed loop's waits: a schedule held WAIT_MAX ticks at most
+        t_max = int(self.n_ticks.max()) + (WAIT_MAX if any(v.closed_loop for v in self.variants) else 0)
+        self.waited = np.zeros(n, dtype=int)
         self.palm = np.empty((t_max, n, 3))
         self.phase: np.ndarray = np.full((t_max, n), -1)
         self.last = np.zeros((t_max, n), dtype=bool)  # the tick ends its phase
@@ -200,15 +204,16 @@ class GraspBatch:
         xquat, site_xpos, xmat = (b.bind(f) for f in ("xquat", "site_xpos", "xmat")) if recorder is not None else (xpos,) * 3
         everyone = np.arange(n)
         scratch = mujoco.MjData(m0)  # a simulation's whole MjData, read at the end of each phase
-        all_live, shortest = True, int(self.n_ticks.min())
+        all_live = True
         half_step = 0.5 * self.timestep
-        t_max = int(self.n_ticks.max())
-        for k in range(t_max):
+        k = -1
+        while k + 1 < int(self.n_ticks.max()):  # the closed loop's waits make schedules longer
+            k += 1
             check()
             self._tick = k
             if on_tick is not None and k % 10 == 0:
-                on_tick(k / t_max)
-            if not all_live or k >= shortest:
+                on_tick(k / int(self.n_ticks.max()))
+            if not all_live or k >= int(self.n_ticks.min()):
                 live &= self.n_ticks > k
                 all_live = bool(live.all())
             ids: Any = slice(None) if all_live else np.flatnonzero(live)  # a view when every simulation steps
@@ -332,18 +337,31 @@ class GraspBatch:
         force = sens[sims[:, None], slots + OFF_FORCE].sum(axis=1)  # (r,) the normal force [N]
         normal = sens[sims[:, None], adr[:, None] + OFF_NORMAL + np.arange(3)]  # (r, 3) slot 0's, from the finger into the object
         self.row_touched[rows[found]] = True
-        changed_sims = self._recentre(k, rows, sims, adr, found, normal, sens)
+        changed_sims = self._recentre(k, rows, sims, adr, found, normal, sens, contact_adr[-1])
         ramping = (self.recentre_at[sims] >= 0) & (k - self.recentre_at[sims] <= RECENTRE_TICKS)
         found = found & ~ramping  # while the palm moves the fingers wait, backed off
+        resume = self.row_resuming[rows]
+        if resume.any():  # after a re-centring: towards the plan's target until touching or there
+            r = rows[resume]
+            self.row_resuming[r[found[resume]]] = False  # touching: it stops where it is
+            r = r[~found[resume]]
+            gap = self.targets[k, r] - self.row_stop[r]
+            dist = np.linalg.norm(gap, axis=1)
+            there = dist <= RESUME_STEP
+            self.row_stop[r] += gap * np.minimum(1.0, RESUME_STEP / np.maximum(dist, 1e-12))[:, None]
+            self.row_stopped[r[there]] = False
+            self.row_resuming[r[there]] = False
+            changed_sims = np.union1d(changed_sims, self.row_sim[r])
         # touching in the close: stop where the finger is (its current target)
-        new = found & ~self.row_stopped[rows] & (self.phase[k, sims] == _CLOSE)
+        phase = self.phase[k, sims]
+        new = found & ~self.row_stopped[rows] & (phase == _CLOSE)
         if new.any():
             r = rows[new]
             self.row_stop[r] = self.targets[k - 1, r]
             self.row_stopped[r] = True
         # in the squeeze and the lift, the planned force along the sensed normal, in the finger's
         # plane; in the hold the commands stand still (the held object comes to rest)
-        regulate = found & ((self.phase[k, sims] == _SQUEEZE) | (self.phase[k, sims] == _LIFT))
+        regulate = found & ((phase == _SQUEEZE) | (phase == _LIFT))
         changed = new.copy()
         if regulate.any():
             r, sm, fg = rows[regulate], sims[regulate], fingers[regulate]
@@ -360,7 +378,13 @@ class GraspBatch:
         # a finger that reached its squeeze target without touching (the object is not where the
         # planner was told) closes further in the lift, along its planned pressing direction,
         # until it touches (bounded like the regulation's offset)
-        seek = ~self.row_touched[rows] & (self.phase[k, sims] == _LIFT) & ~ramping
+        # the schedule waits (WAIT_MAX ticks at most in all) while the palm re-centres or its fingers
+        # go back to their plan, and at the squeeze's end until every finger touches; meanwhile a
+        # finger that reached its squeeze target without touching closes further
+        squeezed = (self.phase[k, sims] == _SQUEEZE) & self.last[k, sims]
+        busy = (ramping | self.row_resuming[rows]) & (self.phase[k, sims] <= _SQUEEZE)
+        self._wait(k, np.unique(sims[busy | (squeezed & ~found)]))
+        seek = ~self.row_touched[rows] & ((self.phase[k, sims] == _LIFT) | squeezed) & ~ramping
         if seek.any():
             r = rows[seek]
             before = self.row_offset[r].copy()
@@ -371,8 +395,23 @@ class GraspBatch:
         out[changed_sims] = True
         return out
 
+    def _wait(self, k: int, sims: np.ndarray) -> None:
+        """Hold these simulations' schedules one tick at tick k: its entries repeat at k + 1 (the
+        palm and the plan's targets stay), the rest of the schedule comes a tick later."""
+        sims = sims[self.waited[sims] < WAIT_MAX]
+        if not len(sims):
+            return
+        for arr in (self.palm, self.phase, self.last, self.moving):
+            arr[k + 1 :, sims] = arr[k:-1, sims]
+        rows = np.flatnonzero(np.isin(self.row_sim, sims))
+        self.targets[k + 1 :, rows] = self.targets[k:-1, rows]
+        self.last[k, sims] = False
+        self.moving[k + 1, sims] = False
+        self.n_ticks[sims] += 1
+        self.waited[sims] += 1
+
     def _recentre(self, k: int, rows: np.ndarray, sims: np.ndarray, adr: np.ndarray, found: np.ndarray,
-                  normal: np.ndarray, sens: np.ndarray) -> np.ndarray:
+                  normal: np.ndarray, sens: np.ndarray, palm_adr: int) -> np.ndarray:
         """Re-centre the palm on an object sensed where the planner was not told: on a simulation's
         first touch in the close or the squeeze, the sensed contact point and normal give the
         object's horizontal offset from its perceived pose (``GraspObject.offset_from_contact``: a
@@ -397,25 +436,26 @@ class GraspBatch:
             self.recentre_at[new_sims[~far]] = -2  # sensed where planned: nothing to correct, ever
             new_sims, goal = new_sims[far], goal[far]
             self.shift_goal[new_sims] = np.clip(goal, -RECENTRE_MAX, RECENTRE_MAX)
+            # a palm on the object (or planned within BACKOFF of it) rises by BACKOFF while it moves:
+            # else it drags the object along
+            on = np.array([sens[i, palm_adr] > 0 or self.variants[i].config.grasp.gap[1] <= BACKOFF for i in new_sims])
+            self.shift_goal[new_sims, 2] = np.where(on, BACKOFF, 0.0)
             self.recentre_at[new_sims] = k
             hold = np.flatnonzero(np.isin(self.row_sim, new_sims))  # every finger waits where it is
             self.row_stop[hold] = np.where(self.row_stopped[hold, None], self.row_stop[hold], self.targets[k - 1, hold])
             self.row_stopped[hold] = True
             back = hold[self.row_touched[hold]]
-            self.row_backed[back] = True
-            self.row_offset[back] -= BACKOFF * self.row_inward[back]
+            self.row_stop[back] -= BACKOFF * self.row_inward[back]
             out.extend(new_sims.tolist())
         going = np.flatnonzero(self.recentre_at >= 0)
         if len(going):
             s = np.clip((k - self.recentre_at[going]) / RECENTRE_TICKS, 0.0, 1.0)
-            self.shift[going] = min_jerk(s)[:, None] * self.shift_goal[going]
+            self.shift[going, :2] = min_jerk(s)[:, None] * self.shift_goal[going, :2]
+            self.shift[going, 2] = np.sin(np.pi * s) * self.shift_goal[going, 2]  # up and back down
             done = going[k - self.recentre_at[going] == RECENTRE_TICKS]
-            if len(done):  # the palm is there: the backed-off fingers go on with their plan
-                r = np.flatnonzero(np.isin(self.row_sim, done) & self.row_backed)
-                self.row_offset[r] += BACKOFF * self.row_inward[r]
-                self.row_backed[r] = False
+            if len(done):  # the palm is there: the fingers go back to their plan, RESUME_STEP a tick
                 r = np.flatnonzero(np.isin(self.row_sim, done))
-                self.row_stopped[r] = False
+                self.row_resuming[r] = True
                 self.row_touched[r] = False
                 out.extend(done.tolist())
         return np.array(sorted(set(out)), dtype=int)
