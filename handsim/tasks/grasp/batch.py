@@ -17,7 +17,7 @@ from handsim.tasks.grasp.monitor import GraspMonitor, GraspOutcome
 from handsim.tasks.grasp.phases import _CLOSE, _HOLD, _LIFT, _PHASE_INDEX, _SQUEEZE, PHASES, min_jerk
 from handsim.tasks.grasp.sensors import _SLOT, CONTACT_SLOTS, OFF_FORCE, OFF_NORMAL, OFF_POS, contact_addresses
 from handsim.tasks.grasp.variant import GraspVariant
-from ik import NeuralIK, make_solver
+from ik import NeuralIK, make_solver, solve_exact
 
 if TYPE_CHECKING:  # rerun only where a run records (a sweep's batches do not): imported there
     from handsim.recording import Recorder
@@ -31,10 +31,9 @@ FINGER_COLOURS = {"index": (220, 60, 60), "middle": (60, 170, 60), "ring": (60, 
 FORCE_GAIN, STEP_MAX, OFFSET_MAX = 4e-4, 5e-4, 0.015
 FORCE_DEADBAND = 0.05  # a force within 5% of the plan is left as it is
 # re-centring on the first touch: the palm moves by where the object was sensed over
-# RECENTRE_TICKS, by at most RECENTRE_MAX [m] a side, the touching fingers backed off by BACKOFF
-# [m] meanwhile; for these shapes (a cylinder's first touch comes on its top, by the wrapping
-# little finger pressing it while the palm moves: measured worse, see docs/grasping.md)
-RECENTRE_TICKS, RECENTRE_MAX, BACKOFF = 15, 0.02, 0.004
+# RECENTRE_TICKS, by at most RECENTRE_MAX [m] a side (a palm on the object rising by PALM_RISE [m]
+# meanwhile), the touching fingers backed off by BACKOFF [m] along their pressing directions
+RECENTRE_TICKS, RECENTRE_MAX, PALM_RISE, BACKOFF = 15, 0.02, 0.004, 0.004
 RECENTRE_SHAPES = ("sphere", "box", "cylinder")
 WAIT_MAX = 50  # ticks the closed loop may hold a simulation's schedule, in all (0.5 s at 100 Hz)
 RESUME_STEP = 2.5e-4  # [m] a tick: how fast the fingers go back to their plan after a re-centring
@@ -86,7 +85,8 @@ class GraspBatch:
         self.row_act = act[self.row_finger]  # (R, 2)
         self.row_scale = sim0._ctrl_scale[self.row_finger]  # (R, 2) command per radian (a tendon's length)
         kind, tol, error, max_iter = v0.ik_key
-        self.solver = make_solver(kind, [v.sim.fingers[k] for v in variants for k in v.active_idx], tolerance=tol,
+        self.solver_fingers = [v.sim.fingers[k] for v in variants for k in v.active_idx]  # per IK row
+        self.solver = make_solver(kind, self.solver_fingers, tolerance=tol,
                                   error=error, max_iterations=max_iter, row_seeds=[s for v in variants for s in v.row_seeds])
         # Part of planning: the solver starts on the open pose, the first tick's targets (for the
         # neural IK a cold start of ~100 iterations), so that the control loop starts warm.
@@ -436,16 +436,17 @@ class GraspBatch:
             self.recentre_at[new_sims[~far]] = -2  # sensed where planned: nothing to correct, ever
             new_sims, goal = new_sims[far], goal[far]
             self.shift_goal[new_sims] = np.clip(goal, -RECENTRE_MAX, RECENTRE_MAX)
-            # a palm on the object (or planned within BACKOFF of it) rises by BACKOFF while it moves:
-            # else it drags the object along
-            on = np.array([sens[i, palm_adr] > 0 or self.variants[i].config.grasp.gap[1] <= BACKOFF for i in new_sims])
-            self.shift_goal[new_sims, 2] = np.where(on, BACKOFF, 0.0)
+            # a palm on the object (or planned within PALM_RISE of it) rises by PALM_RISE while it
+            # moves: else it drags the object along
+            on = np.array([sens[i, palm_adr] > 0 or self.variants[i].config.grasp.gap[1] <= PALM_RISE for i in new_sims])
+            self.shift_goal[new_sims, 2] = np.where(on, PALM_RISE, 0.0)
             self.recentre_at[new_sims] = k
             hold = np.flatnonzero(np.isin(self.row_sim, new_sims))  # every finger waits where it is
             self.row_stop[hold] = np.where(self.row_stopped[hold, None], self.row_stop[hold], self.targets[k - 1, hold])
             self.row_stopped[hold] = True
+            # the touching ones back off along their pressing direction, kept within reach
             back = hold[self.row_touched[hold]]
-            self.row_stop[back] -= BACKOFF * self.row_inward[back]
+            self.row_stop[back] = self._reachable(back, self.row_stop[back] - BACKOFF * self.row_inward[back])
             out.extend(new_sims.tolist())
         going = np.flatnonzero(self.recentre_at >= 0)
         if len(going):
@@ -459,6 +460,18 @@ class GraspBatch:
                 self.row_touched[r] = False
                 out.extend(done.tolist())
         return np.array(sorted(set(out)), dtype=int)
+
+    def _reachable(self, rows: np.ndarray, targets: np.ndarray) -> np.ndarray:
+        """The nearest points to ``targets`` (r, 2) the rows' fingertips reach (the exact IK's best
+        effort, through the forward kinematics): a back-off that would leave the workspace stops
+        at its edge, where the neural IK still converges."""
+        out = targets.copy()
+        for j, r in enumerate(rows):
+            finger = self.solver_fingers[r]
+            res = solve_exact(finger, targets[j : j + 1], best_effort=True)
+            if not res.converged[0]:
+                out[j] = finger.tip(res.theta[0, :2])
+        return out
 
     def _sensed_offset(self, i: int, finger: int, point: np.ndarray, normal: np.ndarray) -> np.ndarray:
         """Simulation i's object offset from its perceived pose (3,) [m], sensed by ``finger``'s
