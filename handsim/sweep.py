@@ -11,7 +11,15 @@ A sweep file (TOML)::
     "object.mass" = [0.1, 0.2, 0.5]
     "scenario.seed" = [0, 1, 2]
 
-The sweep is the Cartesian product of the lists (here 9 variants). Every variant is validated and
+The sweep is the Cartesian product of the lists (here 9 variants). Listed cases instead, or as well::
+
+    [[case]]                                    # one variant: dotted keys, one value each
+    "perception.position_error" = [0.01, 0.0]
+    [[case]]
+    "perception.yaw_error" = 0.26
+
+make one variant each (times the product of ``[vary]``, if there is one); a key a case leaves
+alone keeps the base's value (and results.csv shows it). Every variant is validated and
 planned as a scenario would be before anything runs; one refused variant refuses the sweep.
 Variants run in batches of ``batch`` simulations of one ``mujoco.batch.Batch`` (those whose models
 share a layout), through the same controller as ``handsim run``: a row equals the single run of
@@ -105,8 +113,8 @@ def load_sweep(path: str | Path) -> Sweep:
     """
     p, raw = read_toml(path)
     for table in raw:
-        if table not in ("sweep", "vary"):
-            raise ScenarioError(f"{p}: unknown table [{table}] (a sweep has [sweep] and [vary])")
+        if table not in ("sweep", "vary", "case"):
+            raise ScenarioError(f"{p}: unknown table [{table}] (a sweep has [sweep], [vary] and [[case]])")
     head = validate(str(p), {"sweep": raw.get("sweep", {})}, _SCHEMA)["sweep"]
     if head["batch"] < 1:
         raise ScenarioError(f"{p}: [sweep] batch must be >= 1, got {head['batch']}")
@@ -123,33 +131,57 @@ def load_sweep(path: str | Path) -> Sweep:
     if not kind.batched:
         batched = ", ".join(repr(k) for k, v in KINDS.items() if v.batched)
         raise ScenarioError(f"{p}: the base scenario is of kind {first.kind!r}; sweeps run the kinds {batched}")
-    vary = raw.get("vary")
-    if not isinstance(vary, dict) or not vary:
+    vary, cases = raw.get("vary", {}), raw.get("case", [{}])
+    if not isinstance(vary, dict) or not isinstance(cases, list) or not cases or (
+            "case" in raw and not all(isinstance(c, dict) and c for c in cases)):
+        raise ScenarioError(f"{p}: [vary] is a table of dotted keys, each a list of values, and each [[case]] a "
+                            'table of dotted keys and one value each, e.g. [[case]] "perception.yaw_error" = 0.26')
+    if not vary and cases == [{}]:
         raise ScenarioError(f"{p}: missing the [vary] table: dotted keys of the base scenario, each a list of values, "
-                            'e.g. "object.mass" = [0.1, 0.2]')
-    keys = tuple(vary)
-    for key in keys:
-        table, _, name = key.partition(".")
-        if table not in kind.schema or name not in kind.schema[table]:
-            allowed = ", ".join(f"{t}.{k}" for t, fields in kind.schema.items() for k in fields)
-            import difflib
-
-            near = difflib.get_close_matches(key, allowed.split(", "), n=1)
-            hint = f"; did you mean {near[0]!r}?" if near else ""
-            raise ScenarioError(f"{p}: [vary] unknown key {key!r}{hint} (allowed: {allowed})")
+                            'e.g. "object.mass" = [0.1, 0.2] (or [[case]] tables, one variant each)')
+    case_keys = list(dict.fromkeys(k for c in cases for k in c))
+    for key in case_keys:
+        _check_key(p, "[[case]]", key, kind.schema)
+    for key in vary:
+        _check_key(p, "[vary]", key, kind.schema)
+    for key in vary:
+        if key in case_keys:
+            raise ScenarioError(f"{p}: [vary] {key!r} is also set by a [[case]]; set it in one place")
         if not isinstance(vary[key], list) or not vary[key]:
             raise ScenarioError(f"{p}: [vary] {key!r} must be a non-empty list of values, got {vary[key]!r}")
-    values = tuple(itertools.product(*(vary[k] for k in keys)))
-    scenarios = []
-    for i, combo in enumerate(values):
+    keys = (*case_keys, *vary)
+    edits = [{**c, **dict(zip(vary, combo))} for c in cases for combo in itertools.product(*vary.values())]
+    scenarios, values = [], []
+    for i, edit in enumerate(edits):
         doc = copy.deepcopy(base_raw)
-        for key, value in zip(keys, combo):
+        for key, value in edit.items():
             table, _, name = key.partition(".")
             doc.setdefault(table, {})[name] = value
-        label = ", ".join(f"{k} = {_show(v)}" for k, v in zip(keys, combo))
-        scenarios.append(scenario_from_tables(base_path, doc, source=f"{p}: variant {i} ({label})"))
+        label = ", ".join(f"{k} = {_show(v)}" for k, v in edit.items())
+        s = scenario_from_tables(base_path, doc, source=f"{p}: variant {i} ({label})")
+        scenarios.append(s)
+        values.append(tuple(edit[k] if k in edit else _base_value(s, k) for k in keys))
     digest = hashlib.sha256(p.read_bytes() + b"\0" + base.read_bytes()).hexdigest()[:16]
-    return Sweep(p, base, head["batch"], head["threads"], keys, values, tuple(scenarios), digest)
+    return Sweep(p, base, head["batch"], head["threads"], keys, tuple(values), tuple(scenarios), digest)
+
+
+def _check_key(p: Path, where: str, key: str, schema: dict[str, dict[str, Any]]) -> None:
+    """A varied dotted key must name a key of the base scenario's kind (the nearest one suggested)."""
+    table, _, name = key.partition(".")
+    if table not in schema or name not in schema[table]:
+        allowed = ", ".join(f"{t}.{k}" for t, fields in schema.items() for k in fields)
+        import difflib
+
+        near = difflib.get_close_matches(key, allowed.split(", "), n=1)
+        hint = f"; did you mean {near[0]!r}?" if near else ""
+        raise ScenarioError(f"{p}: {where} unknown key {key!r}{hint} (allowed: {allowed})")
+
+
+def _base_value(s: Scenario, key: str) -> Any:
+    """A key a [[case]] leaves alone: the variant's value (the base's, defaults filled in), as TOML has it."""
+    table, _, name = key.partition(".")
+    v = getattr(getattr(s.config, table), name)
+    return list(v) if isinstance(v, tuple) else v
 
 
 # -- running -------------------------------------------------------------------------------------

@@ -503,20 +503,55 @@ def test_the_pinch_is_pad_to_pad(grasp_run) -> None:
 
 
 @pytest.mark.parametrize("grasp_run", ["tripod_sphere"], indirect=True)
-def test_abduction_turns_the_tripods_fingers_through_the_sphere_and_that_is_what_holds_it(grasp_run, tmp_path: Path) -> None:
+def test_abduction_turns_the_tripods_fingers_through_the_sphere_and_that_stiffens_the_grasp(grasp_run,
+                                                                                          tmp_path: Path) -> None:
     """The planner uses MCP abduction where it helps: in the tripod (thumb, index, middle around a
     3 cm sphere, `abduction = "converge"`) the index and middle planes are turned towards the
-    sphere's centre (to their ±20° limits here), and the grasp is ok. The same grasp with the
-    planes parallel fails the perturbation test: pushed along y, the fingers' off-centre contacts
-    let the sphere go (the sweep tripod_abduction.toml holds the comparison over sizes)."""
+    sphere's centre (to their ±20° limits here), and the grasp is ok. With the planes parallel the
+    fingers press further out of their planes (the contact normals' out-of-plane components are
+    larger) and the pushed sphere moves further; at μ 0.4 the parallel grasp lets the sphere go
+    when pushed along y while the converging one holds (tripod_abduction.toml: the comparison
+    over sizes and frictions)."""
     s = grasp_run["summary"]
     assert s["ok"], s["reasons"]
-    angles = dict(zip(grasp_run["task"].sim.finger_names, grasp_run["task"].variant.plan.plane_angles))
+    sim = grasp_run["task"].sim
+    angles = dict(zip(sim.finger_names, grasp_run["task"].variant.plan.plane_angles))
     assert angles["index"] > 0.1 and angles["middle"] < -0.1, angles  # towards the centre, from either side
     text = (ROOT / "scenarios" / "tripod_sphere.toml").read_text().replace('model = "../models', f'model = "{MODELS}')
-    path = tmp_path / "parallel.toml"
-    path.write_text(text.replace('abduction = "converge"', 'abduction = "parallel"'))
-    parallel = run_scenario(path, tmp_path / "parallel", show_progress=False).summary
-    assert not parallel["ok"]
-    failed = {d for d, r in parallel["metrics"]["perturbation"].items() if r.get("pass") is False}
-    assert failed & {"+y", "-y"}, parallel["reasons"]
+
+    def run(name: str, abduction: str, friction: str = "1.0") -> tuple[dict, dict[str, float], float]:
+        path = tmp_path / f"{name}.toml"
+        path.write_text(text.replace('abduction = "converge"', f'abduction = "{abduction}"')
+                        .replace("friction = 1.0", f"friction = {friction}"))
+        outcome = run_scenario(path, tmp_path / name, show_progress=False)
+        summary, task = outcome.summary, outcome.task
+        return summary, _out_of_plane(task.sim, summary), _worst_push(summary)
+
+    _, converge_out, converge_push = run("converge", "converge")
+    parallel, parallel_out, parallel_push = run("parallel", "parallel")
+    assert parallel["ok"], parallel["reasons"]
+    for f in ("index", "middle"):
+        assert converge_out[f] < parallel_out[f], (f, converge_out, parallel_out)
+    assert converge_push < parallel_push, (converge_push, parallel_push)
+    low_converge, _, _ = run("converge_low", "converge", "0.4")
+    low_parallel, _, _ = run("parallel_low", "parallel", "0.4")
+    assert low_converge["ok"], low_converge["reasons"]
+    failed = {d for d, r in low_parallel["metrics"]["perturbation"].items() if r.get("pass") is False}
+    assert failed & {"+y", "-y"}, low_parallel["reasons"]
+
+
+def _out_of_plane(sim: Simulation, summary: dict) -> dict[str, float]:
+    """Each finger's largest out-of-plane component of its contact normals at the end of the hold."""
+    _, rot = sim.plane_frames()
+    out: dict[str, float] = {}
+    for c in summary["metrics"]["contacts"]:
+        if c["finger"] in sim.finger_names:
+            k = sim.finger_names.index(c["finger"])
+            plane_normal = np.cross(rot[k][:, 0], rot[k][:, 1])
+            out[c["finger"]] = max(out.get(c["finger"], 0.0), abs(float(np.dot(c["normal"], plane_normal))))
+    return out
+
+
+def _worst_push(summary: dict) -> float:
+    """The perturbation test's largest displacement [m] over its six pushes."""
+    return max(r["displacement_m"] for r in summary["metrics"]["perturbation"].values() if "pass" in r)

@@ -36,6 +36,7 @@ FORCE_DEADBAND = 0.05  # a force within 5% of the plan is left as it is
 RECENTRE_TICKS, RECENTRE_MAX, PALM_RISE, BACKOFF = 15, 0.02, 0.004, 0.004
 RECENTRE_SHAPES = ("sphere", "box", "cylinder")
 WAIT_MAX = 50  # ticks the closed loop may hold a simulation's schedule, in all (0.5 s at 100 Hz)
+SEEK_LEAD = 0.003  # [m] how far ahead of its tip a finger seeking the object has its target
 RESUME_STEP = 2.5e-4  # [m] a tick: how fast the fingers go back to their plan after a re-centring
 RECENTRE_MIN = 0.002  # [m] an object sensed nearer than this to where it was perceived is left alone
 
@@ -176,7 +177,7 @@ class GraspBatch:
         qpos, ctrl, mocap, tbind = b.bind("qpos"), b.bind("ctrl"), b.bind("mocap_pos"), b.bind("time")
         qvel, xpos, sens = b.bind("qvel"), b.bind("xpos"), b.bind("sensordata")
         ob, pb = v0.object_body, v0.palm_body
-        xquat_all, xmat_all = b.bind("xquat"), b.bind("xmat")
+        xquat_all, xmat_all, sites = b.bind("xquat"), b.bind("xmat"), b.bind("site_xpos")
         mon.start(xpos[:, ob].copy(), xquat_all[:, ob].copy())
         finger_of_body = {int(b): n for n, links in zip(v0.sim.finger_names, v0.sim.link_bodies())
                           for b in links} | {pb: "palm"}
@@ -227,7 +228,7 @@ class GraspBatch:
                 recorder.log_at("/events", float(tbind[0]), rr.TextLog(f"phase {PHASES[phase_k[0]].name}"))
             moving = self.moving[k] if all_live else self.moving[k] & live
             if self.row_closed.any() and k > 0:
-                moving = moving | self._close_loop(k, sens, xpos, xmat_all, contact_adr, live)
+                moving = moving | self._close_loop(k, sens, xpos, xmat_all, sites, contact_adr, live)
             mocap[ids, 0] = self.palm[k, ids] + self.shift[ids]
             if moving.any():  # unchanged targets everywhere: the last solutions stand, no IK to run
                 self._command(k, moving, ctrl, timing)
@@ -320,8 +321,8 @@ class GraspBatch:
         base = np.where(self.row_stopped[:, None], self.row_stop, self.targets[k])
         return base + self.row_offset
 
-    def _close_loop(self, k: int, sens: np.ndarray, xpos: np.ndarray, xmat: np.ndarray, contact_adr: np.ndarray,
-                    live: np.ndarray) -> np.ndarray:
+    def _close_loop(self, k: int, sens: np.ndarray, xpos: np.ndarray, xmat: np.ndarray, site_xpos: np.ndarray,
+                    contact_adr: np.ndarray, live: np.ndarray) -> np.ndarray:
         """The closed loop on the hand's contact sensors, for tick k: a finger that touches during
         the close stops there; in the squeeze and the lift its target moves along the sensed contact
         normal so that its normal force approaches the planned one; one that reached its squeeze
@@ -375,12 +376,12 @@ class GraspBatch:
             step = np.clip(FORCE_GAIN * err, -STEP_MAX, STEP_MAX)
             self.row_offset[r] = np.clip(self.row_offset[r] + step[:, None] * push, -OFFSET_MAX, OFFSET_MAX)
             changed[regulate] = step != 0.0
-        # a finger that reached its squeeze target without touching (the object is not where the
-        # planner was told) closes further in the lift, along its planned pressing direction,
-        # until it touches (bounded like the regulation's offset)
         # the schedule waits (WAIT_MAX ticks at most in all) while the palm re-centres or its fingers
-        # go back to their plan, and at the squeeze's end until every finger touches; meanwhile a
-        # finger that reached its squeeze target without touching closes further
+        # go back to their plan, and at the squeeze's end until every finger touches; meanwhile, and
+        # in the lift, a finger that reached its squeeze target without touching (the object is not
+        # where the planner was told) closes further along its planned pressing direction until it
+        # touches: its target SEEK_LEAD ahead of where its tip is (a target far ahead would strike
+        # the object when it comes), bounded like the regulation's offset
         squeezed = (self.phase[k, sims] == _SQUEEZE) & self.last[k, sims]
         busy = (ramping | self.row_resuming[rows]) & (self.phase[k, sims] <= _SQUEEZE)
         self._wait(k, np.unique(sims[busy | (squeezed & ~found)]))
@@ -388,7 +389,14 @@ class GraspBatch:
         if seek.any():
             r = rows[seek]
             before = self.row_offset[r].copy()
-            self.row_offset[r] = np.clip(self.row_offset[r] + STEP_MAX * self.row_inward[r], -OFFSET_MAX, OFFSET_MAX)
+            v0, sm, fg = self.variants[0], sims[seek], fingers[seek]
+            origin, rot = v0.sim.plane_frames_at(xpos[sm][:, v0.sim._base], xmat[sm][:, v0.sim._base])  # (r, F, ...)
+            j = np.arange(len(r))
+            tip = np.einsum("rij,ri->rj", rot[j, fg], site_xpos[sm, v0.sim._site[fg]] - origin[j, fg])  # in the plane
+            base = self.tick_targets(k) - self.row_offset  # where the row's target is without its offset
+            ahead = np.einsum("ri,ri->r", tip + SEEK_LEAD * self.row_inward[r] - base[r] - before, self.row_inward[r])
+            step = np.clip(ahead, 0.0, STEP_MAX)  # forward only, at most STEP_MAX a tick
+            self.row_offset[r] = np.clip(before + step[:, None] * self.row_inward[r], -OFFSET_MAX, OFFSET_MAX)
             changed[seek] = np.any(self.row_offset[r] != before, axis=1)
         out = np.zeros(self.nsim, dtype=bool)
         out[sims[changed]] = True
