@@ -42,7 +42,7 @@ import os
 import platform
 import signal
 import time
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -165,7 +165,7 @@ def load_sweep(path: str | Path) -> Sweep:
     return Sweep(p, base, head["batch"], head["threads"], keys, tuple(values), tuple(scenarios), digest)
 
 
-def _check_key(p: Path, where: str, key: str, schema: dict[str, dict[str, Any]]) -> None:
+def _check_key(p: Path, where: str, key: str, schema: Mapping[str, Mapping[str, Any]]) -> None:
     """A varied dotted key must name a key of the base scenario's kind (the nearest one suggested)."""
     table, _, name = key.partition(".")
     if table not in schema or name not in schema[table]:
