@@ -166,14 +166,39 @@ def test_recording_holds_meshes_paths_contacts_and_height(grasp_run) -> None:
     assert z[-1][0] - z[0][0] >= 0.10  # the logged height shows the lift
 
 
-def test_frictionless_object_is_dropped_and_reported(tmp_path: Path) -> None:
-    text = (ROOT / "scenarios" / "power_grasp_cylinder.toml").read_text().replace("friction = 1.0", "friction = 0.0")
+@pytest.mark.parametrize(("friction", "reason"), [("0.0", "less than min_lift"),
+                                                  ("0.05", "the object lost contact with the hand")])
+def test_a_frictionless_or_near_frictionless_object_fails_with_its_reason(tmp_path: Path, friction: str,
+                                                                         reason: str) -> None:
+    """Without friction the cylinder stays on the table; at μ 0.05 the fingertips cage it through
+    the lift and the hold, and the first push takes it out of the hand: not ok, and why."""
+    text = (ROOT / "scenarios" / "power_grasp_cylinder.toml").read_text().replace("friction = 1.0", f"friction = {friction}")
     path = tmp_path / "frictionless.toml"
-    path.write_text(text.replace('model = "../models', f'model = "{MODELS}').replace(f"{MODELS}/hand", f"{MODELS}/hand"))
+    path.write_text(text.replace('model = "../models', f'model = "{MODELS}'))
     outcome = run_scenario(path, tmp_path / "run", show_progress=False)
     s = outcome.summary
     assert outcome.exit_code == 1 and s["ok"] is False
-    assert any("less than min_lift" in r for r in s["reasons"]), s["reasons"]
+    assert any(reason in r for r in s["reasons"]), s["reasons"]
+
+
+SWEEPS = {"power_grasp_cylinder": "cylinder", "envelop_cylinder": "envelop", "box_grasp": "box",
+          "pinch_sphere": "sphere", "tripod_sphere": "tripod"}
+
+
+@pytest.mark.parametrize("grasp", GRASPS)
+def test_every_shipped_grasp_meets_the_robustness_targets(tmp_path: Path, grasp: str) -> None:
+    """The grasp issue's targets, from the shipped sweeps the README quotes: ok (perturbation
+    included) with each pose error alone (±1 cm in x, in y; ±15° of yaw for cylinder and box),
+    and in at least 19 of 20 seeds of perception noise σ 5 mm, 0.09 rad."""
+    from handsim.sweep import run_sweep
+
+    short = SWEEPS[grasp]
+    poses = run_sweep(ROOT / "scenarios" / "sweeps" / f"{short}_pose_errors.toml", tmp_path / "pose", show_progress=False)
+    failed = [(r["perception.position_error"], r["perception.yaw_error"], r["reasons"]) for r in poses.rows if not r["ok"]]
+    assert len(poses.rows) == (7 if short in ("cylinder", "envelop", "box") else 5) and not failed, failed
+    noise = run_sweep(ROOT / "scenarios" / "sweeps" / f"{short}_noise_seeds.toml", tmp_path / "noise", show_progress=False)
+    ok = sum(bool(r["ok"]) for r in noise.rows)
+    assert len(noise.rows) == 20 and ok >= 19, [(r["scenario.seed"], r["reasons"]) for r in noise.rows if not r["ok"]]
 
 
 def test_seeded_grasp_runs_are_deterministic(tmp_path: Path) -> None:

@@ -71,6 +71,31 @@ def test_a_bad_sweep_is_refused_whole_before_anything_runs(tmp_path: Path, vary:
     assert not (tmp_path / "out").exists()
 
 
+def test_listed_cases_are_variants_each_and_a_key_a_case_leaves_alone_keeps_the_base_value(tmp_path: Path) -> None:
+    """[[case]] tables make one variant each, times the product of [vary]; results name every
+    key, a case's unset ones at the base scenario's value (defaults filled in)."""
+    p = tmp_path / "cases.toml"
+    p.write_text(f'[sweep]\nscenario = "{CYLINDER}"\n\n[[case]]\n"perception.position_error" = [0.01, 0.0]\n\n'
+                 '[[case]]\n"perception.yaw_error" = 0.2\n\n[vary]\n"scenario.seed" = [0, 1]\n')
+    sweep = load_sweep(p)
+    assert sweep.keys == ("perception.position_error", "perception.yaw_error", "scenario.seed")
+    assert sweep.values == (([0.01, 0.0], 0.0, 0), ([0.01, 0.0], 0.0, 1), ([0.0, 0.0], 0.2, 0), ([0.0, 0.0], 0.2, 1))
+    assert sweep.scenarios[2].config.perception.yaw_error == 0.2 and sweep.scenarios[3].seed == 1
+
+
+@pytest.mark.parametrize(("body", "message"), [
+    ('[[case]]\n"object.mas" = 0.1\n', "[[case]] unknown key 'object.mas'; did you mean 'object.mass'?"),
+    ('[[case]]\n"object.mass" = 0.1\n\n[vary]\n"object.mass" = [0.2]\n', "is also set by a [[case]]"),
+    ('[[case]]\n', "each [[case]] a table of dotted keys and one value each"),
+])
+def test_a_bad_case_is_refused_with_one_line(tmp_path: Path, body: str, message: str, capsys) -> None:
+    p = tmp_path / "bad.toml"
+    p.write_text(f'[sweep]\nscenario = "{CYLINDER}"\n\n{body}')
+    code = main(["sweep", str(p), "--out", str(tmp_path / "out")])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and message in err[0], err
+
+
 def test_an_existing_sweep_directory_needs_force_or_resume(tmp_path: Path, capsys) -> None:
     (tmp_path / "out").mkdir()
     (tmp_path / "out" / "results.csv").write_text("mine")
