@@ -25,6 +25,8 @@ class Progress:
 
     def update(self, done: float, note: str = "") -> None:
         self.done = done
+        if isinstance(self.total, float) and done > self.total:
+            self.total = done  # a grasp whose closed loop waited runs longer than scheduled
         if not self.enabled:
             return
         now = time.perf_counter()

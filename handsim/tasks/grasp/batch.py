@@ -324,10 +324,13 @@ class GraspBatch:
     def _close_loop(self, k: int, sens: np.ndarray, xpos: np.ndarray, xmat: np.ndarray, site_xpos: np.ndarray,
                     contact_adr: np.ndarray, live: np.ndarray) -> np.ndarray:
         """The closed loop on the hand's contact sensors, for tick k: a finger that touches during
-        the close stops there; in the squeeze and the lift its target moves along the sensed contact
-        normal so that its normal force approaches the planned one; one that reached its squeeze
-        target without touching closes further along its planned pressing direction. Returns the
-        simulations whose targets changed."""
+        the close stops there; the first touch re-centres the palm on the sensed object
+        (``_recentre``), after which the fingers go back to their plan; in the squeeze and the lift
+        a touching finger's target moves along the sensed contact normal so that its normal force
+        approaches the planned one; the schedule waits for a re-centring and, at the squeeze's end,
+        for every finger to touch (``_wait``); one that reached its squeeze target without touching
+        closes further along its planned pressing direction. Returns the simulations whose targets
+        changed."""
         rows = np.flatnonzero(self.row_closed & live[self.row_sim] & (self.phase[k, self.row_sim] >= _CLOSE))
         if not len(rows):
             return np.zeros(self.nsim, dtype=bool)
