@@ -4,10 +4,10 @@
   <include file="hand_tendon.xml"/>
 
   <compiler angle="radian"/>
-  <!-- noslip: MuJoCo's soft friction constraints let a held object creep (a pinched sphere turned
-       ~2°/s about the line between the pads under 4 N, 8x less torque than the pads' torsional
-       friction holds); the noslip post-solver suppresses that creep, which real static friction
-       does not have (MuJoCo docs, "Contact slippage"). docs/hand.md measures it. -->
+  <!-- noslip: MuJoCo's soft friction constraints let a held object creep under loads inside its
+       friction cones (a pinched sphere turned slowly about the line between the pads); the noslip
+       post-solver suppresses that creep, which real static friction does not have (MuJoCo docs,
+       "Contact slippage"). docs/grasping.md measures what it changes. -->
   <option timestep="0.002" integrator="implicitfast" cone="elliptic" impratio="10" noslip_iterations="10"/>
 
   <statistic center="0 0 0.1" extent="0.35"/>
