@@ -189,7 +189,8 @@ SWEEPS = {"power_grasp_cylinder": "cylinder", "envelop_cylinder": "envelop", "bo
 def test_every_shipped_grasp_meets_the_robustness_targets(tmp_path: Path, grasp: str) -> None:
     """The grasp issue's targets, from the shipped sweeps the README quotes: ok (perturbation
     included) with each pose error alone (±1 cm in x, in y; ±15° of yaw for cylinder and box),
-    and in at least 19 of 20 seeds of perception noise σ 5 mm, 0.09 rad."""
+    and in at least 19 of 20 seeds of perception noise σ 5 mm, 0.09 rad; and the neural IK
+    converges on every tick of every variant (the closed loop's targets stay within reach)."""
     from handsim.sweep import run_sweep
 
     short = SWEEPS[grasp]
@@ -199,6 +200,8 @@ def test_every_shipped_grasp_meets_the_robustness_targets(tmp_path: Path, grasp:
     noise = run_sweep(ROOT / "scenarios" / "sweeps" / f"{short}_noise_seeds.toml", tmp_path / "noise", show_progress=False)
     ok = sum(bool(r["ok"]) for r in noise.rows)
     assert len(noise.rows) == 20 and ok >= 19, [(r["scenario.seed"], r["reasons"]) for r in noise.rows if not r["ok"]]
+    # the closed loop keeps its moved targets within reach: the neural IK converges on every tick
+    assert all(r["ik_unconverged"] == 0 for r in [*poses.rows, *noise.rows])
 
 
 def test_seeded_grasp_runs_are_deterministic(tmp_path: Path) -> None:

@@ -17,7 +17,7 @@ from handsim.tasks.grasp.monitor import GraspMonitor, GraspOutcome
 from handsim.tasks.grasp.phases import _CLOSE, _HOLD, _LIFT, _PHASE_INDEX, _SQUEEZE, PHASES, min_jerk
 from handsim.tasks.grasp.sensors import _SLOT, CONTACT_SLOTS, OFF_FORCE, OFF_NORMAL, OFF_POS, contact_addresses
 from handsim.tasks.grasp.variant import GraspVariant
-from ik import NeuralIK, make_solver, solve_exact
+from ik import NeuralIK, make_solver
 
 if TYPE_CHECKING:  # rerun only where a run records (a sweep's batches do not): imported there
     from handsim.recording import Recorder
@@ -35,6 +35,7 @@ FORCE_DEADBAND = 0.05  # a force within 5% of the plan is left as it is
 # meanwhile), the touching fingers backed off by BACKOFF [m] along their pressing directions
 RECENTRE_TICKS, RECENTRE_MAX, PALM_RISE, BACKOFF = 15, 0.02, 0.004, 0.004
 RECENTRE_SHAPES = ("sphere", "box", "cylinder")
+REACH_MARGIN = 1e-3  # [m] closed-loop targets keep this far inside a finger's reach
 WAIT_MAX = 50  # ticks the closed loop may hold a simulation's schedule, in all (0.5 s at 100 Hz)
 SEEK_LEAD = 0.003  # [m] how far ahead of its tip a finger seeking the object has its target
 RESUME_STEP = 2.5e-4  # [m] a tick: how fast the fingers go back to their plan after a re-centring
@@ -86,8 +87,10 @@ class GraspBatch:
         self.row_act = act[self.row_finger]  # (R, 2)
         self.row_scale = sim0._ctrl_scale[self.row_finger]  # (R, 2) command per radian (a tendon's length)
         kind, tol, error, max_iter = v0.ik_key
-        self.solver_fingers = [v.sim.fingers[k] for v in variants for k in v.active_idx]  # per IK row
-        self.solver = make_solver(kind, self.solver_fingers, tolerance=tol,
+        fingers = [v.sim.fingers[k] for v in variants for k in v.active_idx]  # per IK row
+        # each row's reach (the tip's distance from its MCP axis, fixed by θ2 alone), less REACH_MARGIN
+        self.row_reach = np.array([f.reach_range for f in fingers]) + np.array([REACH_MARGIN, -REACH_MARGIN])
+        self.solver = make_solver(kind, fingers, tolerance=tol,
                                   error=error, max_iterations=max_iter, row_seeds=[s for v in variants for s in v.row_seeds])
         # Part of planning: the solver starts on the open pose, the first tick's targets (for the
         # neural IK a cold start of ~100 iterations), so that the control loop starts warm.
@@ -319,7 +322,15 @@ class GraspBatch:
         if not self.row_closed.any():
             return self.targets[k]
         base = np.where(self.row_stopped[:, None], self.row_stop, self.targets[k])
-        return base + self.row_offset
+        moved = self.row_stopped | self.row_offset.any(axis=1)  # the plan's own targets are reachable
+        if not moved.any():
+            return base
+        t = base + self.row_offset
+        r = np.linalg.norm(t[moved], axis=1)
+        # within reach: beyond it (a finger backed off or pressed past its straight pose) the neural
+        # IK, whose θ2 = u2² has no gradient at 0, jumps instead of converging
+        t[moved] *= (np.clip(r, self.row_reach[moved, 0], self.row_reach[moved, 1]) / np.maximum(r, 1e-12))[:, None]
+        return t
 
     def _close_loop(self, k: int, sens: np.ndarray, xpos: np.ndarray, xmat: np.ndarray, site_xpos: np.ndarray,
                     contact_adr: np.ndarray, live: np.ndarray) -> np.ndarray:
@@ -396,8 +407,8 @@ class GraspBatch:
             origin, rot = v0.sim.plane_frames_at(xpos[sm][:, v0.sim._base], xmat[sm][:, v0.sim._base])  # (r, F, ...)
             j = np.arange(len(r))
             tip = np.einsum("rij,ri->rj", rot[j, fg], site_xpos[sm, v0.sim._site[fg]] - origin[j, fg])  # in the plane
-            base = self.tick_targets(k) - self.row_offset  # where the row's target is without its offset
-            ahead = np.einsum("ri,ri->r", tip + SEEK_LEAD * self.row_inward[r] - base[r] - before, self.row_inward[r])
+            base = np.where(self.row_stopped[r, None], self.row_stop[r], self.targets[k, r])  # without its offset
+            ahead = np.einsum("ri,ri->r", tip + SEEK_LEAD * self.row_inward[r] - base - before, self.row_inward[r])
             step = np.clip(ahead, 0.0, STEP_MAX)  # forward only, at most STEP_MAX a tick
             self.row_offset[r] = np.clip(before + step[:, None] * self.row_inward[r], -OFFSET_MAX, OFFSET_MAX)
             changed[seek] = np.any(self.row_offset[r] != before, axis=1)
@@ -455,9 +466,9 @@ class GraspBatch:
             hold = np.flatnonzero(np.isin(self.row_sim, new_sims))  # every finger waits where it is
             self.row_stop[hold] = np.where(self.row_stopped[hold, None], self.row_stop[hold], self.targets[k - 1, hold])
             self.row_stopped[hold] = True
-            # the touching ones back off along their pressing direction, kept within reach
+            # the touching ones back off along their pressing direction (tick_targets keeps it within reach)
             back = hold[self.row_touched[hold]]
-            self.row_stop[back] = self._reachable(back, self.row_stop[back] - BACKOFF * self.row_inward[back])
+            self.row_stop[back] -= BACKOFF * self.row_inward[back]
             out.extend(new_sims.tolist())
         going = np.flatnonzero(self.recentre_at >= 0)
         if len(going):
@@ -471,18 +482,6 @@ class GraspBatch:
                 self.row_touched[r] = False
                 out.extend(done.tolist())
         return np.array(sorted(set(out)), dtype=int)
-
-    def _reachable(self, rows: np.ndarray, targets: np.ndarray) -> np.ndarray:
-        """The nearest points to ``targets`` (r, 2) the rows' fingertips reach (the exact IK's best
-        effort, through the forward kinematics): a back-off that would leave the workspace stops
-        at its edge, where the neural IK still converges."""
-        out = targets.copy()
-        for j, r in enumerate(rows):
-            finger = self.solver_fingers[r]
-            res = solve_exact(finger, targets[j : j + 1], best_effort=True)
-            if not res.converged[0]:
-                out[j] = finger.tip(res.theta[0, :2])
-        return out
 
     def _sensed_offset(self, i: int, finger: int, point: np.ndarray, normal: np.ndarray) -> np.ndarray:
         """Simulation i's object offset from its perceived pose (3,) [m], sensed by ``finger``'s
