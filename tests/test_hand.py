@@ -522,7 +522,7 @@ def test_the_enveloping_grasp_holds_the_object_on_the_palm_as_well_as_the_finger
 def test_the_pinch_is_pad_to_pad(grasp_run) -> None:
     """Index and thumb touch the sphere with their distal pads only, and at the end of the hold
     their contact normals are within 30° of opposite (the grasp issue's bound; the planes 7 mm
-    apart allow 20° at best, 25° is measured)."""
+    apart plan 20°; held, the sphere settles between the pads: 4° is measured)."""
     contacts = grasp_run["summary"]["metrics"]["contacts"]
     assert {c["link"] for c in contacts} == {"index_distal", "thumb_distal"}
     normal = {c["finger"]: np.array(c["normal"]) for c in contacts}
