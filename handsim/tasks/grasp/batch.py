@@ -35,7 +35,7 @@ FORCE_DEADBAND = 0.05  # a force within 5% of the plan is left as it is
 # meanwhile), the touching fingers backed off by BACKOFF [m] along their pressing directions
 RECENTRE_TICKS, RECENTRE_MAX, PALM_RISE, BACKOFF = 15, 0.02, 0.004, 0.004
 RECENTRE_SHAPES = ("sphere", "box", "cylinder")
-REACH_MARGIN = 1e-3  # [m] closed-loop targets keep this far inside a finger's reach
+REACH_MARGIN = 5e-4  # [m] closed-loop targets keep this far inside a finger's reach
 WAIT_MAX = 50  # ticks the closed loop may hold a simulation's schedule, in all (0.5 s at 100 Hz)
 SEEK_LEAD = 0.003  # [m] how far ahead of its tip a finger seeking the object has its target
 RESUME_STEP = 2.5e-4  # [m] a tick: how fast the fingers go back to their plan after a re-centring
