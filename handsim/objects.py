@@ -43,8 +43,10 @@ class GraspObject:
         shape: "cylinder", "sphere" or "box".
         size: see the module docstring [m].
         mass: [kg].
-        friction: sliding friction coefficient [-] (torsional and rolling use MuJoCo's defaults
-            scaled by it).
+        friction: sliding friction coefficient [-] (torsional uses MuJoCo's default scaled by
+            it; the object's contacts have condim 4, so no rolling resistance: a sphere on the
+            table rolls freely. condim 6, with MuJoCo's rolling default, was measured: the pinch
+            lost a pose error and a noise seed of its target sweeps).
         position: (x, y) of its centre on the table [m]; it rests on the table top (z = 0).
         rgba: colour.
     """
