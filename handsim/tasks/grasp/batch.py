@@ -437,9 +437,10 @@ class GraspBatch:
         """Re-centre the palm on an object sensed where the planner was not told: on a simulation's
         first touch in the close or the squeeze, the sensed contact point and normal give the
         object's horizontal offset from its perceived pose (``GraspObject.offset_from_contact``: a
-        sphere's centre, a box's face); the palm then moves by it (min-jerk over RECENTRE_TICKS),
-        every finger waiting where it is and the touching ones backed off along their pressing
-        direction meanwhile, and they go on with their plan from the moved palm.
+        sphere's centre, a cylinder's axis, a box's face); the palm then moves by it (min-jerk over
+        RECENTRE_TICKS; a palm on the object rising PALM_RISE and back), every finger waiting where
+        it is and the touching ones backed off along their pressing direction meanwhile; then they
+        go back to their plan from the moved palm (``row_resuming``, RESUME_STEP a tick).
         Returns the simulations whose finger targets changed."""
         out: list[int] = []
         if not self.recentre_on.any():
