@@ -19,6 +19,7 @@ docs/grasping.md quotes the table.
 
 from __future__ import annotations
 
+import dataclasses
 import sys
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -52,8 +53,6 @@ def ok_count(sweep_file: Path, variant_edit: Callable[[GraspVariant], None] | No
     variants = []
     for s in sweep.scenarios:
         if loop is not None:
-            import dataclasses
-
             grasp = dataclasses.replace(s.config.grasp, loop=loop)
             s = dataclasses.replace(s, config=dataclasses.replace(s.config, grasp=grasp))
         v = GraspVariant(s)
@@ -70,7 +69,7 @@ def no_noslip(v: GraspVariant) -> None:
 
 CONFIGS: dict[str, Callable[[Path], tuple[int, int]]] = {
     "as shipped": lambda f: ok_count(f),
-    "no re-centring": lambda f: _with("RECENTRE_SHAPES", (), f),
+    "no re-centring": lambda f: _with("RECENTRE", False, f),
     "no waits": lambda f: _with("WAIT_MAX", 0, f),
     "no noslip": lambda f: ok_count(f, no_noslip),
     "open loop": lambda f: ok_count(f, loop="open"),

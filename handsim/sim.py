@@ -291,12 +291,15 @@ class Simulation:
         [m] and rotation matrices (F, 9); ``plane_frames_at`` turns them into plane frames."""
         return self.data.xpos[self._base], self.data.xmat[self._base]
 
-    def plane_frames_at(self, xpos: np.ndarray, xmat: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def plane_frames_at(self, xpos: np.ndarray, xmat: np.ndarray,
+                        fingers: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Plane frames for base poses (..., F, 3) and (..., F, 9), as ``base_poses`` returns them
-        (stacked over time, say): origins (..., F, 3) [m] and world-from-plane axes (..., F, 3, 2)."""
+        (stacked over time, say): origins (..., F, 3) [m] and world-from-plane axes (..., F, 3, 2).
+        With ``fingers`` (R,) the poses are those fingers' bases, (..., R, 3) and (..., R, 9)."""
+        idx = slice(None) if fingers is None else fingers
         r_body = np.asarray(xmat).reshape(*np.shape(xmat)[:-1], 3, 3)
-        origin = xpos + np.einsum("...fij,fj->...fi", r_body, self._origin_local)
-        return origin, np.einsum("...fij,fjk->...fik", r_body, self._rot_local)
+        origin = xpos + np.einsum("...fij,fj->...fi", r_body, self._origin_local[idx])
+        return origin, np.einsum("...fij,fjk->...fik", r_body, self._rot_local[idx])
 
     def plane_frames(self) -> tuple[np.ndarray, np.ndarray]:
         """Current plane frames: origins (F, 3) [m] and world-from-plane axes (F, 3, 2)."""

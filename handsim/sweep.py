@@ -131,14 +131,15 @@ def load_sweep(path: str | Path) -> Sweep:
     if not kind.batched:
         batched = ", ".join(repr(k) for k, v in KINDS.items() if v.batched)
         raise ScenarioError(f"{p}: the base scenario is of kind {first.kind!r}; sweeps run the kinds {batched}")
-    vary, cases = raw.get("vary", {}), raw.get("case", [{}])
-    if not isinstance(vary, dict) or not isinstance(cases, list) or not cases or (
-            "case" in raw and not all(isinstance(c, dict) and c for c in cases)):
+    vary, cases = raw.get("vary", {}), raw.get("case")
+    listed = cases is None or (isinstance(cases, list) and cases and all(isinstance(c, dict) and c for c in cases))
+    if not isinstance(vary, dict) or not listed:
         raise ScenarioError(f"{p}: [vary] is a table of dotted keys, each a list of values, and each [[case]] a "
                             'table of dotted keys and one value each, e.g. [[case]] "perception.yaw_error" = 0.26')
-    if not vary and cases == [{}]:
+    if not vary and cases is None:
         raise ScenarioError(f"{p}: missing the [vary] table: dotted keys of the base scenario, each a list of values, "
                             'e.g. "object.mass" = [0.1, 0.2] (or [[case]] tables, one variant each)')
+    cases = cases or [{}]  # no cases: the product of [vary] alone
     case_keys = list(dict.fromkeys(k for c in cases for k in c))
     for key in case_keys:
         _check_key(p, "[[case]]", key, kind.schema)

@@ -14,6 +14,7 @@ from handsim.objects import GraspObject
 from handsim.runner import run_scenario
 from handsim.scenario import load_scenario
 from handsim.sim import Simulation
+from handsim.sweep import run_sweep
 from ik import Finger
 from tests.conftest import MODELS, ROOT, random_theta12
 
@@ -191,8 +192,6 @@ def test_every_shipped_grasp_meets_the_robustness_targets(tmp_path: Path, grasp:
     included) with each pose error alone (±1 cm in x, in y; ±15° of yaw for cylinder and box),
     and in at least 19 of 20 seeds of perception noise σ 5 mm, 0.09 rad; and the neural IK
     converges on every tick of every variant (the closed loop's targets stay within reach)."""
-    from handsim.sweep import run_sweep
-
     short = SWEEPS[grasp]
     poses = run_sweep(ROOT / "scenarios" / "sweeps" / f"{short}_pose_errors.toml", tmp_path / "pose", show_progress=False)
     failed = [(r["perception.position_error"], r["perception.yaw_error"], r["reasons"]) for r in poses.rows if not r["ok"]]

@@ -34,7 +34,7 @@ FORCE_DEADBAND = 0.05  # a force within 5% of the plan is left as it is
 # RECENTRE_TICKS, by at most RECENTRE_MAX [m] a side (a palm on the object rising by PALM_RISE [m]
 # meanwhile), the touching fingers backed off by BACKOFF [m] along their pressing directions
 RECENTRE_TICKS, RECENTRE_MAX, PALM_RISE, BACKOFF = 15, 0.02, 0.004, 0.004
-RECENTRE_SHAPES = ("sphere", "box", "cylinder")
+RECENTRE = True  # the first touch re-centres the palm (bench_closed_loop.py measures it switched off)
 REACH_MARGIN = 5e-4  # [m] closed-loop targets keep this far inside a finger's reach
 WAIT_MAX = 50  # ticks the closed loop may hold a simulation's schedule, in all (0.5 s at 100 Hz)
 SEEK_LEAD = 0.003  # [m] how far ahead of its tip a finger seeking the object has its target
@@ -107,9 +107,11 @@ class GraspBatch:
         self.row_force = np.concatenate([v.planned_force for v in variants])
         self.row_inward = np.concatenate([v.planned_inward for v in variants])  # (R, 2)
         self.row_touched = np.zeros(len(self.row_sim), dtype=bool)  # has touched since the close began
-        # re-centring, per simulation (RECENTRE_SHAPES, closed loop): the palm's shift towards where
+        # re-centring, per simulation (closed loop): the palm's shift towards where
         # the object was sensed, and when it began (-1: not yet)
-        self.recentre_on = np.array([v.closed_loop and v.perceived.shape in RECENTRE_SHAPES for v in variants])
+        self.recentre_on = np.array([v.closed_loop and RECENTRE for v in variants])
+        # palms planned within PALM_RISE of the object rise while they re-centre (else they drag it)
+        self.palm_on_object = np.array([v.config.grasp.gap[1] <= PALM_RISE for v in variants])
         self.recentre_at = np.full(self.nsim, -1)
         self.shift_goal = np.zeros((self.nsim, 3))
         self.shift = np.zeros((self.nsim, 3))
@@ -205,7 +207,6 @@ class GraspBatch:
             recorder.on_flush(lambda: self._flush(recorder, frames))
         step_stage = mujoco.mjtStage.mjSTAGE_VEL  # positions and velocities current after each tick
         tick_s = self.steps_per_tick * self.timestep
-        xquat, site_xpos, xmat = (b.bind(f) for f in ("xquat", "site_xpos", "xmat")) if recorder is not None else (xpos,) * 3
         everyone = np.arange(n)
         scratch = mujoco.MjData(m0)  # a simulation's whole MjData, read at the end of each phase
         all_live = True
@@ -289,8 +290,8 @@ class GraspBatch:
             if recorder is not None and live[0] and (k % v0.ticks_per_frame == v0.ticks_per_frame - 1):
                 t_log = time.perf_counter()
                 t_now = float(tbind[0])
-                self._frame(recorder, frames, k, t_now, sens[0, slot_normals].sum(axis=1), q[0], xpos[0], xquat[0],
-                            site_xpos[0], xmat[0])
+                self._frame(recorder, frames, k, t_now, sens[0, slot_normals].sum(axis=1), q[0], xpos[0],
+                            xquat_all[0], sites[0], xmat_all[0])
                 if on_frame is not None:  # it renders the variant's sim.data: the batch's state, copied there
                     b.get_data(0, v0.sim.data)
                     on_frame(t_now)
@@ -380,10 +381,7 @@ class GraspBatch:
         changed = new.copy()
         if regulate.any():
             r, sm, fg = rows[regulate], sims[regulate], fingers[regulate]
-            v0 = self.variants[0]
-            frames = v0.sim._rot_local[fg]  # (r, 3, 2) plane axes in the base body's frame
-            r_body = xmat[sm, v0.sim._base[fg]].reshape(-1, 3, 3)
-            axes = np.einsum("rij,rjk->rik", r_body, frames)  # (r, 3, 2) world-from-plane
+            _, axes = self._row_frames(sm, fg, xpos, xmat)
             push = np.einsum("rik,ri->rk", axes, normal[regulate])  # the normal in the plane
             err = self.row_force[r] - force[regulate]  # [N] short of the plan: push further in
             err[np.abs(err) < FORCE_DEADBAND * self.row_force[r]] = 0.0  # close enough: no new IK
@@ -396,17 +394,16 @@ class GraspBatch:
         # where the planner was told) closes further along its planned pressing direction until it
         # touches: its target SEEK_LEAD ahead of where its tip is (a target far ahead would strike
         # the object when it comes), bounded like the regulation's offset
-        squeezed = (self.phase[k, sims] == _SQUEEZE) & self.last[k, sims]
-        busy = (ramping | self.row_resuming[rows]) & (self.phase[k, sims] <= _SQUEEZE)
+        squeezed = (phase == _SQUEEZE) & self.last[k, sims]
+        busy = (ramping | self.row_resuming[rows]) & (phase <= _SQUEEZE)
         self._wait(k, np.unique(sims[busy | (squeezed & ~found)]))
-        seek = ~self.row_touched[rows] & ((self.phase[k, sims] == _LIFT) | squeezed) & ~ramping
+        seek = ~self.row_touched[rows] & ((phase == _LIFT) | squeezed) & ~ramping
         if seek.any():
             r = rows[seek]
             before = self.row_offset[r].copy()
-            v0, sm, fg = self.variants[0], sims[seek], fingers[seek]
-            origin, rot = v0.sim.plane_frames_at(xpos[sm][:, v0.sim._base], xmat[sm][:, v0.sim._base])  # (r, F, ...)
-            j = np.arange(len(r))
-            tip = np.einsum("rij,ri->rj", rot[j, fg], site_xpos[sm, v0.sim._site[fg]] - origin[j, fg])  # in the plane
+            sm, fg = sims[seek], fingers[seek]
+            origin, rot = self._row_frames(sm, fg, xpos, xmat)
+            tip = np.einsum("rij,ri->rj", rot, site_xpos[sm, self.variants[0].sim._site[fg]] - origin)  # in the plane
             base = np.where(self.row_stopped[r, None], self.row_stop[r], self.targets[k, r])  # without its offset
             ahead = np.einsum("ri,ri->r", tip + SEEK_LEAD * self.row_inward[r] - base - before, self.row_inward[r])
             step = np.clip(ahead, 0.0, STEP_MAX)  # forward only, at most STEP_MAX a tick
@@ -416,6 +413,13 @@ class GraspBatch:
         out[sims[changed]] = True
         out[changed_sims] = True
         return out
+
+    def _row_frames(self, sims: np.ndarray, fingers: np.ndarray, xpos: np.ndarray,
+                    xmat: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The plane frames of rows (simulation, finger) now: origins (r, 3), world-from-plane (r, 3, 2)."""
+        sim = self.variants[0].sim
+        base = sim._base[fingers]
+        return sim.plane_frames_at(xpos[sims, base], xmat[sims, base], fingers=fingers)
 
     def _wait(self, k: int, sims: np.ndarray) -> None:
         """Hold these simulations' schedules one tick at tick k: its entries repeat at k + 1 (the
@@ -461,7 +465,7 @@ class GraspBatch:
             self.shift_goal[new_sims] = np.clip(goal, -RECENTRE_MAX, RECENTRE_MAX)
             # a palm on the object (or planned within PALM_RISE of it) rises by PALM_RISE while it
             # moves: else it drags the object along
-            on = np.array([sens[i, palm_adr] > 0 or self.variants[i].config.grasp.gap[1] <= PALM_RISE for i in new_sims])
+            on = (sens[new_sims, palm_adr] > 0) | self.palm_on_object[new_sims]
             self.shift_goal[new_sims, 2] = np.where(on, PALM_RISE, 0.0)
             self.recentre_at[new_sims] = k
             hold = np.flatnonzero(np.isin(self.row_sim, new_sims))  # every finger waits where it is
@@ -471,7 +475,8 @@ class GraspBatch:
             back = hold[self.row_touched[hold]]
             self.row_stop[back] -= BACKOFF * self.row_inward[back]
             out.extend(new_sims.tolist())
-        going = np.flatnonzero(self.recentre_at >= 0)
+        # palms moving now (a finished move keeps its last shift)
+        going = np.flatnonzero((self.recentre_at >= 0) & (k - self.recentre_at <= RECENTRE_TICKS))
         if len(going):
             s = np.clip((k - self.recentre_at[going]) / RECENTRE_TICKS, 0.0, 1.0)
             self.shift[going, :2] = min_jerk(s)[:, None] * self.shift_goal[going, :2]
