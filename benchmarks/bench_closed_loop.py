@@ -28,9 +28,9 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-import handsim.tasks.grasp.batch as batch_module  # noqa: E402
+import handsim.grasp.controller as batch_module  # noqa: E402
+from handsim.grasp import GraspBatch, GraspVariant  # noqa: E402
 from handsim.sweep import load_sweep  # noqa: E402
-from handsim.tasks.grasp import GraspBatch, GraspVariant  # noqa: E402
 
 GRASPS = {"power_grasp_cylinder": "cylinder", "envelop_cylinder": "envelop", "box_grasp": "box",
           "pinch_sphere": "sphere", "tripod_sphere": "tripod"}

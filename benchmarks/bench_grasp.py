@@ -18,10 +18,10 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from handsim.config.scenario import load_scenario
+from handsim.grasp import GraspTask
 from handsim.paths import SCENARIOS_DIR
 from handsim.runner import run_scenario
-from handsim.scenario import load_scenario
-from handsim.tasks.grasp import GraspTask
 
 GRASPS = ("power_grasp_cylinder", "envelop_cylinder", "pinch_sphere", "box_grasp", "tripod_sphere")
 REPEATS = 3  # runs and bare loops each: the best of 3 (this machine's timings vary by about ±20%)

@@ -20,11 +20,11 @@ import mujoco
 import numpy as np
 import rerun as rr
 
-from handsim.meshes import body_meshes
+from handsim.config.scenario import load_scenario
+from handsim.io.meshes import body_meshes
+from handsim.io.recording import Recorder
 from handsim.paths import SCENARIOS_DIR
-from handsim.recording import Recorder
 from handsim.runner import run_scenario
-from handsim.scenario import load_scenario
 from handsim.tasks.finger_path import FingerPathTask
 
 PAPER = SCENARIOS_DIR / "paper_curve.toml"

@@ -28,10 +28,10 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from handsim.batching import batch_of, start_from  # noqa: E402
+from handsim.grasp import GraspBatch  # noqa: E402
+from handsim.physics.batching import batch_of, start_from  # noqa: E402
 from handsim.sweep import chunks, load_sweep  # noqa: E402
 from handsim.tasks import KINDS  # noqa: E402
-from handsim.tasks.grasp import GraspBatch  # noqa: E402
 
 SWEEP = """[sweep]
 scenario = "{base}"

@@ -17,7 +17,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-from handsim.gl import RenderingUnavailable, select_backend
+from handsim.io.gl import RenderingUnavailable, select_backend
 
 try:  # before MuJoCo is imported, which fixes the OpenGL backend
     select_backend()
@@ -32,11 +32,11 @@ import matplotlib.pyplot as plt  # noqa: E402
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
+from handsim.io.recording import read_recording  # noqa: E402
+from handsim.io.render import Camera  # noqa: E402
 from handsim.paths import SCENARIOS_DIR  # noqa: E402
-from handsim.recording import read_recording  # noqa: E402
-from handsim.render import Camera  # noqa: E402
+from handsim.physics.simulation import Simulation  # noqa: E402
 from handsim.runner import run_scenario  # noqa: E402
-from handsim.sim import Simulation  # noqa: E402
 
 
 def series(rec: dict, entity: str) -> tuple[np.ndarray, np.ndarray]:
@@ -122,7 +122,7 @@ def grasp_figures(out: Path) -> None:
 def viewer_figures(out: Path) -> None:
     """What a user sees in rerun's viewer (the real one, headless): the paper's finger with the
     Figs. 4-5 plots, and the cylinder grasp at the end of its hold."""
-    from handsim.playback import HeadlessViewer
+    from handsim.io.playback import HeadlessViewer
 
     with tempfile.TemporaryDirectory() as tmp, HeadlessViewer(size=(1600, 1000)) as viewer:
         for name, png in (("paper_curve", "viewer_paper.png"), ("power_grasp_cylinder", "viewer_grasp.png")):

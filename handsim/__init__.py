@@ -2,7 +2,7 @@
 the neural IK of :mod:`ik`, run headless and recorded with rerun.
 
 Importing handsim imports neither MuJoCo nor any OpenGL library: the GL backend is chosen only
-when something is rendered (:mod:`handsim.gl`).
+when something is rendered (:mod:`handsim.io.gl`).
 """
 
 from handsim.errors import HandsimError, OutputExistsError, ScenarioError, SimulationError

@@ -11,8 +11,9 @@ import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
-from handsim import __version__, gl
+from handsim import __version__
 from handsim.errors import EXIT_INTERRUPTED, HandsimError, Interrupted
+from handsim.io import gl
 from handsim.paths import PAPER_FINGER_SCENE
 from ik import Finger, FingerNotFoundError, IKError
 
@@ -91,8 +92,8 @@ def _ik(args: argparse.Namespace) -> int:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from handsim.output import check_output
-    from handsim.scenario import load_scenario
+    from handsim.config.scenario import load_scenario
+    from handsim.io.output import check_output
 
     scenario = load_scenario(args.scenario)  # needs no MuJoCo: says whether the run renders
     check_output(args.out, args.force)  # a bad --out is refused before anything is imported or planned
@@ -102,7 +103,7 @@ def _run(args: argparse.Namespace) -> int:
         gl.without_rendering()
     live = None
     if args.spawn or args.connect:
-        from handsim import viewer
+        from handsim.io import viewer
 
         live = viewer.spawn_native() if args.spawn else viewer.live_url(args.connect)
     from handsim.runner import run_scenario
@@ -148,7 +149,7 @@ def _sweep(args: argparse.Namespace) -> int:
 
 
 def _view(args: argparse.Namespace) -> int:
-    from handsim import viewer
+    from handsim.io import viewer
 
     path = viewer.recording_path(args.recording)
     if args.screenshot:
@@ -160,7 +161,7 @@ def _view(args: argparse.Namespace) -> int:
 
 def _screenshot(recording: Path, out: Path, at: str, force: bool) -> int:
     """The real viewer, headless, paused at ``at``; the whole window as a PNG."""
-    from handsim.playback import HeadlessViewer
+    from handsim.io.playback import HeadlessViewer
 
     if out.suffix.lower() != ".png":
         raise HandsimError(f"--screenshot {str(out)!r} must name a .png file")

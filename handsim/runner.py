@@ -20,12 +20,12 @@ import mujoco
 import numpy as np
 import rerun as rr
 
+from handsim.config.scenario import Scenario, load_scenario
 from handsim.errors import EXIT_INTERRUPTED, Interrupted, SimulationError, catching_signals
-from handsim.meshes import body_meshes
-from handsim.output import atomic_replace, atomic_write_json, check_output, prepare_output
-from handsim.progress import Progress
-from handsim.recording import Recorder
-from handsim.scenario import Scenario, load_scenario
+from handsim.io.meshes import body_meshes
+from handsim.io.output import atomic_replace, atomic_write_json, check_output, prepare_output
+from handsim.io.progress import Progress
+from handsim.io.recording import Recorder
 from handsim.tasks import KINDS
 from handsim.tasks.base import RunContext, Timing
 
@@ -93,7 +93,7 @@ def _run(path: str | Path | Scenario, out_dir: str | Path, force: bool, camera: 
     renders = scenario.config.recording.camera if camera is None else camera  # the flag wins; the scenario stays as loaded
     check()  # interrupted while planning: nothing written yet
     if renders or video:  # fail on a missing GL backend before anything is written
-        from handsim.render import Camera
+        from handsim.io.render import Camera
 
         Camera(task.sim.model, 16, 16).close()
     out = prepare_output(out_dir, force)
@@ -112,11 +112,11 @@ def _run(path: str | Path | Scenario, out_dir: str | Path, force: bool, camera: 
     reasons: list[str] = []
     try:
         if renders:
-            from handsim.render import CameraLogger
+            from handsim.io.render import CameraLogger
 
             sinks.append(CameraLogger(task.sim, recorder, scenario.config.recording.camera_rate))
         if video:
-            from handsim.render import VideoWriter
+            from handsim.io.render import VideoWriter
 
             sinks.append(VideoWriter(task.sim, out / VIDEO))
         if sinks:

@@ -9,7 +9,7 @@ import sys
 
 import pytest
 
-from handsim.scenario_doc import DOC, MARKER, reference
+from handsim.config.doc import DOC, MARKER, reference
 from handsim.tasks import SCHEMAS
 from tests.conftest import ROOT
 
@@ -59,4 +59,4 @@ def test_scenario_doc_names_exactly_the_schemas_keys() -> None:
 
 def test_scenario_doc_reference_is_generated_from_the_current_schema() -> None:
     text = DOC.read_text()
-    assert text.split(MARKER, 1)[1].strip() == reference().strip(), "run: python -m handsim.scenario_doc"
+    assert text.split(MARKER, 1)[1].strip() == reference().strip(), "run: python -m handsim.config.doc"

@@ -69,7 +69,7 @@ def test_the_tendon_finger_reads_the_same_finger_from_its_tendon_and_springs(pap
 def test_the_tendon_coupling_holds_at_rest_and_yields_under_load() -> None:
     """In free motion, at rest, DIP = λ PIP within 2e-3 rad (the springs balance the tendon's pull);
     pushed back at its tip, the tendon finger's distal joint gives way where the equality's does not."""
-    from handsim.sim import Simulation
+    from handsim.physics.simulation import Simulation
 
     rng = np.random.default_rng(4)
     deviation = {}

@@ -9,11 +9,11 @@ import mujoco
 import numpy as np
 import pytest
 
+from handsim.config.scenario import load_scenario
 from handsim.errors import ScenarioError
 from handsim.objects import GraspObject
+from handsim.physics.simulation import Simulation
 from handsim.runner import run_scenario
-from handsim.scenario import load_scenario
-from handsim.sim import Simulation
 from handsim.sweep import run_sweep
 from ik import Finger
 from tests.conftest import MODELS, ROOT, random_theta12
@@ -151,7 +151,7 @@ def test_coupling_holds_in_every_finger_during_the_grasps(grasp_run) -> None:
 
 
 def test_recording_holds_meshes_paths_contacts_and_height(grasp_run) -> None:
-    from handsim.recording import read_recording
+    from handsim.io.recording import read_recording
 
     rec = read_recording(grasp_run["out"] / "recording.rrd")
     assert "Mesh3D:vertex_positions" in rec["/world/bodies/object"]
@@ -246,7 +246,7 @@ def test_object_off_the_table_is_refused_naming_the_tables_extent(tmp_path: Path
 def test_object_inside_the_hands_start_pose_is_refused(tmp_path: Path) -> None:
     """The start pose is planned around the object, so a scenario cannot place one inside it (yet:
     perception error will); the check itself is tested by moving the object's start into the palm."""
-    from handsim.tasks.grasp import GraspVariant
+    from handsim.grasp import GraspVariant
 
     variant = GraspVariant(load_scenario(ROOT / "scenarios" / "power_grasp_cylinder.toml"))  # the shipped one passes
     model = variant.sim.model
@@ -268,7 +268,7 @@ def test_changing_size_and_mass_within_range_still_grasps(tmp_path: Path) -> Non
 
 
 def test_approach_paths_are_followed_by_arc_length_with_a_minimum_jerk_profile() -> None:
-    from handsim.tasks.grasp import along, arc_lengths, min_jerk
+    from handsim.grasp import along, arc_lengths, min_jerk
 
     path = np.array([[0.0, 0.0], [0.03, 0.0], [0.03, 0.01]])  # 30 mm, then 10 mm
     cum = arc_lengths(path)
@@ -394,7 +394,7 @@ def test_the_closed_loop_squeezes_each_finger_to_its_planned_force(grasp_run) ->
 
 
 def test_the_planner_is_told_the_perceived_pose_and_the_physics_keeps_the_true_one(tmp_path: Path) -> None:
-    from handsim.tasks.grasp import GraspVariant
+    from handsim.grasp import GraspVariant
 
     def variant(extra: str) -> GraspVariant:
         text = (ROOT / "scenarios" / "power_grasp_cylinder.toml").read_text().replace('model = "../models',

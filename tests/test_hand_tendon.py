@@ -9,10 +9,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from handsim.physics.simulation import Simulation
 from handsim.runner import run_scenario
-from handsim.sim import Simulation
-from handsim.tendon_variant import HAND, HAND_TENDON, tendon_variant
 from tests.conftest import MODELS, ROOT
+from tools.tendon_variant import HAND, HAND_TENDON, tendon_variant
 
 SCENE = MODELS / "hand" / "scene_grasp.xml"
 TENDON_SCENE = MODELS / "hand" / "scene_grasp_tendon.xml"
@@ -20,7 +20,7 @@ GRASPS = ("power_grasp_cylinder", "pinch_sphere", "box_grasp", "envelop_cylinder
 
 
 def test_the_committed_tendon_hand_is_the_one_written_from_hand_xml() -> None:
-    assert HAND_TENDON.read_text() == tendon_variant(HAND.read_text()), "run: python -m handsim.tendon_variant"
+    assert HAND_TENDON.read_text() == tendon_variant(HAND.read_text()), "run: python -m tools.tendon_variant"
 
 
 def test_the_tendon_hand_reads_the_same_fingers_and_couplings_from_its_tendons_and_springs() -> None:

@@ -18,8 +18,8 @@ from pathlib import Path
 
 import pytest
 
-from handsim import gl
-from handsim.recording import read_recording
+from handsim.io import gl
+from handsim.io.recording import read_recording
 from tests.conftest import MODELS, ROOT
 
 PAPER = ROOT / "scenarios" / "paper_curve.toml"
@@ -61,7 +61,7 @@ def absolute(text: str) -> str:
 
 @needs_hiding
 def test_the_hiding_really_leaves_no_gl_backend() -> None:
-    probe = "from handsim import gl; print(gl.backend_loads('egl'), gl.backend_loads('osmesa'))"
+    probe = "from handsim.io import gl; print(gl.backend_loads('egl'), gl.backend_loads('osmesa'))"
     res = without_gl(sys.executable, "-c", probe)
     assert res.returncode == 0, res.stderr
     assert res.stdout.split() == ["False", "False"]
@@ -69,7 +69,7 @@ def test_the_hiding_really_leaves_no_gl_backend() -> None:
 
 @needs_hiding
 def test_import_handsim_and_ik_need_no_gl_even_with_a_broken_mujoco_gl() -> None:
-    code = "import handsim, ik, handsim.gl, sys; assert 'mujoco' not in sys.modules; print('ok')"
+    code = "import handsim, ik, handsim.io.gl, sys; assert 'mujoco' not in sys.modules; print('ok')"
     res = without_gl(sys.executable, "-c", code, env={"MUJOCO_GL": "osmesa"})
     assert res.returncode == 0 and res.stdout.strip() == "ok", res.stderr
 

@@ -88,7 +88,7 @@ def test_quaternion_helpers_agree_with_mujoco() -> None:
     """The grasp metrics' relative orientation and angle, against MuJoCo's own quaternion maths."""
     import mujoco
 
-    from handsim.quat import quat_angle, quat_relative
+    from handsim.physics.quat import quat_angle, quat_relative
 
     rng = np.random.default_rng(11)
     qa, qb = (q / np.linalg.norm(q, axis=1, keepdims=True) for q in rng.normal(size=(2, 200, 4)))

@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from handsim.recording import read_recording
+from handsim.io.recording import read_recording
 from handsim.runner import run_scenario
 from ik import Finger
 from tests.conftest import FINGER_SCENE, ROOT

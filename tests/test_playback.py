@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from handsim.playback import VIEWER_HINT, HeadlessViewer, vulkan_driver
+from handsim.io.playback import VIEWER_HINT, HeadlessViewer, vulkan_driver
 from handsim.runner import run_scenario
 from tests.conftest import ROOT
 
@@ -109,7 +109,7 @@ def test_connect_streams_the_run_live_with_the_recordings_entities_and_layout(vi
     streamed = next(t for t in live[-1].timelines if t.name == "sim_time")
     summary = json.loads((out / "summary.json").read_text())
     assert streamed.end / 1e9 == pytest.approx(summary["timing"]["sim_s"], abs=0.01)
-    from handsim.recording import read_recording
+    from handsim.io.recording import read_recording
 
     on_disk = read_recording(out / "recording.rrd")  # the file is written as well, whole
     assert "/world/bodies/object" in on_disk and "/plots/contact/total" in on_disk

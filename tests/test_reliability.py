@@ -19,11 +19,11 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from handsim.cli import main
+from handsim.config.scenario import load_scenario
 from handsim.errors import ScenarioError, SimulationError
-from handsim.recording import read_recording
+from handsim.io.recording import read_recording
+from handsim.physics.simulation import Simulation
 from handsim.runner import run_scenario
-from handsim.scenario import load_scenario
-from handsim.sim import Simulation
 from handsim.tasks import SCHEMAS
 from tests.conftest import FINGER_SCENE, MODELS, ROOT
 

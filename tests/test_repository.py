@@ -7,7 +7,7 @@ import re
 
 import pytest
 
-from handsim.scenario import load_scenario
+from handsim.config.scenario import load_scenario
 from tests.conftest import ROOT
 
 

@@ -90,7 +90,7 @@ def test_a_loaded_scenario_is_typed_frozen_and_filled_with_defaults() -> None:
     or changes what was loaded."""
     import dataclasses
 
-    from handsim.scenario import load_scenario
+    from handsim.config.scenario import load_scenario
     from handsim.tasks.schemas import GraspConfig, MotionTable, ObjectTable
 
     s = load_scenario(ROOT / "scenarios" / "pinch_sphere.toml")

@@ -154,7 +154,7 @@ def test_failed_variants_get_recordings(tmp_path: Path) -> None:
 def test_every_shipped_sweep_is_valid_and_every_variant_is_planned(path: Path) -> None:
     """A shipped sweep whose variant the planner refuses (an object out of the hand's range) would
     be refused as a whole when run: each loads, and every variant plans."""
-    from handsim.tasks.grasp import GraspVariant
+    from handsim.grasp import GraspVariant
 
     sweep = load_sweep(path)
     assert len(sweep) >= 2

@@ -13,7 +13,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from handsim.scenario import Field, Schema, schema_of
+from handsim.config.schema import Field, Schema, schema_of
 from handsim.tasks.schemas import FingerPathConfig, GraspConfig
 
 __all__ = ["TaskKind", "KINDS", "SCHEMAS"]
@@ -52,7 +52,7 @@ class TaskKind:
 
 KINDS: dict[str, TaskKind] = {k.name: k for k in (
     TaskKind("finger_path", FingerPathConfig, "handsim.tasks.finger_path", "FingerPathTask"),
-    TaskKind("grasp", GraspConfig, "handsim.tasks.grasp", "GraspTask", variant_cls="GraspVariant"),
+    TaskKind("grasp", GraspConfig, "handsim.grasp", "GraspTask", variant_cls="GraspVariant"),
 )}
 
 #: Each kind's schema: its own tables and the common ones.

@@ -9,13 +9,13 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Protocol
 
 from handsim.errors import Interrupted
-from handsim.progress import Progress
+from handsim.io.progress import Progress
 
 if TYPE_CHECKING:  # rerun is imported by what records, not by every task (a sweep records nothing)
     import rerun.blueprint as rrb
 
-    from handsim.recording import Recorder
-    from handsim.sim import Simulation
+    from handsim.io.recording import Recorder
+    from handsim.physics.simulation import Simulation
 
 __all__ = ["Task", "RunContext", "Timing"]
 

@@ -15,11 +15,11 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
+from handsim.config.scenario import Scenario
 from handsim.curves import paper_curve
 from handsim.errors import ScenarioError
-from handsim.recording import Recorder, camera_eye, layout
-from handsim.scenario import Scenario
-from handsim.sim import FingerOverride, Simulation
+from handsim.io.recording import Recorder, camera_eye, layout
+from handsim.physics.simulation import FingerOverride, Simulation
 from handsim.tasks.base import RunContext
 from handsim.tasks.schemas import FingerPathConfig
 from ik import NeuralIK, UnreachableTargetError, make_solver

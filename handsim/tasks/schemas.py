@@ -9,11 +9,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from handsim.scenario import (
+from handsim.config.schema import (
     Check,
-    IKTable,
-    RecordingTable,
-    ScenarioTable,
     Schema,
     all_positive,
     between,
@@ -23,6 +20,7 @@ from handsim.scenario import (
     positive,
     schema_of,
 )
+from handsim.config.tables import IKTable, RecordingTable, ScenarioTable
 
 __all__ = ["FingerPathConfig", "GraspConfig", "FINGER_PATH", "GRASP", "HAND_FINGERS"]
 
@@ -148,7 +146,7 @@ class GraspSuccessTable:
 @dataclass(frozen=True)
 class EvaluationTable:
     """``[evaluation]``: the perturbation test after the hold (part of ``ok``) and the palm shake
-    reported beside it (handsim/tasks/evaluation.py)."""
+    reported beside it (handsim/grasp/evaluation.py)."""
 
     perturbation: bool = key("bool", True, doc="push the held object along ±x, ±y, ±z after the hold, part of ok")
     perturbation_g: float = key("number", 1.0, check=between(0, 10),

@@ -20,9 +20,9 @@ import mujoco
 import mujoco.batch
 import numpy as np
 
-from handsim.batching import STATE, batch_of, start_from
-from handsim.quat import quat_angle, quat_relative
-from handsim.tasks.grasp.sensors import contact_addresses
+from handsim.physics.batching import STATE, batch_of, start_from
+from handsim.physics.quat import quat_angle, quat_relative
+from handsim.physics.sensors import contact_addresses
 
 __all__ = ["DIRECTIONS", "SHAKES", "perturb"]
 

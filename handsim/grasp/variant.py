@@ -9,14 +9,14 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from handsim.batching import STATE
+from handsim.config.scenario import Scenario
 from handsim.errors import ScenarioError
-from handsim.grasp_planner import GraspPlan, open_pose, plan_grasp
+from handsim.grasp.phases import PHASES, Phase, along, arc_lengths, min_jerk
+from handsim.grasp.planner import GraspPlan, open_pose, plan_grasp
 from handsim.objects import OBJECT_BODY, TABLE_GEOM, GraspObject, check_on_table, insert_object
-from handsim.scenario import Scenario
-from handsim.sim import Simulation, load_spec
-from handsim.tasks.grasp.phases import PHASES, Phase, along, arc_lengths, min_jerk
-from handsim.tasks.grasp.sensors import add_contact_sensors
+from handsim.physics.batching import STATE
+from handsim.physics.sensors import add_contact_sensors
+from handsim.physics.simulation import Simulation, load_spec
 from handsim.tasks.schemas import GraspConfig
 from ik.mjcf import finger_names
 

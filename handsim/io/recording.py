@@ -17,8 +17,8 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
-from handsim.meshes import BodyMesh, body_meshes
-from handsim.sim import Simulation
+from handsim.io.meshes import BodyMesh, body_meshes
+from handsim.physics.simulation import Simulation
 
 __all__ = ["Recorder", "TIMELINE", "layout"]
 

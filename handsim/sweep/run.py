@@ -47,10 +47,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from handsim.config.scenario import Scenario, read_toml, scenario_from_tables
+from handsim.config.schema import Field as _Field
+from handsim.config.schema import validate
 from handsim.errors import EXIT_INTERRUPTED, HandsimError, Interrupted, ScenarioError, catching_signals
-from handsim.output import atomic_write_json, check_output, prepare_output
-from handsim.scenario import Field as _Field
-from handsim.scenario import Scenario, read_toml, scenario_from_tables, validate
+from handsim.io.output import atomic_write_json, check_output, prepare_output
 
 __all__ = ["Sweep", "load_sweep", "run_sweep", "SweepOutcome", "RESULTS", "COLUMNS"]
 
@@ -289,7 +290,7 @@ def run_sweep(path: str | Path, out_dir: str | Path, engine: str = "local", addr
 def _run(path: str | Path, out_dir: str | Path, engine: str, address: str | None, record: str, force: bool,
          resume: bool, show_progress: bool | None, on_batch: Callable[[int], None] | None,
          flag: list[int]) -> SweepOutcome:
-    from handsim.progress import Progress
+    from handsim.io.progress import Progress
 
     t_setup = time.perf_counter()
     sweep = load_sweep(path)
@@ -453,7 +454,7 @@ class _Local:
 
     def run(self, sweep: Sweep, variants: Sequence[Any], batches: list[list[int]], check: Callable[[], None],
             within: Callable[[float, int], None] | None = None) -> Iterator[dict[int, dict[str, Any]]]:
-        from handsim.tasks.grasp import GraspBatch
+        from handsim.grasp import GraspBatch
 
         for idx in batches:
             def ticked(fraction: float, size: int = len(idx)) -> None:
@@ -470,6 +471,6 @@ class _Local:
 def _engine(name: str, address: str | None) -> Any:
     if name == "local":
         return _Local()
-    from handsim.cluster import RayEngine
+    from handsim.sweep.ray_engine import RayEngine
 
     return RayEngine(address)

@@ -1,6 +1,6 @@
-"""The scenario format's reference tables, generated from the schema in :mod:`handsim.scenario`.
+"""The scenario format's reference tables, generated from the schema in :mod:`handsim.config.scenario`.
 
-``docs/scenarios.md`` holds them below a marker line; ``python -m handsim.scenario_doc`` rewrites
+``docs/scenarios.md`` holds them below a marker line; ``python -m handsim.config.doc`` rewrites
 that part, and a test checks that the document and the schema agree.
 """
 
@@ -11,13 +11,13 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from handsim.scenario import _REQUIRED, Field, Schema
+from handsim.config.schema import REQUIRED, Field, Schema
 from handsim.tasks import SCHEMAS
 
 __all__ = ["MARKER", "reference", "update"]
 
-MARKER = "<!-- The tables below are generated from handsim/scenario.py by `python -m handsim.scenario_doc`. -->"
-DOC = Path(__file__).resolve().parents[1] / "docs" / "scenarios.md"
+MARKER = "<!-- The tables below are generated from handsim/tasks/schemas.py by `python -m handsim.config.doc`. -->"
+DOC = Path(__file__).resolve().parents[2] / "docs" / "scenarios.md"
 _UNIT = re.compile(r"\s*\[([^\[\]]+)\]\s*$")
 _TYPES = {"number": "float", "integer": "integer", "string": "string", "bool": "boolean", "numbers": "list of floats",
           "strings": "list of strings"}
@@ -39,7 +39,7 @@ def _row(key: str, f: Field) -> str:
     m = _UNIT.search(f.doc)
     unit, meaning = (m.group(1), f.doc[: m.start()]) if m else ("", f.doc)
     kind = _TYPES[f.kind] + (f" ({f.length})" if f.length else "")
-    default = "required" if f.default is _REQUIRED else ("none" if f.default is None else f"`{_toml(f.default)}`")
+    default = "required" if f.default is REQUIRED else ("none" if f.default is None else f"`{_toml(f.default)}`")
     allowed = f.check.allowed if f.check is not None else ""
     return f"| `{key}` | {kind} | {unit} | {default} | {allowed} | {meaning} |"
 

@@ -12,15 +12,15 @@ import mujoco
 import mujoco.batch
 import numpy as np
 
-from handsim.batching import batch_of, start_from
-from handsim.tasks.grasp.monitor import GraspMonitor, GraspOutcome
-from handsim.tasks.grasp.phases import _CLOSE, _HOLD, _LIFT, _PHASE_INDEX, _SQUEEZE, PHASES, min_jerk
-from handsim.tasks.grasp.sensors import _SLOT, CONTACT_SLOTS, OFF_FORCE, OFF_NORMAL, OFF_POS, contact_addresses
-from handsim.tasks.grasp.variant import GraspVariant
+from handsim.grasp.monitor import GraspMonitor, GraspOutcome
+from handsim.grasp.phases import _CLOSE, _HOLD, _LIFT, _PHASE_INDEX, _SQUEEZE, PHASES, min_jerk
+from handsim.grasp.variant import GraspVariant
+from handsim.physics.batching import batch_of, start_from
+from handsim.physics.sensors import _SLOT, CONTACT_SLOTS, OFF_FORCE, OFF_NORMAL, OFF_POS, contact_addresses
 from ik import NeuralIK, make_solver
 
 if TYPE_CHECKING:  # rerun only where a run records (a sweep's batches do not): imported there
-    from handsim.recording import Recorder
+    from handsim.io.recording import Recorder
 
 
 FINGER_COLOURS = {"index": (220, 60, 60), "middle": (60, 170, 60), "ring": (60, 90, 220), "little": (200, 150, 30),
@@ -303,7 +303,7 @@ class GraspBatch:
                 recorder.maybe_flush()
         self.partial = (phases, failed)
         mon.finish()
-        from handsim.tasks.evaluation import perturb
+        from handsim.grasp.evaluation import perturb
 
         tested = [i for i in range(n) if i not in failed and self.variants[i].config.evaluation.perturbation
                   and self.n_ticks[i] > 0]

@@ -39,7 +39,7 @@ import numpy as np
 from handsim.curves import paper_curve
 from handsim.errors import ScenarioError
 from handsim.objects import GraspObject
-from handsim.sim import Simulation
+from handsim.physics.simulation import Simulation
 from ik import Finger, solve_exact
 
 __all__ = ["FingerPlan", "GraspPlan", "plan_grasp"]

@@ -6,16 +6,16 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from handsim.config.scenario import Scenario
 from handsim.errors import Interrupted
-from handsim.scenario import Scenario
+from handsim.grasp.controller import GraspBatch
+from handsim.grasp.variant import GraspVariant
 from handsim.tasks.base import RunContext
-from handsim.tasks.grasp.batch import GraspBatch
-from handsim.tasks.grasp.variant import GraspVariant
 
 if TYPE_CHECKING:  # rerun only where a run records (a sweep's batches do not): imported there
     import rerun.blueprint as rrb
 
-    from handsim.recording import Recorder
+    from handsim.io.recording import Recorder
 
 
 class GraspTask:
@@ -50,7 +50,7 @@ class GraspTask:
         return self.variant.total()
 
     def blueprint(self) -> rrb.Blueprint:
-        from handsim.recording import camera_eye, layout
+        from handsim.io.recording import camera_eye, layout
 
         plots = [("contact normal force [N]", "/plots/contact"), ("object height [m]", "/plots/object"),
                  ("joint angles [rad]", "/plots/joints")]

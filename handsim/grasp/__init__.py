@@ -23,12 +23,12 @@ palm during the hold, no contact with it penetrates deeper than ``max_penetratio
 physics stays sound (finite, not reset by MuJoCo, no contact deeper than the divergence bound).
 """
 
-from handsim.tasks.grasp.batch import GraspBatch
-from handsim.tasks.grasp.monitor import GraspMonitor, GraspOutcome
-from handsim.tasks.grasp.phases import PHASES, Phase, along, arc_lengths, min_jerk
-from handsim.tasks.grasp.sensors import add_contact_sensors
-from handsim.tasks.grasp.task import GraspTask
-from handsim.tasks.grasp.variant import GraspVariant, perceive
+from handsim.grasp.controller import GraspBatch
+from handsim.grasp.monitor import GraspMonitor, GraspOutcome
+from handsim.grasp.phases import PHASES, Phase, along, arc_lengths, min_jerk
+from handsim.grasp.task import GraspTask
+from handsim.grasp.variant import GraspVariant, perceive
+from handsim.physics.sensors import add_contact_sensors
 
 __all__ = ["GraspVariant", "GraspBatch", "GraspMonitor", "GraspOutcome", "GraspTask", "PHASES", "Phase", "min_jerk",
            "arc_lengths", "along", "add_contact_sensors", "perceive"]

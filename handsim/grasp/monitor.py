@@ -9,9 +9,9 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from handsim.quat import quat_angle, quat_relative
-from handsim.tasks.grasp.phases import _HOLD, _LIFT, _SQUEEZE
-from handsim.tasks.grasp.variant import GraspVariant
+from handsim.grasp.phases import _HOLD, _LIFT, _SQUEEZE
+from handsim.grasp.variant import GraspVariant
+from handsim.physics.quat import quat_angle, quat_relative
 
 LIFT_WINDOW = 0.3  # [s] the end of the lift over which the regulated forces are averaged
 

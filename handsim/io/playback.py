@@ -22,7 +22,7 @@ from pathlib import Path
 from typing import Any
 
 from handsim.errors import HandsimError
-from handsim.viewer import _free_port, viewer_binary
+from handsim.io.viewer import _free_port, viewer_binary
 
 __all__ = ["HeadlessViewer", "vulkan_driver", "TIMELINE", "VIEWER_HINT"]
 

@@ -21,9 +21,9 @@ __all__ = ["RayEngine"]
 
 def _run_batch(sweep: Any, idx: list[int], threads: int) -> dict[int, dict[str, Any]]:
     """A Ray task: one batch of a sweep's variants, planned and run; its rows by index."""
-    from handsim.sweep import _row
+    from handsim.grasp import GraspBatch
+    from handsim.sweep.run import _row
     from handsim.tasks import KINDS
-    from handsim.tasks.grasp import GraspBatch
 
     variants = [KINDS[sweep.scenarios[i].kind].variant(sweep.scenarios[i]) for i in idx]
     outcomes = GraspBatch(variants, threads=threads).run()
@@ -58,7 +58,7 @@ class RayEngine:
         self._task = ray.remote(num_cpus=1)(_run_batch)
 
     def plan(self, sweep: Any) -> list[Any]:
-        from handsim.sweep import _Local
+        from handsim.sweep.run import _Local
 
         return _Local().plan(sweep)
 

@@ -1,7 +1,7 @@
 """Offscreen frames from MuJoCo's renderer: for the README and, optionally, the recording.
 
 Headless machines render through EGL (Mesa's software renderer works without a GPU) or OSMesa;
-:mod:`handsim.gl` chooses, before MuJoCo is imported. Importing this module chooses too, when
+:mod:`handsim.io.gl` chooses, before MuJoCo is imported. Importing this module chooses too, when
 MuJoCo has not been imported yet; a failure to render shows only when a :class:`Camera` is made.
 """
 
@@ -11,7 +11,7 @@ import os
 import warnings
 from pathlib import Path
 
-from handsim.gl import INSTALL_HINT, RenderingUnavailable, select_backend
+from handsim.io.gl import INSTALL_HINT, RenderingUnavailable, select_backend
 
 try:  # before mujoco's first import, which fixes the backend
     select_backend()
@@ -22,8 +22,8 @@ import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 import rerun as rr  # noqa: E402
 
-from handsim.recording import Recorder  # noqa: E402
-from handsim.sim import Simulation  # noqa: E402
+from handsim.io.recording import Recorder  # noqa: E402
+from handsim.physics.simulation import Simulation  # noqa: E402
 
 __all__ = ["Camera", "CameraLogger"]
 

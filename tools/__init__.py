@@ -1,0 +1,1 @@
+"""Developer tools, outside the runtime package: generators of committed files."""
