@@ -128,13 +128,12 @@ def _run(args: argparse.Namespace) -> int:
 
 
 def _sweep(args: argparse.Namespace) -> int:
-    import json
 
-    from handsim.sweep import PLOT, RESULTS, SWEEP_JSON, run_sweep
+    from handsim.sweep.run import PLOT, RESULTS, SWEEP_JSON, run_sweep
 
     o = run_sweep(args.sweep, args.out, engine=args.engine, address=args.address, record=args.record, force=args.force,
                   resume=args.resume)
-    info = json.loads((o.out_dir / SWEEP_JSON).read_text())
+    info = o.info
     state = "INTERRUPTED; " if o.interrupted else ""
     print(f"{Path(args.sweep).name}: {state}{info['ok']} of {info['variants']} variants ok, {info['failed']} not"
           + (f", {info['not_run']} not run" if info["not_run"] else "") + f"; {info['wall_s']:.1f} s"
@@ -143,6 +142,8 @@ def _sweep(args: argparse.Namespace) -> int:
     print(f"sweep:     {o.out_dir / SWEEP_JSON}")
     if (o.out_dir / PLOT).is_file() and not o.interrupted:
         print(f"plot:      {o.out_dir / PLOT}")
+    if info.get("recordings"):
+        print(f"recordings: {info['recordings']}   (each: {_self_command()} view DIR)")
     if o.interrupted:
         print(f"continue:  {_self_command()} sweep {shlex.quote(args.sweep)} --out {shlex.quote(args.out)} --resume")
     return o.exit_code

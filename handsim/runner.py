@@ -12,6 +12,7 @@ from __future__ import annotations
 import platform
 import signal
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -26,6 +27,7 @@ from handsim.io.meshes import body_meshes
 from handsim.io.output import atomic_replace, atomic_write_json, check_output, prepare_output
 from handsim.io.progress import Progress
 from handsim.io.recording import Recorder
+from handsim.physics.warnings import WarningLog
 from handsim.tasks import KINDS
 from handsim.tasks.base import RunContext, Timing
 
@@ -61,6 +63,7 @@ def run_scenario(
     video: bool = False,
     live: str | None = None,
     show_progress: bool | None = None,
+    hooks: Sequence[Any] = (),
 ) -> RunOutcome:
     """Run a scenario headless; writes ``out_dir/recording.rrd`` and ``out_dir/summary.json``.
 
@@ -69,17 +72,19 @@ def run_scenario(
         camera: log rendered frames into the recording (None: as the scenario says).
         video: write ``out_dir/video.gif``.
         live: also stream the recording to the viewer at this gRPC URL as the run goes.
+        hooks: observers of a grasp's control ticks (``handsim.grasp.controller.BatchHook``; a
+            benchmark's log of the inputs, say).
 
     Raises:
         ScenarioError, OutputExistsError: bad input, before anything is written.
     """
     flag: list[int] = []
     with catching_signals(flag):  # from the first line: a Ctrl-C anywhere ends cleanly
-        return _run(path, out_dir, force, camera, show_progress, flag, video, live)
+        return _run(path, out_dir, force, camera, show_progress, flag, video, live, tuple(hooks))
 
 
 def _run(path: str | Path | Scenario, out_dir: str | Path, force: bool, camera: bool | None, show_progress: bool | None,
-         flag: list[int], video: bool = False, live: str | None = None) -> RunOutcome:
+         flag: list[int], video: bool = False, live: str | None = None, hooks: tuple[Any, ...] = ()) -> RunOutcome:
     def check() -> None:
         if flag:
             raise Interrupted(flag[0])
@@ -107,7 +112,7 @@ def _run(path: str | Path | Scenario, out_dir: str | Path, force: bool, camera: 
                             meshes=meshes, live=live)
     progress = Progress(task.total(), scenario.name, enabled=show_progress)
     sinks: list[Any] = []  # what renders frames: the recording's camera, the video
-    ctx = RunContext(recorder, timing, progress, _signal=flag)
+    ctx = RunContext(recorder, timing, progress, _signal=flag, hooks=hooks)
     ok, interrupted, exit_code = False, False, 1
     reasons: list[str] = []
     try:
@@ -125,7 +130,9 @@ def _run(path: str | Path | Scenario, out_dir: str | Path, force: bool, camera: 
                     sink(t)
 
             ctx.camera = render
-        ok, reasons = task.execute(ctx)
+        with WarningLog() as warnings:
+            task.sim.warnings = warnings
+            ok, reasons = task.execute(ctx)
         exit_code = 0 if ok else 1
     except Interrupted as exc:
         interrupted, ok = True, False

@@ -49,11 +49,15 @@ class DLSIK:
         """Cold: every target from the middle of the joint limits."""
         return self._solve(targets, best_effort, warm=False)
 
-    def track(self, targets: npt.ArrayLike) -> IKResult:
-        """Control-loop IK: each target from the last call's solution (the same N), best effort."""
-        return self._solve(targets, True, warm=True)
+    def warm_up(self, targets: npt.ArrayLike) -> IKResult:
+        return self._solve(targets, True, warm=False)
 
-    def _solve(self, targets: npt.ArrayLike, best_effort: bool, warm: bool) -> IKResult:
+    def track(self, targets: npt.ArrayLike, budget: int | None = None) -> IKResult:
+        """Control-loop IK: each target from the last call's solution (the same N), best effort,
+        at most ``budget`` iterations (None: ``max_iterations``)."""
+        return self._solve(targets, True, warm=True, budget=budget)
+
+    def _solve(self, targets: npt.ArrayLike, best_effort: bool, warm: bool, budget: int | None = None) -> IKResult:
         t, fa, _, reachable = check_targets(self.finger, targets, best_effort)
         n = t.shape[0]
         lo, hi = fa.limits[:, :, 0], fa.limits[:, :, 1]
@@ -67,7 +71,7 @@ class DLSIK:
         err2 = np.einsum("ni,ni->n", e, e)
         iters = np.zeros(n, dtype=int)
         active = err2 > self.tolerance**2
-        for _ in range(self.max_iterations):
+        for _ in range(self.max_iterations if budget is None else min(budget, self.max_iterations)):
             if not active.any():
                 break
             a = np.flatnonzero(active)

@@ -216,12 +216,16 @@ class ExactIK:
 
     Args:
         finger: one finger, or one per target.
-        tolerance: error [m] under which a solution counts as converged.
+        tolerance: error [m] under which a solution counts as converged (a scenario's ``[ik]
+            tolerance``; the solution itself is exact to ``PRECISION`` whatever it is).
     """
 
     name = "exact"
+    max_iterations = 1  # a closed form polished by Newton steps: nothing to budget
 
     def __init__(self, finger: Finger | Sequence[Finger], tolerance: float = 1e-9) -> None:
+        if not (np.isfinite(tolerance) and tolerance > 0):
+            raise InputError(f"tolerance must be a positive number of metres, got {tolerance}")
         self.finger = finger
         self.tolerance = float(tolerance)
 
@@ -241,8 +245,11 @@ class ExactIK:
         )
 
 
-    def track(self, targets: npt.ArrayLike) -> IKResult:
-        """Control-loop IK: the exact solve, best effort (the solution needs no history)."""
+    def warm_up(self, targets: npt.ArrayLike) -> IKResult:
+        return self.track(targets)
+
+    def track(self, targets: npt.ArrayLike, budget: int | None = None) -> IKResult:
+        """Control-loop IK: the exact solve, best effort (the solution needs no history, nor a budget)."""
         return self.solve(targets, best_effort=True)
 
     def _solve_few(self, finger: Finger, t: np.ndarray, best_effort: bool) -> IKResult:

@@ -525,7 +525,7 @@ class NeuralIK:
             nets, rho = self._nets.copy(), self._rho.copy()
         else:
             nets, rho = self._init(rows), np.full(n, self.rho0)
-        res, nets, rho = self._learn(nets, rho, rows)
+        res, nets, rho = self._learn(nets, rho, rows, self.max_iterations)
         self._nets, self._rho = nets, rho
         return replace(res, converged=res.converged & reachable)
 
@@ -549,19 +549,25 @@ class NeuralIK:
         else:
             nets, rho = self._init(rows.take(np.array([0]))), np.full(1, self.rho0)
         for i in range(n):
-            r, nets, rho = self._learn(nets, rho, rows.take(np.array([i])))
+            r, nets, rho = self._learn(nets, rho, rows.take(np.array([i])), self.max_iterations)
             theta[i], error[i], iters[i], conv[i] = r.theta[0], r.error[0], r.iterations[0], r.converged[0]
         self._nets, self._rho = nets, rho
         return IKResult(theta, error, iters, conv & reachable, self.name)
 
-    def track(self, targets: npt.ArrayLike, max_iterations: int = 200) -> IKResult:
+    def warm_up(self, targets: npt.ArrayLike) -> IKResult:
+        """A control loop's first call: ``track`` with the whole ``max_iterations`` (for the
+        neural IK a cold start, ~100 iterations), so that the loop starts warm."""
+        return self.track(targets)
+
+    def track(self, targets: npt.ArrayLike, budget: int | None = None) -> IKResult:
         """Control-loop IK: one target per network, each continuing from its last weights.
 
         Unlike ``solve``, it does not check the targets against the workspace on every call (that
         check costs more than a tick's learning): the caller guarantees they are finite and come
         from a validated plan (``check_targets``/``solve_exact``). An unreachable target is then
-        simply not converged; learning per call stops at ``max_iterations`` and the next call goes
-        on from there. Targets equal to the last call's return its result without learning.
+        simply not converged; learning per call stops at ``budget`` iterations (None:
+        ``max_iterations``) and the next call goes on from there. Targets equal to the last call's
+        return its result without learning.
 
         Args:
             targets: (N, 2) fingertip targets [m], N fixed across calls.
@@ -577,15 +583,13 @@ class NeuralIK:
         rows.target = t.copy()
         if self._nets is None or self._rho is None or len(self._nets) != t.shape[0]:
             self._nets, self._rho = self._init(rows), np.full(t.shape[0], self.rho0)
-        cap, self.max_iterations = self.max_iterations, max_iterations
-        try:
-            res, self._nets, self._rho = self._learn(self._nets, self._rho, rows)
-        finally:
-            self.max_iterations = cap
+        cap = self.max_iterations if budget is None else min(int(budget), self.max_iterations)
+        res, self._nets, self._rho = self._learn(self._nets, self._rho, rows, cap)
         self._track_last = res
         return res
 
-    def _learn(self, nets: Networks, rho: np.ndarray, rows: _Rows) -> tuple[IKResult, Networks, np.ndarray]:
+    def _learn(self, nets: Networks, rho: np.ndarray, rows: _Rows, cap: int) -> tuple[IKResult, Networks, np.ndarray]:
+        """Learn every row until converged or ``cap`` iterations."""
         n = rows.target.shape[0]
         out: tuple[np.ndarray, ...] | None = None  # theta, error, iterations, converged: made when rows freeze
         final_nets, final_rho = nets, rho
@@ -609,7 +613,7 @@ class NeuralIK:
             ok = p.J <= half_tol2
             if np.count_nonzero(p.active):
                 ok &= ~(p.active[:, 0] | p.active[:, 1])
-            if it >= self.max_iterations:
+            if it >= cap:
                 done = ~frozen
             else:
                 done = ok & ~frozen if dynamic else (ok | diverged) & ~frozen

@@ -21,14 +21,24 @@ SOLVERS = ("neural", "exact", "dls")
 
 
 class Solver(Protocol):
-    """What every solver offers: ``solve`` (validated, cold or as the solver defines) and
-    ``track`` (the control loop's call: warm where the solver has a state, no workspace check)."""
+    """What every solver offers.
+
+    - ``solve``: validated targets, solved cold (or as the solver defines).
+    - ``warm_up``: a control loop's first call, its targets learned with the full
+      ``max_iterations`` (a cold start), so that the loop starts warm.
+    - ``track``: the control loop's call, one target per row, N fixed across calls: warm where
+      the solver has a state, no workspace check, at most ``budget`` iterations per call (None:
+      ``max_iterations``); a row not converged within it goes on from there next call.
+    """
 
     name: str
+    max_iterations: int
 
     def solve(self, targets: npt.ArrayLike, best_effort: bool = False) -> IKResult: ...
 
-    def track(self, targets: npt.ArrayLike) -> IKResult: ...
+    def warm_up(self, targets: npt.ArrayLike) -> IKResult: ...
+
+    def track(self, targets: npt.ArrayLike, budget: int | None = None) -> IKResult: ...
 
 
 def make_solver(kind: str, finger: Finger | Sequence[Finger], tolerance: float = 5e-4, seed: int = 0,
@@ -40,7 +50,7 @@ def make_solver(kind: str, finger: Finger | Sequence[Finger], tolerance: float =
         return NeuralIK(finger, tolerance=tolerance, seed=seed, max_iterations=max_iterations, error=error,
                         row_seeds=row_seeds)
     if kind == "exact":
-        return ExactIK(finger)
+        return ExactIK(finger, tolerance=tolerance)
     if kind == "dls":
         return DLSIK(finger, tolerance=tolerance, max_iterations=min(max_iterations, 200))
     raise InputError(f"solver must be one of {', '.join(map(repr, SOLVERS))}, got {kind!r}")

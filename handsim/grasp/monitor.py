@@ -2,16 +2,23 @@
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import mujoco
 import numpy as np
 
-from handsim.grasp.phases import _HOLD, _LIFT, _SQUEEZE
+from handsim.grasp.phases import HOLD, LIFT, SQUEEZE
 from handsim.grasp.variant import GraspVariant
 from handsim.physics.quat import quat_angle, quat_relative
+from handsim.physics.sensors import ContactSensors
+
+if TYPE_CHECKING:
+    from handsim.grasp.controller import BatchState
+
+__all__ = ["GraspMonitor", "GraspMetrics", "GraspOutcome", "LIFT_WINDOW"]
 
 LIFT_WINDOW = 0.3  # [s] the end of the lift over which the regulated forces are averaged
 
@@ -22,14 +29,17 @@ class GraspMonitor:
 
     Args:
         variants: the batch's variants.
-        phase: (T, nsim) each tick's phase index (-1: the simulation's schedule has ended).
+        ticks: the most ticks any simulation may take.
     """
 
-    def __init__(self, variants: Sequence[GraspVariant], phase: np.ndarray) -> None:
+    def __init__(self, variants: Sequence[GraspVariant], ticks: int) -> None:
         n, nf = len(variants), len(variants[0].sim.finger_names)
-        t = phase.shape[0]
+        t = ticks
         self.variants = variants
-        self.phase = phase
+        self.phase = np.full((t, n), -1)  # each tick's phase index (-1: not run)
+        self._object, self._palm = variants[0].object_body, variants[0].palm_body
+        self._qpos = variants[0].sim.hand.qpos
+        self._lam = variants[0].sim.couplings
         self.obj = np.full((t, n, 3), np.nan)  # object and palm positions [m]
         self.palm = np.full((t, n, 3), np.nan)
         self.obj_quat = np.full((t, n, 4), np.nan)
@@ -47,20 +57,22 @@ class GraspMonitor:
         self.start_pos[:] = obj_pos
         self.start_quat[:] = obj_quat
 
-    def record(self, k: int, ids: Any, obj: np.ndarray, palm: np.ndarray, obj_quat: np.ndarray, palm_quat: np.ndarray,
-               q: np.ndarray, lam: np.ndarray, deep: np.ndarray, touching: np.ndarray, forces: np.ndarray) -> None:
-        """Tick k of the simulations ``ids`` (a slice or indices): object and palm positions
-        (k, 3) and orientations (k, 4), joint angles (k, F, 3), couplings (F,), the object's
-        deepest contact (k,) [m], whether the hand touches it (k,), the fingers' and the palm's
-        normal forces on it (k, F + 1) [N]."""
-        self.obj[k, ids] = obj
-        self.palm[k, ids] = palm
-        self.obj_quat[k, ids] = obj_quat
-        self.palm_quat[k, ids] = palm_quat
-        self.dip_error[k, ids] = np.abs(q[:, :, 2] - lam * q[:, :, 1])
-        self.deep[k, ids] = deep
-        self.touching[k, ids] = touching
-        self.forces[k, ids] = forces
+    def record(self, k: int, live: np.ndarray, phase: np.ndarray, st: BatchState, sensors: ContactSensors) -> None:
+        """Tick k of the ``live`` (n,) simulations: their phases (n,), and from the batch's state
+        the object's and palm's poses, the joint angles' coupling error, the object's deepest
+        contact, whether the hand touches it and the fingers' and palm's normal forces on it."""
+        ids: Any = slice(None) if live.all() else np.flatnonzero(live)
+        ob, pb = self._object, self._palm
+        self.phase[k, ids] = phase[ids]
+        self.obj[k, ids] = st.xpos[ids, ob]
+        self.palm[k, ids] = st.xpos[ids, pb]
+        self.obj_quat[k, ids] = st.xquat[ids, ob]
+        self.palm_quat[k, ids] = st.xquat[ids, pb]
+        q = st.qpos[ids][:, self._qpos]  # (k, F, 3)
+        self.dip_error[k, ids] = np.abs(q[:, :, 2] - self._lam * q[:, :, 1])
+        self.deep[k, ids] = sensors.object_depth(ids)
+        self.touching[k, ids] = sensors.hand_touching(ids)
+        self.forces[k, ids] = sensors.hand_forces(ids)
 
     def finish(self) -> None:
         """Reduce the stored ticks to each simulation's metrics."""
@@ -77,11 +89,11 @@ class GraspMonitor:
 
         cols = np.arange(n)
         recorded = ~np.isnan(self.obj[..., 0])  # (T, n): the tick ran (not after a divergence)
-        lift, hold = (self.phase == _LIFT) & recorded, (self.phase == _HOLD) & recorded
+        lift, hold = (self.phase == LIFT) & recorded, (self.phase == HOLD) & recorded
         has_lift, lift0, lift1 = first_and_last(lift)
         self.lift_ref = np.where(has_lift[:, None], rel[lift0, cols], np.nan)
         self.lift_end = np.where(has_lift[:, None], rel[lift1, cols], np.nan)
-        has_squeeze, _, squeeze1 = first_and_last((self.phase == _SQUEEZE) & recorded)
+        has_squeeze, _, squeeze1 = first_and_last((self.phase == SQUEEZE) & recorded)
         self.force_squeezed = np.where(has_squeeze[:, None], self.forces[squeeze1, cols], np.nan)  # (n, F + 1)
         self.force_lifted = np.where(has_lift[:, None], self.forces[lift1, cols], np.nan)
         # the regulated forces' mean over the lift's last LIFT_WINDOW seconds (the instant at its end
@@ -111,7 +123,7 @@ class GraspMonitor:
         self.turned_before = np.where(before & recorded, turned, 0.0).max(axis=0)
         self.z0 = self.start_pos[:, 2]
 
-    def record_contacts(self, i: int, model: mujoco.MjModel, data: mujoco.MjData, finger_of_body: dict[int, str]) -> None:
+    def record_contacts(self, i: int, model: mujoco.MjModel, data: mujoco.MjData, parts: dict[int, tuple[str, str]]) -> None:
         """The hand's contacts with the object in simulation i's whole state (the end of its hold).
 
         The batch steps with ``stage=mjSTAGE_VEL``, which leaves the constraint arrays of the new
@@ -129,21 +141,25 @@ class GraspMonitor:
                 continue
             other = g2 if g1 == obj else g1
             body = int(model.geom_bodyid[other])
-            if body not in finger_of_body:
+            if body not in parts:
                 continue  # the table, say: not the hand
             mujoco.mj_contactForce(model, data, k, f6)
             normal = c.frame[:3] * (1.0 if g1 == obj else -1.0)  # the frame's normal points from geom1 to geom2
-            out.append({"finger": finger_of_body[body], "link": model.body(body).name, "force_n": float(f6[0]),
+            finger, segment = parts[body]
+            out.append({"finger": finger, "link": model.body(body).name, "segment": segment, "force_n": float(f6[0]),
                         "normal": normal.tolist()})
         self.contacts[i] = out
 
-    def metrics(self, i: int, obj_z: float) -> dict[str, Any]:
+    def metrics(self, i: int, obj_z: float, perturbation: dict[str, Any] | None = None,
+                recentred: list[float] | None = None) -> GraspMetrics:
+        """Simulation i's metrics, its object at height ``obj_z`` [m] at the end, with its
+        perturbation trials and its palm's re-centring (x, y) [m] (None: none)."""
         v = self.variants[i]
         lift_slip = float(np.linalg.norm(self.lift_end[i] - self.lift_ref[i])) if not np.isnan(self.lift_end[i, 0]) else None
         links: dict[str, int] = {}
         for c in self.contacts[i]:
             links[c["link"]] = links.get(c["link"], 0) + 1
-        return {
+        return GraspMetrics(**{
             "lift_m": float(obj_z - self.z0[i]),
             "slip_during_hold_m": float(self.slip[i]),
             "rotation_during_hold_rad": float(self.rotation[i]),
@@ -162,13 +178,14 @@ class GraspMonitor:
             "max_penetration_m": float(self.deepest[i]),
             "coupling_max_error_rad": {n: float(e) for n, e in zip(v.sim.finger_names, self.coupling[i])},
             "ik_unconverged": int(self.unconverged[i]),
-        }
+            "perturbation": perturbation,
+            "recentred_m": recentred,
+        })
 
-    def verdict(self, i: int, metrics: dict[str, Any]) -> list[str]:
+    def verdict(self, i: int, metrics: GraspMetrics) -> list[str]:
         """The reasons simulation i failed its success criteria (none: ok)."""
         v = self.variants[i]
-        succ, lift, slip, deepest = v.config.success, metrics["lift_m"], metrics["slip_during_hold_m"], metrics[
-            "max_penetration_m"]
+        succ, lift, slip, deepest = v.config.success, metrics.lift_m, metrics.slip_during_hold_m, metrics.max_penetration_m
         reasons = []
         if lift < succ.min_lift:
             weight = v.obj.mass * float(np.linalg.norm(v.sim.model.opt.gravity))
@@ -182,7 +199,7 @@ class GraspMonitor:
         if v.durations["hold"] > 0 and slip > succ.max_slip:
             reasons.append(f"object slipped {slip * 1e3:.1f} mm relative to the palm during the hold "
                            f"(allowed {succ.max_slip * 1e3:.1f} mm)")
-        tests = metrics.get("perturbation") or {}
+        tests = metrics.perturbation or {}
         ev = v.config.evaluation
         for name, r in tests.items():
             if "pass" in r and not r["pass"]:
@@ -193,7 +210,7 @@ class GraspMonitor:
                     why.append(f"turned {np.degrees(r['rotation_rad']):.1f}° (allowed {np.degrees(ev.max_rotation):.0f}°)")
                 reasons.append(f"perturbation {name}: pushed with {ev.perturbation_g:g} × its weight for {ev.duration:g} s "
                                f"the object {', '.join(why)} relative to the palm")
-        turn = metrics["rotation_during_hold_rad"]
+        turn = metrics.rotation_during_hold_rad
         if v.durations["hold"] > 0 and turn > succ.max_rotation:
             reasons.append(f"object turned {np.degrees(turn):.1f}° relative to the palm during the hold "
                            f"(allowed {np.degrees(succ.max_rotation):.1f}°, max_rotation = {succ.max_rotation:.4g} rad)")
@@ -202,13 +219,54 @@ class GraspMonitor:
         return reasons
 
 
+@dataclass(frozen=True)
+class GraspMetrics:
+    """What a grasp measured, one simulation (``summary.json``'s ``metrics``; docs/grasping.md).
+
+    Attributes:
+        lift_m: the object's rise from its start to the end of the hold [m].
+        slip_during_hold_m, rotation_during_hold_rad: its largest motion relative to the palm
+            during the hold [m], [rad].
+        before_contact: how far it moved and turned before the hand first touched it.
+        contacts: the hand's contacts with it at the end of the hold (finger, link, force, normal).
+        normal_force_n: each finger's and the palm's normal force on it [N] at the end of the
+            squeeze, the lift and the hold, and averaged over the lift's last ``LIFT_WINDOW``.
+        contacts_per_link: those contacts counted by link.
+        fingers_without_contact: planned fingers off the object at the end of the hold.
+        slip_during_lift_m: its motion relative to the palm over the lift [m] (None: no lift).
+        max_penetration_m: the deepest contact with it [m].
+        coupling_max_error_rad: each finger's largest |θ3 - λ θ2| [rad].
+        ik_unconverged: control ticks on which an IK row did not converge.
+        perturbation: the perturbation trials after the hold (None: not run).
+        recentred_m: the palm's re-centring (x, y) [m] (None: it did not move).
+    """
+
+    lift_m: float
+    slip_during_hold_m: float
+    rotation_during_hold_rad: float
+    before_contact: dict[str, float]
+    contacts: list[dict[str, Any]]
+    normal_force_n: dict[str, dict[str, float]]
+    contacts_per_link: dict[str, int]
+    fingers_without_contact: list[str]
+    slip_during_lift_m: float | None
+    max_penetration_m: float
+    coupling_max_error_rad: dict[str, float]
+    ik_unconverged: int
+    perturbation: dict[str, dict[str, Any]] | None
+    recentred_m: list[float] | None
+
+    def to_dict(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
+
+
 @dataclass
 class GraspOutcome:
     """One simulation's result: its verdict, metrics and phases (``targets`` in the summary)."""
 
     ok: bool
     reasons: list[str]
-    metrics: dict[str, Any]
+    metrics: GraspMetrics
     phases: list[dict[str, Any]]
     sim_s: float
     failed: bool = False  # the physics diverged (a reason says where)

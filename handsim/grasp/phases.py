@@ -63,6 +63,6 @@ PHASES: tuple[Phase, ...] = (
 )
 
 
-_PHASE_INDEX = {p.name: k for k, p in enumerate(PHASES)}
-_CLOSE = _PHASE_INDEX["close"]  # the first phase whose ticks run the IK
-_SQUEEZE, _LIFT, _HOLD = _PHASE_INDEX["squeeze"], _PHASE_INDEX["lift"], _PHASE_INDEX["hold"]
+PHASE_INDEX = {p.name: k for k, p in enumerate(PHASES)}
+CLOSE = PHASE_INDEX["close"]  # the first phase whose ticks run the IK
+SQUEEZE, LIFT, HOLD = PHASE_INDEX["squeeze"], PHASE_INDEX["lift"], PHASE_INDEX["hold"]

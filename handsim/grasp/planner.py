@@ -38,7 +38,7 @@ import numpy as np
 
 from handsim.curves import paper_curve
 from handsim.errors import ScenarioError
-from handsim.objects import GraspObject
+from handsim.objects.body import GraspObject
 from handsim.physics.simulation import Simulation
 from ik import Finger, solve_exact
 
@@ -136,11 +136,11 @@ def plane_joints(sim: Simulation) -> list[_PlaneJoint]:
     """Every finger's plane joint, read from ``sim.data`` at the palm's start pose with every
     finger joint at zero (set by the caller)."""
     origin0, rot0 = sim.plane_frames()
-    limits = sim.plane_limits()
+    limits = sim.hand.plane_limits
     d = sim.data
     return [_PlaneJoint(d.xaxis[j].copy() if j >= 0 else None, d.xanchor[j].copy() if j >= 0 else origin0[k],
                         (float(limits[k, 0]), float(limits[k, 1])), origin0[k], rot0[k])
-            for k, j in enumerate(sim._plane_joint)]
+            for k, j in enumerate(sim.hand.plane_joints)]
 
 
 def horizontal(rot: np.ndarray) -> np.ndarray:
@@ -150,27 +150,6 @@ def horizontal(rot: np.ndarray) -> np.ndarray:
     u = np.cross(n, [0.0, 0.0, 1.0])
     u = u / np.linalg.norm(u)
     return u if u @ rot[:, 0] >= 0 else -u
-
-
-def _contact(section: tuple[str, np.ndarray, np.ndarray], side: float, phi: float) -> tuple[np.ndarray, np.ndarray]:
-    """Contact point and outward normal in world (x, z) on one side (+1: +x) of a cross-section."""
-    kind, c, dims = section
-    if kind == "circle":
-        n = np.array([side * np.cos(phi), -np.sin(phi)])
-        return c + dims[0] * n, n
-    hx, hz = dims
-    return np.array([c[0] + side * hx, c[1] - 0.9 * hz * np.sin(phi)]), np.array([side, 0.0])
-
-
-def _outside(section: tuple[str, np.ndarray, np.ndarray], xz: np.ndarray, margin: float) -> np.ndarray:
-    """(M,) True where world (x, z) points keep ``margin`` from the cross-section."""
-    kind, c, dims = section
-    d = xz - c
-    if kind == "circle":
-        return np.linalg.norm(d, axis=1) >= dims[0] + margin
-    q = np.abs(d) - dims
-    dist = np.linalg.norm(np.maximum(q, 0), axis=1) + np.minimum(np.max(q, axis=1), 0)
-    return dist >= margin
 
 
 def _similarity_path(p0: np.ndarray, p1: np.ndarray, n: int) -> np.ndarray:
@@ -238,8 +217,8 @@ def _finger_plan(finger: Finger, origin: np.ndarray, rot: np.ndarray, obj: Grasp
     if section is None:
         return None
     s0 = float(origin @ u)
-    side = 1.0 if s0 > section[1][0] else -1.0
-    p, n = _contact(section, side, phi)
+    side = 1.0 if s0 > section.centre[0] else -1.0
+    p, n = section.contact(side, phi)
 
     def world(sz: np.ndarray) -> np.ndarray:
         return origin + np.outer(sz[:, 0] - s0, u) + np.outer(sz[:, 1] - origin[2], [0.0, 0.0, 1.0])
@@ -272,16 +251,14 @@ def _finger_plan(finger: Finger, origin: np.ndarray, rot: np.ndarray, obj: Grasp
 
     def clear(points: np.ndarray, margin: float) -> bool:
         xz = world_xz(points)
-        return bool(_outside(section, xz, margin).all() and (xz[:, 1] - r_tip >= table_top + TABLE_CLEARANCE).all())
+        return bool(section.outside(xz, margin).all() and (xz[:, 1] - r_tip >= table_top + TABLE_CLEARANCE).all())
 
     def descends_clear(tip: np.ndarray) -> bool:
         """The open fingertip, lowered onto the grasp from above, passes beside the object (on
         the finger's side of it) or stays above it."""
         sz = world_xz(tip[None])[0]
-        kind, c, dims = section
-        half_width = dims[0]
-        beside = side * (sz[0] - c[0]) >= half_width + 0.5 * r_tip
-        above = sz[1] - r_tip >= c[1] + (dims[0] if kind == "circle" else dims[1])
+        beside = side * (sz[0] - section.centre[0]) >= section.half_width + 0.5 * r_tip
+        above = sz[1] - r_tip >= section.top
         return bool(beside or above)
 
     s = np.linspace(0.0, 1.0, PATH_POINTS)[:, None]
@@ -352,18 +329,20 @@ def plan_grasp(sim: Simulation, obj: GraspObject, fingers: list[str], grip_force
     if np.any(sim.plane_angles() != 0) or np.any(sim.joint_angles() != 0):
         raise ValueError("plan_grasp reads the hand at its model pose (qpos0): plan before moving it")
     joints = plane_joints(sim)  # at the palm's initial pose, every joint at zero
-    palm0 = sim.data.xpos[sim.model.body("palm").id].copy()
-    palm_half = float(sim.model.geom_size[sim.model.geom("palm_collision").id][2])
-    r_tips = {f: float(sim.model.geom_size[sim.model.geom(f"{f}_distal_collision").id][0]) for f in fingers}
-    table = sim.model.geom("table").id if "table" in [sim.model.geom(i).name for i in range(sim.model.ngeom)] else None
-    table_top = float(sim.data.geom_xpos[table][2] + sim.model.geom_size[table][2]) if table is not None else -np.inf
-    model = sim.model
-    kp = {f: model.actuator_gainprm[sim._act[k], 0] for k, f in zip(idx, fingers)}  # (2,) [N m/rad]
-    torque_limit = {f: np.where(model.actuator_forcelimited[sim._act[k]], model.actuator_forcerange[sim._act[k], 1], np.inf)
-                    for k, f in zip(idx, fingers)}
+    hand = sim.hand
+    if hand.palm_body < 0 or hand.palm_geom < 0:
+        raise ScenarioError(f"{source}: the model has no palm (a free body welded to a mocap target, with a colliding geom)")
+    palm0 = sim.data.xpos[hand.palm_body].copy()
+    palm_half = float(sim.model.geom_size[hand.palm_geom][2])
+    r_tips = {f: float(hand.tip_radius[k]) for k, f in zip(idx, fingers)}
+    table = hand.table_geom
+    table_top = float(sim.data.geom_xpos[table][2] + sim.model.geom_size[table][2]) if table >= 0 else -np.inf
+    kp = {f: hand.gains[k] for k, f in zip(idx, fingers)}  # (2,) [N m/rad]
+    torque_limit = {f: hand.torque_limits[k] for k, f in zip(idx, fingers)}
     centre = obj.centre
     top = centre[2] + obj.half_height
     dims = ", ".join(f"{v:g}" for v in obj.size)
+    shape = obj.shape.name
     # Every active finger's plane upright (a thumb opposed); a finger's abduction stays at 0, an
     # idle thumb lies in the palm's plane.
     psi0 = np.zeros(len(joints))
@@ -388,7 +367,7 @@ def plan_grasp(sim: Simulation, obj: GraspObject, fingers: list[str], grip_force
     share = sum(pressing.values()) / max(1, len(fingers) - len(pressing))
     planned = np.array([pressing.get(f, share) for f in fingers])
     palm_y = centre[1] - float(planned @ (origin0[idx, 1] - palm0[1]) / planned.sum())
-    aims = [k for k in idx if converge and obj.shape == "sphere" and joints[k].turns_about_vertical()]
+    aims = [k for k in idx if converge and obj.shape.radial and joints[k].turns_about_vertical()]
     fixed = [k for k in idx if k not in aims]
     idle = [k for k in range(len(joints)) if k not in idx and joints[k].turns_about_vertical()]
     if aims and fixed:  # the planes that cannot turn through the centre, centred on it
@@ -396,7 +375,7 @@ def plan_grasp(sim: Simulation, obj: GraspObject, fingers: list[str], grip_force
     missed = sorted(f for k, f in zip(idx, fingers) if k not in aims
                     and obj.section(origin0[k] + [0.0, palm_y - palm0[1], 0.0], horizontal(rot[k])) is None)
     if missed:
-        raise ScenarioError(f"{source}: [object] {obj.shape} of size [{dims}] m is missed by the plane of finger(s) "
+        raise ScenarioError(f"{source}: [object] {shape} of size [{dims}] m is missed by the plane of finger(s) "
                             f"{', '.join(missed)}; make it longer or use fewer [grasp] fingers")
     order = sorted(zip(idx, fingers), key=lambda kf: sides[kf[1]] != majority)  # majority first
     minority = [f for f in fingers if sides[f] != majority]
@@ -422,7 +401,7 @@ def plan_grasp(sim: Simulation, obj: GraspObject, fingers: list[str], grip_force
                 force = grip_force * weights[f]
             else:
                 sec = obj.section(o, horizontal(r))
-                nx = abs(_contact(sec, sides[f], phi)[1][0]) if sec is not None else 1.0
+                nx = abs(sec.contact(sides[f], phi)[1][0]) if sec is not None else 1.0
                 force = pushed / (len(minority) * max(nx, 1e-3))
             fp = _finger_plan(sim.fingers[k], o, r, obj, phi, force, clearance, r_tips[f], table_top,
                               kp[f], torque_limit[f])
@@ -445,6 +424,6 @@ def plan_grasp(sim: Simulation, obj: GraspObject, fingers: list[str], grip_force
                     best = plan
             if best is not None:
                 return best
-    raise ScenarioError(f"{source}: [object] {obj.shape} of size [{dims}] m is out of the hand's grasp range: no palm "
+    raise ScenarioError(f"{source}: [object] {shape} of size [{dims}] m is out of the hand's grasp range: no palm "
                         f"placement lets {', '.join(fingers)} reach it within their joint limits")
 

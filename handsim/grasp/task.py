@@ -1,4 +1,4 @@
-"""The grasp as ``handsim run`` drives it: one variant, a batch of one, with its recording."""
+"""The grasp as ``handsim run`` drives it: one variant, a batch of one, recorded."""
 
 from __future__ import annotations
 
@@ -7,15 +7,16 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from handsim.config.scenario import Scenario
-from handsim.errors import Interrupted
+from handsim.errors import Interrupted, SimulationError
 from handsim.grasp.controller import GraspBatch
+from handsim.grasp.recording import GraspRecording
 from handsim.grasp.variant import GraspVariant
 from handsim.tasks.base import RunContext
 
 if TYPE_CHECKING:  # rerun only where a run records (a sweep's batches do not): imported there
     import rerun.blueprint as rrb
 
-    from handsim.io.recording import Recorder
+__all__ = ["GraspTask"]
 
 
 class GraspTask:
@@ -25,23 +26,9 @@ class GraspTask:
         self.scenario = scenario
         self.variant = GraspVariant(scenario)
         self.sim = self.variant.sim
-        self.batch = GraspBatch([self.variant], threads=1, keep_inputs=True)
-        self.steps_per_tick = self.variant.steps_per_tick
+        self.batch = GraspBatch([self.variant], threads=1)
         self.results: list[dict[str, Any]] = []
         self.metrics: dict[str, Any] = {}
-        # what the tests read of a finished run (the last state is written into sim.data)
-        v = self.variant
-        self.obj, self._object_body, self._object_geom = v.obj, v.object_body, v.object_geom
-        model = self.sim.model
-        body_finger = {int(b): k for k, links in enumerate(self.sim.link_bodies()) for b in links}
-        nf = len(self.sim.finger_names)
-        self._geom_slot = np.array([body_finger.get(int(model.geom_bodyid[g]), nf + 1) for g in range(model.ngeom)])
-        self._geom_slot[model.geom("palm_collision").id] = nf
-
-    @property
-    def inputs(self) -> list[tuple[np.ndarray, np.ndarray]]:
-        """(mocap_pos (3,), ctrl (nu,)) of every tick, for the benchmarks' bare replays."""
-        return [(m[0], c[0]) for m, c in self.batch.inputs]
 
     def reset_to_start(self) -> None:
         self.variant.reset_to_start()
@@ -71,24 +58,18 @@ class GraspTask:
                 "max": float(t.max()) if len(t) else None}
 
     def execute(self, ctx: RunContext) -> tuple[bool, list[str]]:
-        rec, batch = ctx.recorder, self.batch
+        recording = GraspRecording(ctx.recorder, self.variant.ticks_per_frame, on_frame=ctx.camera,
+                                   progress=ctx.progress.update, timing=ctx.timing)
         try:
-            (outcome,) = batch.run(check=ctx.check, recorder=rec, on_frame=ctx.camera, timing=ctx.timing,
-                                   progress=ctx.progress.update)
+            (outcome,) = self.batch.run(check=ctx.check, hooks=[recording, *ctx.hooks], timing=ctx.timing)
         except Interrupted:
-            self.results = batch.in_progress()[0]
-            self._finish(rec)
+            self.results = self.batch.in_progress()
+            recording.finish()
+            self.batch.final_data(0, self.sim.data)
             raise
         self.results = outcome.phases
-        self.metrics = {**outcome.metrics, "ik_per_tick_us": self._ik_per_tick_us()}
-        self._finish(rec)
+        self.metrics = {**outcome.metrics.to_dict(), "ik_per_tick_us": self._ik_per_tick_us()}
+        self.batch.final_data(0, self.sim.data)  # the whole final state, contacts included
         if outcome.failed:
-            from handsim.errors import SimulationError
-
             raise SimulationError(outcome.reasons[0])
         return outcome.ok, outcome.reasons
-
-    def _finish(self, rec: Recorder) -> None:
-        self.batch.finish_recording(rec)
-        self.batch.final_data(0, self.sim.data)  # the whole final state, contacts included
-

@@ -13,8 +13,11 @@ from handsim.config.scenario import Scenario
 from handsim.errors import ScenarioError
 from handsim.grasp.phases import PHASES, Phase, along, arc_lengths, min_jerk
 from handsim.grasp.planner import GraspPlan, open_pose, plan_grasp
-from handsim.objects import OBJECT_BODY, TABLE_GEOM, GraspObject, check_on_table, insert_object
+from handsim.grasp.plans import PlanCache
+from handsim.objects.body import GraspObject, make_shape
+from handsim.objects.scene import check_on_table, insert_object
 from handsim.physics.batching import STATE
+from handsim.physics.names import OBJECT_BODY, TABLE_GEOM
 from handsim.physics.sensors import add_contact_sensors
 from handsim.physics.simulation import Simulation, load_spec
 from handsim.tasks.schemas import GraspConfig
@@ -35,11 +38,12 @@ def perceive(obj: GraspObject, p: Any, seed: int) -> tuple[GraspObject, tuple[fl
     return told, (float(dx), float(dy), float(dyaw))
 
 
-_PLANS: dict[tuple, GraspPlan] = {}  # plans by what they depend on (GraspPlan is frozen)
-
-
 class GraspVariant:
     """One grasp scenario, planned and scheduled; validated here (exit 2 on bad input).
+
+    Args:
+        scenario: a validated grasp scenario.
+        plans: a cache of plans to share between variants (a sweep's); None plans afresh.
 
     Attributes:
         sim: the compiled scene (planning, frames, names; the physics runs in a batch).
@@ -48,13 +52,13 @@ class GraspVariant:
             (T, A, 2) [m], one row per control tick.
     """
 
-    def __init__(self, scenario: Scenario) -> None:
+    def __init__(self, scenario: Scenario, plans: PlanCache | None = None) -> None:
         self.scenario = scenario
         self.config = cfg = scenario.config
         assert isinstance(cfg, GraspConfig)
         o = cfg.object
         try:
-            self.obj = GraspObject(o.shape, tuple(o.size), o.mass, o.friction, (o.position[0], o.position[1]))
+            self.obj = GraspObject(make_shape(o.shape, tuple(o.size)), o.mass, o.friction, (o.position[0], o.position[1]))
             self.perceived, self.perception_error = perceive(self.obj, cfg.perception, scenario.seed)
         except ScenarioError as exc:
             raise ScenarioError(f"{scenario.path}: [object] {exc}") from exc
@@ -69,19 +73,17 @@ class GraspVariant:
         model = self.sim.model
         self._check_on_table()
         g = cfg.grasp
-        self.active = list(g.fingers)
+        self.active = self._active_fingers(g.fingers)
+
+        def plan() -> GraspPlan:
+            return plan_grasp(self.sim, self.perceived, self.active, g.grip_force, g.clearance, (g.gap[0], g.gap[1]),
+                              g.palm_offset, g.contact_angle_max, str(scenario.path), converge=g.abduction == "converge")
+
         # The plan depends on the hand, the object's geometry and pose and the grasp table, not on
         # its mass, friction or the seed: a sweep over those plans once.
-        key = (str(scenario.model), float(self.sim.timestep), self.perceived.shape, self.perceived.size, self.perceived.position,
+        key = (str(scenario.model), float(self.sim.timestep), self.perceived.shape, self.perceived.position,
                tuple(self.active), g.grip_force, g.clearance, tuple(g.gap), g.palm_offset, g.contact_angle_max, g.abduction)
-        plan = _PLANS.get(key)
-        if plan is None:
-            plan = plan_grasp(self.sim, self.perceived, self.active, g.grip_force, g.clearance, (g.gap[0], g.gap[1]),
-                              g.palm_offset, g.contact_angle_max, str(scenario.path), converge=g.abduction == "converge")
-            if len(_PLANS) >= 256:
-                _PLANS.pop(next(iter(_PLANS)))
-            _PLANS[key] = plan
-        self.plan: GraspPlan = plan
+        self.plan: GraspPlan = plan() if plans is None else plans.get(key, plan)
         self.active_idx = np.array([self.sim.finger_names.index(f) for f in self.active])
         self._arc = {f: arc_lengths(fp.approach) for f, fp in self.plan.fingers.items()}
         self.motion = m = cfg.motion
@@ -94,11 +96,12 @@ class GraspVariant:
                               for f, r in zip(self.sim.fingers, rot)])  # (F, 2) [rad]
         self.object_body = model.body(OBJECT_BODY).id
         self.object_geom = model.geom(OBJECT_BODY).id
-        self.palm_body = model.body("palm").id
-        palm_joint = int(model.body_jntadr[self.palm_body])
-        if palm_joint < 0 or model.jnt_type[palm_joint] != mujoco.mjtJoint.mjJNT_FREE:
-            raise ScenarioError(f"{scenario.model}: the palm must be a free body (welded to the mocap target)")
-        self._palm_qadr = int(model.jnt_qposadr[palm_joint])
+        hand = self.sim.hand
+        if hand.palm_body < 0:
+            raise ScenarioError(f"{scenario.model}: the hand needs a palm: a free body welded to a mocap target")
+        self.palm_body = hand.palm_body
+        self._palm_qadr = hand.palm_qpos
+        self._palm_mocap = hand.palm_mocap
         self.schedule = self.phase_paths()
         self._check_start_clear()
         # the start state, as MuJoCo's state vector (a run starts there, alone or in a batch)
@@ -109,11 +112,32 @@ class GraspVariant:
         self.ik_key = (ik.solver, float(ik.tolerance), ik.error, int(ik.max_iterations))
         self.row_seeds = [(scenario.seed, int(k)) for k in self.active_idx]
         self.closed_loop = cfg.grasp.loop == "closed"
+        self.recentre = self.closed_loop and cfg.grasp.recentre
         self.planned_force = np.array([self.plan.fingers[f].force for f in self.active])  # (A,) [N]
         # (A, 2) each active finger's planned pressing direction (the inward normal) in its plane
         inward = np.array([-(self.plan.fingers[f].normal_world @ rot[k])
                            for f, k in zip(self.active, self.active_idx)])
         self.planned_inward = inward / np.linalg.norm(inward, axis=1, keepdims=True)
+
+    @staticmethod
+    def planning_cache() -> PlanCache:
+        """A cache of plans for variants planned together (a sweep's)."""
+        return PlanCache()
+
+    def _active_fingers(self, names: tuple[str, ...]) -> list[str]:
+        """The active fingers: ``[grasp] fingers``, each a finger of the model (none: all of them)."""
+        model_fingers = list(self.sim.finger_names)
+        if not names:
+            return model_fingers
+        unknown = [f for f in names if f not in model_fingers]
+        if unknown:
+            import difflib
+
+            near = difflib.get_close_matches(unknown[0], model_fingers, n=1)
+            hint = f"; did you mean {near[0]!r}?" if near else ""
+            raise ScenarioError(f"{self.scenario.path}: [grasp] fingers: {unknown[0]!r} is not a finger of the model "
+                                f"{self.scenario.model.name}{hint} (its fingers: {', '.join(map(repr, model_fingers))})")
+        return list(names)
 
     # -- trajectories -------------------------------------------------------------------------
     def _fingers(self, kind: str, s: np.ndarray) -> np.ndarray:
@@ -163,8 +187,8 @@ class GraspVariant:
         would be a transient the coupling lags behind, and no part of the task.)"""
         sim, d = self.sim, self.sim.data
         mujoco.mj_resetData(sim.model, d)
-        d.mocap_pos[0] = self._palm(PHASES[0], np.zeros(1))[0]
-        d.qpos[self._palm_qadr : self._palm_qadr + 3] = d.mocap_pos[0]
+        d.mocap_pos[self._palm_mocap] = self._palm(PHASES[0], np.zeros(1))[0]
+        d.qpos[self._palm_qadr : self._palm_qadr + 3] = d.mocap_pos[self._palm_mocap]
         sim.set_plane_angles(self.plan.plane_angles)
         sim.set_pose(self.open)
         sim.command(self.open)
@@ -173,11 +197,10 @@ class GraspVariant:
     def _check_on_table(self) -> None:
         """Refuse an object that would not rest wholly on the scene's table."""
         model, source = self.sim.model, self.scenario.path
-        try:
-            table = model.geom(TABLE_GEOM)
-        except KeyError:
+        if self.sim.hand.table_geom < 0:
             raise ScenarioError(f"{source}: the scene {self.scenario.model} has no geom {TABLE_GEOM!r} for the object "
-                                "to rest on") from None
+                                "to rest on")
+        table = model.geom(self.sim.hand.table_geom)
         if table.type[0] != mujoco.mjtGeom.mjGEOM_BOX:
             raise ScenarioError(f"{source}: the scene's {TABLE_GEOM!r} must be a box")
         centre, half = self.sim.data.geom_xpos[table.id], table.size
@@ -193,7 +216,7 @@ class GraspVariant:
         penetrates: the run would start inside it."""
         self.reset_to_start()
         model, d = self.sim.model, self.sim.data
-        table = model.geom(TABLE_GEOM).id
+        table = self.sim.hand.table_geom
         for i in range(d.ncon):
             c = d.contact[i]
             g1, g2 = int(c.geom[0]), int(c.geom[1])
@@ -211,7 +234,7 @@ class GraspVariant:
         o = self.obj
         dx, dy, dyaw = self.perception_error
         return {
-            "object": {"shape": o.shape, "size_m": list(o.size), "mass_kg": o.mass, "friction": o.friction,
+            "object": {"shape": o.shape.name, "size_m": list(o.size), "mass_kg": o.mass, "friction": o.friction,
                        "position_m": list(o.position),
                        "perceived": {"position_m": list(self.perceived.position), "yaw_rad": dyaw,
                                      "error": {"dx_m": dx, "dy_m": dy, "yaw_rad": dyaw}}},

@@ -1,5 +1,2 @@
-"""What the hand grasps: shapes as classes, and their insertion into a scene."""
-
-from handsim.objects.scene import OBJECT_BODY, TABLE_GEOM, GraspObject, check_on_table, insert_object
-
-__all__ = ["GraspObject", "insert_object", "check_on_table", "OBJECT_BODY", "TABLE_GEOM"]
+"""What the hand grasps: shapes as classes (``shapes/``, one file each), the object (``body``), and
+its insertion into a scene (``scene``, which needs MuJoCo: import it where a scene is built)."""

@@ -15,21 +15,13 @@ import mujoco
 import numpy as np
 
 from handsim.errors import ScenarioError, SimulationError
+from handsim.physics.hand import HandModel
+from handsim.physics.names import TIP_SITE
+from handsim.physics.warnings import WarningLog
 from ik import Finger, ModelError
 from ik.mjcf import chain_joints, finger_names
 
 __all__ = ["FingerOverride", "Simulation", "load_spec"]
-
-_last_warning: list[str] = []
-
-
-def _keep_warning(message: str) -> None:
-    """MuJoCo's warnings go into our one-line error instead of a second line on stderr."""
-    _last_warning[:] = [message.strip()]
-
-
-mujoco.set_mju_user_warning(_keep_warning)
-
 
 @dataclass(frozen=True)
 class FingerOverride:
@@ -59,7 +51,7 @@ def apply_override(spec: mujoco.MjSpec, finger: str | None, override: FingerOver
     try:
         names = chain_joints(spec, finger)
         joints = [spec.joint(n) for n in names]
-        site = spec.site(p + "tip")
+        site = spec.site(p + TIP_SITE)
     except (KeyError, ValueError, ModelError) as exc:
         raise ScenarioError(f"{source}: model has no finger {finger!r} to override") from exc
     if any(j is None for j in joints) or site is None:
@@ -134,100 +126,34 @@ class Simulation:
                 raise ScenarioError(f"{self.path}: no finger {n!r}; fingers are: {listed}")
         d0 = mujoco.MjData(self.model)  # qpos0: the straight fingers, where Finger and the plane frames are read
         mujoco.mj_forward(self.model, d0)
-        try:
-            self.fingers: list[Finger] = [Finger.from_model(self.model, n or None, str(self.path), d0) for n in names]
-        except ModelError as exc:
-            raise ScenarioError(str(exc)) from exc
+        self.warnings: WarningLog | None = None  # MuJoCo's messages, where a run captures them
+        self.hand = HandModel.from_model(self.model, names, str(self.path), d0)
+        self.fingers: list[Finger] = list(self.hand.fingers)
         self.finger_names = names
-        self.couplings = np.array([f.coupling for f in self.fingers])  # (F,) λ of each finger, from the model
-        m = self.model
-        self.chains = [chain_joints(m, n or None) for n in names]  # (F,) each finger's θ1, θ2, θ3 joint names
-        self._jnt = np.array([[m.joint(j).id for j in chain] for chain in self.chains], dtype=int)  # (F, 3)
-        self._qadr = m.jnt_qposadr[self._jnt]  # (F, 3)
-        self._site = np.array([m.site(_prefix(n) + "tip").id for n in names], dtype=int)  # (F,)
-        act_of_joint = {int(m.actuator_trnid[i, 0]): i for i in range(m.nu) if m.actuator_trntype[i] == mujoco.mjtTrn.mjTRN_JOINT}
-        act_of_tendon = {int(m.actuator_trnid[i, 0]): i for i in range(m.nu)
-                         if m.actuator_trntype[i] == mujoco.mjtTrn.mjTRN_TENDON}
-        acts, scales = [], []
-        for n, finger, chain in zip(names, self.fingers, self.chains):
-            mcp, pip, dip = (m.joint(j).id for j in chain)
-            if mcp not in act_of_joint:
-                raise ScenarioError(f"{self.path}: every driven finger needs a position actuator on its MCP ({n or 'finger'})")
-            if pip in act_of_joint:
-                acts.append([act_of_joint[mcp], act_of_joint[pip]])
-                scales.append([1.0, 1.0])
-                continue
-            found = None
-            for t, a in act_of_tendon.items():
-                adr, num = m.tendon_adr[t], m.tendon_num[t]
-                coef = {int(m.wrap_objid[adr + w]): float(m.wrap_prm[adr + w]) for w in range(num)}
-                if set(coef) == {pip, dip}:
-                    # the length that holds θ2 with θ3 = λ θ2 against the springs: the tendon's pull
-                    # F = k_pip θ2 / a_pip, so L = (a_pip + a_dip λ) θ2 + F / kp
-                    kp = float(m.actuator_gainprm[a, 0])
-                    found = (a, coef[pip] + coef[dip] * finger.coupling + float(m.jnt_stiffness[pip]) / (coef[pip] * kp))
-            if found is None:
-                raise ScenarioError(f"{self.path}: finger {n or 'finger'!r} needs a position actuator on its PIP or on a "
-                                    "tendon over its PIP and DIP")
-            acts.append([act_of_joint[mcp], found[0]])
-            scales.append([1.0, found[1]])
-        self._act = np.array(acts, dtype=int)  # (F, 2) the actuators of each finger's MCP and PIP
-        self._ctrl_scale = np.array(scales)  # (F, 2) command per radian of θ1, θ2 (a tendon's length for a tendon)
-        self._dadr = np.array([[m.joint(j).dofadr[0] for j in chain] for chain in self.chains], dtype=int)  # (F, 3)
-        # Each finger's plane frame, fixed in the body that carries its θ1 joint's body (the palm,
-        # a base, or a knuckle that an abduction hinge turns), so that it follows the hand and the
-        # abduction every tick. Computed at qpos0, where Finger was read.
-        self._base = np.array([m.body_parentid[m.jnt_bodyid[m.joint(chain[0]).id]] for chain in self.chains], dtype=int)
-        # The plane joint of each finger: a hinge on that base body (its MCP abduction, a thumb's CMC
-        # abduction), with its position actuator; -1 where the plane is fixed.
-        plane_j, plane_a = [], []
-        for n, b in zip(names, self._base):
-            hinges = [j for j in range(m.body_jntadr[b], m.body_jntadr[b] + m.body_jntnum[b])
-                      if m.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE] if m.body_jntnum[b] else []
-            if len(hinges) > 1:
-                raise ScenarioError(f"{self.path}: finger {n!r}: its knuckle has {len(hinges)} hinges; one turns the plane")
-            j = hinges[0] if hinges else -1
-            if j >= 0 and j not in act_of_joint:
-                raise ScenarioError(f"{self.path}: finger {n!r}: its plane joint {m.joint(j).name!r} needs a position actuator")
-            plane_j.append(j)
-            plane_a.append(act_of_joint[j] if j >= 0 else -1)
-        self._plane_joint = np.array(plane_j, dtype=int)  # (F,)
-        self._plane_act = np.array(plane_a, dtype=int)  # (F,)
-        r_body = d0.xmat[self._base].reshape(-1, 3, 3)  # (F, 3, 3) world-from-body
-        self._rot_local = np.einsum("fji,fjk->fik", r_body, np.array([f.rotation[:, :2] for f in self.fingers]))  # (F, 3, 2)
-        self._origin_local = np.einsum("fji,fj->fi", r_body, np.array([f.origin for f in self.fingers]) - d0.xpos[self._base])
+        self.couplings = self.hand.couplings  # (F,) λ of each finger, from the model
+        self.chains = list(self.hand.chains)  # (F,) each finger's θ1, θ2, θ3 joint names
         mujoco.mj_forward(self.model, self.data)
-
-    def link_bodies(self) -> np.ndarray:
-        """(F, 3) the body ids of each finger's three links (the bodies of its θ1, θ2, θ3 joints)."""
-        return self.model.jnt_bodyid[self._jnt]
 
     def plane_joints(self) -> list[str | None]:
         """(F,) the name of each finger's plane joint (abduction), None where its plane is fixed."""
-        return [self.model.joint(j).name if j >= 0 else None for j in self._plane_joint]
-
-    def plane_limits(self) -> np.ndarray:
-        """(F, 2) each plane joint's range [rad] ((0, 0) where the plane is fixed)."""
-        out = np.zeros((len(self._plane_joint), 2))
-        has = self._plane_joint >= 0
-        out[has] = self.model.jnt_range[self._plane_joint[has]]
-        return out
+        return [self.model.joint(j).name if j >= 0 else None for j in self.hand.plane_joints]
 
     def set_plane_angles(self, psi: np.ndarray) -> None:
         """Place each finger's plane joint at (F,) angles [rad] and command its servo there
         (fingers without one are skipped); the kinematics are brought level."""
         psi = np.asarray(psi, dtype=float)
-        has = self._plane_joint >= 0
-        self.data.qpos[self.model.jnt_qposadr[self._plane_joint[has]]] = psi[has]
-        self.data.qvel[self.model.jnt_dofadr[self._plane_joint[has]]] = 0.0
-        self.data.ctrl[self._plane_act[has]] = psi[has]
+        joints, has = self.hand.plane_joints, self.hand.plane_joints >= 0
+        self.data.qpos[self.model.jnt_qposadr[joints[has]]] = psi[has]
+        self.data.qvel[self.model.jnt_dofadr[joints[has]]] = 0.0
+        self.data.ctrl[self.hand.plane_actuators[has]] = psi[has]
         mujoco.mj_kinematics(self.model, self.data)
 
     def plane_angles(self) -> np.ndarray:
         """(F,) each finger's plane joint angle [rad] (0 where the plane is fixed)."""
-        out = np.zeros(len(self._plane_joint))
-        has = self._plane_joint >= 0
-        out[has] = self.data.qpos[self.model.jnt_qposadr[self._plane_joint[has]]]
+        joints = self.hand.plane_joints
+        out = np.zeros(len(joints))
+        has = joints >= 0
+        out[has] = self.data.qpos[self.model.jnt_qposadr[joints[has]]]
         return out
 
     @property
@@ -241,7 +167,7 @@ class Simulation:
     def command(self, theta12: np.ndarray) -> None:
         """Write (F, 2) MCP and PIP position targets [rad]; each DIP follows through its coupling
         (a tendon-driven PIP gets the tendon length those angles need)."""
-        self.data.ctrl[self._act.ravel()] = (np.asarray(theta12, dtype=float) * self._ctrl_scale).ravel()
+        self.data.ctrl[self.hand.actuators.ravel()] = (np.asarray(theta12, dtype=float) * self.hand.ctrl_scale).ravel()
 
     def step(self, n: int = 1) -> None:
         """Advance n steps, then check the state: NaN/inf or a MuJoCo warning ends the run.
@@ -257,7 +183,7 @@ class Simulation:
             # MuJoCo resets mjData on a bad acceleration (time included): keep the clock that was reached
             self.data.time = t0 + n * self.timestep
             names = [mujoco.mjtWarning(i).name for i in np.flatnonzero(counts)]
-            text = f" ({_last_warning[0]})" if _last_warning else ""
+            text = f" ({self.warnings.last})" if self.warnings is not None and self.warnings.last else ""
             raise SimulationError(f"physics diverged at {self._when(t0, n)}: MuJoCo warning {', '.join(names)}{text}")
         if not np.isfinite(self.data.qpos).all() or not np.isfinite(self.data.qvel).all():
             raise SimulationError(f"physics diverged at {self._when(t0, n)}: non-finite state")
@@ -275,31 +201,26 @@ class Simulation:
         """Place every driven finger at (F, 2) (θ1, θ2) [rad], DIP at λ·θ2, at rest; a start state
         (the servos should be commanded to the same pose), not a control."""
         t = np.asarray(theta12, dtype=float)
-        self.data.qpos[self._qadr] = np.column_stack([t, self.couplings * t[:, 1]])
-        self.data.qvel[self._dadr] = 0.0
+        self.data.qpos[self.hand.qpos] = np.column_stack([t, self.couplings * t[:, 1]])
+        self.data.qvel[self.hand.dofs] = 0.0
 
     def joint_angles(self) -> np.ndarray:
         """(F, 3) MCP, PIP, DIP angles [rad]."""
-        return self.data.qpos[self._qadr]
+        return self.data.qpos[self.hand.qpos]
 
     def tips_world(self) -> np.ndarray:
         """(F, 3) fingertip sites in the world [m]."""
-        return self.data.site_xpos[self._site]
+        return self.data.site_xpos[self.hand.tip_sites]
 
     def base_poses(self) -> tuple[np.ndarray, np.ndarray]:
         """Copies of the current poses of the bodies carrying each finger's MCP: positions (F, 3)
         [m] and rotation matrices (F, 9); ``plane_frames_at`` turns them into plane frames."""
-        return self.data.xpos[self._base], self.data.xmat[self._base]
+        return self.data.xpos[self.hand.bases], self.data.xmat[self.hand.bases]
 
     def plane_frames_at(self, xpos: np.ndarray, xmat: np.ndarray,
                         fingers: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
-        """Plane frames for base poses (..., F, 3) and (..., F, 9), as ``base_poses`` returns them
-        (stacked over time, say): origins (..., F, 3) [m] and world-from-plane axes (..., F, 3, 2).
-        With ``fingers`` (R,) the poses are those fingers' bases, (..., R, 3) and (..., R, 9)."""
-        idx = slice(None) if fingers is None else fingers
-        r_body = np.asarray(xmat).reshape(*np.shape(xmat)[:-1], 3, 3)
-        origin = xpos + np.einsum("...fij,fj->...fi", r_body, self._origin_local[idx])
-        return origin, np.einsum("...fij,fjk->...fik", r_body, self._rot_local[idx])
+        """Plane frames for base poses; see ``HandModel.plane_frames_at``."""
+        return self.hand.plane_frames_at(xpos, xmat, fingers)
 
     def plane_frames(self) -> tuple[np.ndarray, np.ndarray]:
         """Current plane frames: origins (F, 3) [m] and world-from-plane axes (F, 3, 2)."""
@@ -319,4 +240,4 @@ class Simulation:
 
     def joint_speed(self) -> float:
         """Largest joint speed of the driven fingers [rad/s]."""
-        return float(np.abs(self.data.qvel[self._dadr.ravel()]).max())
+        return float(np.abs(self.data.qvel[self.hand.dofs.ravel()]).max())

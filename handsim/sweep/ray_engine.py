@@ -1,37 +1,33 @@
-"""The Ray engine of ``handsim sweep --engine ray``: each batch of variants a Ray task.
+"""The Ray engine of ``handsim sweep --engine ray``: each window of variants a Ray task.
 
-Ray is the optional ``cluster`` extra (``pip install -e '.[cluster]'``). With ``--address`` the
-sweep joins a running cluster (``auto``, or ``host:port``; every node needs handsim installed);
-without, it starts a local one for the sweep and stops it after. The variants are validated and
-planned here first (a refused one ends the sweep before any task is sent); each task re-plans its
-batch's variants (deterministic) and runs them through the same controller as the local engine,
-so the rows are the same.
+Ray is the optional ``cluster`` extra (``pip install '.[cluster]'``). With ``--address`` the sweep
+joins a running cluster (``auto``, or ``host:port``; every node needs handsim installed, and
+``pip install .`` gives it the models too); without, it starts a local one for the sweep and stops
+it after. Each task plans its window's variants (deterministic) and runs them through the same
+controller as the local engine (``handsim.sweep.engines``), so the rows are the same. At most
+twice the cluster's CPUs of tasks are in flight: memory stays bounded however long the sweep.
 """
 
 from __future__ import annotations
 
 import os
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Iterable, Iterator
 from typing import Any
 
 from handsim.errors import HandsimError
+from handsim.sweep.engines import plan_window, run_window, windows
+from handsim.sweep.spec import Sweep
 
 __all__ = ["RayEngine"]
 
 
-def _run_batch(sweep: Any, idx: list[int], threads: int) -> dict[int, dict[str, Any]]:
-    """A Ray task: one batch of a sweep's variants, planned and run; its rows by index."""
-    from handsim.grasp import GraspBatch
-    from handsim.sweep.run import _row
-    from handsim.tasks import KINDS
-
-    variants = [KINDS[sweep.scenarios[i].kind].variant(sweep.scenarios[i]) for i in idx]
-    outcomes = GraspBatch(variants, threads=threads).run()
-    return {i: _row(sweep, i, o) for i, o in zip(idx, outcomes)}
+def _run_window(sweep: Sweep, idx: list[int], threads: int) -> dict[int, dict[str, Any]]:
+    """A Ray task: one window of a sweep's variants, planned and run; its rows by index."""
+    return run_window(sweep, plan_window(sweep, idx, sweep.task_kind.planning_cache()), threads)
 
 
 class RayEngine:
-    """Batches as Ray tasks, on a running cluster or a local one started for the sweep.
+    """Windows as Ray tasks, on a running cluster or a local one started for the sweep.
 
     Args:
         address: "auto" or "host:port" of a running cluster; None starts a local one with all cores.
@@ -41,7 +37,7 @@ class RayEngine:
         try:
             import ray
         except ImportError:
-            raise HandsimError("--engine ray needs Ray, the optional 'cluster' extra: pip install -e '.[cluster]'") from None
+            raise HandsimError("--engine ray needs Ray, the optional 'cluster' extra: pip install '.[cluster]'") from None
         self.ray = ray
         self._started = False
         if not ray.is_initialized():
@@ -55,27 +51,44 @@ class RayEngine:
             except (ConnectionError, RuntimeError, ValueError) as exc:
                 where = f"the cluster at {address!r}" if address else "a local cluster"
                 raise HandsimError(f"--engine ray could not reach {where}: {str(exc).strip().splitlines()[0]}") from exc
-        self._task = ray.remote(num_cpus=1)(_run_batch)
+        self._task = ray.remote(num_cpus=1)(_run_window)
+        self._in_flight = 2 * max(1, int(ray.cluster_resources().get("CPU", 1)))
 
-    def plan(self, sweep: Any) -> list[Any]:
-        from handsim.sweep.run import _Local
-
-        return _Local().plan(sweep)
-
-    def run(self, sweep: Any, variants: Sequence[Any], batches: list[list[int]], check: Callable[[], None],
-            within: Callable[[float, int], None] | None = None) -> Iterator[dict[int, dict[str, Any]]]:
-        """The batches' rows as their tasks finish (progress by finished batches only)."""
+    def run(self, sweep: Sweep, todo: Iterable[int], check: Callable[[], None],
+            progress: Callable[[int, float, str], None]) -> Iterator[dict[int, dict[str, Any]]]:
+        """The windows' rows as their tasks finish (progress by finished windows only)."""
         ray = self.ray
-        pending = [self._task.remote(sweep, idx, 1) for idx in batches]  # one core each: the cluster spreads them
+        pending: list[Any] = []
+        done = 0
+        source = windows(todo, sweep.batch)
         try:
-            while pending:
+            while True:
+                while len(pending) < self._in_flight:
+                    idx = next(source, None)
+                    if idx is None:
+                        break
+                    pending.append(self._task.remote(sweep, idx, 1))  # one core each: the cluster spreads them
+                if not pending:
+                    return
                 ready, pending = ray.wait(pending, num_returns=1, timeout=0.2)
                 check()
                 for ref in ready:
-                    yield ray.get(ref)
+                    rows = self._get(ref)
+                    done += len(rows)
+                    progress(done, 0.0, "")
+                    yield rows
         finally:
             for ref in pending:  # interrupted: nothing more to compute
                 ray.cancel(ref, force=True)
+
+    def _get(self, ref: Any) -> dict[int, dict[str, Any]]:
+        try:
+            return self.ray.get(ref)
+        except self.ray.exceptions.RayTaskError as exc:  # a refused variant: its own one-line error
+            cause = getattr(exc, "cause", None)
+            if isinstance(cause, HandsimError):
+                raise cause from None
+            raise
 
     def close(self) -> None:
         if self._started:

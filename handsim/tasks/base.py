@@ -62,6 +62,7 @@ class RunContext:
     progress: Progress
     camera: Callable[[float], None] | None = None
     _signal: list[int] = field(default_factory=list)
+    hooks: tuple[Any, ...] = ()  # extra observers of a grasp's ticks (``handsim.grasp.controller.BatchHook``)
 
     def check(self) -> None:
         """Raise Interrupted if a signal arrived since the last check."""

@@ -22,7 +22,7 @@ from handsim.io.recording import Recorder, camera_eye, layout
 from handsim.physics.simulation import FingerOverride, Simulation
 from handsim.tasks.base import RunContext
 from handsim.tasks.schemas import FingerPathConfig
-from ik import NeuralIK, UnreachableTargetError, make_solver
+from ik import UnreachableTargetError, make_solver
 from ik.exact import check_targets
 
 __all__ = ["FingerPathTask", "path_targets"]
@@ -74,8 +74,8 @@ class FingerPathTask:
         self._buf_tip: list[np.ndarray] = []
         self._buf_q: list[np.ndarray] = []
         self._recorder: Recorder | None = None
-        self._site = int(self.sim._site[0])
-        q = self.sim._qadr[0]
+        self._site = int(self.sim.hand.tip_sites[0])
+        q = self.sim.hand.qpos[0]
         self._qpos = slice(int(q[0]), int(q[0]) + 3) if list(q) == list(range(q[0], q[0] + 3)) else q
 
     def total(self) -> int:
@@ -162,10 +162,7 @@ class FingerPathTask:
         for i, desired in enumerate(self.targets):
             ctx.check()
             with ctx.timing.measure("ik"):
-                if isinstance(self.solver, NeuralIK):  # warm: continues from the last target's weights
-                    res = self.solver.solve_path(desired[None])
-                else:
-                    res = self.solver.track(desired[None])
+                res = self.solver.track(desired[None])  # warm: from where the last target left it
             theta = res.theta[0]
             ik_tip = self.finger.tip(theta[None, :2])[0]
             ik_tip_world = self.finger.to_world(ik_tip)  # the plane frame is rigid: compare in the world

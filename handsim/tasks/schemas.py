@@ -21,14 +21,12 @@ from handsim.config.schema import (
     schema_of,
 )
 from handsim.config.tables import IKTable, RecordingTable, ScenarioTable
+from handsim.objects.shapes import SHAPES
 
-__all__ = ["FingerPathConfig", "GraspConfig", "FINGER_PATH", "GRASP", "HAND_FINGERS"]
+__all__ = ["FingerPathConfig", "GraspConfig", "FINGER_PATH", "GRASP"]
 
-HAND_FINGERS = ("index", "middle", "ring", "little", "thumb")
-_HAND = ", ".join(repr(f) for f in HAND_FINGERS)
-fingers_of_hand = Check(f"distinct names of {_HAND}",
-                        lambda v: bool(v) and len(set(v)) == len(v) and all(f in HAND_FINGERS for f in v),
-                        f"must list distinct fingers of {_HAND}")
+distinct = Check("distinct finger names of the model (empty: every finger)", lambda v: len(set(v)) == len(v),
+                 "must list distinct finger names")
 pair = Check("[min, max] with 0 <= min < max", lambda v: 0 <= v[0] < v[1])
 all_nonnegative = Check("each >= 0", lambda v: all(x >= 0 for x in v), "must all be >= 0")
 
@@ -90,9 +88,9 @@ class FingerPathConfig:
 class ObjectTable:
     """``[object]``: what is grasped, and where it rests."""
 
-    shape: str = key("string", check=one_of("cylinder", "sphere", "box"), doc="object shape")
+    shape: str = key("string", check=one_of(*SHAPES), doc="object shape")
     size: tuple[float, ...] = key("numbers", check=all_positive,
-                                  doc="cylinder: (radius, half_length), axis along y; sphere: (radius,); box: (hx, hy, hz) [m]")
+                                  doc="; ".join(f"{n}: {c.size_doc}" for n, c in SHAPES.items()) + " [m]")
     mass: float = key("number", check=positive, doc="mass [kg]")
     friction: float = key("number", 1.0, check=non_negative, doc="sliding friction coefficient")
     position: tuple[float, ...] = key("numbers", [0.0, 0.0], length=2, doc="(x, y) of its centre on the table [m]")
@@ -102,7 +100,8 @@ class ObjectTable:
 class GraspTable:
     """``[grasp]``: which fingers, how hard, and the planner's search."""
 
-    fingers: tuple[str, ...] = key("strings", list(HAND_FINGERS), check=fingers_of_hand, doc="fingers that close on the object")
+    fingers: tuple[str, ...] = key("strings", [], check=distinct,
+                                   doc="fingers that close on the object, checked against the model's (empty: every finger)")
     grip_force: float = key("number", 2.0, check=between(0, 50, lo_open=True), doc="normal force of each finger [N]")
     clearance: float = key("number", 0.01, check=between(0, 0.05), doc="pre-contact distance from the surface [m]")
     gap: tuple[float, ...] = key("numbers", [0.003, 0.03], length=2, check=pair, doc="palm height above the object, searched [m]")
@@ -112,6 +111,8 @@ class GraspTable:
                          doc="parallel: the fingers' planes stay parallel (MCP abduction 0); converge: around a sphere each "
                              "finger's MCP abduction turns its plane through the centre, so that it presses along the "
                              "surface normal")
+    recentre: bool = key("bool", True, doc="closed loop: the first touch re-centres the palm on the object sensed "
+                                            "off its perceived pose")
     loop: str = key("string", "closed", check=one_of("open", "closed"),
                     doc="open: follow the plan; closed: stop each finger where it touches, then, in the squeeze and "
                         "lift, reach its planned normal force by moving its target along the sensed contact normal")
