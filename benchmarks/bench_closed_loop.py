@@ -21,14 +21,12 @@ from __future__ import annotations
 
 import dataclasses
 import sys
-from collections.abc import Callable, Iterator
-from contextlib import contextmanager
+from collections.abc import Callable
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-import handsim.grasp.controller as batch_module  # noqa: E402
 from handsim.grasp import GraspBatch, GraspVariant  # noqa: E402
 from handsim.sweep import load_sweep  # noqa: E402
 
@@ -36,30 +34,25 @@ GRASPS = {"power_grasp_cylinder": "cylinder", "envelop_cylinder": "envelop", "bo
           "pinch_sphere": "sphere", "tripod_sphere": "tripod"}
 
 
-@contextmanager
-def patched(name: str, value: object) -> Iterator[None]:
-    old = getattr(batch_module, name)
-    setattr(batch_module, name, value)
-    try:
-        yield
-    finally:
-        setattr(batch_module, name, old)
-
-
 def ok_count(sweep_file: Path, variant_edit: Callable[[GraspVariant], None] | None = None,
-             loop: str | None = None) -> tuple[int, int]:
-    """(ok, variants) of one sweep, its variants edited first."""
+             grasp: dict[str, object] | None = None, waits: bool = True) -> tuple[int, int]:
+    """(ok, variants) of one sweep, its ``[grasp]`` keys and variants edited first; ``waits``
+    False: the schedule never waits (its ``max_wait`` 0)."""
     sweep = load_sweep(sweep_file)
     variants = []
-    for s in sweep.scenarios:
-        if loop is not None:
-            grasp = dataclasses.replace(s.config.grasp, loop=loop)
-            s = dataclasses.replace(s, config=dataclasses.replace(s.config, grasp=grasp))
+    for i in range(len(sweep)):
+        s = sweep.scenario(i)
+        if grasp:
+            table = dataclasses.replace(s.config.grasp, **grasp)
+            s = dataclasses.replace(s, config=dataclasses.replace(s.config, grasp=table))
         v = GraspVariant(s)
         if variant_edit is not None:
             variant_edit(v)
         variants.append(v)
-    outcomes = GraspBatch(variants, threads=0).run()
+    batch = GraspBatch(variants, threads=0)
+    if not waits:
+        batch.schedule.max_wait[:] = 0
+    outcomes = batch.run()
     return sum(o.ok for o in outcomes), len(outcomes)
 
 
@@ -69,16 +62,11 @@ def no_noslip(v: GraspVariant) -> None:
 
 CONFIGS: dict[str, Callable[[Path], tuple[int, int]]] = {
     "as shipped": lambda f: ok_count(f),
-    "no re-centring": lambda f: _with("RECENTRE", False, f),
-    "no waits": lambda f: _with("WAIT_MAX", 0, f),
+    "no re-centring": lambda f: ok_count(f, grasp={"recentre": False}),
+    "no waits": lambda f: ok_count(f, waits=False),
     "no noslip": lambda f: ok_count(f, no_noslip),
-    "open loop": lambda f: ok_count(f, loop="open"),
+    "open loop": lambda f: ok_count(f, grasp={"loop": "open"}),
 }
-
-
-def _with(name: str, value: object, f: Path) -> tuple[int, int]:
-    with patched(name, value):
-        return ok_count(f)
 
 
 def main() -> None:

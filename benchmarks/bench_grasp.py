@@ -11,17 +11,22 @@ without the perturbation test after the hold ([evaluation] perturbation = false)
 
 from __future__ import annotations
 
+import sys
 import tempfile
 import time
 from pathlib import Path
 
-import mujoco
-import numpy as np
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))  # the repository: its packages, benchmarks included
 
-from handsim.config.scenario import load_scenario
-from handsim.grasp import GraspTask
-from handsim.paths import SCENARIOS_DIR
-from handsim.runner import run_scenario
+import mujoco  # noqa: E402
+import numpy as np  # noqa: E402
+
+from benchmarks.inputs import InputLog  # noqa: E402
+from handsim.config.scenario import load_scenario  # noqa: E402
+from handsim.grasp import GraspTask  # noqa: E402
+from handsim.paths import SCENARIOS_DIR  # noqa: E402
+from handsim.runner import run_scenario  # noqa: E402
 
 GRASPS = ("power_grasp_cylinder", "envelop_cylinder", "pinch_sphere", "box_grasp", "tripod_sphere")
 REPEATS = 3  # runs and bare loops each: the best of 3 (this machine's timings vary by about ±20%)
@@ -52,8 +57,8 @@ def replay(m: mujoco.MjModel, d: mujoco.MjData, state: np.ndarray, inputs: list,
     mujoco.mj_forward(m, d)
     t0 = time.perf_counter()
     for mocap, ctrl in inputs:
-        d.mocap_pos[0] = mocap
-        d.ctrl[:] = ctrl
+        d.mocap_pos[:] = mocap[0]
+        d.ctrl[:] = ctrl[0]
         mujoco.mj_step(m, d, nstep=steps_per_tick)
     return time.perf_counter() - t0
 
@@ -64,7 +69,7 @@ def bare_loop(name: str, inputs: list, steps_per_tick: int, repeats: int = REPEA
     m, d = task.sim.model, task.sim.data
     state = start_state(task)
     wall = min(replay(m, d, state, inputs, steps_per_tick) for _ in range(repeats))
-    return wall, float(d.xpos[task._object_body][2])
+    return wall, float(d.xpos[task.variant.object_body][2])
 
 
 def main() -> None:
@@ -79,13 +84,15 @@ def main() -> None:
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         for name in GRASPS:
-            runs = [run_scenario(grasp_only(name, Path(tmp)), Path(tmp) / f"{name}{k}", show_progress=False)
-                    for k in range(REPEATS)]
-            out = min(runs, key=lambda r: r.summary["timing"]["wall_s"])  # each column from the fastest run
+            logs = [InputLog() for _ in range(REPEATS)]
+            runs = [run_scenario(grasp_only(name, Path(tmp)), Path(tmp) / f"{name}{k}", show_progress=False, hooks=[log])
+                    for k, log in enumerate(logs)]
+            fastest = min(range(REPEATS), key=lambda k: runs[k].summary["timing"]["wall_s"])  # each column from the fastest run
+            out, log = runs[fastest], logs[fastest]
             s = out.summary
             tm = s["timing"]
             ik = s["metrics"]["ik_per_tick_us"]
-            bare, z = bare_loop(name, out.task.inputs, out.task.steps_per_tick)
+            bare, z = bare_loop(name, log.ticks, out.task.variant.steps_per_tick)
             # the replay reproduces the run (to round-off: the run also calls mj_kinematics each tick)
             assert abs(z - s["targets"][-1]["object_m"][2]) < 1e-4, "the replay must reproduce the run"
             wall = tm["wall_s"]

@@ -16,14 +16,19 @@ from __future__ import annotations
 
 import argparse
 import platform
+import sys
 import time
 from collections.abc import Callable
+from pathlib import Path
 
-import numpy as np
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))  # the repository: its packages, benchmarks included
 
-from handsim.curves import paper_curve
-from handsim.paths import MODELS_DIR, PAPER_FINGER_SCENE
-from ik import DLSIK, Finger, IKResult, NeuralIK, solve_exact
+import numpy as np  # noqa: E402
+
+from handsim.curves import paper_curve  # noqa: E402
+from handsim.paths import MODELS_DIR, PAPER_FINGER_SCENE  # noqa: E402
+from ik import DLSIK, Finger, IKResult, NeuralIK, solve_exact  # noqa: E402
 
 
 def sample_targets(finger: Finger, n: int, seed: int) -> np.ndarray:

@@ -28,10 +28,10 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from benchmarks.inputs import InputLog  # noqa: E402
 from handsim.grasp import GraspBatch  # noqa: E402
 from handsim.physics.batching import batch_of, start_from  # noqa: E402
-from handsim.sweep import chunks, load_sweep  # noqa: E402
-from handsim.tasks import KINDS  # noqa: E402
+from handsim.sweep import load_sweep  # noqa: E402
 
 SWEEP = """[sweep]
 scenario = "{base}"
@@ -46,14 +46,14 @@ threads = 0
 """
 
 
-def bare(batch: GraspBatch, threads: int) -> float:
+def bare(batch: GraspBatch, inputs: InputLog, threads: int) -> float:
     """Wall [s] of a batch of the same models replaying the recorded inputs: physics only."""
     b = batch_of([v.sim.model for v in batch.variants], threads)
     start_from(b, [(v.sim.model, v.start) for v in batch.variants])
     mocap, ctrl = b.bind("mocap_pos"), b.bind("ctrl")
     t0 = time.perf_counter()
-    for palm, c in batch.inputs:
-        mocap[:, 0] = palm
+    for palm, c in inputs.ticks:
+        mocap[:] = palm
         ctrl[:] = c
         b.step(None, nstep=batch.steps_per_tick)
     return time.perf_counter() - t0
@@ -69,19 +69,20 @@ def main() -> None:
 
     t0 = time.perf_counter()
     sweep = load_sweep(path)
-    variants = [KINDS["grasp"].variant(s) for s in sweep.scenarios]
+    plans = sweep.task_kind.planning_cache()
+    variants = [sweep.task_kind.variant(sweep.scenario(i), plans=plans) for i in range(len(sweep))]
     setup = time.perf_counter() - t0
-    (idx,) = chunks(sweep, variants, range(len(sweep)))
     import os
 
     threads = os.cpu_count() or 1
     runs, bares = [], []
     for _ in range(3):  # fastest of 3, alternated
-        batch = GraspBatch([variants[i] for i in idx], threads=threads, keep_inputs=True)
+        batch = GraspBatch(variants, threads=threads)
+        inputs = InputLog()
         t0 = time.perf_counter()
-        outcomes = batch.run()
+        outcomes = batch.run(hooks=[inputs])
         runs.append(time.perf_counter() - t0)
-        bares.append(bare(batch, threads))
+        bares.append(bare(batch, inputs, threads))
     run_s, bare_s = min(runs), min(bares)
     ok = sum(o.ok for o in outcomes)
 

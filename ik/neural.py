@@ -87,15 +87,15 @@ class Networks:
 
     @property
     def w1(self) -> np.ndarray:
-        return self.w[:, :_W1].reshape(-1, H1, 3)
+        return _w1(self.w)
 
     @property
     def w2(self) -> np.ndarray:
-        return self.w[:, _W1 : _W1 + _W2].reshape(-1, H2, H1 + 1)
+        return _w2(self.w)
 
     @property
     def w3(self) -> np.ndarray:
-        return self.w[:, _W1 + _W2 :].reshape(-1, 2, H2 + 1)
+        return _w3(self.w)
 
     def take(self, idx: np.ndarray) -> Networks:
         return Networks(self.w[idx])
@@ -211,6 +211,7 @@ def _layer(a: np.ndarray, half: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _w1(w: np.ndarray) -> np.ndarray:
+    """The first layer's view (N, 5, 3) of flat weights (N, 41) (``Networks.w1`` of an array)."""
     return w[:, :_W1].reshape(-1, H1, 3)
 
 

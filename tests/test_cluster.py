@@ -44,5 +44,5 @@ def test_ray_engine_without_ray_says_what_to_install(tmp_path: Path, monkeypatch
 
     code = main(["sweep", str(sweep_file(tmp_path, '"object.mass" = [0.2]')), "--out", str(tmp_path / "o"), "--engine", "ray"])
     err = capsys.readouterr().err.strip().splitlines()
-    assert code == 2 and len(err) == 1 and "pip install -e '.[cluster]'" in err[0]
+    assert code == 2 and len(err) == 1 and "pip install '.[cluster]'" in err[0]
     assert not (tmp_path / "o").exists()

@@ -11,7 +11,7 @@ import pytest
 
 from handsim.config.scenario import load_scenario
 from handsim.errors import ScenarioError
-from handsim.objects import GraspObject
+from handsim.objects.body import GraspObject, make_shape
 from handsim.physics.simulation import Simulation
 from handsim.runner import run_scenario
 from handsim.sweep import run_sweep
@@ -34,14 +34,14 @@ def test_hand_finger_fk_matches_mujoco_sites_at_any_abduction(name: str) -> None
     m, d = sim.model, sim.data
     qadr = [m.joint(j).qposadr[0] for j in chain]
     plane = m.joint(sim.plane_joints()[k]).qposadr[0]
-    lo, hi = sim.plane_limits()[k]
+    lo, hi = sim.hand.plane_limits[k]
     assert hi - lo > 0.5, "every finger has an abduction hinge with a range"
     rng = np.random.default_rng(30)
     for t, psi in zip(finger.coupled(random_theta12(finger, 300, rng)), rng.uniform(lo, hi, 300)):
         d.qpos[qadr], d.qpos[plane] = t, psi
         mujoco.mj_kinematics(m, d)
         origin, rot = sim.plane_frames()
-        np.testing.assert_allclose(origin[k] + rot[k] @ finger.forward(t)[:2], d.site_xpos[sim._site[k]], rtol=0, atol=1e-9)
+        np.testing.assert_allclose(origin[k] + rot[k] @ finger.forward(t)[:2], d.site_xpos[sim.hand.tip_sites[k]], rtol=0, atol=1e-9)
 
 
 def test_hand_fingers_have_anthropometric_lengths_and_their_own_coupling() -> None:
@@ -74,7 +74,7 @@ def _tips(sim: Simulation, k: int, n: int, rng: np.random.Generator) -> np.ndarr
         d.qpos[qadr] = t
         d.qpos[m.jnt_qposadr[extra]] = rng.uniform(lo, hi)
         mujoco.mj_kinematics(m, d)
-        out[i] = d.site_xpos[sim._site[k]]
+        out[i] = d.site_xpos[sim.hand.tip_sites[k]]
     d.qpos[m.jnt_qposadr[extra]] = 0.0
     return out
 
@@ -121,7 +121,8 @@ def test_held_object_is_in_static_equilibrium_under_its_contact_forces(grasp_run
     the 2 s hold) and the solver's tolerance is 1e-8; ~1e-5 is measured."""
     task = grasp_run["task"]
     m, d = task.sim.model, task.sim.data
-    body, geom = task._object_body, task._object_geom
+    body, geom = task.variant.object_body, task.variant.object_geom
+    hand_bodies = set(task.sim.hand.parts())
     force, torque, f6 = np.zeros(3), np.zeros(3), np.zeros(6)
     touching = 0
     for i in range(d.ncon):
@@ -129,7 +130,7 @@ def test_held_object_is_in_static_equilibrium_under_its_contact_forces(grasp_run
         if geom not in (c.geom1, c.geom2):
             continue
         other = c.geom1 + c.geom2 - geom
-        assert task._geom_slot[other] <= len(task.sim.finger_names), "only the hand touches the held object"
+        assert int(m.geom_bodyid[other]) in hand_bodies, "only the hand touches the held object"
         touching += 1
         mujoco.mj_contactForce(m, d, i, f6)  # in the contact frame, on geom2 from geom1
         frame = c.frame.reshape(3, 3)  # rows: normal, then the two tangents
@@ -140,7 +141,7 @@ def test_held_object_is_in_static_equilibrium_under_its_contact_forces(grasp_run
     weight = -m.body_mass[body] * m.opt.gravity
     assert touching >= 2, "held by at least two of the hand's contacts"
     np.testing.assert_allclose(force, weight, rtol=0, atol=1e-3 * np.linalg.norm(weight))
-    size = max(task.obj.size)
+    size = max(task.variant.obj.size)
     np.testing.assert_allclose(torque, 0.0, atol=1e-3 * np.linalg.norm(weight) * size)
 
 
@@ -268,7 +269,7 @@ def test_changing_size_and_mass_within_range_still_grasps(tmp_path: Path) -> Non
 
 
 def test_approach_paths_are_followed_by_arc_length_with_a_minimum_jerk_profile() -> None:
-    from handsim.grasp import along, arc_lengths, min_jerk
+    from handsim.grasp.phases import along, arc_lengths, min_jerk
 
     path = np.array([[0.0, 0.0], [0.03, 0.0], [0.03, 0.01]])  # 30 mm, then 10 mm
     cum = arc_lengths(path)
@@ -295,7 +296,7 @@ def test_end_of_hold_contacts_name_finger_link_force_and_an_outward_normal(grasp
     assert contacts and sum(per_link.values()) == len(contacts)
     task = grasp_run["task"]
     m, d = task.sim.model, task.sim.data  # the end of the hold
-    centre = d.xipos[task._object_body]
+    centre = d.xipos[task.variant.object_body]
     for c in contacts:
         assert c["finger"] in (*FINGERS, "palm") and c["link"].startswith(c["finger"]) and c["force_n"] > 0
         n = np.array(c["normal"])
@@ -486,7 +487,7 @@ def test_the_offset_sensed_from_one_contact_is_the_objects_shift(shape: str) -> 
     face's normal for a box (turned 0.3 rad), also from a touch on the box's top edge; nothing
     from a touch on the top face's inside."""
     size = {"sphere": (0.02,), "cylinder": (0.03, 0.06), "box": (0.025, 0.05, 0.03)}[shape]
-    told = GraspObject(shape, size, 0.1, 1.0, (0.01, -0.02), yaw=0.3 if shape == "box" else 0.0)
+    told = GraspObject(make_shape(shape, size), 0.1, 1.0, (0.01, -0.02), yaw=0.3 if shape == "box" else 0.0)
     shift = np.array([0.007, -0.004, 0.0])
     true_centre = told.centre + shift
     if shape == "box":

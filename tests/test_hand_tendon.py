@@ -30,7 +30,7 @@ def test_the_tendon_hand_reads_the_same_fingers_and_couplings_from_its_tendons_a
     for a, b in zip(equality.fingers, tendon.fingers):
         assert b.coupling == pytest.approx(a.coupling, abs=1e-12)  # λ = (b k2) / (a k3)
         assert b.lengths == a.lengths and b.limits == a.limits
-    assert np.all(tendon._ctrl_scale[:, 1] > 1.0 + tendon.couplings), "θ2 commands a tendon length"
+    assert np.all(tendon.hand.ctrl_scale[:, 1] > 1.0 + tendon.couplings), "θ2 commands a tendon length"
 
 
 def test_in_free_motion_every_distal_joint_rests_at_lambda_times_its_middle_joint() -> None:
@@ -76,5 +76,5 @@ def test_the_coupling_sweeps_compare_both_models_over_the_same_variants() -> Non
 
     for short in ("cylinder", "envelop", "box", "sphere", "tripod"):
         sweep = load_sweep(Path(ROOT / "scenarios" / "sweeps" / f"coupling_{short}.toml"))
-        models = {str(v[sweep.keys.index("scenario.model")]) for v in sweep.values}
+        models = {str(sweep.values(i)[sweep.keys.index("scenario.model")]) for i in range(len(sweep))}
         assert {Path(m).name for m in models} == {"scene_grasp.xml", "scene_grasp_tendon.xml"}

@@ -6,6 +6,8 @@ from __future__ import annotations
 import json
 import math
 import os
+import pty
+import select
 import shutil
 import signal
 import subprocess
@@ -41,21 +43,51 @@ def rrd_verify(path: Path) -> subprocess.CompletedProcess:
 
 
 # -- interrupts --------------------------------------------------------------------------------
+def _read_until(fd: int, proc: subprocess.Popen, marker: bytes, timeout: float) -> bytes:
+    """What a subprocess writes on the terminal ``fd`` until ``marker`` appears (it must, within
+    ``timeout`` [s], while the process runs)."""
+    seen = b""
+    deadline = time.monotonic() + timeout
+    while marker not in seen:
+        assert proc.poll() is None, (proc.communicate(), seen)
+        assert time.monotonic() < deadline, f"no {marker!r} on the terminal within {timeout} s: {seen[-300:]!r}"
+        ready, _, _ = select.select([fd], [], [], 0.2)
+        if ready:
+            seen += os.read(fd, 4096)
+    return seen
+
+
+def _drain(fd: int) -> bytes:
+    out = b""
+    while select.select([fd], [], [], 0.1)[0]:
+        try:
+            chunk = os.read(fd, 4096)
+        except OSError:  # the other end closed
+            break
+        if not chunk:
+            break
+        out += chunk
+    return out
+
+
+
 @pytest.mark.parametrize(("sig", "code"), [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
 def test_signal_mid_run_leaves_a_verified_recording_and_an_interrupted_summary(tmp_path: Path, sig, code) -> None:
     long = tmp_path / "long.toml"
     # long enough (a 600 s hold, ~10 s of wall time or more) that the signal comes mid-run
     long.write_text(absolute(PINCH.read_text()).replace("hold = 2.0 ", "hold = 600.0 "))
     out = tmp_path / "run"
+    # stderr on a pseudo-terminal: the run draws its progress line there, naming the phase; the
+    # signal goes when it says "hold" (whatever the machine's speed), not after a guessed sleep
+    master, slave = pty.openpty()
     proc = subprocess.Popen([sys.executable, "-m", "handsim.cli", "run", str(long), "--out", str(out)],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    deadline = time.monotonic() + 60
-    while not (out / ".recording.rrd.partial").exists():  # the run has started writing
-        assert proc.poll() is None and time.monotonic() < deadline, proc.communicate()
-        time.sleep(0.05)
-    time.sleep(1.0)
+                            stdout=subprocess.PIPE, stderr=slave, text=True)
+    os.close(slave)
+    seen = _read_until(master, proc, b" hold ", timeout=240)
     proc.send_signal(sig)
-    stdout, stderr = proc.communicate(timeout=60)
+    stdout, _ = proc.communicate(timeout=120)
+    stderr = (seen + _drain(master)).decode(errors="replace")
+    os.close(master)
     assert proc.returncode == code, (stdout, stderr)
     assert "Traceback" not in stderr
     summary = json.loads((out / "summary.json").read_text())
@@ -121,9 +153,9 @@ def test_penetration_beyond_the_bound_stops_the_run(tmp_path: Path, monkeypatch)
 GRASP_CASES = {
     "negative mass": ("mass = 0.05 ", "mass = -0.05 ", "[object] mass must be > 0"),
     "zero size": ("size = [0.02]", "size = [0.0]", "[object] size must all be > 0"),
-    "size of the wrong length": ("size = [0.02]", "size = [0.02, 0.03]", "a sphere needs 1 size values"),
+    "size of the wrong length": ("size = [0.02]", "size = [0.02, 0.03]", "a sphere needs 1 size value [m] (radius), got 2"),
     "unknown shape": ('shape = "sphere"', 'shape = "torus"', "[object] shape must be one of"),
-    "unknown finger": ('fingers = ["index", "thumb"]', 'fingers = ["index", "pinky"]', "must list distinct fingers"),
+    "unknown finger": ('fingers = ["index", "thumb"]', 'fingers = ["index", "pinky"]', "'pinky' is not a finger of the model scene_grasp.xml"),
     "negative friction": ("friction = 1.0", "friction = -1.0", "[object] friction must be >= 0"),
     "misspelt table": ("[grasp]", "[grap]", "did you mean 'grasp'?"),
     "negative perception noise": ("[object]", "[perception]\nnoise = [-0.01, 0.0]\n\n[object]",

@@ -43,7 +43,7 @@ def test_a_sweeps_row_equals_the_single_run_of_its_variant(tmp_path: Path) -> No
     assert {r["ok"] for r in outcome.rows} == {True, False}, "both verdicts occur"
     sweep = load_sweep(path)
     for i in (0, 3, 5, 6):
-        single = run_scenario(sweep.scenarios[i], tmp_path / f"single{i}", show_progress=False).summary
+        single = run_scenario(sweep.scenario(i), tmp_path / f"single{i}", show_progress=False).summary
         row = outcome.rows[i]
         assert row["ok"] == single["ok"]
         assert row["reasons"] == "; ".join(single["reasons"])
@@ -60,7 +60,7 @@ def test_a_sweeps_row_equals_the_single_run_of_its_variant(tmp_path: Path) -> No
 @pytest.mark.parametrize(("vary", "message"), [
     ('"object.mas" = [0.1]', "[vary] unknown key 'object.mas'; did you mean 'object.mass'?"),
     ('"object.mass" = []', "[vary] 'object.mass' must be a non-empty list"),
-    ('"object.mass" = [0.1, -1.0]', "variant 1 (object.mass = -1.0): [object] mass must be > 0"),
+    ('"object.mass" = [0.1, -1.0]', "[vary] 'object.mass' (object.mass = -1.0): [object] mass must be > 0"),
     ('"object.size" = [[0.03, 0.06], [0.08, 0.06]]', "variant 1 (object.size = [0.08, 0.06]) is refused"),
 ])
 def test_a_bad_sweep_is_refused_whole_before_anything_runs(tmp_path: Path, vary: str, message: str, capsys) -> None:
@@ -79,8 +79,9 @@ def test_listed_cases_are_variants_each_and_a_key_a_case_leaves_alone_keeps_the_
                  '[[case]]\n"perception.yaw_error" = 0.2\n\n[vary]\n"scenario.seed" = [0, 1]\n')
     sweep = load_sweep(p)
     assert sweep.keys == ("perception.position_error", "perception.yaw_error", "scenario.seed")
-    assert sweep.values == (([0.01, 0.0], 0.0, 0), ([0.01, 0.0], 0.0, 1), ([0.0, 0.0], 0.2, 0), ([0.0, 0.0], 0.2, 1))
-    assert sweep.scenarios[2].config.perception.yaw_error == 0.2 and sweep.scenarios[3].seed == 1
+    assert [sweep.values(i) for i in range(len(sweep))] == [([0.01, 0.0], 0.0, 0), ([0.01, 0.0], 0.0, 1), ([0.0, 0.0], 0.2, 0),
+                                                         ([0.0, 0.0], 0.2, 1)]
+    assert sweep.scenario(2).config.perception.yaw_error == 0.2 and sweep.scenario(3).seed == 1
 
 
 @pytest.mark.parametrize(("body", "message"), [
@@ -123,12 +124,12 @@ def test_an_interrupted_sweep_keeps_its_rows_and_resumes_to_the_same_results(tmp
 
 
 def test_a_diverging_variant_is_a_failed_row_and_the_others_go_on(tmp_path: Path, monkeypatch) -> None:
-    from handsim.tasks import grasp
+    from handsim import grasp
 
     original = grasp.GraspVariant.__init__
 
-    def fragile(self, scenario):  # noqa: ANN001 - fault injection: one variant's divergence bound is absurd
-        original(self, scenario)
+    def fragile(self, scenario, **kwargs):  # noqa: ANN001 - fault injection: one variant's divergence bound is absurd
+        original(self, scenario, **kwargs)
         if scenario.config.object.mass == 0.5:
             self.sim.max_penetration = 1e-9
 
@@ -158,23 +159,23 @@ def test_every_shipped_sweep_is_valid_and_every_variant_is_planned(path: Path) -
 
     sweep = load_sweep(path)
     assert len(sweep) >= 2
-    for scenario in sweep.scenarios:
-        GraspVariant(scenario)  # plans, or raises ScenarioError naming the object
+    for i in range(len(sweep)):
+        GraspVariant(sweep.scenario(i))  # plans, or raises ScenarioError naming the object
 
 
 def test_a_blown_up_simulation_fails_alone_naming_the_cause(tmp_path: Path, monkeypatch) -> None:
     """Fault injection into one simulation of a batch at one tick: its joint speeds blown up (MuJoCo
     rejects the acceleration and resets it, or the state goes non-finite), or NaN commands (MuJoCo
     zeroes them with a warning). The row says so, with the time; the others finish untouched."""
-    from handsim.tasks import grasp
+    from handsim import grasp
 
     original = grasp.GraspBatch._command
 
-    def faulty(self, k, moving, ctrl, timing):  # noqa: ANN001
-        original(self, k, moving, ctrl, timing)
-        if k == 150:
-            self.batch.bind("qvel")[1] = 1e12
-            ctrl[2] = np.nan
+    def faulty(self, moving, timing):  # noqa: ANN001
+        original(self, moving, timing)
+        if self.tick == 150:
+            self.state.qvel[1] = 1e12
+            self.state.ctrl[2] = np.nan
 
     path = sweep_file(tmp_path, '"object.mass" = [0.2, 0.25, 0.3, 0.35]')
     clean = run_sweep(path, tmp_path / "clean", show_progress=False)

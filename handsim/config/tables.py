@@ -29,7 +29,8 @@ class IKTable:
     solver: str = key("string", "neural", check=one_of("neural", "exact", "dls"),
                       doc="the paper's neural IK, the exact reference, or damped least squares")
     tolerance: float = key("number", 5e-4, check=between(1e-6, 0.01), doc="fingertip tolerance [m]")
-    max_iterations: int = key("integer", 2000, check=between(1, 1e6), doc="learning iterations per target")
+    max_iterations: int = key("integer", 2000, check=between(1, 1e6),
+                              doc="learning iterations per target (in a grasp: its first targets, learned from cold)")
     error: str = key("string", "plain", check=one_of("plain", "modified"),
                      doc="back-propagate the plain error (the gradient) or the modified error (Gauss-Newton)")
 

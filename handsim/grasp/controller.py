@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
 from typing import Any, Protocol
 
 import mujoco
@@ -26,12 +25,13 @@ from handsim.grasp.health import Health
 from handsim.grasp.monitor import GraspMonitor, GraspOutcome
 from handsim.grasp.phases import CLOSE, HOLD, PHASES
 from handsim.grasp.schedule import Schedule
+from handsim.grasp.state import BatchState
 from handsim.grasp.variant import GraspVariant
 from handsim.physics.batching import batch_of, start_from
 from handsim.physics.sensors import ContactSensors
 from ik import make_solver
 
-__all__ = ["GraspBatch", "BatchHook", "BatchState"]
+__all__ = ["GraspBatch", "BatchHook"]
 
 
 class BatchHook(Protocol):
@@ -45,27 +45,6 @@ class BatchHook(Protocol):
     def after_step(self, k: int) -> None: ...
 
     def finish(self) -> None: ...
-
-
-@dataclass(frozen=True)
-class BatchState:
-    """The batch's live (nsim, ...) arrays (``Batch.bind``): inputs written, outputs read."""
-
-    qpos: np.ndarray
-    qvel: np.ndarray
-    ctrl: np.ndarray
-    mocap_pos: np.ndarray
-    time: np.ndarray
-    xpos: np.ndarray
-    xquat: np.ndarray
-    xmat: np.ndarray
-    site_xpos: np.ndarray
-    sensordata: np.ndarray
-
-    @classmethod
-    def bind(cls, b: mujoco.batch.Batch) -> BatchState:
-        return cls(*(b.bind(name) for name in ("qpos", "qvel", "ctrl", "mocap_pos", "time", "xpos", "xquat", "xmat",
-                                                "site_xpos", "sensordata")))
 
 
 class GraspBatch:
@@ -97,10 +76,12 @@ class GraspBatch:
         # Part of planning: the solver starts on the open pose, the first tick's targets (for the
         # neural IK a cold start of ~100 iterations), so that the control loop starts warm.
         self.solver.warm_up(np.concatenate([v.schedule[0][2][0] for v in variants]))
+        self.budget = min(v0.config.motion.ik_iterations, ik.max_iterations)  # learning iterations per tick
         self.schedule = Schedule(variants, rows.sim)
         self.sensors = ContactSensors(v0.sim.model, v0.sim.finger_names)
         self.health = Health(np.array([v.sim.max_penetration for v in variants]), self.timestep, self.steps_per_tick)
         self.alive = np.ones(n, dtype=bool)
+        self.tick = 0  # the control tick in progress
         self.ik_ticks: list[float] = []  # wall time of each IK-phase tick's IK [s] (0 where none ran)
         self.ik_moving: list[bool] = []
 
@@ -127,6 +108,7 @@ class GraspBatch:
             live = sched.running() & self.alive
             if not live.any():
                 break
+            self.tick = k
             moving = sched.moving_now() & live
             if loop.any and k > 0:
                 plan = TickPlan(sched.phase_now, sched.ends_phase(), sched.targets_now(), sched.targets_before())
@@ -196,7 +178,7 @@ class GraspBatch:
                 self.ik_moving.append(False)
             return
         t0 = time.perf_counter()
-        res = self.solver.track(self.loop.targets(self.schedule.targets_now()))
+        res = self.solver.track(self.loop.targets(self.schedule.targets_now()), budget=self.budget)
         dt = time.perf_counter() - t0
         rows = self.rows
         sel = moving[rows.sim]

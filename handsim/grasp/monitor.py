@@ -5,18 +5,16 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import mujoco
 import numpy as np
 
 from handsim.grasp.phases import HOLD, LIFT, SQUEEZE
+from handsim.grasp.state import BatchState
 from handsim.grasp.variant import GraspVariant
 from handsim.physics.quat import quat_angle, quat_relative
 from handsim.physics.sensors import ContactSensors
-
-if TYPE_CHECKING:
-    from handsim.grasp.controller import BatchState
 
 __all__ = ["GraspMonitor", "GraspMetrics", "GraspOutcome", "LIFT_WINDOW"]
 

@@ -63,7 +63,7 @@ class GraspTask:
         try:
             (outcome,) = self.batch.run(check=ctx.check, hooks=[recording, *ctx.hooks], timing=ctx.timing)
         except Interrupted:
-            self.results = self.batch.in_progress()
+            self.results = self.batch.in_progress()[0]
             recording.finish()
             self.batch.final_data(0, self.sim.data)
             raise

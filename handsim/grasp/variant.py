@@ -109,7 +109,7 @@ class GraspVariant:
         self.start = np.empty(mujoco.mj_stateSize(model, STATE))
         mujoco.mj_getState(model, self.sim.data, self.start, STATE)
         ik = cfg.ik
-        self.ik_key = (ik.solver, float(ik.tolerance), ik.error, int(ik.max_iterations))
+        self.ik_key = (ik.solver, float(ik.tolerance), ik.error, int(ik.max_iterations), int(cfg.motion.ik_iterations))
         self.row_seeds = [(scenario.seed, int(k)) for k in self.active_idx]
         self.closed_loop = cfg.grasp.loop == "closed"
         self.recentre = self.closed_loop and cfg.grasp.recentre

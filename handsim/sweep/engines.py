@@ -74,23 +74,41 @@ def run_window(sweep: Sweep, planned: list[tuple[int, tuple[Any, ...], Any]], th
 
 
 class LocalEngine:
-    """Windows planned and run in this process, one after another (each batch threaded by MuJoCo)."""
+    """Windows planned and run in this process, one after another (each batch threaded by MuJoCo).
 
-    def run(self, sweep: Sweep, todo: Iterable[int], check: Callable[[], None],
-            progress: Callable[[int, float, str], None]) -> Iterator[dict[int, dict[str, Any]]]:
-        """Every window's rows, in order. ``progress(done, fraction, note)``: ``done`` rows
-        before the window in progress, the fraction of that window's size done, and what it does."""
-        plans = sweep.task_kind.planning_cache()
+    ``start`` plans the first window (a refused variant there is refused before the sweep writes
+    anything); ``run`` then runs it and every window after it.
+    """
+
+    def start(self, sweep: Sweep, todo: Iterable[int], check: Callable[[], None],
+              progress: Callable[[int, float, str], None]) -> None:
+        """``progress(done, within, note)``: ``done`` rows finished before the window in progress,
+        ``within`` of that window's rows done, and what it does."""
+        self.sweep, self.check, self.progress = sweep, check, progress
+        self.plans = sweep.task_kind.planning_cache()
+        self._windows = windows(todo, sweep.batch)
+        first = next(self._windows, None)
+        self._first = (first, self._plan(first, 0)) if first else None
+
+    def _plan(self, idx: list[int], done: int) -> list[tuple[int, tuple[Any, ...], Any]]:
+        n = len(idx)
+        return plan_window(self.sweep, idx, self.plans, self.check,
+                           planned=lambda j: self.progress(done, 0.0, f"planning {j}/{n}"))
+
+    def run(self) -> Iterator[dict[int, dict[str, Any]]]:
+        """Every window's rows, in order."""
         done = 0
-        for idx in windows(todo, sweep.batch):
+        pending = self._first
+        while pending is not None:
+            idx, planned = pending
             n = len(idx)
-            planned = plan_window(sweep, idx, plans, check,
-                                  planned=lambda j, n=n, d=done: progress(d, 0.0, f"planning {j}/{n}"))
-            rows = run_window(sweep, planned, sweep.threads, check,
-                              within=lambda f, n=n, d=done: progress(d, f * n, ""))
-            del planned  # the window's variants: memory stays bounded by one window
+            rows = run_window(self.sweep, planned, self.sweep.threads, self.check,
+                              within=lambda f, n=n, d=done: self.progress(d, f * n, ""))
+            del planned, pending  # the window's variants: memory stays bounded by one window
             done += n
             yield rows
+            nxt = next(self._windows, None)
+            pending = (nxt, self._plan(nxt, done)) if nxt else None
 
     def close(self) -> None:
         pass

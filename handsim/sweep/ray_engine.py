@@ -10,6 +10,7 @@ twice the cluster's CPUs of tasks are in flight: memory stays bounded however lo
 
 from __future__ import annotations
 
+import itertools
 import os
 from collections.abc import Callable, Iterable, Iterator
 from typing import Any
@@ -54,13 +55,20 @@ class RayEngine:
         self._task = ray.remote(num_cpus=1)(_run_window)
         self._in_flight = 2 * max(1, int(ray.cluster_resources().get("CPU", 1)))
 
-    def run(self, sweep: Sweep, todo: Iterable[int], check: Callable[[], None],
-            progress: Callable[[int, float, str], None]) -> Iterator[dict[int, dict[str, Any]]]:
+    def start(self, sweep: Sweep, todo: Iterable[int], check: Callable[[], None],
+              progress: Callable[[int, float, str], None]) -> None:
+        """The first window is planned here too, and dropped: a refused variant there is refused
+        before the sweep writes anything (the tasks plan their windows again)."""
+        self.sweep, self.check, self.progress = sweep, check, progress
+        first = list(itertools.islice(todo, sweep.batch))
+        plan_window(sweep, first, sweep.task_kind.planning_cache(), check)
+        self._source = windows(itertools.chain(first, todo), sweep.batch)
+
+    def run(self) -> Iterator[dict[int, dict[str, Any]]]:
         """The windows' rows as their tasks finish (progress by finished windows only)."""
-        ray = self.ray
+        ray, sweep, check, progress, source = self.ray, self.sweep, self.check, self.progress, self._source
         pending: list[Any] = []
         done = 0
-        source = windows(todo, sweep.batch)
         try:
             while True:
                 while len(pending) < self._in_flight:

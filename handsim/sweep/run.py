@@ -126,28 +126,32 @@ def _run(path: str | Path, out_dir: str | Path, engine: str, address: str | None
             tally.add(row)
     else:
         check_output(out, force or resume)
-    runner = _engine(engine, address)
-    _check(flag)
-    out = prepare_output(out, force or resume)
-    if force:
-        _clear(out)
-    setup_s = time.perf_counter() - t_setup
-    previous = len(done)
-    info = _info(sweep, engine, record, setup_s)
-    atomic_write_json(out / SWEEP_JSON, info)
     todo = (i for i in range(len(sweep)) if i not in done)
-    results = ResultsFile(out / RESULTS, sweep, todo)
-    progress = Progress(len(sweep) - previous, f"sweep {sweep.path.name}", enabled=show_progress, eta=True)
+    progress = Progress(len(sweep) - len(done), f"sweep {sweep.path.name}", enabled=show_progress, eta=True)
 
     def report(rows_done: int, within: float, note: str) -> None:
         progress.update(tally.finished - previous + within, note)
 
+    previous = len(done)
+    runner = _engine(engine, address)
+    try:
+        runner.start(sweep, todo, check=lambda: _check(flag), progress=report)  # plans the first window
+    except BaseException:
+        progress.close()
+        runner.close()
+        raise
+    out = prepare_output(out, force or resume)
+    if force:
+        _clear(out)
+    setup_s = time.perf_counter() - t_setup
+    info = _info(sweep, engine, record, setup_s)
+    atomic_write_json(out / SWEEP_JSON, info)
+    results = ResultsFile(out / RESULTS, sweep, (i for i in range(len(sweep)) if i not in done))
     t0 = time.perf_counter()
     interrupted = False
     try:
         with WarningLog():
-            for rows in runner.run(sweep, (i for i in range(len(sweep)) if i not in done), check=lambda: _check(flag),
-                                   progress=report):
+            for rows in runner.run():
                 results.add(rows)
                 for i in sorted(rows):
                     tally.add(rows[i])

@@ -131,6 +131,9 @@ class MotionTable:
     lift: float = key("number", 1.0, check=positive, doc="duration of the lift [s]")
     hold: float = key("number", 2.0, check=non_negative, doc="duration of the hold, the palm still [s]")
     control_rate: float = key("number", 100.0, check=between(1, 1000), doc="IK and servo targets per second [Hz]")
+    ik_iterations: int = key("integer", 200, check=between(1, 1e6),
+                             doc="IK learning iterations per control tick at most (and at most [ik] max_iterations); a "
+                                 "target that needs more goes on learning next tick")
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,257 @@
+"""The grasp controller's parts, each on small hand-made inputs: the schedule's pointers and waits,
+the closed loop's rules, the health check's reasons, the plan cache."""
+
+from __future__ import annotations
+
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from handsim.grasp.closed_loop import (
+    BACKOFF,
+    FORCE_GAIN,
+    RECENTRE_TICKS,
+    SEEK_LEAD,
+    STEP_MAX,
+    ClosedLoop,
+    TickPlan,
+)
+from handsim.grasp.fingers import FingerRows
+from handsim.grasp.health import Health
+from handsim.grasp.phases import CLOSE, HOLD, LIFT, PHASES, SQUEEZE
+from handsim.grasp.plans import PlanCache
+from handsim.grasp.schedule import WAIT_MAX, Schedule
+from handsim.objects.body import GraspObject, make_shape
+
+
+# -- the schedule --------------------------------------------------------------------------------
+def _variant(ticks: dict[str, int], fingers: int = 1, closed: bool = True) -> SimpleNamespace:
+    """A variant as the schedule sees it: per phase, palm targets and fingertip targets; the palm's
+    x is the tick's number, the fingertips' x too (so a row says which tick it is)."""
+    schedule, k = [], 0
+    for p in PHASES:
+        t = ticks.get(p.name, 0)
+        palm = np.zeros((t, 3))
+        palm[:, 0] = np.arange(k, k + t)
+        desired = np.zeros((t, fingers, 2))
+        desired[:, :, 0] = np.arange(k, k + t)[:, None]
+        schedule.append((p, palm, desired))
+        k += t
+    return SimpleNamespace(schedule=schedule, n_ticks=k, closed_loop=closed, active=list(range(fingers)))
+
+
+TICKS = {"settle": 2, "descend": 2, "close": 3, "squeeze": 2, "lift": 2, "hold": 2}
+
+
+def test_the_schedule_walks_each_simulations_rows_and_ends_there() -> None:
+    s = Schedule([_variant(TICKS)], np.array([0]))
+    seen = []
+    while s.running().any():
+        seen.append((int(s.palm_now()[0, 0]), int(s.phase_now[0]), bool(s.last_now()[0])))
+        s.advance()
+    assert [x for x, _, _ in seen] == list(range(13))
+    assert [p for _, p, _ in seen] == [0, 0, 1, 1, 2, 2, 2, 3, 3, 4, 4, 5, 5]
+    assert [x for x, _, last in seen if last] == [1, 3, 6, 8, 10, 12], "the last tick of each phase"
+    assert s.phase_now[0] == -1, "past its end"
+
+
+def test_waiting_repeats_the_row_without_moving_targets_or_ending_the_phase() -> None:
+    s = Schedule([_variant(TICKS), _variant(TICKS)], np.array([0, 1]))
+    for _ in range(8):  # to the last tick of the squeeze (row 8)
+        s.advance()
+    assert s.phase_now.tolist() == [SQUEEZE, SQUEEZE] and s.ends_phase().all()
+    s.hold(np.array([0]))
+    assert s.last_now().tolist() == [False, True], "a waiting simulation does not end its phase"
+    s.advance()
+    assert s.palm_now()[:, 0].tolist() == [8, 9], "simulation 0 repeats its row, 1 goes on"
+    assert s.targets_now()[:, 0].tolist() == [8, 9] and s.targets_before()[:, 0].tolist() == [8, 8]
+    assert s.moving_now()[0] == False, "a repeated row's targets do not move"  # noqa: E712
+    assert s.last_now()[0], "it may end the phase now"
+    assert s.ticks.tolist() == [14, 13]
+
+
+def test_waits_are_bounded_and_an_open_loop_never_waits() -> None:
+    s = Schedule([_variant(TICKS), _variant(TICKS, closed=False)], np.array([0, 1]))
+    for _ in range(3 * WAIT_MAX):
+        s.hold(np.array([0, 1]))
+        s.advance()
+    assert s.waited.tolist() == [WAIT_MAX, 0]
+    assert s.longest == 13 + WAIT_MAX
+
+
+def test_a_schedule_runs_again_from_its_start_unchanged() -> None:
+    s = Schedule([_variant(TICKS)], np.array([0]))
+    tables = (s.palm.copy(), s.phase.copy(), s.targets.copy())
+    for _ in range(6):
+        s.hold(np.array([0]))
+        s.advance()
+        s.advance()
+    s.start()
+    assert s.at.tolist() == [0] and s.waited.tolist() == [0]
+    np.testing.assert_array_equal(s.palm, tables[0])
+    np.testing.assert_array_equal(s.phase, tables[1])
+    np.testing.assert_array_equal(s.targets, tables[2])
+
+
+# -- the closed loop -----------------------------------------------------------------------------
+class FakeSensors:
+    """Contact sensors whose readings a test sets: per row (finger) found, force, normal, point."""
+
+    def __init__(self, rows: int) -> None:
+        self.found = np.zeros(rows, dtype=bool)
+        self.force = np.zeros(rows)
+        self.normals = np.tile([1.0, 0.0, 0.0], (rows, 1))
+        self.points = np.zeros((rows, 3))
+        self.palm = False
+
+    def touching(self, sims: np.ndarray, fingers: np.ndarray) -> np.ndarray:
+        return self.found[fingers]
+
+    def normal_force(self, sims: np.ndarray, fingers: np.ndarray) -> np.ndarray:
+        return self.force[fingers]
+
+    def normal(self, sims: np.ndarray, fingers: np.ndarray) -> np.ndarray:
+        return self.normals[fingers]
+
+    def point(self, sims: np.ndarray, fingers: np.ndarray) -> np.ndarray:
+        return self.points[fingers]
+
+    def palm_touching(self, sims: np.ndarray) -> np.ndarray:
+        return np.full(len(sims), self.palm)
+
+
+def _rows(n: int = 2, force: float = 2.0) -> FingerRows:
+    """n rows of one simulation, planes aligned with the world x-z plane; each presses along +x
+    (the object's outward normal -x where it presses)."""
+    return FingerRows(sim=np.zeros(n, dtype=int), finger=np.arange(n), actuators=np.zeros((n, 2), dtype=int),
+                      scale=np.ones((n, 2)), reach=np.tile([0.02, 0.1], (n, 1)), closed=np.ones(n, dtype=bool),
+                      force=np.full(n, force), inward=np.tile([1.0, 0.0], (n, 1)), normal=np.tile([-1.0, 0.0, 0.0], (n, 1)),
+                      seeds=tuple((0, k) for k in range(n)))
+
+
+def _frames(sims: np.ndarray, fingers: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    rot = np.tile(np.array([[1.0, 0.0], [0.0, 0.0], [0.0, 1.0]]), (len(fingers), 1, 1))  # plane (x, y) = world (x, z)
+    return np.zeros((len(fingers), 3)), rot
+
+
+def _loop(rows: FingerRows, recentre: bool = False, obj: GraspObject | None = None) -> ClosedLoop:
+    obj = obj or GraspObject(make_shape("sphere", (0.02,)), 0.1, 1.0)
+    return ClosedLoop(rows, [obj], np.array([recentre]), np.array([False]))
+
+
+def _plan(phase: int, targets: np.ndarray, before: np.ndarray | None = None, ends: bool = False) -> TickPlan:
+    return TickPlan(np.array([phase]), np.array([ends]), targets, targets if before is None else before)
+
+
+def test_a_finger_touching_in_the_close_stops_at_its_last_target() -> None:
+    rows, sensors = _rows(), FakeSensors(2)
+    loop = _loop(rows)
+    before, now = np.array([[0.05, 0.0], [0.05, 0.01]]), np.array([[0.051, 0.0], [0.051, 0.01]])
+    sensors.found[0] = True
+    changed, wait = loop.update(1, _plan(CLOSE, now, before), sensors, np.array([True]), _frames, lambda s, f: None)
+    assert changed[0] and not len(wait)
+    np.testing.assert_array_equal(loop.targets(now), [[0.05, 0.0], [0.051, 0.01]])  # "row 0 stopped, row 1 follows the plan"
+
+
+def test_the_force_regulation_moves_the_target_along_the_sensed_normal_and_rests_in_its_deadband() -> None:
+    rows, sensors = _rows(force=2.0), FakeSensors(2)
+    loop = _loop(rows)
+    t = np.array([[0.05, 0.0], [0.05, 0.01]])
+    sensors.found[:] = True
+    sensors.force[:] = [1.0, 1.95]  # 1 N short; within 5 % of the plan
+    changed, _ = loop.update(1, _plan(SQUEEZE, t), sensors, np.array([True]), _frames, lambda s, f: None)
+    step = min(FORCE_GAIN * 1.0, STEP_MAX)
+    np.testing.assert_allclose(loop.offset, [[step, 0.0], [0.0, 0.0]], atol=1e-15)  # along +x, the sensed normal
+    sensors.force[0] = 3.0  # too hard now: back off
+    loop.update(2, _plan(LIFT, t), sensors, np.array([True]), _frames, lambda s, f: None)
+    np.testing.assert_allclose(loop.offset[0], [step - min(FORCE_GAIN, STEP_MAX), 0.0], atol=1e-15)
+    before = loop.offset.copy()
+    changed, _ = loop.update(3, _plan(HOLD, t), sensors, np.array([True]), _frames, lambda s, f: None)
+    np.testing.assert_array_equal(loop.offset, before)  # "in the hold the commands stand still"
+    assert not changed.any()
+
+
+def test_a_finger_that_reached_its_squeeze_target_untouched_waits_and_seeks_ahead_of_its_tip() -> None:
+    rows, sensors = _rows(), FakeSensors(2)
+    loop = _loop(rows)
+    t = np.array([[0.05, 0.0], [0.05, 0.01]])
+    sensors.found[1] = True
+    loop.touched[1] = True
+    tips = np.array([[0.05, 0.0, 0.0], [0.05, 0.0, 0.01]])
+    changed, wait = loop.update(5, _plan(SQUEEZE, t, ends=True), sensors, np.array([True]), _frames, lambda s, f: tips[f])
+    assert wait.tolist() == [0], "the schedule waits at the squeeze's end until every finger touches"
+    np.testing.assert_allclose(loop.offset[0], [SEEK_LEAD if SEEK_LEAD <= STEP_MAX else STEP_MAX, 0.0], atol=1e-15)
+    assert changed[0]
+
+
+def test_a_first_touch_off_the_perceived_pose_re_centres_the_palm_and_backs_the_finger_off() -> None:
+    rows, sensors = _rows(n=1), FakeSensors(1)
+    told = GraspObject(make_shape("sphere", (0.02,)), 0.1, 1.0, (0.0, 0.0))
+    loop = _loop(rows, recentre=True, obj=told)
+    t = np.array([[0.05, 0.0]])
+    sensors.found[0] = True
+    # the sphere is 5 mm further along +x than told: its -x side is touched at x = -0.015, pushing +x
+    sensors.points[0] = [-0.015, 0.0, 0.02]
+    sensors.normals[0] = [1.0, 0.0, 0.0]
+    loop.touched[0] = True
+    changed, _ = loop.update(10, _plan(CLOSE, t, before=np.array([[0.049, 0.0]])), sensors, np.array([True]), _frames,
+                             lambda s, f: None)
+    np.testing.assert_allclose(loop.shift_goal[0], [0.005, 0.0, 0.0], atol=1e-12)
+    assert loop.recentre_at[0] == 10 and changed[0]
+    np.testing.assert_allclose(loop.stop[0], [0.049 - BACKOFF, 0.0], atol=1e-12)  # "backed off along its pressing direction"
+    for k in range(11, 11 + RECENTRE_TICKS):
+        loop.update(k, _plan(CLOSE, t), sensors, np.array([True]), _frames, lambda s, f: None)
+    np.testing.assert_allclose(loop.shift[0], [0.005, 0.0, 0.0], atol=1e-12)  # "min-jerk to the goal"
+    assert loop.recentred(0) == pytest.approx([0.005, 0.0])
+
+
+def test_closed_loop_targets_stay_within_each_fingers_reach() -> None:
+    rows = _rows()
+    loop = _loop(rows)
+    loop.stopped[:] = True
+    loop.stop[:] = [[0.2, 0.0], [0.001, 0.0]]  # beyond reach, and inside the smallest reach
+    r = np.linalg.norm(loop.targets(np.zeros((2, 2))), axis=1)
+    np.testing.assert_allclose(r, [0.1, 0.02])
+
+
+# -- health --------------------------------------------------------------------------------------
+def test_health_names_a_reset_a_non_finite_state_and_a_deep_contact() -> None:
+    h = Health(np.array([0.02, 0.02, 0.02, 0.02]), timestep=0.002, steps=5)
+    h.start(np.zeros(4))
+    h.stepped(slice(None), None, None)  # type: ignore[arg-type]
+    clock = np.array([0.01, 0.0, 0.01, 0.01])  # simulation 1 was reset by MuJoCo
+    q = np.zeros((4, 2))
+    q[2, 0] = np.nan
+    depth = np.array([0.0, 0.0, 0.0, 0.03])
+    bad = h.check(np.arange(4), slice(None), clock, q, q * 0, np.ones(4, dtype=bool), depth)
+    assert bad == [1, 2, 3]
+    assert "mjWARN_BADQACC" in h.failed[1] and "non-finite" in h.failed[2] and "penetrates 30.0 mm" in h.failed[3]
+    assert all(r.startswith("physics diverged at t = 0.0000..0.0100 s") for r in h.failed.values())
+
+
+def test_health_passes_a_sound_batch() -> None:
+    h = Health(np.full(2, 0.02), timestep=0.002, steps=5)
+    h.start(np.zeros(2))
+    h.stepped(slice(None), None, None)  # type: ignore[arg-type]
+    assert h.check(np.arange(2), slice(None), np.full(2, 0.01), np.zeros((2, 3)), np.zeros((2, 3)),
+                   np.ones(2, dtype=bool), np.full(2, 0.001)) == []
+
+
+# -- the plan cache ------------------------------------------------------------------------------
+def test_the_plan_cache_keeps_the_most_recently_used_plans_up_to_its_size() -> None:
+    cache = PlanCache(size=2)
+    made: list[str] = []
+
+    def make(key: str) -> object:
+        made.append(key)
+        return object()
+
+    a = cache.get("a", lambda: make("a"))
+    cache.get("b", lambda: make("b"))
+    assert cache.get("a", lambda: make("a")) is a, "a hit returns the same plan"
+    cache.get("c", lambda: make("c"))  # drops b, the least recently used
+    cache.get("b", lambda: make("b"))
+    assert made == ["a", "b", "c", "b"] and len(cache) == 2 and cache.hits == 1
+    with pytest.raises(ValueError):
+        PlanCache(size=0)
