@@ -25,15 +25,16 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 
 from handsim.grasp.fingers import FingerRows
-from handsim.grasp.phases import CLOSE, LIFT, SQUEEZE, min_jerk
+from handsim.grasp.phases import CLOSE, HOLD, LIFT, SQUEEZE, min_jerk
 from handsim.objects.body import GraspObject
 from handsim.physics.sensors import ContactSensors
 
-__all__ = ["ClosedLoop", "TickPlan", "FORCE_GAIN", "STEP_MAX", "OFFSET_MAX", "FORCE_DEADBAND", "RECENTRE_TICKS",
+__all__ = ["ClosedLoop", "Plan", "TickPlan", "FORCE_GAIN", "STEP_MAX", "OFFSET_MAX", "FORCE_DEADBAND", "RECENTRE_TICKS",
            "RECENTRE_MAX", "PALM_RISE", "BACKOFF", "SEEK_LEAD", "RESUME_STEP", "RECENTRE_MIN"]
 
 # the force regulation: target motion per newton short of the planned force, per tick [m/N] (the
@@ -53,11 +54,27 @@ Frames = Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]
 Tips = Callable[[np.ndarray, np.ndarray], np.ndarray]
 
 
+class Plan(Protocol):
+    """What the closed loop reads of the schedule at one tick (``Schedule.tick_plan`` reads it
+    as asked for; ``TickPlan`` holds it): each simulation's phase (n,) and whether its row ends
+    the phase (n,); each IK row's planned target now and at the tick before (R, 2) [m]."""
+
+    @property
+    def phase(self) -> np.ndarray: ...
+
+    @property
+    def ends(self) -> np.ndarray: ...
+
+    @property
+    def targets(self) -> np.ndarray: ...
+
+    @property
+    def before(self) -> np.ndarray: ...
+
+
 @dataclass
 class TickPlan:
-    """What the closed loop reads of the schedule at one tick: each simulation's phase (n,) and
-    whether its row ends the phase (n,); each IK row's planned target now and at the tick before
-    (R, 2) [m]."""
+    """A ``Plan`` held as arrays (for tests, and for any caller without a schedule)."""
 
     phase: np.ndarray
     ends: np.ndarray
@@ -98,6 +115,7 @@ class ClosedLoop:
         self.stopped = np.zeros(r, dtype=bool)  # its target is where it stopped, not the plan's
         self.stop = np.zeros((r, 2))  # where it stopped [m]
         self.offset = np.zeros((r, 2))  # its offset along the sensed normal that holds its force [m]
+        self._unchanged, self._nobody = np.zeros(n, dtype=bool), np.zeros(0, dtype=int)  # a tick where nothing changes
 
     @staticmethod
     def _sim_closed(rows: FingerRows, n: int) -> np.ndarray:
@@ -123,7 +141,7 @@ class ClosedLoop:
         return t
 
     # -- one tick ---------------------------------------------------------------------------------
-    def update(self, k: int, plan: TickPlan, sensors: ContactSensors, live: np.ndarray, frames: Frames,
+    def update(self, k: int, plan: Plan, sensors: ContactSensors, live: np.ndarray, frames: Frames,
                tips: Tips) -> tuple[np.ndarray, np.ndarray]:
         """Tick k: read the contacts, move the targets, decide who waits.
 
@@ -137,15 +155,15 @@ class ClosedLoop:
         Returns:
             (n,) the simulations whose targets changed, and the simulations whose schedule waits.
         """
-        rows = np.flatnonzero(self.rows.closed & live[self.rows.sim] & (plan.phase[self.rows.sim] >= CLOSE))
-        if not len(rows):
-            return np.zeros(len(live), dtype=bool), np.zeros(0, dtype=int)
+        phase_r = plan.phase[self.rows.sim]
+        active = self.rows.closed & live[self.rows.sim] & (phase_r >= CLOSE)
+        if not active.any() or self._resting(k, active, phase_r):
+            return self._unchanged, self._nobody
+        rows = np.flatnonzero(active)
         sims, fingers = self.rows.sim[rows], self.rows.finger[rows]
         found = sensors.touching(sims, fingers)
-        force = sensors.normal_force(sims, fingers)  # (r,) [N]
-        normal = sensors.normal(sims, fingers)  # (r, 3) slot 0's, from the finger into the object
         self.touched[rows[found]] = True
-        changed_sims = self._recentre(k, rows, sims, fingers, found, normal, plan, sensors)
+        changed_sims = self._recentre(k, rows, sims, fingers, found, plan, sensors)
         ramping = (self.recentre_at[sims] >= 0) & (k - self.recentre_at[sims] <= RECENTRE_TICKS)
         found = found & ~ramping  # while the palm moves the fingers wait, backed off
         changed_sims = np.union1d(changed_sims, self._resume(rows[self.resuming[rows]], found[self.resuming[rows]],
@@ -162,8 +180,10 @@ class ClosedLoop:
         # plane; in the hold the commands stand still (the held object comes to rest)
         regulate = found & ((phase == SQUEEZE) | (phase == LIFT))
         if regulate.any():
-            changed[regulate] = self._regulate(rows[regulate], sims[regulate], fingers[regulate], force[regulate],
-                                               normal[regulate], frames)
+            sm, fg = sims[regulate], fingers[regulate]
+            # the normal force (r,) [N] and slot 0's normal (r, 3), from the finger into the object
+            changed[regulate] = self._regulate(rows[regulate], sm, fg, sensors.normal_force(sm, fg), sensors.normal(sm, fg),
+                                               frames)
         # the schedule waits while the palm re-centres or its fingers go back, and at the squeeze's
         # end until every finger touches; meanwhile, and in the lift, a finger that reached its
         # squeeze target without touching seeks the object
@@ -177,6 +197,14 @@ class ClosedLoop:
         out[sims[changed]] = True
         out[changed_sims] = True
         return out, wait
+
+    def _resting(self, k: int, active: np.ndarray, phase: np.ndarray) -> bool:
+        """Nothing can change this tick: every active row is in the hold (where the commands stand
+        still), none goes back to its plan, no palm is moving. (Phases only go forward, and what
+        the update would still note, a touch, is read before the hold only.)"""
+        if not (phase[active] == HOLD).all() or self.resuming[active].any():
+            return False
+        return not ((self.recentre_at >= 0) & (k - self.recentre_at <= RECENTRE_TICKS)).any()
 
     def _resume(self, r: np.ndarray, found: np.ndarray, planned: np.ndarray) -> np.ndarray:
         """After a re-centring, rows ``r`` go towards their plan's target until touching or there;
@@ -221,7 +249,7 @@ class ClosedLoop:
         return np.any(self.offset[r] != before, axis=1)
 
     def _recentre(self, k: int, rows: np.ndarray, sims: np.ndarray, fingers: np.ndarray, found: np.ndarray,
-                  normal: np.ndarray, plan: TickPlan, sensors: ContactSensors) -> np.ndarray:
+                  plan: Plan, sensors: ContactSensors) -> np.ndarray:
         """Re-centre the palm on an object sensed where the planner was not told (the module
         docstring); returns the simulations whose finger targets changed."""
         out: list[int] = []
@@ -234,9 +262,9 @@ class ClosedLoop:
             idx = np.flatnonzero(first)
             new_sims, at = np.unique(sims[idx], return_index=True)
             sel = idx[at]  # each simulation's first touching row
-            pos = sensors.point(sims[sel], fingers[sel])
+            pos, normal = sensors.point(sims[sel], fingers[sel]), sensors.normal(sims[sel], fingers[sel])
             goal = np.array([self.perceived[int(i)].offset_from_contact(p, nrm, self.rows.normal[row])
-                             for i, row, p, nrm in zip(new_sims, rows[sel], pos, normal[sel])]).reshape(-1, 3)
+                             for i, row, p, nrm in zip(new_sims, rows[sel], pos, normal)]).reshape(-1, 3)
             far = np.linalg.norm(goal, axis=1) >= RECENTRE_MIN
             self.recentre_at[new_sims[~far]] = -2  # sensed where planned: nothing to correct, ever
             new_sims, goal = new_sims[far], goal[far]

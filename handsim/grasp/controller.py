@@ -19,7 +19,7 @@ import mujoco
 import mujoco.batch
 import numpy as np
 
-from handsim.grasp.closed_loop import PALM_RISE, ClosedLoop, TickPlan
+from handsim.grasp.closed_loop import PALM_RISE, ClosedLoop
 from handsim.grasp.fingers import FingerRows
 from handsim.grasp.health import Health
 from handsim.grasp.monitor import GraspMonitor, GraspOutcome
@@ -99,6 +99,7 @@ class GraspBatch:
         """
         self._start(hooks)
         sched, st, loop = self.schedule, self.state, self.loop
+        plan = sched.tick_plan()  # the tick in progress, as the closed loop reads it
         k, longest = -1, sched.longest
         while True:
             k += 1
@@ -111,7 +112,6 @@ class GraspBatch:
             self.tick = k
             moving = sched.moving_now() & live
             if loop.any and k > 0:
-                plan = TickPlan(sched.phase_now, sched.ends_phase(), sched.targets_now(), sched.targets_before())
                 changed, wait = loop.update(k, plan, self.sensors, live, self._frames, self._tips)
                 sched.hold(wait)
                 moving |= changed

@@ -35,17 +35,16 @@ class GraspMonitor:
         t = ticks
         self.variants = variants
         self.phase = np.full((t, n), -1)  # each tick's phase index (-1: not run)
-        self._object, self._palm = variants[0].object_body, variants[0].palm_body
+        self._bodies = np.array([variants[0].object_body, variants[0].palm_body])
         self._qpos = variants[0].sim.hand.qpos
         self._lam = variants[0].sim.couplings
-        self.obj = np.full((t, n, 3), np.nan)  # object and palm positions [m]
-        self.palm = np.full((t, n, 3), np.nan)
-        self.obj_quat = np.full((t, n, 4), np.nan)
-        self.palm_quat = np.full((t, n, 4), np.nan)
-        self.dip_error = np.full((t, n, nf), np.nan)  # |DIP - λ PIP| [rad]
-        self.deep = np.zeros((t, n))  # the object's deepest contact [m]
-        self.touching = np.zeros((t, n), dtype=bool)  # the hand touches the object
-        self.forces = np.zeros((t, n, nf + 1))  # each finger's and the palm's normal force on it [N]
+        # raw, per tick: the object's and the palm's positions [m] and orientations, the fingers'
+        # joint angles [rad], the sensor columns the metrics need (reduced in ``finish``)
+        self.poses = np.full((t, n, 2, 3), np.nan)
+        self.quats = np.full((t, n, 2, 4), np.nan)
+        self.q = np.full((t, n, nf, 3), np.nan)
+        self._sensors: ContactSensors | None = None
+        self.raw = np.zeros((t, n, 0))
         self.unconverged = np.zeros(n, dtype=int)
         self.contacts: list[list[dict[str, Any]]] = [[] for _ in range(n)]  # at the end of the hold
         self.start_pos = np.zeros((n, 3))
@@ -57,26 +56,31 @@ class GraspMonitor:
 
     def record(self, k: int, live: np.ndarray, phase: np.ndarray, st: BatchState, sensors: ContactSensors) -> None:
         """Tick k of the ``live`` (n,) simulations: their phases (n,), and from the batch's state
-        the object's and palm's poses, the joint angles' coupling error, the object's deepest
-        contact, whether the hand touches it and the fingers' and palm's normal forces on it."""
+        the object's and palm's poses, the joint angles and the contact sensors the metrics need."""
+        if self._sensors is None:
+            self._sensors, self._columns = sensors, sensors.record_columns
+            self.raw = np.zeros((*self.phase.shape, len(self._columns)))
         ids: Any = slice(None) if live.all() else np.flatnonzero(live)
-        ob, pb = self._object, self._palm
+        b = self._bodies
         self.phase[k, ids] = phase[ids]
-        self.obj[k, ids] = st.xpos[ids, ob]
-        self.palm[k, ids] = st.xpos[ids, pb]
-        self.obj_quat[k, ids] = st.xquat[ids, ob]
-        self.palm_quat[k, ids] = st.xquat[ids, pb]
-        q = st.qpos[ids][:, self._qpos]  # (k, F, 3)
-        self.dip_error[k, ids] = np.abs(q[:, :, 2] - self._lam * q[:, :, 1])
-        self.deep[k, ids] = sensors.object_depth(ids)
-        self.touching[k, ids] = sensors.hand_touching(ids)
-        self.forces[k, ids] = sensors.hand_forces(ids)
+        self.poses[k, ids] = st.xpos[ids][:, b]
+        self.quats[k, ids] = st.xquat[ids][:, b]
+        self.q[k, ids] = st.qpos[ids][:, self._qpos]
+        self.raw[k, ids] = st.sensordata[ids][:, self._columns]
 
     def finish(self) -> None:
         """Reduce the stored ticks to each simulation's metrics."""
         t, n = self.phase.shape
+        self.obj, self.palm = self.poses[:, :, 0], self.poses[:, :, 1]  # (T, n, 3) [m]
+        self.obj_quat, self.palm_quat = self.quats[:, :, 0], self.quats[:, :, 1]  # (T, n, 4)
+        self.dip_error = np.abs(self.q[..., 2] - self._lam * self.q[..., 1])  # (T, n, F) |DIP - λ PIP| [rad]
+        if self._sensors is not None:  # (T, n) the object's deepest contact [m], the hand touches it; (T, n, F + 1) forces [N]
+            self.deep, self.touching, self.forces = self._sensors.decode(self.raw)
+        else:
+            self.deep, self.touching, self.forces = np.zeros((t, n)), np.zeros((t, n), dtype=bool), np.zeros((t, n, 1))
         rel = self.obj - self.palm  # (T, n, 3) the object relative to the palm
-        rel_q = quat_relative(self.palm_quat.reshape(-1, 4), self.obj_quat.reshape(-1, 4)).reshape(t, n, 4)
+        rel_q = quat_relative(np.ascontiguousarray(self.palm_quat).reshape(-1, 4),
+                              np.ascontiguousarray(self.obj_quat).reshape(-1, 4)).reshape(t, n, 4)
         ticks = np.arange(t)[:, None]
 
         def first_and_last(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -115,7 +119,7 @@ class GraspMonitor:
         touched, first_touch, _ = first_and_last(self.touching)
         before = ticks < np.where(touched, first_touch, t)[None, :]
         moved = np.linalg.norm(self.obj - self.start_pos, axis=2)
-        turned = quat_angle(self.obj_quat.reshape(-1, 4),
+        turned = quat_angle(np.ascontiguousarray(self.obj_quat).reshape(-1, 4),
                             np.broadcast_to(self.start_quat, (t, n, 4)).reshape(-1, 4)).reshape(t, n)
         self.moved_before = np.where(before & recorded, moved, 0.0).max(axis=0)
         self.turned_before = np.where(before & recorded, turned, 0.0).max(axis=0)

@@ -77,7 +77,9 @@ class GraspRecording:
             world = origin0[k] + shift + pts @ rot[k].T
             self.rec.static(f"/world/desired/{f}/path", rr.LineStrips3D([world], colors=[DESIRED], radii=[0.0005]))
         self.trails = {f: [] for f in v.active}
-        self.buf = {k: [] for k in ("t", "q", "tips", "desired", "base_pos", "base_mat", "forces", "z")}
+        self.active, self.n_active = list(v.active), len(v.active)
+        self.tip_sites = sim.hand.tip_sites[v.active_idx]
+        self.buf = {k: [] for k in ("t", "qpos", "site_xpos", "xpos", "xmat", "sensordata", "desired")}
         self.rec.on_flush(self._flush)
         self._phase = -1
 
@@ -120,32 +122,31 @@ class GraspRecording:
 
     # -- frames -----------------------------------------------------------------------------------
     def _frame(self, k: int, t: float) -> None:
-        """Buffer one frame of simulation 0 (its arrays from the batch)."""
+        """Buffer one frame of simulation 0: copies of its state's rows, read at the flush."""
         b = self.batch
-        v, st, hand = b.variants[0], b.state, b.variants[0].sim.hand
-        tips = st.site_xpos[0, hand.tip_sites]
-        values = (("t", t), ("q", st.qpos[0, hand.qpos]), ("tips", tips),
-                  ("desired", b.schedule.targets_now()[: len(v.active)]), ("base_pos", st.xpos[0, hand.bases]),
-                  ("base_mat", st.xmat[0, hand.bases]), ("forces", b.sensors.hand_forces(slice(0, 1))[0]),
-                  ("z", float(st.xpos[0, v.object_body, 2])))
-        for key, value in values:
-            self.buf[key].append(value)
+        st, buf = b.state, self.buf
+        buf["t"].append(t)
+        for key in ("qpos", "site_xpos", "xpos", "xmat", "sensordata"):
+            buf[key].append(getattr(st, key)[0].copy())
+        buf["desired"].append(b.schedule.targets_now()[: self.n_active])
         self.rec.frame_at(t, st.xpos[0], st.xquat[0])
         if b.schedule.phase_now[0] != 0 and (k // self.ticks_per_frame) % 5 == 0:
-            for a, f in enumerate(v.active):
-                self.trails[f].append(tips[v.active_idx[a]].copy())
+            tips = buf["site_xpos"][-1][self.tip_sites]
+            for a, f in enumerate(self.active):
+                self.trails[f].append(tips[a])
 
     def _flush(self) -> None:
         buf = self.buf
         if not buf.get("t"):
             return
         v = self.batch.variants[0]
-        sim, names, rec = v.sim, v.sim.finger_names, self.rec
+        sim, names, rec, hand = v.sim, v.sim.finger_names, self.rec, v.sim.hand
         t = np.array(buf["t"])
-        q = np.array(buf["q"])  # (T, F, 3)
-        tips = np.array(buf["tips"])  # (T, F, 3)
-        forces = np.array(buf["forces"])  # (T, F + 1): the fingers, then the palm
-        origin, rot = sim.plane_frames_at(np.array(buf["base_pos"]), np.array(buf["base_mat"]))
+        q = np.array(buf["qpos"])[:, hand.qpos]  # (T, F, 3)
+        tips = np.array(buf["site_xpos"])[:, hand.tip_sites]  # (T, F, 3)
+        _, _, forces = self.batch.sensors.decode(np.array(buf["sensordata"])[:, self.batch.sensors.record_columns])  # (T, F + 1)
+        xpos = np.array(buf["xpos"])
+        origin, rot = sim.plane_frames_at(xpos[:, hand.bases], np.array(buf["xmat"])[:, hand.bases])
         a_idx = v.active_idx
         desired = origin[:, a_idx] + np.einsum("taij,taj->tai", rot[:, a_idx], np.array(buf["desired"]))
         for k, name in enumerate(names):
@@ -157,6 +158,6 @@ class GraspRecording:
             rec.send_points(f"/world/desired/{f}/tip", t, desired[:, a])
         rec.send_scalars("/plots/contact/palm", t, forces[:, -1])
         rec.send_scalars("/plots/contact/total", t, forces.sum(axis=1))
-        rec.send_scalars("/plots/object/height", t, np.array(buf["z"]))
+        rec.send_scalars("/plots/object/height", t, xpos[:, v.object_body, 2])
         for key in buf:
             buf[key] = []

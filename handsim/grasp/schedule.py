@@ -92,6 +92,7 @@ class Schedule:
         self._at = at
         self._row_at = at[self.row_sim]
         self.phase_now = np.where(self.at < self.length, self.phase[at, self._cols], -1)  # (n,)
+        self._targets_now: np.ndarray | None = None  # computed when first asked for, this tick
 
     def running(self) -> np.ndarray:
         """(n,) the simulations whose schedule has rows left."""
@@ -102,8 +103,11 @@ class Schedule:
         return self.palm[self._at, self._cols]
 
     def targets_now(self) -> np.ndarray:
-        """(R, 2) each IK row's planned target at its simulation's row [m]."""
-        return self.targets[self._row_at, self._row_cols]
+        """(R, 2) each IK row's planned target at its simulation's row [m] (read-only)."""
+        if self._targets_now is None:
+            self._targets_now = self.targets[self._row_at, self._row_cols]
+            self._targets_now.flags.writeable = False
+        return self._targets_now
 
     def targets_before(self) -> np.ndarray:
         """(R, 2) each IK row's planned target at the row its simulation was at the tick before [m]."""
@@ -137,6 +141,11 @@ class Schedule:
         self.held[:] = False
         self._refresh()
 
+    # -- what the closed loop reads of this tick (``closed_loop.TickPlan``), when it reads it ------
+    def tick_plan(self) -> _TickView:
+        """This tick as the closed loop reads it (``closed_loop.Plan``), each part computed when read."""
+        return _TickView(self)
+
     @property
     def ticks(self) -> np.ndarray:
         """(n,) each simulation's ticks in all, its waits included so far."""
@@ -146,3 +155,28 @@ class Schedule:
     def longest(self) -> int:
         """Ticks the longest simulation may take, every wait included."""
         return int((self.length + self.max_wait).max())
+
+
+class _TickView:
+    """A schedule's current tick as a ``closed_loop.Plan``: its arrays computed when read."""
+
+    __slots__ = ("s",)
+
+    def __init__(self, schedule: Schedule) -> None:
+        self.s = schedule
+
+    @property
+    def phase(self) -> np.ndarray:
+        return self.s.phase_now
+
+    @property
+    def ends(self) -> np.ndarray:
+        return self.s.ends_phase()
+
+    @property
+    def targets(self) -> np.ndarray:
+        return self.s.targets_now()
+
+    @property
+    def before(self) -> np.ndarray:
+        return self.s.targets_before()

@@ -113,6 +113,22 @@ class ContactSensors:
         """(s,) whether any part of the hand touches the object."""
         return (self.sens[sims][:, self.adr] > 0).any(axis=1)
 
+    @property
+    def record_columns(self) -> np.ndarray:
+        """The sensordata columns a monitor keeps each tick (``decode`` reads them back): the
+        object's deepest contact (found, dist), each finger's and the palm's first slot, every
+        slot's normal force."""
+        return np.concatenate([[self.object_deepest, self.object_deepest + 1], self.adr, self.slot_normals.ravel()])
+
+    def decode(self, raw: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """From kept columns (..., C): the object's deepest penetration (...,) [m], whether the
+        hand touches it (...,), and the fingers' and palm's normal forces on it (..., F + 1) [N]."""
+        nf = len(self.adr)
+        depth = np.where(raw[..., 0] > 0, -raw[..., 1], 0.0)
+        touching = (raw[..., 2 : 2 + nf] > 0).any(axis=-1)
+        forces = raw[..., 2 + nf :].reshape(*raw.shape[:-1], *self.slot_normals.shape).sum(axis=-1)
+        return depth, touching, forces
+
     def object_depth(self, sims: np.ndarray | slice) -> np.ndarray:
         """(s,) the object's deepest contact's penetration [m] (0 where it touches nothing)."""
         s = self.sens[sims]
