@@ -3,21 +3,27 @@
 #   make test   the whole test suite
 PYTHON ?= python3
 VENV := .venv
-STAMP := $(VENV)/.installed
+BASE := $(VENV)/.installed-base
+STAMP := $(VENV)/.installed-test
 
 .PHONY: demo test lint bench figures clean
 
-$(STAMP): pyproject.toml
+# the demo needs the package alone; the tests need the test extra (pytest, xdist, Ray, mink, ...)
+$(BASE): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(VENV)/bin/pip install --quiet --upgrade pip
+	$(VENV)/bin/pip install --quiet -e .
+	touch $(BASE)
+
+$(STAMP): $(BASE)
 	$(VENV)/bin/pip install --quiet -e '.[test]'
 	touch $(STAMP)
 
-demo: $(STAMP)
+demo: $(BASE)
 	$(VENV)/bin/handsim run scenarios/paper_curve.toml --out runs/paper_curve-$$(date +%Y%m%d-%H%M%S)
 
 test: $(STAMP)
-	$(VENV)/bin/python -m pytest -q
+	$(VENV)/bin/python -m pytest -q -n auto
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check .

@@ -20,7 +20,7 @@ def local_ray():
 
 
 def test_ray_engine_gives_the_local_engines_rows(tmp_path: Path, local_ray) -> None:
-    path = sweep_file(tmp_path, '"object.mass" = [0.2, 1.3]\n"object.friction" = [0.0, 1.0]', batch=2)
+    path = sweep_file(tmp_path, '"object.mass" = [0.2, 1.3]\n"object.friction" = [0.0, 1.0]', batch=2, quick=True)
     local = run_sweep(path, tmp_path / "local", show_progress=False)
     distributed = run_sweep(path, tmp_path / "ray", engine="ray", show_progress=False)
     assert distributed.exit_code == 0 and len(distributed.rows) == 4

@@ -41,7 +41,8 @@ def test_hand_finger_fk_matches_mujoco_sites_at_any_abduction(name: str) -> None
         d.qpos[qadr], d.qpos[plane] = t, psi
         mujoco.mj_kinematics(m, d)
         origin, rot = sim.plane_frames()
-        np.testing.assert_allclose(origin[k] + rot[k] @ finger.forward(t)[:2], d.site_xpos[sim.hand.tip_sites[k]], rtol=0, atol=1e-9)
+        np.testing.assert_allclose(origin[k] + rot[k] @ finger.forward(t)[:2], d.site_xpos[sim.hand.tip_sites[k]],
+                                   rtol=0, atol=1e-9)
 
 
 def test_hand_fingers_have_anthropometric_lengths_and_their_own_coupling() -> None:
@@ -187,21 +188,23 @@ SWEEPS = {"power_grasp_cylinder": "cylinder", "envelop_cylinder": "envelop", "bo
           "pinch_sphere": "sphere", "tripod_sphere": "tripod"}
 
 
+@pytest.mark.parametrize("sweep", ["pose_errors", "noise_seeds"])
 @pytest.mark.parametrize("grasp", GRASPS)
-def test_every_shipped_grasp_meets_the_robustness_targets(tmp_path: Path, grasp: str) -> None:
+def test_every_shipped_grasp_meets_the_robustness_targets(tmp_path: Path, grasp: str, sweep: str) -> None:
     """The grasp issue's targets, from the shipped sweeps the README quotes: ok (perturbation
     included) with each pose error alone (±1 cm in x, in y; ±15° of yaw for cylinder and box),
     and in at least 19 of 20 seeds of perception noise σ 5 mm, 0.09 rad; and the neural IK
     converges on every tick of every variant (the closed loop's targets stay within reach)."""
     short = SWEEPS[grasp]
-    poses = run_sweep(ROOT / "scenarios" / "sweeps" / f"{short}_pose_errors.toml", tmp_path / "pose", show_progress=False)
-    failed = [(r["perception.position_error"], r["perception.yaw_error"], r["reasons"]) for r in poses.rows if not r["ok"]]
-    assert len(poses.rows) == (7 if short in ("cylinder", "envelop", "box") else 5) and not failed, failed
-    noise = run_sweep(ROOT / "scenarios" / "sweeps" / f"{short}_noise_seeds.toml", tmp_path / "noise", show_progress=False)
-    ok = sum(bool(r["ok"]) for r in noise.rows)
-    assert len(noise.rows) == 20 and ok >= 19, [(r["scenario.seed"], r["reasons"]) for r in noise.rows if not r["ok"]]
+    rows = run_sweep(ROOT / "scenarios" / "sweeps" / f"{short}_{sweep}.toml", tmp_path / "out", show_progress=False).rows
+    if sweep == "pose_errors":
+        failed = [(r["perception.position_error"], r["perception.yaw_error"], r["reasons"]) for r in rows if not r["ok"]]
+        assert len(rows) == (7 if short in ("cylinder", "envelop", "box") else 5) and not failed, failed
+    else:
+        ok = sum(bool(r["ok"]) for r in rows)
+        assert len(rows) == 20 and ok >= 19, [(r["scenario.seed"], r["reasons"]) for r in rows if not r["ok"]]
     # the closed loop keeps its moved targets within reach: the neural IK converges on every tick
-    assert all(r["ik_unconverged"] == 0 for r in [*poses.rows, *noise.rows])
+    assert all(r["ik_unconverged"] == 0 for r in rows)
 
 
 def test_seeded_grasp_runs_are_deterministic(tmp_path: Path) -> None:

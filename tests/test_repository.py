@@ -30,3 +30,48 @@ def test_readme_commands_are_make_targets_and_ci_runs_the_readme_test_command() 
 def test_every_shipped_scenario_is_valid(path) -> None:
     scenario = load_scenario(path)
     assert scenario.model.is_file()
+
+
+def test_the_package_list_holds_every_package_of_the_tree() -> None:
+    """pyproject lists the packages by name (the models ride along as handsim.models): a new
+    subpackage missing from the list would be missing from a wheel."""
+    import tomllib
+
+    listed = set(tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"])
+    found = {".".join(p.parent.relative_to(ROOT).parts) for top in ("ik", "handsim") for p in (ROOT / top).rglob("__init__.py")}
+    models = {"handsim.models", *(f"handsim.models.{d.name}" for d in (ROOT / "models").iterdir() if d.is_dir())}
+    assert listed == found | models
+
+
+def test_a_built_wheel_runs_every_command_outside_the_source_tree(tmp_path) -> None:
+    """``pip install .`` (not editable), as a Ray cluster's nodes install it: the wheel, installed
+    into a directory of its own and run from elsewhere, finds its subpackages and its models; a
+    shipped scenario copied out of the repository still finds its model (the installed one)."""
+    import os
+    import shutil
+    import subprocess
+    import sys
+
+    wheels, site = tmp_path / "wheels", tmp_path / "site"
+    subprocess.run([sys.executable, "-m", "pip", "wheel", "--quiet", "--no-deps", "-w", str(wheels),
+                    str(ROOT)], check=True, capture_output=True)
+    (wheel,) = wheels.glob("handsim-*.whl")
+    subprocess.run([sys.executable, "-m", "pip", "install", "--quiet", "--no-deps", "--target", str(site), str(wheel)],
+                   check=True, capture_output=True)
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    shutil.copy(ROOT / "scenarios" / "pinch_sphere.toml", elsewhere / "pinch.toml")
+    env = {**os.environ, "PYTHONPATH": str(site)}
+
+    def handsim(*args: str) -> subprocess.CompletedProcess:
+        return subprocess.run([sys.executable, "-m", "handsim", *args], cwd=elsewhere, env=env, capture_output=True,
+                              text=True, timeout=300)
+
+    where = subprocess.run([sys.executable, "-c", "import handsim.paths as p; print(p.MODELS_DIR)"], cwd=elsewhere, env=env,
+                           capture_output=True, text=True, check=True).stdout.strip()
+    assert where.startswith(str(site)), where
+    ik = handsim("ik", "0.08", "0.04", "--json")
+    assert ik.returncode == 0 and '"converged": true' in ik.stdout, ik.stderr
+    run = handsim("run", "pinch.toml", "--out", "run")
+    assert run.returncode == 0 and "Traceback" not in run.stderr, run.stderr
+    assert (elsewhere / "run" / "recording.rrd").is_file() and (elsewhere / "run" / "summary.json").is_file()

@@ -22,9 +22,15 @@ METRICS = {"lift_m": "lift_m", "slip_m": "slip_during_hold_m", "max_penetration_
            "slip_during_lift_m": "slip_during_lift_m"}
 
 
-def sweep_file(tmp_path: Path, vary: str, batch: int = 64, name: str = "s.toml") -> Path:
+QUICK = '"evaluation.perturbation" = [false]\n"motion.hold" = [0.5]'  # the grasp alone, a short hold
+
+
+def sweep_file(tmp_path: Path, vary: str, batch: int = 64, name: str = "s.toml", quick: bool = False) -> Path:
+    """A sweep of the shipped fingertip wrap; ``quick``: without the perturbation test and with a
+    0.5 s hold, for the tests of the sweep's own mechanics (the grasp's physics is the same)."""
     p = tmp_path / name
-    p.write_text(f'[sweep]\nscenario = "{CYLINDER}"\nbatch = {batch}\nthreads = 2\n\n[vary]\n{vary}\n')
+    p.write_text(f'[sweep]\nscenario = "{CYLINDER}"\nbatch = {batch}\nthreads = 2\n\n[vary]\n{vary}\n'
+                 + (f"{QUICK}\n" if quick else ""))
     return p
 
 
@@ -106,7 +112,7 @@ def test_an_existing_sweep_directory_needs_force_or_resume(tmp_path: Path, capsy
 
 
 def test_an_interrupted_sweep_keeps_its_rows_and_resumes_to_the_same_results(tmp_path: Path) -> None:
-    path = sweep_file(tmp_path, '"object.mass" = [0.1, 0.5, 1.3]\n"object.friction" = [0.3, 1.0]', batch=2)
+    path = sweep_file(tmp_path, '"object.mass" = [0.1, 0.5, 1.3]\n"object.friction" = [0.3, 1.0]', batch=2, quick=True)
     whole = run_sweep(path, tmp_path / "whole", show_progress=False)
 
     def interrupt(done: int) -> None:  # a Ctrl-C after the first batch
@@ -134,7 +140,8 @@ def test_a_diverging_variant_is_a_failed_row_and_the_others_go_on(tmp_path: Path
             self.sim.max_penetration = 1e-9
 
     monkeypatch.setattr(grasp.GraspVariant, "__init__", fragile)
-    outcome = run_sweep(sweep_file(tmp_path, '"object.mass" = [0.2, 0.5, 0.3]'), tmp_path / "out", show_progress=False)
+    outcome = run_sweep(sweep_file(tmp_path, '"object.mass" = [0.2, 0.5, 0.3]', quick=True), tmp_path / "out",
+                        show_progress=False)
     assert outcome.exit_code == 0
     ok = [r["ok"] for r in outcome.rows]
     assert ok == [True, False, True]
@@ -142,7 +149,7 @@ def test_a_diverging_variant_is_a_failed_row_and_the_others_go_on(tmp_path: Path
 
 
 def test_failed_variants_get_recordings(tmp_path: Path) -> None:
-    path = sweep_file(tmp_path, '"object.friction" = [1.0, 0.0]')
+    path = sweep_file(tmp_path, '"object.friction" = [1.0, 0.0]', quick=True)
     outcome = run_sweep(path, tmp_path / "out", record="failed", show_progress=False)
     assert [r["ok"] for r in outcome.rows] == [True, False]
     recs = sorted(p.name for p in (tmp_path / "out" / "recordings").iterdir())
@@ -151,16 +158,23 @@ def test_failed_variants_get_recordings(tmp_path: Path) -> None:
     assert single["metrics"]["lift_m"] == pytest.approx(outcome.rows[1]["lift_m"], abs=1e-6)
 
 
-@pytest.mark.parametrize("path", sorted((ROOT / "scenarios" / "sweeps").glob("*.toml")), ids=lambda p: p.name)
+ROBUSTNESS = {f"{g}_{s}.toml" for g in ("cylinder", "envelop", "box", "sphere", "tripod") for s in ("pose_errors", "noise_seeds")}
+
+
+@pytest.mark.parametrize("path", sorted(p for p in (ROOT / "scenarios" / "sweeps").glob("*.toml") if p.name not in ROBUSTNESS),
+                         ids=lambda p: p.name)
 def test_every_shipped_sweep_is_valid_and_every_variant_is_planned(path: Path) -> None:
     """A shipped sweep whose variant the planner refuses (an object out of the hand's range) would
-    be refused as a whole when run: each loads, and every variant plans."""
+    stop when it came to it: each loads, and every variant plans. (The robustness sweeps are run
+    whole by ``test_hand.py::test_every_shipped_grasp_meets_the_robustness_targets``.)"""
     from handsim.grasp import GraspVariant
+    from handsim.grasp.plans import PlanCache
 
     sweep = load_sweep(path)
     assert len(sweep) >= 2
+    plans = PlanCache()  # as a sweep plans: each geometry once
     for i in range(len(sweep)):
-        GraspVariant(sweep.scenario(i))  # plans, or raises ScenarioError naming the object
+        GraspVariant(sweep.scenario(i), plans=plans)  # plans, or raises ScenarioError naming the object
 
 
 def test_a_blown_up_simulation_fails_alone_naming_the_cause(tmp_path: Path, monkeypatch) -> None:
@@ -177,7 +191,7 @@ def test_a_blown_up_simulation_fails_alone_naming_the_cause(tmp_path: Path, monk
             self.state.qvel[1] = 1e12
             self.state.ctrl[2] = np.nan
 
-    path = sweep_file(tmp_path, '"object.mass" = [0.2, 0.25, 0.3, 0.35]')
+    path = sweep_file(tmp_path, '"object.mass" = [0.2, 0.25, 0.3, 0.35]', quick=True)
     clean = run_sweep(path, tmp_path / "clean", show_progress=False)
     monkeypatch.setattr(grasp.GraspBatch, "_command", faulty)
     outcome = run_sweep(path, tmp_path / "out", show_progress=False)

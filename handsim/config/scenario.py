@@ -15,6 +15,7 @@ from typing import Any, get_type_hints
 
 from handsim.config.schema import validate
 from handsim.errors import ScenarioError
+from handsim.paths import find_model
 from handsim.tasks import KINDS
 
 __all__ = ["Scenario", "load_scenario", "scenario_from_tables", "read_toml"]
@@ -88,7 +89,10 @@ def scenario_from_tables(p: Path, raw: Mapping[str, Any], source: str | None = N
     tables = validate(src, raw, k.schema)
     hints = get_type_hints(k.config)
     config = k.config(**{t: hints[t](**values) for t, values in tables.items()})
-    model = (p.parent / config.scenario.model).resolve()
+    model, tried = find_model(config.scenario.model, p.parent)
     if not model.is_file():
-        raise ScenarioError(f"{src}: [scenario] model {config.scenario.model!r} does not exist (looked for {model})")
+        where = " and ".join(str(t) for t in dict.fromkeys(tried))
+        what = "is a directory" if model.is_dir() else "does not exist"
+        raise ScenarioError(f"{src}: [scenario] model {config.scenario.model!r} {what} (looked for {where}); give an MJCF "
+                            "file, relative to the scenario file")
     return Scenario(p, kind, config.scenario.name, model, config.scenario.seed, config)

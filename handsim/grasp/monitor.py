@@ -161,28 +161,28 @@ class GraspMonitor:
         links: dict[str, int] = {}
         for c in self.contacts[i]:
             links[c["link"]] = links.get(c["link"], 0) + 1
-        return GraspMetrics(**{
-            "lift_m": float(obj_z - self.z0[i]),
-            "slip_during_hold_m": float(self.slip[i]),
-            "rotation_during_hold_rad": float(self.rotation[i]),
-            "before_contact": {"displacement_m": float(self.moved_before[i]), "rotation_rad": float(self.turned_before[i])},
-            "contacts": self.contacts[i],
-            "normal_force_n": {when: {n: float(f) for n, f in zip([*v.sim.finger_names, "palm"], forces[i]) if f > 0}
+        return GraspMetrics(
+            lift_m=float(obj_z - self.z0[i]),
+            slip_during_hold_m=float(self.slip[i]),
+            rotation_during_hold_rad=float(self.rotation[i]),
+            before_contact={"displacement_m": float(self.moved_before[i]), "rotation_rad": float(self.turned_before[i])},
+            contacts=self.contacts[i],
+            normal_force_n={when: {n: float(f) for n, f in zip([*v.sim.finger_names, "palm"], forces[i]) if f > 0}
                                for when, forces in (("end_of_squeeze", self.force_squeezed),
                                                     ("end_of_lift", self.force_lifted),
                                                     (f"last_{LIFT_WINDOW:g}_s_of_lift_mean", self.force_lifted_mean),
                                                     ("end_of_hold", self.force_held))},
-            "contacts_per_link": links,
+            contacts_per_link=links,
             # planned fingers off the object at the end of the hold (lost in the lift, say): the
             # grasp may still hold, and the count says on how many fingers
-            "fingers_without_contact": sorted(set(v.active) - {c["finger"] for c in self.contacts[i]}),
-            "slip_during_lift_m": lift_slip,
-            "max_penetration_m": float(self.deepest[i]),
-            "coupling_max_error_rad": {n: float(e) for n, e in zip(v.sim.finger_names, self.coupling[i])},
-            "ik_unconverged": int(self.unconverged[i]),
-            "perturbation": perturbation,
-            "recentred_m": recentred,
-        })
+            fingers_without_contact=sorted(set(v.active) - {c["finger"] for c in self.contacts[i]}),
+            slip_during_lift_m=lift_slip,
+            max_penetration_m=float(self.deepest[i]),
+            coupling_max_error_rad={n: float(e) for n, e in zip(v.sim.finger_names, self.coupling[i])},
+            ik_unconverged=int(self.unconverged[i]),
+            perturbation=perturbation,
+            recentred_m=recentred,
+        )
 
     def verdict(self, i: int, metrics: GraspMetrics) -> list[str]:
         """The reasons simulation i failed its success criteria (none: ok)."""

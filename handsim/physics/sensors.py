@@ -86,7 +86,7 @@ class ContactSensors:
 
     def touching(self, sims: np.ndarray, fingers: np.ndarray) -> np.ndarray:
         """(r,) whether each row's finger touches the object."""
-        return self.sens[sims, self.adr[fingers]] > 0
+        return np.asarray(self.sens[sims, self.adr[fingers]] > 0)
 
     def normal_force(self, sims: np.ndarray, fingers: np.ndarray) -> np.ndarray:
         """(r,) each row's finger's normal force on the object, over its contacts [N]."""
@@ -111,7 +111,7 @@ class ContactSensors:
 
     def hand_touching(self, sims: np.ndarray | slice) -> np.ndarray:
         """(s,) whether any part of the hand touches the object."""
-        return (self.sens[sims][:, self.adr] > 0).any(axis=1)
+        return np.asarray((self.sens[sims][:, self.adr] > 0).any(axis=1))
 
     @property
     def record_columns(self) -> np.ndarray:
@@ -125,7 +125,7 @@ class ContactSensors:
         hand touches it (...,), and the fingers' and palm's normal forces on it (..., F + 1) [N]."""
         nf = len(self.adr)
         depth = np.where(raw[..., 0] > 0, -raw[..., 1], 0.0)
-        touching = (raw[..., 2 : 2 + nf] > 0).any(axis=-1)
+        touching = np.asarray((raw[..., 2 : 2 + nf] > 0).any(axis=-1))
         forces = raw[..., 2 + nf :].reshape(*raw.shape[:-1], *self.slot_normals.shape).sum(axis=-1)
         return depth, touching, forces
 

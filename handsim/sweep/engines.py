@@ -102,8 +102,10 @@ class LocalEngine:
         while pending is not None:
             idx, planned = pending
             n = len(idx)
-            rows = run_window(self.sweep, planned, self.sweep.threads, self.check,
-                              within=lambda f, n=n, d=done: self.progress(d, f * n, ""))
+            def within(f: float, n: int = n, d: int = done) -> None:
+                self.progress(d, f * n, "")
+
+            rows = run_window(self.sweep, planned, self.sweep.threads, self.check, within=within)
             del planned, pending  # the window's variants: memory stays bounded by one window
             done += n
             yield rows

@@ -1,0 +1,61 @@
+"""Exceptions raised by handsim. Every user mistake ends as one of these, shown as one line."""
+
+from __future__ import annotations
+
+import signal
+from collections.abc import Iterator
+from contextlib import contextmanager
+
+__all__ = ["HandsimError", "ScenarioError", "SimulationError", "OutputError", "OutputExistsError", "Interrupted",
+           "EXIT_INTERRUPTED", "catching_signals"]
+
+#: Exit codes of a run stopped by a signal (the shell's 128 + signal number).
+EXIT_INTERRUPTED = {signal.SIGINT: 130, signal.SIGTERM: 143}
+
+
+class HandsimError(Exception):
+    """Base class of handsim errors; the CLI prints the message and exits with ``exit_code``."""
+
+    exit_code = 2
+
+
+class ScenarioError(HandsimError, ValueError):
+    """A scenario file is missing, malformed or asks for something impossible."""
+
+
+class OutputError(HandsimError):
+    """The output directory cannot hold a run's results (not creatable, not a directory, read-only)."""
+
+
+class OutputExistsError(OutputError):
+    """The output directory exists and ``--force`` was not given."""
+
+
+class SimulationError(HandsimError):
+    """The physics diverged or warned during a run."""
+
+    exit_code = 1
+
+
+class Interrupted(Exception):
+    """A SIGINT or SIGTERM arrived; the run stops at the next safe point."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signal.Signals(signum).name)
+        self.signum = signum
+
+
+@contextmanager
+def catching_signals(flag: list[int]) -> Iterator[None]:
+    """While inside, SIGINT and SIGTERM are appended to ``flag`` instead of stopping the process:
+    a run or sweep checks it at safe points and stops there, keeping what it has done."""
+
+    def handler(signum: int, _frame: object) -> None:
+        flag.append(signum)
+
+    previous = {s: signal.signal(s, handler) for s in EXIT_INTERRUPTED}
+    try:
+        yield
+    finally:
+        for s, h in previous.items():
+            signal.signal(s, h)

@@ -1,0 +1,300 @@
+"""The closed loop on the hand's contact sensors: sensed contacts in, fingertip targets out.
+
+Every control tick from the close on, for each simulation that runs it (``[grasp] loop =
+"closed"``):
+
+- a finger that touches during the close stops where it is;
+- the first touch re-centres the palm on the object sensed where the planner was not told: the
+  sensed contact point and normal give the object's horizontal offset from its perceived pose
+  (``GraspObject.offset_from_contact``); the palm moves by it (min-jerk over ``RECENTRE_TICKS``,
+  a palm on the object rising ``PALM_RISE`` and back), every finger waiting where it is and the
+  touching ones backed off by ``BACKOFF`` along their pressing direction; then the fingers go
+  back to their plan from the moved palm, ``RESUME_STEP`` a tick;
+- in the squeeze and the lift a touching finger's target moves along the sensed contact normal
+  so that its normal force approaches the planned one (``FORCE_GAIN``);
+- the schedule waits while the palm re-centres or its fingers go back, and at the squeeze's end
+  until every finger touches; meanwhile, and in the lift, a finger that reached its squeeze
+  target without touching closes further along its planned pressing direction until it touches,
+  its target ``SEEK_LEAD`` ahead of its tip.
+
+Every moved target is kept within its finger's reach (``FingerRows.reach``): beyond it the neural
+IK, whose θ2 = u2² has no gradient at 0, jumps instead of converging.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+
+from handsim.grasp.fingers import FingerRows
+from handsim.grasp.phases import CLOSE, HOLD, LIFT, SQUEEZE, min_jerk
+from handsim.objects.body import GraspObject
+from handsim.physics.sensors import ContactSensors
+
+__all__ = ["ClosedLoop", "Plan", "TickPlan", "FORCE_GAIN", "STEP_MAX", "OFFSET_MAX", "FORCE_DEADBAND", "RECENTRE_TICKS",
+           "RECENTRE_MAX", "PALM_RISE", "BACKOFF", "SEEK_LEAD", "RESUME_STEP", "RECENTRE_MIN"]
+
+# the force regulation: target motion per newton short of the planned force, per tick [m/N] (the
+# servo-held fingertip is a spring of ~1 kN/m: a fifth of the error per tick), its largest step per
+# tick and its largest offset from where the finger stopped [m]
+FORCE_GAIN, STEP_MAX, OFFSET_MAX = 4e-4, 5e-4, 0.015
+FORCE_DEADBAND = 0.05  # a force within 5% of the plan is left as it is
+# re-centring on the first touch: the palm moves by where the object was sensed over
+# RECENTRE_TICKS, by at most RECENTRE_MAX [m] a side (a palm on the object rising by PALM_RISE [m]
+# meanwhile), the touching fingers backed off by BACKOFF [m] along their pressing directions
+RECENTRE_TICKS, RECENTRE_MAX, PALM_RISE, BACKOFF = 15, 0.02, 0.004, 0.004
+SEEK_LEAD = 0.003  # [m] how far ahead of its tip a finger seeking the object has its target
+RESUME_STEP = 2.5e-4  # [m] a tick: how fast the fingers go back to their plan after a re-centring
+RECENTRE_MIN = 0.002  # [m] an object sensed nearer than this to where it was perceived is left alone
+
+Frames = Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]
+Tips = Callable[[np.ndarray, np.ndarray], np.ndarray]
+
+
+class Plan(Protocol):
+    """What the closed loop reads of the schedule at one tick (``Schedule.tick_plan`` reads it
+    as asked for; ``TickPlan`` holds it): each simulation's phase (n,) and whether its row ends
+    the phase (n,); each IK row's planned target now and at the tick before (R, 2) [m]."""
+
+    @property
+    def phase(self) -> np.ndarray: ...
+
+    @property
+    def ends(self) -> np.ndarray: ...
+
+    @property
+    def targets(self) -> np.ndarray: ...
+
+    @property
+    def before(self) -> np.ndarray: ...
+
+
+@dataclass
+class TickPlan:
+    """A ``Plan`` held as arrays (for tests, and for any caller without a schedule)."""
+
+    phase: np.ndarray
+    ends: np.ndarray
+    targets: np.ndarray
+    before: np.ndarray
+
+
+class ClosedLoop:
+    """The closed loop's state over a batch's IK rows and simulations.
+
+    Args:
+        rows: the batch's IK rows.
+        perceived: each simulation's object as its planner was told it.
+        recentre: (n,) whether each simulation re-centres its palm (``[grasp] recentre``).
+        palm_on_object: (n,) its palm was planned within ``PALM_RISE`` of the object (it rises
+            while it re-centres: else it drags the object along).
+
+    Attributes:
+        shift: (n, 3) the palm's shift from its schedule [m].
+        recentre_at: (n,) the tick each simulation's re-centring began (-1: not yet; -2: sensed
+            where planned, never).
+        shift_goal: (n, 3) where each re-centring takes the palm [m].
+    """
+
+    def __init__(self, rows: FingerRows, perceived: Sequence[GraspObject], recentre: np.ndarray,
+                 palm_on_object: np.ndarray) -> None:
+        self.rows = rows
+        self.perceived = list(perceived)
+        self.recentre_on = np.asarray(recentre, dtype=bool) & self._sim_closed(rows, len(perceived))
+        self.palm_on_object = np.asarray(palm_on_object, dtype=bool)
+        self.any = bool(rows.closed.any())
+        n, r = len(perceived), len(rows)
+        self.shift = np.zeros((n, 3))
+        self.recentre_at = np.full(n, -1)
+        self.shift_goal = np.zeros((n, 3))
+        self.touched = np.zeros(r, dtype=bool)  # has touched since the close began
+        self.resuming = np.zeros(r, dtype=bool)  # going back to its plan after a re-centring
+        self.stopped = np.zeros(r, dtype=bool)  # its target is where it stopped, not the plan's
+        self.stop = np.zeros((r, 2))  # where it stopped [m]
+        self.offset = np.zeros((r, 2))  # its offset along the sensed normal that holds its force [m]
+        self._unchanged, self._nobody = np.zeros(n, dtype=bool), np.zeros(0, dtype=int)  # a tick where nothing changes
+
+    @staticmethod
+    def _sim_closed(rows: FingerRows, n: int) -> np.ndarray:
+        out = np.zeros(n, dtype=bool)
+        out[rows.sim[rows.closed]] = True
+        return out
+
+    # -- the targets ------------------------------------------------------------------------------
+    def targets(self, planned: np.ndarray) -> np.ndarray:
+        """(R, 2) the IK rows' targets: the plan's ``planned`` (R, 2), or where the loop has them."""
+        if not self.any:
+            return planned
+        base = np.where(self.stopped[:, None], self.stop, planned)
+        moved = self.stopped | self.offset.any(axis=1)  # the plan's own targets are reachable
+        if not moved.any():
+            return base
+        t = base + self.offset
+        r = np.linalg.norm(t[moved], axis=1)
+        reach = self.rows.reach[moved]
+        # within reach: beyond it (a finger backed off or pressed past its straight pose) the neural
+        # IK, whose θ2 = u2² has no gradient at 0, jumps instead of converging
+        t[moved] *= (np.clip(r, reach[:, 0], reach[:, 1]) / np.maximum(r, 1e-12))[:, None]
+        return t
+
+    # -- one tick ---------------------------------------------------------------------------------
+    def update(self, k: int, plan: Plan, sensors: ContactSensors, live: np.ndarray, frames: Frames,
+               tips: Tips) -> tuple[np.ndarray, np.ndarray]:
+        """Tick k: read the contacts, move the targets, decide who waits.
+
+        Args:
+            plan: the schedule at this tick.
+            sensors: the contact sensors, bound to the batch's state after the last step.
+            live: (n,) the simulations still running.
+            frames: (sims, fingers) -> the plane frames of those rows now: origins (r, 3), axes (r, 3, 2).
+            tips: (sims, fingers) -> those rows' fingertips in the world now (r, 3).
+
+        Returns:
+            (n,) the simulations whose targets changed, and the simulations whose schedule waits.
+        """
+        phase_r = plan.phase[self.rows.sim]
+        active = self.rows.closed & live[self.rows.sim] & (phase_r >= CLOSE)
+        if not active.any() or self._resting(k, active, phase_r):
+            return self._unchanged, self._nobody
+        rows = np.flatnonzero(active)
+        sims, fingers = self.rows.sim[rows], self.rows.finger[rows]
+        found = sensors.touching(sims, fingers)
+        self.touched[rows[found]] = True
+        changed_sims = self._recentre(k, rows, sims, fingers, found, plan, sensors)
+        ramping = (self.recentre_at[sims] >= 0) & (k - self.recentre_at[sims] <= RECENTRE_TICKS)
+        found = found & ~ramping  # while the palm moves the fingers wait, backed off
+        changed_sims = np.union1d(changed_sims, self._resume(rows[self.resuming[rows]], found[self.resuming[rows]],
+                                                             plan.targets))
+        phase = plan.phase[sims]
+        # touching in the close: stop where the finger is (its current target)
+        new = found & ~self.stopped[rows] & (phase == CLOSE)
+        if new.any():
+            r = rows[new]
+            self.stop[r] = plan.before[r]
+            self.stopped[r] = True
+        changed = new.copy()
+        # in the squeeze and the lift, the planned force along the sensed normal, in the finger's
+        # plane; in the hold the commands stand still (the held object comes to rest)
+        regulate = found & ((phase == SQUEEZE) | (phase == LIFT))
+        if regulate.any():
+            sm, fg = sims[regulate], fingers[regulate]
+            # the normal force (r,) [N] and slot 0's normal (r, 3), from the finger into the object
+            changed[regulate] = self._regulate(rows[regulate], sm, fg, sensors.normal_force(sm, fg), sensors.normal(sm, fg),
+                                               frames)
+        # the schedule waits while the palm re-centres or its fingers go back, and at the squeeze's
+        # end until every finger touches; meanwhile, and in the lift, a finger that reached its
+        # squeeze target without touching seeks the object
+        squeezed = (phase == SQUEEZE) & plan.ends[sims]
+        busy = (ramping | self.resuming[rows]) & (phase <= SQUEEZE)
+        wait = np.unique(sims[busy | (squeezed & ~found)])
+        seek = ~self.touched[rows] & ((phase == LIFT) | squeezed) & ~ramping
+        if seek.any():
+            changed[seek] = self._seek(rows[seek], sims[seek], fingers[seek], plan.targets, frames, tips)
+        out = np.zeros(len(live), dtype=bool)
+        out[sims[changed]] = True
+        out[changed_sims] = True
+        return out, wait
+
+    def _resting(self, k: int, active: np.ndarray, phase: np.ndarray) -> bool:
+        """Nothing can change this tick: every active row is in the hold (where the commands stand
+        still), none goes back to its plan, no palm is moving. (Phases only go forward, and what
+        the update would still note, a touch, is read before the hold only.)"""
+        if not (phase[active] == HOLD).all() or self.resuming[active].any():
+            return False
+        return not ((self.recentre_at >= 0) & (k - self.recentre_at <= RECENTRE_TICKS)).any()
+
+    def _resume(self, r: np.ndarray, found: np.ndarray, planned: np.ndarray) -> np.ndarray:
+        """After a re-centring, rows ``r`` go towards their plan's target until touching or there;
+        returns their simulations (their targets changed)."""
+        if not len(r):
+            return np.zeros(0, dtype=int)
+        self.resuming[r[found]] = False  # touching: it stops where it is
+        r = r[~found]
+        gap = planned[r] - self.stop[r]
+        dist = np.linalg.norm(gap, axis=1)
+        there = dist <= RESUME_STEP
+        self.stop[r] += gap * np.minimum(1.0, RESUME_STEP / np.maximum(dist, 1e-12))[:, None]
+        self.stopped[r[there]] = False
+        self.resuming[r[there]] = False
+        return self.rows.sim[r]
+
+    def _regulate(self, r: np.ndarray, sims: np.ndarray, fingers: np.ndarray, force: np.ndarray, normal: np.ndarray,
+                  frames: Frames) -> np.ndarray:
+        """Move rows ``r``'s targets along the sensed normal towards their planned force; (r,)
+        whose target moved."""
+        _, axes = frames(sims, fingers)
+        push = np.einsum("rik,ri->rk", axes, normal)  # the normal in the plane
+        err = self.rows.force[r] - force  # [N] short of the plan: push further in
+        err[np.abs(err) < FORCE_DEADBAND * self.rows.force[r]] = 0.0  # close enough: no new IK
+        step = np.clip(FORCE_GAIN * err, -STEP_MAX, STEP_MAX)
+        self.offset[r] = np.clip(self.offset[r] + step[:, None] * push, -OFFSET_MAX, OFFSET_MAX)
+        return step != 0.0
+
+    def _seek(self, r: np.ndarray, sims: np.ndarray, fingers: np.ndarray, planned: np.ndarray, frames: Frames,
+              tips: Tips) -> np.ndarray:
+        """Rows ``r`` close further along their planned pressing direction, their target
+        ``SEEK_LEAD`` ahead of the tip (a target far ahead would strike the object when it came),
+        bounded like the regulation's offset; (r,) whose target moved."""
+        before = self.offset[r].copy()
+        origin, rot = frames(sims, fingers)
+        tip = np.einsum("rij,ri->rj", rot, tips(sims, fingers) - origin)  # in the plane
+        base = np.where(self.stopped[r, None], self.stop[r], planned[r])  # without its offset
+        inward = self.rows.inward[r]
+        ahead = np.einsum("ri,ri->r", tip + SEEK_LEAD * inward - base - before, inward)
+        step = np.clip(ahead, 0.0, STEP_MAX)  # forward only, at most STEP_MAX a tick
+        self.offset[r] = np.clip(before + step[:, None] * inward, -OFFSET_MAX, OFFSET_MAX)
+        return np.any(self.offset[r] != before, axis=1)
+
+    def _recentre(self, k: int, rows: np.ndarray, sims: np.ndarray, fingers: np.ndarray, found: np.ndarray,
+                  plan: Plan, sensors: ContactSensors) -> np.ndarray:
+        """Re-centre the palm on an object sensed where the planner was not told (the module
+        docstring); returns the simulations whose finger targets changed."""
+        out: list[int] = []
+        if not self.recentre_on.any():
+            return np.array(out, dtype=int)
+        phase = plan.phase[sims]
+        closing = (phase == CLOSE) | (phase == SQUEEZE)
+        first = found & self.recentre_on[sims] & (self.recentre_at[sims] == -1) & closing
+        if first.any():
+            idx = np.flatnonzero(first)
+            new_sims, at = np.unique(sims[idx], return_index=True)
+            sel = idx[at]  # each simulation's first touching row
+            pos, normal = sensors.point(sims[sel], fingers[sel]), sensors.normal(sims[sel], fingers[sel])
+            goal = np.array([self.perceived[int(i)].offset_from_contact(p, nrm, self.rows.normal[row])
+                             for i, row, p, nrm in zip(new_sims, rows[sel], pos, normal)]).reshape(-1, 3)
+            far = np.linalg.norm(goal, axis=1) >= RECENTRE_MIN
+            self.recentre_at[new_sims[~far]] = -2  # sensed where planned: nothing to correct, ever
+            new_sims, goal = new_sims[far], goal[far]
+            self.shift_goal[new_sims] = np.clip(goal, -RECENTRE_MAX, RECENTRE_MAX)
+            # a palm on the object (or planned within PALM_RISE of it) rises by PALM_RISE while it
+            # moves: else it drags the object along
+            on = sensors.palm_touching(new_sims) | self.palm_on_object[new_sims]
+            self.shift_goal[new_sims, 2] = np.where(on, PALM_RISE, 0.0)
+            self.recentre_at[new_sims] = k
+            hold = self.rows.of_sims(new_sims)  # every finger waits where it is
+            self.stop[hold] = np.where(self.stopped[hold, None], self.stop[hold], plan.before[hold])
+            self.stopped[hold] = True
+            # the touching ones back off along their pressing direction (``targets`` keeps it within reach)
+            back = hold[self.touched[hold]]
+            self.stop[back] -= BACKOFF * self.rows.inward[back]
+            out.extend(new_sims.tolist())
+        # palms moving now (a finished move keeps its last shift)
+        going = np.flatnonzero((self.recentre_at >= 0) & (k - self.recentre_at <= RECENTRE_TICKS))
+        if len(going):
+            s = np.clip((k - self.recentre_at[going]) / RECENTRE_TICKS, 0.0, 1.0)
+            self.shift[going, :2] = min_jerk(s)[:, None] * self.shift_goal[going, :2]
+            self.shift[going, 2] = np.sin(np.pi * s) * self.shift_goal[going, 2]  # up and back down
+            done = going[k - self.recentre_at[going] == RECENTRE_TICKS]
+            if len(done):  # the palm is there: the fingers go back to their plan, RESUME_STEP a tick
+                r = self.rows.of_sims(done)
+                self.resuming[r] = True
+                self.touched[r] = False
+                out.extend(done.tolist())
+        return np.array(sorted(set(out)), dtype=int)
+
+    def recentred(self, i: int) -> list[float] | None:
+        """Simulation i's re-centring of the palm (x, y) [m], None where it did not move."""
+        return self.shift_goal[i, :2].tolist() if self.recentre_at[i] >= 0 else None

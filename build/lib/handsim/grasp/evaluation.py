@@ -1,0 +1,104 @@
+"""Does the grasp survive perturbation? The test after the hold, part of a grasp's ``ok``.
+
+In the style of the grasp benchmarks' validation (DexGraspNet's and DexGraspBench's: a held object
+pushed along each axis, the hand's commands frozen): from the same end-of-hold state each time, an
+external force of ``perturbation_g`` × m·g on the object (on top of gravity) along each of +x, −x,
++y, −y, +z, −z for ``duration`` s. A direction passes when the object stays within
+``max_displacement`` and ``max_rotation`` of its pose relative to the palm throughout, and still
+touches the hand at the end. Beside it, reported but not part of ``ok``: the palm shaken ±``shake``
+m at ``shake_frequency`` Hz along each axis for the same duration.
+
+All the trials of all the simulations of a batch run together in one ``mujoco.batch.Batch``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import mujoco
+import mujoco.batch
+import numpy as np
+
+from handsim.physics.batching import STATE, batch_of, start_from
+from handsim.physics.quat import quat_angle, quat_relative
+from handsim.physics.sensors import contact_addresses
+
+__all__ = ["DIRECTIONS", "SHAKES", "perturb"]
+
+DIRECTIONS: dict[str, tuple[float, float, float]] = {
+    "+x": (1, 0, 0), "-x": (-1, 0, 0), "+y": (0, 1, 0), "-y": (0, -1, 0), "+z": (0, 0, 1), "-z": (0, 0, -1)}
+SHAKES: dict[str, int] = {"shake_x": 0, "shake_y": 1, "shake_z": 2}
+
+
+def perturb(batch: Any, sims: Sequence[int], threads: int, check: Callable[[], None] | None = None) -> dict[int, dict[str, Any]]:
+    """Run the perturbation and shake trials of ``sims`` (simulations of a finished GraspBatch)
+    from their end-of-hold states; returns per simulation {direction: {displacement_m,
+    rotation_rad, contact, pass}, ...} (shakes with no "pass")."""
+    if not sims:
+        return {}
+    variants = [batch.variants[i] for i in sims]
+    trials = [*DIRECTIONS, *SHAKES]
+    models = [v.sim.model for v in variants for _ in trials]
+    b = batch_of(models, threads)
+    data = mujoco.MjData(variants[0].sim.model)
+    states = []
+    for i in sims:  # each simulation's end-of-hold state, once per trial
+        batch.batch.get_data(i, data)
+        state = np.empty(mujoco.mj_stateSize(batch.variants[i].sim.model, STATE))
+        mujoco.mj_getState(batch.variants[i].sim.model, data, state, STATE)
+        states += [(batch.variants[i].sim.model, state)] * len(trials)
+    start_from(b, states)
+    v0 = variants[0]
+    ob, pb = v0.object_body, v0.palm_body
+    xfrc, mocap, xpos, xquat, sens = (b.bind(f) for f in ("xfrc_applied", "mocap_pos", "xpos", "xquat", "sensordata"))
+    g = float(np.linalg.norm(v0.sim.model.opt.gravity))
+    ev = [v.config.evaluation for v in variants]
+    per = np.repeat(np.arange(len(sims)), len(trials))  # the simulation of each trial
+    kind = np.tile(np.arange(len(trials)), len(sims))
+    for t, name in enumerate(trials):
+        if name in DIRECTIONS:
+            rows = np.flatnonzero(kind == t)
+            force = np.array([e.perturbation_g * v.obj.mass * g for e, v in zip(ev, variants)])
+            xfrc[rows, ob, :3] += force[:, None] * np.array(DIRECTIONS[name])
+    rel0 = xpos[:, ob] - xpos[:, pb]
+    q0 = quat_relative(xquat[:, pb], xquat[:, ob])
+    palm0 = mocap[:, 0].copy()
+    shake_axis = np.array([SHAKES.get(trials[k], -1) for k in kind])
+    amplitude = np.array([ev[j].shake for j in per])
+    frequency = np.array([ev[j].shake_frequency for j in per])
+    steps = v0.steps_per_tick
+    dt = steps * v0.sim.timestep
+    n_ticks = max(1, round(max(e.duration for e in ev) / dt))
+    disp = np.zeros(len(models))
+    rot = np.zeros(len(models))
+    bad = np.zeros(len(models), dtype=bool)
+    contact_adr = contact_addresses(v0.sim.model, v0.sim.finger_names)
+    for k in range(1, n_ticks + 1):
+        if check is not None:
+            check()
+        shaking = shake_axis >= 0
+        offset = amplitude * np.sin(2 * np.pi * frequency * k * dt)
+        mocap[shaking, 0, shake_axis[shaking]] = palm0[shaking, shake_axis[shaking]] + offset[shaking]
+        try:
+            b.step(None, nstep=steps, stage=mujoco.mjtStage.mjSTAGE_VEL)
+        except mujoco.batch.SimulationError as exc:
+            bad[list(exc.ids)] = True
+        rel = xpos[:, ob] - xpos[:, pb]
+        ok = np.isfinite(rel).all(axis=1)
+        bad |= ~ok
+        disp = np.where(bad, np.inf, np.maximum(disp, np.linalg.norm(rel - rel0, axis=1)))
+        rot = np.where(bad, np.inf, np.maximum(rot, quat_angle(quat_relative(xquat[:, pb], xquat[:, ob]), q0)))
+    touching = (sens[:, contact_adr] > 0).any(axis=1) & ~bad
+    out: dict[int, dict[str, Any]] = {}
+    for j, i in enumerate(sims):
+        e = ev[j]
+        res: dict[str, Any] = {}
+        for t, name in enumerate(trials):
+            r = j * len(trials) + t
+            entry = {"displacement_m": float(disp[r]), "rotation_rad": float(rot[r]), "contact": bool(touching[r])}
+            if name in DIRECTIONS:
+                entry["pass"] = bool(disp[r] <= e.max_displacement and rot[r] <= e.max_rotation and touching[r])
+            res[name] = entry
+        out[i] = res
+    return out

@@ -1,0 +1,276 @@
+"""The grasp metrics of every simulation of a batch, and each simulation's verdict."""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from handsim.grasp.phases import HOLD, LIFT, SQUEEZE
+from handsim.grasp.state import BatchState
+from handsim.grasp.variant import GraspVariant
+from handsim.physics.quat import quat_angle, quat_relative
+from handsim.physics.sensors import ContactSensors
+
+__all__ = ["GraspMonitor", "GraspMetrics", "GraspOutcome", "LIFT_WINDOW"]
+
+LIFT_WINDOW = 0.3  # [s] the end of the lift over which the regulated forces are averaged
+
+
+class GraspMonitor:
+    """The grasp metrics of every simulation of a batch. Each tick stores the raw ``(nsim, ...)``
+    state it needs (a few array copies); ``finish`` reduces the whole run at once, per simulation.
+
+    Args:
+        variants: the batch's variants.
+        ticks: the most ticks any simulation may take.
+    """
+
+    def __init__(self, variants: Sequence[GraspVariant], ticks: int) -> None:
+        n, nf = len(variants), len(variants[0].sim.finger_names)
+        t = ticks
+        self.variants = variants
+        self.phase = np.full((t, n), -1)  # each tick's phase index (-1: not run)
+        self._bodies = np.array([variants[0].object_body, variants[0].palm_body])
+        self._qpos = variants[0].sim.hand.qpos
+        self._lam = variants[0].sim.couplings
+        # raw, per tick: the object's and the palm's positions [m] and orientations, the fingers'
+        # joint angles [rad], the sensor columns the metrics need (reduced in ``finish``)
+        self.poses = np.full((t, n, 2, 3), np.nan)
+        self.quats = np.full((t, n, 2, 4), np.nan)
+        self.q = np.full((t, n, nf, 3), np.nan)
+        self._sensors: ContactSensors | None = None
+        self.raw = np.zeros((t, n, 0))
+        self.unconverged = np.zeros(n, dtype=int)
+        self.contacts: list[list[dict[str, Any]]] = [[] for _ in range(n)]  # at the end of the hold
+        self.start_pos = np.zeros((n, 3))
+        self.start_quat = np.zeros((n, 4))
+
+    def start(self, obj_pos: np.ndarray, obj_quat: np.ndarray) -> None:
+        self.start_pos[:] = obj_pos
+        self.start_quat[:] = obj_quat
+
+    def record(self, k: int, live: np.ndarray, phase: np.ndarray, st: BatchState, sensors: ContactSensors) -> None:
+        """Tick k of the ``live`` (n,) simulations: their phases (n,), and from the batch's state
+        the object's and palm's poses, the joint angles and the contact sensors the metrics need."""
+        if self._sensors is None:
+            self._sensors, self._columns = sensors, sensors.record_columns
+            self.raw = np.zeros((*self.phase.shape, len(self._columns)))
+        ids: Any = slice(None) if live.all() else np.flatnonzero(live)
+        b = self._bodies
+        self.phase[k, ids] = phase[ids]
+        self.poses[k, ids] = st.xpos[ids][:, b]
+        self.quats[k, ids] = st.xquat[ids][:, b]
+        self.q[k, ids] = st.qpos[ids][:, self._qpos]
+        self.raw[k, ids] = st.sensordata[ids][:, self._columns]
+
+    def finish(self) -> None:
+        """Reduce the stored ticks to each simulation's metrics."""
+        t, n = self.phase.shape
+        self.obj, self.palm = self.poses[:, :, 0], self.poses[:, :, 1]  # (T, n, 3) [m]
+        self.obj_quat, self.palm_quat = self.quats[:, :, 0], self.quats[:, :, 1]  # (T, n, 4)
+        self.dip_error = np.abs(self.q[..., 2] - self._lam * self.q[..., 1])  # (T, n, F) |DIP - λ PIP| [rad]
+        if self._sensors is not None:  # (T, n) the object's deepest contact [m], the hand touches it; (T, n, F + 1) forces [N]
+            self.deep, self.touching, self.forces = self._sensors.decode(self.raw)
+        else:
+            self.deep, self.touching, self.forces = np.zeros((t, n)), np.zeros((t, n), dtype=bool), np.zeros((t, n, 1))
+        rel = self.obj - self.palm  # (T, n, 3) the object relative to the palm
+        rel_q = quat_relative(np.ascontiguousarray(self.palm_quat).reshape(-1, 4),
+                              np.ascontiguousarray(self.obj_quat).reshape(-1, 4)).reshape(t, n, 4)
+        ticks = np.arange(t)[:, None]
+
+        def first_and_last(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+            has = np.asarray(mask.any(axis=0))
+            first = np.where(has, mask.argmax(axis=0), 0)
+            last = np.where(has, t - 1 - mask[::-1].argmax(axis=0), 0)
+            return has, first, last
+
+        cols = np.arange(n)
+        recorded = ~np.isnan(self.obj[..., 0])  # (T, n): the tick ran (not after a divergence)
+        lift, hold = (self.phase == LIFT) & recorded, (self.phase == HOLD) & recorded
+        has_lift, lift0, lift1 = first_and_last(lift)
+        self.lift_ref = np.where(has_lift[:, None], rel[lift0, cols], np.nan)
+        self.lift_end = np.where(has_lift[:, None], rel[lift1, cols], np.nan)
+        has_squeeze, _, squeeze1 = first_and_last((self.phase == SQUEEZE) & recorded)
+        self.force_squeezed = np.where(has_squeeze[:, None], self.forces[squeeze1, cols], np.nan)  # (n, F + 1)
+        self.force_lifted = np.where(has_lift[:, None], self.forces[lift1, cols], np.nan)
+        # the regulated forces' mean over the lift's last LIFT_WINDOW seconds (the instant at its end
+        # rides the lift's accelerations: ±0.15 N on the smallest, ~0.4 N, planned forces)
+        window = max(1, round(LIFT_WINDOW * self.variants[0].motion.control_rate))
+        late = lift & (ticks > lift1[None, :] - window)  # (T, n)
+        with np.errstate(invalid="ignore"):
+            self.force_lifted_mean = np.where(has_lift[:, None], (self.forces * late[..., None]).sum(axis=0)
+                                              / np.maximum(late.sum(axis=0), 1)[:, None], np.nan)
+        has_hold, hold0, hold1 = first_and_last(hold)
+        self.force_held = np.where(has_hold[:, None], self.forces[hold1, cols], np.nan)
+        ref, ref_q = rel[hold0, cols], rel_q[hold0, cols]  # (n, 3), (n, 4) at the hold's first tick
+        with np.errstate(invalid="ignore"):
+            drift = np.nan_to_num(np.linalg.norm(rel - ref, axis=2))
+        turn = quat_angle(rel_q.reshape(-1, 4), np.broadcast_to(ref_q, (t, n, 4)).reshape(-1, 4)).reshape(t, n)
+        self.slip = np.where(has_hold, np.where(hold, drift, 0.0).max(axis=0), 0.0)
+        self.rotation = np.where(has_hold, np.where(hold, turn, 0.0).max(axis=0), 0.0)
+        self.deepest = self.deep.max(axis=0)
+        self.coupling = np.where(np.isnan(self.dip_error), 0.0, self.dip_error).max(axis=0)
+        # before the hand first touches it the object should not move
+        touched, first_touch, _ = first_and_last(self.touching)
+        before = ticks < np.where(touched, first_touch, t)[None, :]
+        moved = np.linalg.norm(self.obj - self.start_pos, axis=2)
+        turned = quat_angle(np.ascontiguousarray(self.obj_quat).reshape(-1, 4),
+                            np.broadcast_to(self.start_quat, (t, n, 4)).reshape(-1, 4)).reshape(t, n)
+        self.moved_before = np.where(before & recorded, moved, 0.0).max(axis=0)
+        self.turned_before = np.where(before & recorded, turned, 0.0).max(axis=0)
+        self.z0 = self.start_pos[:, 2]
+
+    def record_contacts(self, i: int, model: mujoco.MjModel, data: mujoco.MjData, parts: dict[int, tuple[str, str]]) -> None:
+        """The hand's contacts with the object in simulation i's whole state (the end of its hold).
+
+        The batch steps with ``stage=mjSTAGE_VEL``, which leaves the constraint arrays of the new
+        positions beside the forces of the old ones: ``mj_forward`` brings the forces level first
+        (``data`` is a scratch copy; the simulation goes on unchanged)."""
+        mujoco.mj_forward(model, data)
+        v = self.variants[i]
+        obj = v.object_geom
+        f6 = np.zeros(6)
+        out = []
+        for k in range(data.ncon):
+            c = data.contact[k]
+            g1, g2 = int(c.geom[0]), int(c.geom[1])
+            if obj not in (g1, g2):
+                continue
+            other = g2 if g1 == obj else g1
+            body = int(model.geom_bodyid[other])
+            if body not in parts:
+                continue  # the table, say: not the hand
+            mujoco.mj_contactForce(model, data, k, f6)
+            normal = c.frame[:3] * (1.0 if g1 == obj else -1.0)  # the frame's normal points from geom1 to geom2
+            finger, segment = parts[body]
+            out.append({"finger": finger, "link": model.body(body).name, "segment": segment, "force_n": float(f6[0]),
+                        "normal": normal.tolist()})
+        self.contacts[i] = out
+
+    def metrics(self, i: int, obj_z: float, perturbation: dict[str, Any] | None = None,
+                recentred: list[float] | None = None) -> GraspMetrics:
+        """Simulation i's metrics, its object at height ``obj_z`` [m] at the end, with its
+        perturbation trials and its palm's re-centring (x, y) [m] (None: none)."""
+        v = self.variants[i]
+        lift_slip = float(np.linalg.norm(self.lift_end[i] - self.lift_ref[i])) if not np.isnan(self.lift_end[i, 0]) else None
+        links: dict[str, int] = {}
+        for c in self.contacts[i]:
+            links[c["link"]] = links.get(c["link"], 0) + 1
+        return GraspMetrics(**{
+            "lift_m": float(obj_z - self.z0[i]),
+            "slip_during_hold_m": float(self.slip[i]),
+            "rotation_during_hold_rad": float(self.rotation[i]),
+            "before_contact": {"displacement_m": float(self.moved_before[i]), "rotation_rad": float(self.turned_before[i])},
+            "contacts": self.contacts[i],
+            "normal_force_n": {when: {n: float(f) for n, f in zip([*v.sim.finger_names, "palm"], forces[i]) if f > 0}
+                               for when, forces in (("end_of_squeeze", self.force_squeezed),
+                                                    ("end_of_lift", self.force_lifted),
+                                                    (f"last_{LIFT_WINDOW:g}_s_of_lift_mean", self.force_lifted_mean),
+                                                    ("end_of_hold", self.force_held))},
+            "contacts_per_link": links,
+            # planned fingers off the object at the end of the hold (lost in the lift, say): the
+            # grasp may still hold, and the count says on how many fingers
+            "fingers_without_contact": sorted(set(v.active) - {c["finger"] for c in self.contacts[i]}),
+            "slip_during_lift_m": lift_slip,
+            "max_penetration_m": float(self.deepest[i]),
+            "coupling_max_error_rad": {n: float(e) for n, e in zip(v.sim.finger_names, self.coupling[i])},
+            "ik_unconverged": int(self.unconverged[i]),
+            "perturbation": perturbation,
+            "recentred_m": recentred,
+        })
+
+    def verdict(self, i: int, metrics: GraspMetrics) -> list[str]:
+        """The reasons simulation i failed its success criteria (none: ok)."""
+        v = self.variants[i]
+        succ, lift, slip, deepest = v.config.success, metrics.lift_m, metrics.slip_during_hold_m, metrics.max_penetration_m
+        reasons = []
+        if lift < succ.min_lift:
+            weight = v.obj.mass * float(np.linalg.norm(v.sim.model.opt.gravity))
+            normal = sum(fp.force for fp in v.plan.fingers.values())
+            grip = v.obj.friction * normal
+            hint = (f"; the grip's friction, μ {v.obj.friction:g} × {normal:.1f} N of planned normal force = "
+                    f"{grip:.1f} N, is below the object's weight, {weight:.1f} N: raise [grasp] grip_force or the "
+                    "friction, or lower [object] mass" if grip < weight else "")
+            reasons.append(f"object rose {lift * 1e3:.1f} mm, less than min_lift = {succ.min_lift * 1e3:.0f} mm "
+                           f"(it slipped out of the hand{hint})")
+        if v.durations["hold"] > 0 and slip > succ.max_slip:
+            reasons.append(f"object slipped {slip * 1e3:.1f} mm relative to the palm during the hold "
+                           f"(allowed {succ.max_slip * 1e3:.1f} mm)")
+        tests = metrics.perturbation or {}
+        ev = v.config.evaluation
+        for name, r in tests.items():
+            if "pass" in r and not r["pass"]:
+                why = [] if r["contact"] else ["lost contact with the hand"]
+                if r["displacement_m"] > ev.max_displacement:
+                    why.append(f"moved {r['displacement_m'] * 1e3:.1f} mm (allowed {ev.max_displacement * 1e3:.0f})")
+                if r["rotation_rad"] > ev.max_rotation:
+                    why.append(f"turned {np.degrees(r['rotation_rad']):.1f}° (allowed {np.degrees(ev.max_rotation):.0f}°)")
+                reasons.append(f"perturbation {name}: pushed with {ev.perturbation_g:g} × its weight for {ev.duration:g} s "
+                               f"the object {', '.join(why)} relative to the palm")
+        turn = metrics.rotation_during_hold_rad
+        if v.durations["hold"] > 0 and turn > succ.max_rotation:
+            reasons.append(f"object turned {np.degrees(turn):.1f}° relative to the palm during the hold "
+                           f"(allowed {np.degrees(succ.max_rotation):.1f}°, max_rotation = {succ.max_rotation:.4g} rad)")
+        if deepest > succ.max_penetration:
+            reasons.append(f"a contact penetrated {deepest * 1e3:.2f} mm (allowed {succ.max_penetration * 1e3:.1f} mm)")
+        return reasons
+
+
+@dataclass(frozen=True)
+class GraspMetrics:
+    """What a grasp measured, one simulation (``summary.json``'s ``metrics``; docs/grasping.md).
+
+    Attributes:
+        lift_m: the object's rise from its start to the end of the hold [m].
+        slip_during_hold_m, rotation_during_hold_rad: its largest motion relative to the palm
+            during the hold [m], [rad].
+        before_contact: how far it moved and turned before the hand first touched it.
+        contacts: the hand's contacts with it at the end of the hold (finger, link, force, normal).
+        normal_force_n: each finger's and the palm's normal force on it [N] at the end of the
+            squeeze, the lift and the hold, and averaged over the lift's last ``LIFT_WINDOW``.
+        contacts_per_link: those contacts counted by link.
+        fingers_without_contact: planned fingers off the object at the end of the hold.
+        slip_during_lift_m: its motion relative to the palm over the lift [m] (None: no lift).
+        max_penetration_m: the deepest contact with it [m].
+        coupling_max_error_rad: each finger's largest |θ3 - λ θ2| [rad].
+        ik_unconverged: control ticks on which an IK row did not converge.
+        perturbation: the perturbation trials after the hold (None: not run).
+        recentred_m: the palm's re-centring (x, y) [m] (None: it did not move).
+    """
+
+    lift_m: float
+    slip_during_hold_m: float
+    rotation_during_hold_rad: float
+    before_contact: dict[str, float]
+    contacts: list[dict[str, Any]]
+    normal_force_n: dict[str, dict[str, float]]
+    contacts_per_link: dict[str, int]
+    fingers_without_contact: list[str]
+    slip_during_lift_m: float | None
+    max_penetration_m: float
+    coupling_max_error_rad: dict[str, float]
+    ik_unconverged: int
+    perturbation: dict[str, dict[str, Any]] | None
+    recentred_m: list[float] | None
+
+    def to_dict(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
+
+
+@dataclass
+class GraspOutcome:
+    """One simulation's result: its verdict, metrics and phases (``targets`` in the summary)."""
+
+    ok: bool
+    reasons: list[str]
+    metrics: GraspMetrics
+    phases: list[dict[str, Any]]
+    sim_s: float
+    failed: bool = False  # the physics diverged (a reason says where)
+
+

@@ -1,0 +1,429 @@
+"""Grasp planning: from the object's geometry and pose, where each finger goes and how.
+
+Every finger's plane is made vertical first: a plane joint about a horizontal axis (the thumb's
+CMC abduction) is set where its plane stands upright (opposition: the thumb's plane is then the
+x-z plane through its CMC, parallel to the fingers'), one about the vertical (a finger's MCP
+abduction) is left at 0. For every active finger the object's cross-section by that finger's
+plane gives a contact point: on the side of the object the
+finger is on, ``φ`` below the equator (circles) or ``sin φ`` of the half height below the middle
+of the side face (boxes). The fingertip site is sent to
+
+    pre-contact  p + n r_tip + clearance (±x)   beside the surface, before closing
+    squeeze      p + n r_tip + J C Jᵀ (-n) f     inside it, so that the servos press with force f
+
+(n the outward normal, r_tip the distal capsule's radius). A finger held by position servos is a
+spring whose tip stiffness is K = J⁻ᵀ diag(kp) J⁻¹, with J the coupled Jacobian and kp the MCP and
+PIP gains read from the model: not isotropic, so a target displaced along -n would push partly
+along the surface and spend the friction the lift needs. The displacement C-weighted above
+(C = diag(1/kp)) makes the tip force f·(-n), purely normal. Fingers on one side press with
+``grip_force``; those opposing them (the thumb) with the force that balances them along x. The approach path from the open finger
+to the pre-contact point is the paper's eq. (10) curve mapped onto the finger by a similarity
+transform (the human-like closing arc, scaled and turned to fit), or, where that curve leaves the
+workspace or cuts the object, the path the tip sweeps when the joints move linearly.
+
+The palm's offset over the object, its height gap above it and φ are searched on a grid. A grasp
+that lifts must cage the object: contacts below the equator press it up against the palm, while
+contacts at the equator open as the hand rises and the object lags. So the plan kept is the one
+with the largest φ among those whose targets keep ``MIN_MARGIN`` from every joint limit, then the
+smallest palm gap, then the largest margin. A size the hand
+cannot grasp (no candidate reaches every contact) is refused before the run.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+import numpy as np
+
+from handsim.curves import paper_curve
+from handsim.errors import ScenarioError
+from handsim.objects.body import GraspObject
+from handsim.physics.simulation import Simulation
+from ik import Finger, solve_exact
+
+__all__ = ["FingerPlan", "GraspPlan", "plan_grasp"]
+
+PATH_POINTS = 25  # points of each approach path
+MIN_MARGIN = 0.05  # [rad] every target keeps this far from its joint limits
+
+
+@dataclass(frozen=True)
+class FingerPlan:
+    name: str
+    contact_world: np.ndarray  # (3,) contact point on the object's surface [m]
+    normal_world: np.ndarray  # (3,) outward surface normal there
+    approach: np.ndarray  # (M, 2) fingertip path in the finger plane, open -> pre-contact [m]
+    squeeze: np.ndarray  # (2,) squeeze target in the finger plane [m]
+    theta_squeeze: np.ndarray  # (3,) exact IK of the squeeze target [rad]
+    path_kind: str  # "paper curve", "joint sweep" or "curl, then swing"
+    force: float  # planned normal force on the object [N]
+    theta_open: np.ndarray  # (2,) the open pose the approach starts from [rad]
+    balancing: bool = False  # opposes the other fingers with the force that balances theirs (the thumb)
+
+
+@dataclass(frozen=True)
+class GraspPlan:
+    palm: np.ndarray  # (3,) palm position at the grasp [m]
+    contact_angle: float  # φ [rad]
+    margin: float  # smallest distance of any target's joints from their limits [rad]
+    fingers: dict[str, FingerPlan]
+    plane_angles: np.ndarray  # (F,) every finger's plane joint (abduction) angle [rad], 0 where none
+
+
+def _rotate(axis: np.ndarray, angle: float, v: np.ndarray) -> np.ndarray:
+    """Rodrigues: ``v`` (..., 3) turned by ``angle`` about the unit ``axis``."""
+    c, s = np.cos(angle), np.sin(angle)
+    return v * c + np.cross(axis, v) * s + np.outer(v @ axis, axis).reshape(v.shape) * (1 - c)
+
+
+@dataclass(frozen=True)
+class _PlaneJoint:
+    """A finger's plane joint at the palm's start pose, all joints at zero: its world axis and
+    anchor, its range, and the finger's plane frame there."""
+
+    axis: np.ndarray | None  # (3,) unit, None: no plane joint
+    anchor: np.ndarray
+    limits: tuple[float, float]
+    origin: np.ndarray  # (3,) the plane's origin at angle 0
+    rot: np.ndarray  # (3, 2) its axes at angle 0
+
+    def frame(self, angle: float) -> tuple[np.ndarray, np.ndarray]:
+        if self.axis is None:
+            return self.origin, self.rot
+        origin = self.anchor + _rotate(self.axis, angle, self.origin - self.anchor)
+        return origin, _rotate(self.axis, angle, self.rot.T).T
+
+    def turns_about_vertical(self) -> bool:
+        return self.axis is not None and abs(abs(self.axis[2]) - 1.0) < 1e-9
+
+    def aim(self, target: np.ndarray, shift: np.ndarray) -> float:
+        """The angle (clipped to range) that turns a plane about a vertical axis through the
+        vertical line of ``target``, with the hand shifted by ``shift``."""
+        assert self.axis is not None
+        d = (target - (self.origin + shift))[:2]
+        u0 = self.rot[:2, 0] / np.linalg.norm(self.rot[:2, 0])
+        angle = float(np.arctan2(u0[0] * d[1] - u0[1] * d[0], u0 @ d))
+        angle = (angle + np.pi / 2) % np.pi - np.pi / 2  # a plane, not a ray: the target may lie behind the MCP
+        return float(np.clip(angle * np.sign(self.axis[2]), *self.limits))
+
+    def upright(self) -> float | None:
+        """The angle in range that makes the plane vertical (its normal horizontal): 0 if it
+        already is and the axis is vertical (any angle would do), else the solution of
+        n_z(ψ) = 0 nearest the middle of the range; None if there is none."""
+        n0 = np.cross(self.rot[:, 0], self.rot[:, 1])
+        if self.axis is None:
+            return 0.0 if abs(n0[2]) < 1e-9 else None
+        a = self.axis
+        # n(ψ) = n0 cos ψ + (a × n0) sin ψ + a (a·n0)(1 - cos ψ)
+        A = n0[2] - a[2] * (a @ n0)
+        B = np.cross(a, n0)[2]
+        C = a[2] * (a @ n0)
+        R = float(np.hypot(A, B))
+        if R < 1e-9:
+            return 0.0 if abs(C) < 1e-9 else None
+        if abs(C) > R:
+            return None
+        base, half = float(np.arctan2(B, A)), float(np.arccos(-C / R))
+        lo, hi = self.limits
+        mid = 0.5 * (lo + hi)
+        sols = [psi for b in (base + half, base - half) for k in (-1, 0, 1)
+                if lo - 1e-9 <= (psi := b + 2 * np.pi * k) <= hi + 1e-9]
+        return float(np.clip(min(sols, key=lambda x: abs(x - mid)), lo, hi)) if sols else None
+
+
+def plane_joints(sim: Simulation) -> list[_PlaneJoint]:
+    """Every finger's plane joint, read from ``sim.data`` at the palm's start pose with every
+    finger joint at zero (set by the caller)."""
+    origin0, rot0 = sim.plane_frames()
+    limits = sim.hand.plane_limits
+    d = sim.data
+    return [_PlaneJoint(d.xaxis[j].copy() if j >= 0 else None, d.xanchor[j].copy() if j >= 0 else origin0[k],
+                        (float(limits[k, 0]), float(limits[k, 1])), origin0[k], rot0[k])
+            for k, j in enumerate(sim.hand.plane_joints)]
+
+
+def horizontal(rot: np.ndarray) -> np.ndarray:
+    """(3,) the horizontal unit vector of a vertical plane with axes ``rot`` (3, 2), pointing
+    along the plane's x axis where that has a horizontal part."""
+    n = np.cross(rot[:, 0], rot[:, 1])
+    u = np.cross(n, [0.0, 0.0, 1.0])
+    u = u / np.linalg.norm(u)
+    return u if u @ rot[:, 0] >= 0 else -u
+
+
+def _similarity_path(p0: np.ndarray, p1: np.ndarray, n: int) -> np.ndarray:
+    """Eq. (10) from x = 0.1 to 0 mapped by z -> a z + b (or its mirror) onto p0 -> p1.
+
+    Of the two similarities taking the curve's ends to p0 and p1, the one that maps the paper's
+    MCP (the origin) nearer to this finger's MCP (the origin) keeps the arc bulging away from it,
+    as a closing finger does.
+    """
+    curve = paper_curve(n)
+    z = curve[:, 0] + 1j * curve[:, 1]
+    w0, w1 = p0[0] + 1j * p0[1], p1[0] + 1j * p1[1]
+    best: tuple[float, np.ndarray] | None = None
+    for zz in (z, np.conj(z)):
+        a = (w1 - w0) / (zz[-1] - zz[0])
+        b = w0 - a * zz[0]
+        mcp_image = abs(b)  # image of the paper's origin, distance to ours
+        if best is None or mcp_image < best[0]:
+            best = (mcp_image, a * zz + b)
+    assert best is not None
+    w = best[1]
+    return np.stack([w.real, w.imag], axis=1)
+
+
+def _margin(finger: Finger, theta: np.ndarray) -> float:
+    lim = np.asarray(finger.limits)
+    return float(np.min(np.minimum(theta - lim[:, 0], lim[:, 1] - theta)))
+
+
+TABLE_CLEARANCE = 0.003  # [m] the fingertip pad keeps this far above the table top
+
+
+OPEN_FLEXION = 0.15  # [rad] PIP flexion of the relaxed open hand
+OPEN_MARGIN = 0.1  # [rad] the open pose keeps this far inside the MCP range
+
+
+def open_pose(finger: Finger, rot: np.ndarray) -> np.ndarray:
+    """(2,) the relaxed open finger before a grasp [rad], in its plane with axes ``rot`` (3, 2):
+    nearly straight, slightly flexed and strictly inside the limits (the neural IK is slowest at
+    θ2 = 0, where eq. (5)'s θ2 = u2² has no gradient, and on a limit); a finger whose base points
+    downwards (the opposed thumb) is extended towards its θ1 limit, away from the object."""
+    lo1 = finger.limits[0][0]
+    pointing_down = rot[2, 0] < -1e-6  # the plane's x axis has a downward component
+    lo2 = finger.theta2_range[0]
+    return np.array([lo1 + OPEN_MARGIN if pointing_down else 0.0, lo2 + OPEN_FLEXION])
+
+
+def open_poses(finger: Finger, rot: np.ndarray) -> list[np.ndarray]:
+    """Open poses a plan may start from, the relaxed one first: a finger pointing downwards (the
+    opposed thumb) may also start curled, its tip higher above the table, in steps of its θ2 range."""
+    first = open_pose(finger, rot)
+    if rot[2, 0] >= -1e-6:
+        return [first]
+    lo2, hi2 = finger.theta2_range
+    return [first] + [np.array([first[0], t]) for t in np.linspace(first[1], hi2 - OPEN_MARGIN, 5)[1:]]
+
+
+def _finger_plan(finger: Finger, origin: np.ndarray, rot: np.ndarray, obj: GraspObject, phi: float, force: float,
+                 clearance: float, r_tip: float, table_top: float, kp: np.ndarray,
+                 torque_limit: np.ndarray) -> tuple[FingerPlan, float] | None:
+    """One finger's contact, squeeze target and approach path in its vertical plane (origin,
+    axes ``rot``); points on the plane are worked in (s, z), s = p·u along its horizontal u."""
+    u = horizontal(rot)
+    section = obj.section(origin, u)
+    if section is None:
+        return None
+    s0 = float(origin @ u)
+    side = 1.0 if s0 > section.centre[0] else -1.0
+    p, n = section.contact(side, phi)
+
+    def world(sz: np.ndarray) -> np.ndarray:
+        return origin + np.outer(sz[:, 0] - s0, u) + np.outer(sz[:, 1] - origin[2], [0.0, 0.0, 1.0])
+
+    def plane(sz: np.ndarray) -> np.ndarray:
+        return (world(sz) - origin) @ rot
+
+    pre_xz = p + n * r_tip + np.array([side * clearance, 0.0])  # approach sideways, then press along -n
+    touch_xz = p + n * r_tip  # the pad just touching
+    if min(pre_xz[1], touch_xz[1]) - r_tip < table_top + TABLE_CLEARANCE:
+        return None
+    pre, touch = plane(np.array([pre_xz, touch_xz]))
+    normal_world = n[0] * u + np.array([0.0, 0.0, n[1]])
+    n_plane = normal_world @ rot  # outward normal in the finger plane
+    at_touch = solve_exact(finger, touch[None], best_effort=True)
+    if not at_touch.converged[0]:
+        return None
+    jac = finger.jacobian(at_touch.theta[0, :2])  # (2, 2) [m/rad]
+    sq = touch + jac @ ((jac.T @ (-n_plane)) / kp) * force
+    torque = jac.T @ (-n_plane * force)  # joint torques that press with the force [N m]
+    if np.any(np.abs(torque) > torque_limit):
+        return None
+    ends = solve_exact(finger, np.array([pre, sq]), best_effort=True)
+    if not ends.converged.all():
+        return None
+    margin = min(_margin(finger, ends.theta[0]), _margin(finger, ends.theta[1]))
+    def world_xz(points: np.ndarray) -> np.ndarray:
+        w = origin + points @ rot.T
+        return np.column_stack([w @ u, w[:, 2]])
+
+    def clear(points: np.ndarray, margin: float) -> bool:
+        xz = world_xz(points)
+        return bool(section.outside(xz, margin).all() and (xz[:, 1] - r_tip >= table_top + TABLE_CLEARANCE).all())
+
+    def descends_clear(tip: np.ndarray) -> bool:
+        """The open fingertip, lowered onto the grasp from above, passes beside the object (on
+        the finger's side of it) or stays above it."""
+        sz = world_xz(tip[None])[0]
+        beside = side * (sz[0] - section.centre[0]) >= section.half_width + 0.5 * r_tip
+        above = sz[1] - r_tip >= section.top
+        return bool(beside or above)
+
+    s = np.linspace(0.0, 1.0, PATH_POINTS)[:, None]
+    goal = ends.theta[0, :2]
+    half = np.clip(2 * s, 0, 1), np.clip(2 * s - 1, 0, 1)
+
+    def usable(path: np.ndarray, needs_ik: bool) -> bool:
+        reachable = not needs_ik or bool(solve_exact(finger, path, best_effort=True).converged.all())
+        return reachable and clear(path[:-1], 0.5 * r_tip)
+
+    chosen = None
+    for theta_open in open_poses(finger, rot):
+        open_tip = finger.tip(theta_open[None])[0]
+        if not descends_clear(open_tip):
+            continue
+        # Candidate approach paths, most human-like first.
+        curl_then_swing = np.column_stack([theta_open[0] + half[1][:, 0] * (goal[0] - theta_open[0]),
+                                           theta_open[1] + half[0][:, 0] * (goal[1] - theta_open[1])])
+        candidates = [
+            ("paper curve", _similarity_path(open_tip, pre, PATH_POINTS), True),
+            ("joint sweep", finger.tip(theta_open + s * (goal - theta_open)), False),
+            ("curl, then swing", finger.tip(curl_then_swing), False),
+        ]
+        chosen = next(((kind, path, theta_open) for kind, path, needs_ik in candidates if usable(path, needs_ik)), None)
+        if chosen is not None:
+            break
+    if chosen is None:
+        return None
+    kind, path, theta_open = chosen
+    contact_world = world(p[None])[0]
+    return FingerPlan(finger.name, contact_world, normal_world, path, sq, ends.theta[1], kind, float(force),
+                      theta_open), margin
+
+
+def _torque_weights(origin: np.ndarray, idx: list[int], fingers: list[str], sides: dict[str, float],
+                    majority: float) -> dict[str, float]:
+    """Weights of the majority fingers' forces (mean 1) that put no torque about z on the object
+    around the opposing fingers' planes: the x forces at different y would otherwise twist a bar,
+    and the friction that resists the twist is friction the lift cannot use."""
+    ys = {f: float(origin[k][1]) for k, f in zip(idx, fingers)}
+    major = [f for f in fingers if sides[f] == majority]
+    minor = [f for f in fingers if sides[f] != majority]
+    if not minor or len(major) < 2:
+        return {f: 1.0 for f in major}
+    y_opp = float(np.mean([ys[f] for f in minor]))
+    y = np.array([ys[f] for f in major])
+    ybar = y.mean()
+    denom = float(np.sum((y - ybar) * (y - y_opp)))
+    alpha = -float(np.sum(y - y_opp)) / denom if abs(denom) > 1e-12 else 0.0
+    w = np.clip(1.0 + alpha * (y - ybar), 0.3, None)
+    w = w / w.mean()
+    return dict(zip(major, w.tolist()))
+
+
+def plan_grasp(sim: Simulation, obj: GraspObject, fingers: list[str], grip_force: float, clearance: float,
+               gap: tuple[float, float], palm_offset: float, phi_max: float, source: str,
+               converge: bool = False) -> GraspPlan:
+    """Search palm placements and contact angles for a grasp of ``obj`` with ``fingers``.
+
+    ``converge``: around a sphere, each finger whose plane turns about the vertical (MCP
+    abduction) turns it through the sphere's centre (clipped to its range), so that its contact
+    normal lies in its plane; the fingers whose planes cannot turn (the thumb) centre the palm.
+
+    Raises:
+        ScenarioError: no placement reaches every contact (the object is out of the hand's range).
+    """
+    idx = [sim.finger_names.index(f) for f in fingers]
+    if np.any(sim.plane_angles() != 0) or np.any(sim.joint_angles() != 0):
+        raise ValueError("plan_grasp reads the hand at its model pose (qpos0): plan before moving it")
+    joints = plane_joints(sim)  # at the palm's initial pose, every joint at zero
+    hand = sim.hand
+    if hand.palm_body < 0 or hand.palm_geom < 0:
+        raise ScenarioError(f"{source}: the model has no palm (a free body welded to a mocap target, with a colliding geom)")
+    palm0 = sim.data.xpos[hand.palm_body].copy()
+    palm_half = float(sim.model.geom_size[hand.palm_geom][2])
+    r_tips = {f: float(hand.tip_radius[k]) for k, f in zip(idx, fingers)}
+    table = hand.table_geom
+    table_top = float(sim.data.geom_xpos[table][2] + sim.model.geom_size[table][2]) if table >= 0 else -np.inf
+    kp = {f: hand.gains[k] for k, f in zip(idx, fingers)}  # (2,) [N m/rad]
+    torque_limit = {f: hand.torque_limits[k] for k, f in zip(idx, fingers)}
+    centre = obj.centre
+    top = centre[2] + obj.half_height
+    dims = ", ".join(f"{v:g}" for v in obj.size)
+    shape = obj.shape.name
+    # Every active finger's plane upright (a thumb opposed); a finger's abduction stays at 0, an
+    # idle thumb lies in the palm's plane.
+    psi0 = np.zeros(len(joints))
+    for k in idx:
+        up = joints[k].upright()
+        if up is None:
+            raise ScenarioError(f"{source}: finger {sim.finger_names[k]!r}: no angle of its plane joint within its "
+                                "range stands its plane upright, as the grasp planner needs")
+        psi0[k] = up
+    origin0 = np.array([joints[k].frame(psi0[k])[0] for k in range(len(joints))])
+    rot = np.array([joints[k].frame(psi0[k])[1] for k in range(len(joints))])
+    # Which side of the object each finger is on: the larger group presses with grip_force.
+    sides = {f: (1.0 if origin0[k][0] - palm0[0] > 0 else -1.0) for k, f in zip(idx, fingers)}
+    majority = 1.0 if sum(sides.values()) >= 0 else -1.0
+    # Palm y: the object's centre under the centroid of the planned forces (each finger's plane
+    # weighted by the force it will press with; the opposing fingers share the others' sum), so
+    # that the grip carries the weight without a roll about x. For a pinch between two parallel
+    # planes a distance Δ apart this is midway: the contacts antipodal but for 2 asin(Δ / 2r), the
+    # best a pair of parallel planes can do.
+    weights = _torque_weights(origin0, idx, fingers, sides, majority)
+    pressing = {f: weights[f] for f in fingers if sides[f] == majority}
+    share = sum(pressing.values()) / max(1, len(fingers) - len(pressing))
+    planned = np.array([pressing.get(f, share) for f in fingers])
+    palm_y = centre[1] - float(planned @ (origin0[idx, 1] - palm0[1]) / planned.sum())
+    aims = [k for k in idx if converge and obj.shape.radial and joints[k].turns_about_vertical()]
+    fixed = [k for k in idx if k not in aims]
+    idle = [k for k in range(len(joints)) if k not in idx and joints[k].turns_about_vertical()]
+    if aims and fixed:  # the planes that cannot turn through the centre, centred on it
+        palm_y = centre[1] - float(np.mean(origin0[fixed, 1] - palm0[1]))
+    missed = sorted(f for k, f in zip(idx, fingers) if k not in aims
+                    and obj.section(origin0[k] + [0.0, palm_y - palm0[1], 0.0], horizontal(rot[k])) is None)
+    if missed:
+        raise ScenarioError(f"{source}: [object] {shape} of size [{dims}] m is missed by the plane of finger(s) "
+                            f"{', '.join(missed)}; make it longer or use fewer [grasp] fingers")
+    order = sorted(zip(idx, fingers), key=lambda kf: sides[kf[1]] != majority)  # majority first
+    minority = [f for f in fingers if sides[f] != majority]
+
+    def candidate(dx: float, g: float, phi: float) -> GraspPlan | None:
+        palm = np.array([centre[0] + dx, palm_y, top + g + palm_half])
+        shift = palm - palm0
+        psi = psi0
+        if aims:
+            psi = psi0.copy()
+            for k in aims:
+                psi[k] = joints[k].aim(centre, shift)
+            for k in idle:  # an idle finger turns with its nearest converging neighbour, out of its way
+                near = min(aims, key=lambda a: abs(joints[a].origin[1] - joints[k].origin[1]))
+                psi[k] = float(np.clip(psi[near], *joints[k].limits))
+        plans: dict[str, FingerPlan] = {}
+        margin = np.inf
+        pushed = 0.0  # x force of the majority side [N]
+        for k, f in order:
+            o, r = (origin0[k], rot[k]) if psi is psi0 else joints[k].frame(psi[k])  # psi0's frames computed once
+            o = o + shift
+            if sides[f] == majority:
+                force = grip_force * weights[f]
+            else:
+                sec = obj.section(o, horizontal(r))
+                nx = abs(sec.contact(sides[f], phi)[1][0]) if sec is not None else 1.0
+                force = pushed / (len(minority) * max(nx, 1e-3))
+            fp = _finger_plan(sim.fingers[k], o, r, obj, phi, force, clearance, r_tips[f], table_top,
+                              kp[f], torque_limit[f])
+            if fp is None:
+                return None
+            if sides[f] == majority:
+                pushed += force * abs(fp[0].normal_world[0])
+            plans[f] = dataclasses.replace(fp[0], balancing=sides[f] != majority)
+            margin = min(margin, fp[1])
+        return GraspPlan(palm, float(phi), float(margin), plans, psi) if margin >= MIN_MARGIN else None
+
+    # The plan kept maximises (φ, -gap, margin) in that order, so search φ from high to low and the
+    # gap from low to high: the first (φ, gap) with a feasible palm offset holds the answer.
+    for phi in np.linspace(0.0, phi_max, 7)[::-1]:
+        for g in np.linspace(gap[0], gap[1], 5):
+            best: GraspPlan | None = None
+            for dx in np.linspace(-palm_offset, palm_offset, 13):
+                plan = candidate(float(dx), float(g), float(phi))
+                if plan is not None and (best is None or plan.margin > best.margin):
+                    best = plan
+            if best is not None:
+                return best
+    raise ScenarioError(f"{source}: [object] {shape} of size [{dims}] m is out of the hand's grasp range: no palm "
+                        f"placement lets {', '.join(fingers)} reach it within their joint limits")
+

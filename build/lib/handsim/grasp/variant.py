@@ -1,0 +1,260 @@
+"""One grasp scenario made ready to simulate: the object and its sensors, the perceived pose,
+the plan, the per-tick schedule; validated here."""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from handsim.config.scenario import Scenario
+from handsim.errors import ScenarioError
+from handsim.grasp.phases import PHASES, Phase, along, arc_lengths, min_jerk
+from handsim.grasp.planner import GraspPlan, open_pose, plan_grasp
+from handsim.grasp.plans import PlanCache
+from handsim.objects.body import GraspObject, make_shape
+from handsim.objects.scene import check_on_table, insert_object
+from handsim.physics.batching import STATE
+from handsim.physics.names import OBJECT_BODY, TABLE_GEOM
+from handsim.physics.sensors import add_contact_sensors
+from handsim.physics.simulation import Simulation, load_spec
+from handsim.tasks.schemas import GraspConfig
+from ik.mjcf import finger_names
+
+
+def perceive(obj: GraspObject, p: Any, seed: int) -> tuple[GraspObject, tuple[float, float, float]]:
+    """The object as the planner is told it, and the error (dx [m], dy [m], dyaw [rad]): the
+    scenario's fixed errors plus Gaussian noise drawn from its seed (its own stream)."""
+    dx, dy = p.position_error
+    dyaw = p.yaw_error
+    sxy, syaw = p.noise
+    if sxy > 0 or syaw > 0:
+        rng = np.random.default_rng((seed, 0x9E3779B9))
+        nx, ny, nyaw = rng.normal(0.0, 1.0, 3)
+        dx, dy, dyaw = dx + sxy * nx, dy + sxy * ny, dyaw + syaw * nyaw
+    told = dataclasses.replace(obj, position=(obj.position[0] + dx, obj.position[1] + dy))
+    return told, (float(dx), float(dy), float(dyaw))
+
+
+class GraspVariant:
+    """One grasp scenario, planned and scheduled; validated here (exit 2 on bad input).
+
+    Args:
+        scenario: a validated grasp scenario.
+        plans: a cache of plans to share between variants (a sweep's); None plans afresh.
+
+    Attributes:
+        sim: the compiled scene (planning, frames, names; the physics runs in a batch).
+        plan: the grasp plan.
+        schedule: per phase, the palm targets (T, 3) [m] and the active fingertips' targets
+            (T, A, 2) [m], one row per control tick.
+    """
+
+    def __init__(self, scenario: Scenario, plans: PlanCache | None = None) -> None:
+        self.scenario = scenario
+        self.config = cfg = scenario.config
+        assert isinstance(cfg, GraspConfig)
+        o = cfg.object
+        try:
+            self.obj = GraspObject(make_shape(o.shape, tuple(o.size)), o.mass, o.friction, (o.position[0], o.position[1]))
+            self.perceived, self.perception_error = perceive(self.obj, cfg.perception, scenario.seed)
+        except ScenarioError as exc:
+            raise ScenarioError(f"{scenario.path}: [object] {exc}") from exc
+        spec = load_spec(scenario.model)
+        # the physics has the true object; the planner's frame is the perceived one, its axes
+        # aligned: relative to it the true object is turned by minus the perceived yaw
+        self.true_obj = dataclasses.replace(self.obj, yaw=-self.perception_error[2]) if self.perception_error[2] else self.obj
+        insert_object(spec, self.true_obj)
+        add_contact_sensors(spec, finger_names(spec))
+        timestep = cfg.scenario.timestep or None
+        self.sim = Simulation(scenario.model, spec=spec, timestep=timestep)
+        model = self.sim.model
+        self._check_on_table()
+        g = cfg.grasp
+        self.active = self._active_fingers(g.fingers)
+
+        def plan() -> GraspPlan:
+            return plan_grasp(self.sim, self.perceived, self.active, g.grip_force, g.clearance, (g.gap[0], g.gap[1]),
+                              g.palm_offset, g.contact_angle_max, str(scenario.path), converge=g.abduction == "converge")
+
+        # The plan depends on the hand, the object's geometry and pose and the grasp table, not on
+        # its mass, friction or the seed: a sweep over those plans once.
+        key = (str(scenario.model), float(self.sim.timestep), self.perceived.shape, self.perceived.position,
+               tuple(self.active), g.grip_force, g.clearance, tuple(g.gap), g.palm_offset, g.contact_angle_max, g.abduction)
+        self.plan: GraspPlan = plan() if plans is None else plans.get(key, plan)
+        self.active_idx = np.array([self.sim.finger_names.index(f) for f in self.active])
+        self._arc = {f: arc_lengths(fp.approach) for f, fp in self.plan.fingers.items()}
+        self.motion = m = cfg.motion
+        self.steps_per_tick = max(1, round(1.0 / (m.control_rate * self.sim.timestep)))
+        self.ticks_per_frame = max(1, round(m.control_rate / cfg.recording.rate))
+        self.durations = {p.name: float(getattr(m, p.name)) for p in PHASES}  # the phases' names are [motion]'s keys
+        self.sim.set_plane_angles(self.plan.plane_angles)
+        _, rot = self.sim.plane_frames()  # the planes as the plan turned them
+        self.open = np.array([self.plan.fingers[f.name].theta_open if f.name in self.plan.fingers else open_pose(f, r)
+                              for f, r in zip(self.sim.fingers, rot)])  # (F, 2) [rad]
+        self.object_body = model.body(OBJECT_BODY).id
+        self.object_geom = model.geom(OBJECT_BODY).id
+        hand = self.sim.hand
+        if hand.palm_body < 0:
+            raise ScenarioError(f"{scenario.model}: the hand needs a palm: a free body welded to a mocap target")
+        self.palm_body = hand.palm_body
+        self._palm_qadr = hand.palm_qpos
+        self._palm_mocap = hand.palm_mocap
+        self.schedule = self.phase_paths()
+        self._check_start_clear()
+        # the start state, as MuJoCo's state vector (a run starts there, alone or in a batch)
+        self.reset_to_start()
+        self.start = np.empty(mujoco.mj_stateSize(model, STATE))
+        mujoco.mj_getState(model, self.sim.data, self.start, STATE)
+        ik = cfg.ik
+        self.ik_key = (ik.solver, float(ik.tolerance), ik.error, int(ik.max_iterations), int(cfg.motion.ik_iterations))
+        self.row_seeds = [(scenario.seed, int(k)) for k in self.active_idx]
+        self.closed_loop = cfg.grasp.loop == "closed"
+        self.recentre = self.closed_loop and cfg.grasp.recentre
+        self.planned_force = np.array([self.plan.fingers[f].force for f in self.active])  # (A,) [N]
+        # (A, 2) each active finger's planned pressing direction (the inward normal) in its plane
+        inward = np.array([-(self.plan.fingers[f].normal_world @ rot[k])
+                           for f, k in zip(self.active, self.active_idx)])
+        self.planned_inward = inward / np.linalg.norm(inward, axis=1, keepdims=True)
+
+    @staticmethod
+    def planning_cache() -> PlanCache:
+        """A cache of plans for variants planned together (a sweep's)."""
+        return PlanCache()
+
+    def _active_fingers(self, names: tuple[str, ...]) -> list[str]:
+        """The active fingers: ``[grasp] fingers``, each a finger of the model (none: all of them)."""
+        model_fingers = list(self.sim.finger_names)
+        if not names:
+            return model_fingers
+        unknown = [f for f in names if f not in model_fingers]
+        if unknown:
+            import difflib
+
+            near = difflib.get_close_matches(unknown[0], model_fingers, n=1)
+            hint = f"; did you mean {near[0]!r}?" if near else ""
+            raise ScenarioError(f"{self.scenario.path}: [grasp] fingers: {unknown[0]!r} is not a finger of the model "
+                                f"{self.scenario.model.name}{hint} (its fingers: {', '.join(map(repr, model_fingers))})")
+        return list(names)
+
+    # -- trajectories -------------------------------------------------------------------------
+    def _fingers(self, kind: str, s: np.ndarray) -> np.ndarray:
+        """(T, A, 2) desired fingertips of the active fingers in their planes at phase fractions s (T,)."""
+        out = np.empty((len(s), len(self.active), 2))
+        for a, f in enumerate(self.active):
+            fp = self.plan.fingers[f]
+            if kind == "open":
+                out[:, a] = fp.approach[0]
+            elif kind == "approach":
+                out[:, a] = along(fp.approach, self._arc[f], min_jerk(s))
+            elif kind == "squeeze":
+                out[:, a] = fp.approach[-1] + min_jerk(s)[:, None] * (fp.squeeze - fp.approach[-1])
+            else:
+                out[:, a] = fp.squeeze
+        return out
+
+    def _palm(self, phase: Phase, s: np.ndarray) -> np.ndarray:
+        """(T, 3) palm target [m] at phase fractions s (T,)."""
+        up = np.array([0.0, 0.0, self.motion.approach_height])
+        lift = np.array([0.0, 0.0, self.motion.lift_height])
+        return self.plan.palm + phase.above(s)[:, None] * up + phase.lifted(s)[:, None] * lift
+
+    def phase_paths(self) -> list[tuple[Phase, np.ndarray, np.ndarray]]:
+        """Each phase with its palm targets (T, 3) [m] and the active fingertips' targets (T, A, 2)
+        [m], one row per control tick: the feed-forward plan the control loop follows."""
+        out = []
+        tick = self.steps_per_tick * self.sim.timestep
+        for phase in PHASES:
+            duration = self.durations[phase.name]
+            n_ticks = max(1, round(duration / tick)) if duration > 0 else 0
+            s = np.arange(1, n_ticks + 1) / max(n_ticks, 1)
+            out.append((phase, self._palm(phase, s), self._fingers(phase.fingers, s)))
+        return out
+
+    @property
+    def n_ticks(self) -> int:
+        return sum(len(palm) for _, palm, _ in self.schedule)
+
+    def total(self) -> float:
+        return float(sum(self.durations.values()))  # progress in simulated seconds
+
+    # -- start state and checks ---------------------------------------------------------------
+    def reset_to_start(self) -> None:
+        """Put ``sim.data`` where a run starts: at rest, the palm at its first target, the fingers
+        open and commanded there. (From the model's straight fingers a step to the open pose
+        would be a transient the coupling lags behind, and no part of the task.)"""
+        sim, d = self.sim, self.sim.data
+        mujoco.mj_resetData(sim.model, d)
+        d.mocap_pos[self._palm_mocap] = self._palm(PHASES[0], np.zeros(1))[0]
+        d.qpos[self._palm_qadr : self._palm_qadr + 3] = d.mocap_pos[self._palm_mocap]
+        sim.set_plane_angles(self.plan.plane_angles)
+        sim.set_pose(self.open)
+        sim.command(self.open)
+        mujoco.mj_forward(sim.model, d)
+
+    def _check_on_table(self) -> None:
+        """Refuse an object that would not rest wholly on the scene's table."""
+        model, source = self.sim.model, self.scenario.path
+        if self.sim.hand.table_geom < 0:
+            raise ScenarioError(f"{source}: the scene {self.scenario.model} has no geom {TABLE_GEOM!r} for the object "
+                                "to rest on")
+        table = model.geom(self.sim.hand.table_geom)
+        if table.type[0] != mujoco.mjtGeom.mjGEOM_BOX:
+            raise ScenarioError(f"{source}: the scene's {TABLE_GEOM!r} must be a box")
+        centre, half = self.sim.data.geom_xpos[table.id], table.size
+        if abs(centre[2] + half[2]) > 1e-9:
+            raise ScenarioError(f"{source}: the scene's table top must be at z = 0 (objects rest there), "
+                                f"it is at {centre[2] + half[2]:g} m")
+        problem = check_on_table(self.true_obj, centre[:2], half[:2])
+        if problem:
+            raise ScenarioError(f"{source}: [object] {problem}")
+
+    def _check_start_clear(self) -> None:
+        """Refuse an object that the hand's start pose (palm above the grasp, fingers open) already
+        penetrates: the run would start inside it."""
+        self.reset_to_start()
+        model, d = self.sim.model, self.sim.data
+        table = self.sim.hand.table_geom
+        for i in range(d.ncon):
+            c = d.contact[i]
+            g1, g2 = int(c.geom[0]), int(c.geom[1])
+            if self.object_geom not in (g1, g2) or table in (g1, g2) or c.dist >= 0:
+                continue
+            other = g2 if g1 == self.object_geom else g1
+            body = model.body(int(model.geom_bodyid[other])).name
+            raise ScenarioError(
+                f"{self.scenario.path}: [object] at position {list(self.obj.position)} m overlaps the hand's start pose "
+                f"({body} is {-c.dist * 1e3:.1f} mm inside it); move the object, or raise [motion] approach_height")
+
+    # -- the summary --------------------------------------------------------------------------
+    def describe(self) -> dict[str, Any]:
+        """The object and the plan, for the summary."""
+        o = self.obj
+        dx, dy, dyaw = self.perception_error
+        return {
+            "object": {"shape": o.shape.name, "size_m": list(o.size), "mass_kg": o.mass, "friction": o.friction,
+                       "position_m": list(o.position),
+                       "perceived": {"position_m": list(self.perceived.position), "yaw_rad": dyaw,
+                                     "error": {"dx_m": dx, "dy_m": dy, "yaw_rad": dyaw}}},
+            "plan": {
+                "palm_m": self.plan.palm.tolist(),
+                "contact_angle_rad": self.plan.contact_angle,
+                "joint_margin_rad": self.plan.margin,
+                "fingers": {f: {"contact_world_m": fp.contact_world.tolist(), "squeeze_target_m": fp.squeeze.tolist(),
+                                "theta_squeeze_rad": fp.theta_squeeze.tolist(), "approach": fp.path_kind,
+                                "planned_force_N": fp.force, "balancing": fp.balancing}
+                            for f, fp in self.plan.fingers.items()},
+            },
+        }
+
+    def batch_key(self) -> tuple:
+        """Variants with equal keys can share a batch: the same MjData layout, timestep and tick,
+        and the same IK settings (one solver serves them all)."""
+        m = self.sim.model
+        sizes = (m.nq, m.nv, m.nu, m.na, m.nbody, m.njnt, m.ngeom, m.nsite, m.nmocap, m.nsensordata, m.neq, m.ntendon,
+                 m.nuserdata, m.narena, m.nbuffer)
+        return sizes, float(m.opt.timestep), self.steps_per_tick, self.ik_key, tuple(self.sim.finger_names)
+
+

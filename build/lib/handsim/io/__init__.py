@@ -1,0 +1,1 @@
+"""What writes and shows: recordings, rendering, viewers, output directories, progress."""

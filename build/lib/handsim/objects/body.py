@@ -1,0 +1,72 @@
+"""A graspable object: a shape (``handsim.objects.shapes``), its mass, friction and pose on the table."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from handsim.errors import ScenarioError
+from handsim.objects.shapes import SHAPES, Section, Shape
+
+__all__ = ["GraspObject", "make_shape"]
+
+
+def make_shape(name: str, size: tuple[float, ...]) -> Shape:
+    """The shape ``[object] shape`` names, of ``[object] size``."""
+    if name not in SHAPES:
+        raise ScenarioError(f"object shape must be one of {', '.join(map(repr, SHAPES))}, got {name!r}")
+    return SHAPES[name].from_size(tuple(float(v) for v in size))
+
+
+@dataclass(frozen=True)
+class GraspObject:
+    """An object of the grasp scenarios.
+
+    Args:
+        shape: its shape and size (``make_shape``).
+        mass: [kg].
+        friction: sliding friction coefficient [-] (torsional uses MuJoCo's default scaled by
+            it; the object's contacts have condim 4, so no rolling resistance: a sphere on the
+            table rolls freely. condim 6, with MuJoCo's rolling default, was measured: the pinch
+            lost a pose error and a noise seed of its target sweeps).
+        position: (x, y) of its centre on the table [m]; it rests on the table top (z = 0).
+        rgba: colour.
+        yaw: [rad] about the vertical through its centre (0: the shape's own axes).
+    """
+
+    shape: Shape
+    mass: float
+    friction: float
+    position: tuple[float, float] = (0.0, 0.0)
+    rgba: tuple[float, float, float, float] = (0.2, 0.6, 0.3, 1.0)
+    yaw: float = 0.0
+
+    @property
+    def size(self) -> tuple[float, ...]:
+        return self.shape.size
+
+    @property
+    def half_height(self) -> float:
+        """How high above the table its centre rests [m]."""
+        return self.shape.rest_height
+
+    @property
+    def footprint(self) -> tuple[float, float]:
+        """Half its extents along world x and y [m] (a yawed object: the box bounding its turned footprint)."""
+        return self.shape.footprint(self.yaw)
+
+    @property
+    def centre(self) -> np.ndarray:
+        """(3,) centre when resting on the table [m]."""
+        return np.array([self.position[0], self.position[1], self.half_height])
+
+    def section(self, point: np.ndarray, u: np.ndarray) -> Section | None:
+        """Its cross-section by the vertical plane through ``point`` (3,) along the horizontal
+        unit ``u`` (3,), in plane coordinates (s, z) with s = p·u (see ``Shape.section``)."""
+        return self.shape.section(self.centre, point, u)
+
+    def offset_from_contact(self, point: np.ndarray, normal: np.ndarray, face: np.ndarray) -> np.ndarray:
+        """Where the object is relative to this (perceived) one, from one sensed contact (see
+        ``Shape.offset_from_contact``)."""
+        return self.shape.offset_from_contact(self.centre, self.yaw, point, normal, face)

@@ -1,0 +1,1 @@
+"""What simulates: the compiled scene, the hand model read from it, contact sensors, batches."""

@@ -1,0 +1,135 @@
+"""The MuJoCo contact sensors a grasp's monitor and closed loop read (a batch exposes sensordata,
+not the contact list)."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import mujoco
+import numpy as np
+
+from handsim.physics.names import OBJECT_BODY
+from ik.mjcf import chain_joints
+
+CONTACT_SLOTS = 8  # contacts a contact sensor reports per finger (the largest forces first)
+_FOUND, _FORCE, _DIST, _POS, _NORMAL = 1, 2, 8, 16, 32  # mjtConDataField bits: found, force (3), dist, pos (3), normal (3)
+_SLOT = 10  # floats per contact of a finger's sensor, in MuJoCo's order: found, force (3), pos (3), normal (3)
+OFF_FORCE, OFF_POS, OFF_NORMAL = 1, 4, 7  # where each field starts within a slot
+_MINDIST, _MAXFORCE = 1, 2  # contact sensor reductions
+
+
+def add_contact_sensors(spec: mujoco.MjSpec, fingers: Sequence[str]) -> None:
+    """MuJoCo contact sensors the monitor reads (a batch exposes sensordata, not the contact
+    list): per finger (the subtree of its first moving body: a knuckle, else its θ1 link, found
+    from the model's joints) and for the palm, the normal forces of its contacts
+    with the object; the object's deepest contact; and the deepest contact of all. The palm is the
+    body welded to a mocap target (``palm_name``)."""
+    xbody, body = mujoco.mjtObj.mjOBJ_XBODY, mujoco.mjtObj.mjOBJ_BODY
+    for f in fingers:
+        spec.add_sensor(name=f"contact_{f}", type=mujoco.mjtSensor.mjSENS_CONTACT, objtype=xbody,
+                        objname=finger_root(spec, f), reftype=body, refname=OBJECT_BODY,
+                        intprm=[_FOUND | _FORCE | _POS | _NORMAL, _MAXFORCE, CONTACT_SLOTS])
+    spec.add_sensor(name="contact_palm", type=mujoco.mjtSensor.mjSENS_CONTACT, objtype=body, objname=palm_name(spec),
+                    reftype=body, refname=OBJECT_BODY, intprm=[_FOUND | _FORCE | _POS | _NORMAL, _MAXFORCE, CONTACT_SLOTS])
+    spec.add_sensor(name="object_deepest", type=mujoco.mjtSensor.mjSENS_CONTACT, objtype=body, objname=OBJECT_BODY,
+                    intprm=[_FOUND | _DIST, _MINDIST, 1])
+    spec.add_sensor(name="any_deepest", type=mujoco.mjtSensor.mjSENS_CONTACT, intprm=[_FOUND | _DIST, _MINDIST, 1])
+
+
+
+def palm_name(spec: mujoco.MjSpec) -> str:
+    """The palm's body name: the body welded to a mocap body (its target)."""
+    for eq in spec.equalities:
+        if eq.type != mujoco.mjtEq.mjEQ_WELD:
+            continue
+        for target, body in ((eq.name1, eq.name2), (eq.name2, eq.name1)):
+            b = spec.body(target)
+            if b is not None and b.mocap and spec.body(body) is not None:
+                return str(body)
+    raise ValueError("the model has no palm: a body welded to a mocap target")
+
+
+def finger_root(spec: mujoco.MjSpec, finger: str) -> str:
+    """The name of a finger's first moving body: its knuckle when a plane joint (abduction)
+    carries the chain, else the body of its θ1 joint."""
+    body = spec.joint(chain_joints(spec, finger)[0]).parent
+    parent = body.parent
+    return parent.name if parent is not None and parent.joints else body.name
+
+
+def contact_addresses(model: mujoco.MjModel, fingers: Sequence[str]) -> np.ndarray:
+    """(F + 1,) where each finger's contact sensor, then the palm's, starts in ``sensordata``."""
+    return np.array([model.sensor(f"contact_{f}").adr[0] for f in [*fingers, "palm"]])
+
+
+class ContactSensors:
+    """Reads the contact sensors of a batch's simulations (``add_contact_sensors``'s layout):
+    bind it to the batch's ``sensordata`` (nsim, nsensordata) once, then ask per (simulation,
+    finger) row.
+
+    Args:
+        model: a model with the sensors (every simulation of a batch shares its layout).
+        fingers: the hand model's finger names, in order (the palm's sensor follows them).
+    """
+
+    def __init__(self, model: mujoco.MjModel, fingers: Sequence[str]) -> None:
+        self.adr = contact_addresses(model, fingers)  # (F + 1,) each finger's first slot, then the palm's
+        # (F + 1, K) where each slot's normal force is
+        self.slot_normals = self.adr[:, None] + OFF_FORCE + _SLOT * np.arange(CONTACT_SLOTS)[None, :]
+        self.object_deepest = int(model.sensor("object_deepest").adr[0])
+        self.any_deepest = int(model.sensor("any_deepest").adr[0])
+        self.sens = np.zeros((0, model.nsensordata))
+
+    def bind(self, sensordata: np.ndarray) -> None:
+        """Read from ``sensordata`` (nsim, nsensordata) from now on (a batch's live array)."""
+        self.sens = sensordata
+
+    def touching(self, sims: np.ndarray, fingers: np.ndarray) -> np.ndarray:
+        """(r,) whether each row's finger touches the object."""
+        return self.sens[sims, self.adr[fingers]] > 0
+
+    def normal_force(self, sims: np.ndarray, fingers: np.ndarray) -> np.ndarray:
+        """(r,) each row's finger's normal force on the object, over its contacts [N]."""
+        slots = self.adr[fingers][:, None] + _SLOT * np.arange(CONTACT_SLOTS)[None, :]
+        return self.sens[sims[:, None], slots + OFF_FORCE].sum(axis=1)
+
+    def normal(self, sims: np.ndarray, fingers: np.ndarray) -> np.ndarray:
+        """(r, 3) each row's strongest contact's unit normal, from the finger into the object."""
+        return self.sens[sims[:, None], self.adr[fingers][:, None] + OFF_NORMAL + np.arange(3)]
+
+    def point(self, sims: np.ndarray, fingers: np.ndarray) -> np.ndarray:
+        """(r, 3) each row's strongest contact's position in the world [m]."""
+        return self.sens[sims[:, None], self.adr[fingers][:, None] + OFF_POS + np.arange(3)]
+
+    def palm_touching(self, sims: np.ndarray) -> np.ndarray:
+        """(s,) whether each simulation's palm touches the object."""
+        return self.sens[sims, self.adr[-1]] > 0
+
+    def hand_forces(self, sims: np.ndarray | slice) -> np.ndarray:
+        """(s, F + 1) each finger's and the palm's normal force on the object [N]."""
+        return self.sens[sims][:, self.slot_normals].sum(axis=2)
+
+    def hand_touching(self, sims: np.ndarray | slice) -> np.ndarray:
+        """(s,) whether any part of the hand touches the object."""
+        return (self.sens[sims][:, self.adr] > 0).any(axis=1)
+
+    @property
+    def record_columns(self) -> np.ndarray:
+        """The sensordata columns a monitor keeps each tick (``decode`` reads them back): the
+        object's deepest contact (found, dist), each finger's and the palm's first slot, every
+        slot's normal force."""
+        return np.concatenate([[self.object_deepest, self.object_deepest + 1], self.adr, self.slot_normals.ravel()])
+
+    def decode(self, raw: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """From kept columns (..., C): the object's deepest penetration (...,) [m], whether the
+        hand touches it (...,), and the fingers' and palm's normal forces on it (..., F + 1) [N]."""
+        nf = len(self.adr)
+        depth = np.where(raw[..., 0] > 0, -raw[..., 1], 0.0)
+        touching = (raw[..., 2 : 2 + nf] > 0).any(axis=-1)
+        forces = raw[..., 2 + nf :].reshape(*raw.shape[:-1], *self.slot_normals.shape).sum(axis=-1)
+        return depth, touching, forces
+
+    def object_depth(self, sims: np.ndarray | slice) -> np.ndarray:
+        """(s,) the object's deepest contact's penetration [m] (0 where it touches nothing)."""
+        s = self.sens[sims]
+        return np.where(s[:, self.object_deepest] > 0, -s[:, self.object_deepest + 1], 0.0)

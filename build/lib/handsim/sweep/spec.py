@@ -1,0 +1,209 @@
+"""A sweep file, validated: its base scenario, the varied keys, and every variant on demand.
+
+A sweep file (TOML)::
+
+    [sweep]
+    scenario = "../power_grasp_cylinder.toml"   # the base scenario, relative to this file
+    batch = 64                                  # simulations per batch (default 64)
+    threads = 0                                 # MuJoCo threads per batch (default 0: all cores)
+
+    [vary]                                      # dotted keys of the base scenario, each a list
+    "object.mass" = [0.1, 0.2, 0.5]
+    "scenario.seed" = [0, 1, 2]
+
+The sweep is the Cartesian product of the lists (here 9 variants). Listed cases instead, or as well::
+
+    [[case]]                                    # one variant: dotted keys, one value each
+    "perception.position_error" = [0.01, 0.0]
+    [[case]]
+    "perception.yaw_error" = 0.26
+
+make one variant each (times the product of ``[vary]``, if there is one); a key a case leaves
+alone keeps the base's value (and results.csv shows it).
+
+Variants are made on demand (``Sweep.scenario(i)``), never all at once: a sweep of a million
+variants costs its batch's memory, not the million's. Loading validates the sweep file, the base
+scenario, and each listed value and case on its own against the base; a variant that only its
+combination of values makes invalid, or that the planner refuses, is refused when its batch is
+planned, naming the variant.
+"""
+
+from __future__ import annotations
+
+import copy
+import difflib
+import hashlib
+import json
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from handsim.config.scenario import Scenario, read_toml, scenario_from_tables
+from handsim.config.schema import Field, validate
+from handsim.errors import ScenarioError
+from handsim.tasks import KINDS, TaskKind
+
+__all__ = ["Sweep", "load_sweep"]
+
+_SCHEMA = {"sweep": {
+    "scenario": Field("string", doc="the base scenario, relative to the sweep file"),
+    "batch": Field("integer", 64, doc="simulations per batch"),
+    "threads": Field("integer", 0, doc="MuJoCo threads per batch, 0: all cores"),
+}}
+
+
+def show(v: Any) -> str:
+    """A value as a sweep's labels and results.csv write it."""
+    return json.dumps(v) if not isinstance(v, str) else repr(v)
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """A validated sweep: its base scenario, the varied keys and how to make each variant.
+
+    Attributes:
+        keys: the varied dotted keys: the cases' (in order of appearance), then [vary]'s.
+        cases: each [[case]]'s values by key ({} where there is none).
+        vary: each [vary] key's list of values; variant i is case ``i // combos`` with the
+            combination ``i % combos`` of ``itertools.product(*vary.values())``.
+    """
+
+    path: Path
+    base: Path
+    batch: int
+    threads: int
+    kind: str
+    keys: tuple[str, ...]
+    cases: tuple[Mapping[str, Any], ...]
+    vary: Mapping[str, tuple[Any, ...]]
+    base_raw: Mapping[str, Any]
+    fingerprint: str  # of the sweep file and the base scenario: what --resume checks
+
+    @property
+    def combos(self) -> int:
+        return math.prod(len(v) for v in self.vary.values())
+
+    def __len__(self) -> int:
+        return len(self.cases) * self.combos
+
+    @property
+    def task_kind(self) -> TaskKind:
+        return KINDS[self.kind]
+
+    def edit(self, i: int) -> dict[str, Any]:
+        """Variant i's values of the keys it sets."""
+        if not 0 <= i < len(self):
+            raise IndexError(f"variant {i} of a sweep of {len(self)}")
+        case, combo = divmod(i, self.combos)
+        out = dict(self.cases[case])
+        for key, values in reversed(list(self.vary.items())):  # the last key varies fastest, as in itertools.product
+            combo, j = divmod(combo, len(values))
+            out[key] = values[j]
+        return {k: out[k] for k in self.keys if k in out}
+
+    def label(self, i: int) -> str:
+        return ", ".join(f"{k} = {show(v)}" for k, v in self.edit(i).items())
+
+    def document(self, i: int) -> dict[str, Any]:
+        """Variant i's scenario document: the base's, with its edits."""
+        doc = copy.deepcopy(dict(self.base_raw))
+        for key, value in self.edit(i).items():
+            table, _, name = key.partition(".")
+            doc.setdefault(table, {})[name] = value
+        return doc
+
+    def scenario(self, i: int) -> Scenario:
+        """Variant i, validated (a ScenarioError names the variant)."""
+        return scenario_from_tables(self.base, self.document(i), source=f"{self.path}: variant {i} ({self.label(i)})")
+
+    def values(self, i: int, scenario: Scenario | None = None) -> tuple[Any, ...]:
+        """Variant i's value of every varied key (a key its case leaves alone: the base's, as TOML has it)."""
+        edit = self.edit(i)
+        if len(edit) == len(self.keys):
+            return tuple(edit[k] for k in self.keys)
+        s = scenario if scenario is not None else self.scenario(i)
+        return tuple(edit[k] if k in edit else _base_value(s, k) for k in self.keys)
+
+
+def load_sweep(path: str | Path) -> Sweep:
+    """Read and validate a sweep file (see the module docstring).
+
+    Raises:
+        ScenarioError: the sweep file, its base scenario, a dotted key or a value is refused;
+            the message names the key and the value.
+    """
+    p, raw = read_toml(path)
+    for table in raw:
+        if table not in ("sweep", "vary", "case"):
+            raise ScenarioError(f"{p}: unknown table [{table}] (a sweep has [sweep], [vary] and [[case]])")
+    head = validate(str(p), {"sweep": raw.get("sweep", {})}, _SCHEMA)["sweep"]
+    if head["batch"] < 1:
+        raise ScenarioError(f"{p}: [sweep] batch must be >= 1, got {head['batch']}")
+    if head["threads"] < 0:
+        raise ScenarioError(f"{p}: [sweep] threads must be >= 0 (0: all cores), got {head['threads']}")
+    base = (p.parent / head["scenario"]).resolve()
+    if not base.is_file():
+        raise ScenarioError(f"{p}: [sweep] scenario {head['scenario']!r} does not exist (looked for {base})")
+    base_path, base_raw = read_toml(base)
+    first = scenario_from_tables(base_path, base_raw)  # the base itself must be valid
+    kind = KINDS[first.kind]
+    if not kind.batched:
+        batched = ", ".join(repr(k) for k, v in KINDS.items() if v.batched)
+        raise ScenarioError(f"{p}: the base scenario is of kind {first.kind!r}; sweeps run the kinds {batched}")
+    vary, cases = raw.get("vary", {}), raw.get("case")
+    listed = cases is None or (isinstance(cases, list) and cases and all(isinstance(c, dict) and c for c in cases))
+    if not isinstance(vary, dict) or not listed:
+        raise ScenarioError(f"{p}: [vary] is a table of dotted keys, each a list of values, and each [[case]] a "
+                            'table of dotted keys and one value each, e.g. [[case]] "perception.yaw_error" = 0.26')
+    if not vary and cases is None:
+        raise ScenarioError(f"{p}: missing the [vary] table: dotted keys of the base scenario, each a list of values, "
+                            'e.g. "object.mass" = [0.1, 0.2] (or [[case]] tables, one variant each)')
+    cases = cases or [{}]  # no cases: the product of [vary] alone
+    case_keys = list(dict.fromkeys(k for c in cases for k in c))
+    for key in case_keys:
+        _check_key(p, "[[case]]", key, kind.schema)
+    for key in vary:
+        _check_key(p, "[vary]", key, kind.schema)
+    for key in vary:
+        if key in case_keys:
+            raise ScenarioError(f"{p}: [vary] {key!r} is also set by a [[case]]; set it in one place")
+        if not isinstance(vary[key], list) or not vary[key]:
+            raise ScenarioError(f"{p}: [vary] {key!r} must be a non-empty list of values, got {vary[key]!r}")
+    # each value on its own, and each case, against the base: a mistyped or implausible value is
+    # refused now, in one line, without making the product
+    for j, case in enumerate(cases):
+        _validate_edit(p, base_path, base_raw, case, f"[[case]] {j + 1}")
+    for key, values in vary.items():
+        for value in values:
+            _validate_edit(p, base_path, base_raw, {key: value}, f"[vary] {key!r}")
+    digest = hashlib.sha256(p.read_bytes() + b"\0" + base.read_bytes()).hexdigest()[:16]
+    return Sweep(p, base_path, head["batch"], head["threads"], first.kind, (*case_keys, *vary),
+                 tuple(dict(c) for c in cases), {k: tuple(v) for k, v in vary.items()}, base_raw, digest)
+
+
+def _validate_edit(p: Path, base: Path, base_raw: Mapping[str, Any], edit: Mapping[str, Any], where: str) -> None:
+    doc = copy.deepcopy(dict(base_raw))
+    for key, value in edit.items():
+        table, _, name = key.partition(".")
+        doc.setdefault(table, {})[name] = value
+    label = ", ".join(f"{k} = {show(v)}" for k, v in edit.items())
+    scenario_from_tables(base, doc, source=f"{p}: {where} ({label})")
+
+
+def _check_key(p: Path, where: str, key: str, schema: Mapping[str, Mapping[str, Any]]) -> None:
+    """A varied dotted key must name a key of the base scenario's kind (the nearest one suggested)."""
+    table, _, name = key.partition(".")
+    if table not in schema or name not in schema[table]:
+        allowed = [f"{t}.{k}" for t, fields in schema.items() for k in fields]
+        near = difflib.get_close_matches(key, allowed, n=1)
+        hint = f"; did you mean {near[0]!r}?" if near else ""
+        raise ScenarioError(f"{p}: {where} unknown key {key!r}{hint} (allowed: {', '.join(allowed)})")
+
+
+def _base_value(s: Scenario, key: str) -> Any:
+    """A key a [[case]] leaves alone: the variant's value (the base's, defaults filled in), as TOML has it."""
+    table, _, name = key.partition(".")
+    v = getattr(getattr(s.config, table), name)
+    return list(v) if isinstance(v, tuple) else v

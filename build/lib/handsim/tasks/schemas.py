@@ -1,0 +1,193 @@
+"""The scenario tables of each task kind, one frozen dataclass per table, and each kind's config
+(its tables, the common ones included). The schema that validates a file, and the reference in
+docs/scenarios.md, are read from these declarations.
+
+Pure data, no MuJoCo: a scenario file is validated before anything heavy is imported.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from handsim.config.schema import (
+    Check,
+    Schema,
+    all_positive,
+    between,
+    key,
+    non_negative,
+    one_of,
+    positive,
+    schema_of,
+)
+from handsim.config.tables import IKTable, RecordingTable, ScenarioTable
+from handsim.objects.shapes import SHAPES
+
+__all__ = ["FingerPathConfig", "GraspConfig", "FINGER_PATH", "GRASP"]
+
+distinct = Check("distinct finger names of the model (empty: every finger)", lambda v: len(set(v)) == len(v),
+                 "must list distinct finger names")
+pair = Check("[min, max] with 0 <= min < max", lambda v: 0 <= v[0] < v[1])
+all_nonnegative = Check("each >= 0", lambda v: all(x >= 0 for x in v), "must all be >= 0")
+
+
+# -- finger_path -----------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class FingerTable:
+    """``[finger]``: which finger of the model, and overrides of its parameters."""
+
+    name: str = key("string", "", doc="finger in the model ('' for the single finger)")
+    lengths: tuple[float, ...] | None = key("numbers", None, check=all_positive, length=3, doc="override (l1, l2, l3) [m]")
+    coupling: float | None = key("number", None, check=between(0, 1.5, lo_open=True), doc="override λ")
+
+
+@dataclass(frozen=True)
+class PathTable:
+    """``[path]``: the fingertip's targets."""
+
+    curve: str = key("string", "paper", check=one_of("paper", "points"), doc="eq. (10) or explicit points")
+    coefficients: tuple[float, ...] = key("numbers", [-13.53, 0.86, 0.06], length=3, doc="(a, b, c) of y = a x² + b x + c [m]")
+    x_start: float = key("number", 0.100, doc="first x [m]")
+    x_end: float = key("number", 0.0, doc="last x [m]")
+    points: int = key("integer", 21, check=between(2, 100000), doc="number of targets on the curve")
+    xy: tuple[float, ...] | None = key("numbers", None, doc="explicit targets x0, y0, x1, y1, ... [m] when curve = 'points'")
+
+
+@dataclass(frozen=True)
+class ControlTable:
+    """``[control]``: when a target counts as reached by the servos."""
+
+    settle_tolerance: float = key("number", 1e-6, check=between(1e-9, 1e-3), doc="tip within this of the IK pose [m]")
+    settle_speed: float = key("number", 1e-3, check=positive, doc="joint speeds below this [rad/s]")
+    min_hold: float = key("number", 0.05, check=non_negative, doc="hold each target at least [s]")
+    max_hold: float = key("number", 1.0, check=positive, doc="hold each target at most [s]")
+
+
+@dataclass(frozen=True)
+class PathSuccessTable:
+    """``[success]`` of a finger path."""
+
+    max_sim_error: float = key("number", 5e-4, check=positive, doc="simulated tip within this of each target [m]")
+
+
+@dataclass(frozen=True)
+class FingerPathConfig:
+    """A ``finger_path`` scenario: one finger's tip through a sequence of targets."""
+
+    scenario: ScenarioTable
+    ik: IKTable
+    recording: RecordingTable
+    finger: FingerTable
+    path: PathTable
+    control: ControlTable
+    success: PathSuccessTable
+
+
+# -- grasp -----------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class ObjectTable:
+    """``[object]``: what is grasped, and where it rests."""
+
+    shape: str = key("string", check=one_of(*SHAPES), doc="object shape")
+    size: tuple[float, ...] = key("numbers", check=all_positive,
+                                  doc="; ".join(f"{n}: {c.size_doc}" for n, c in SHAPES.items()) + " [m]")
+    mass: float = key("number", check=positive, doc="mass [kg]")
+    friction: float = key("number", 1.0, check=non_negative, doc="sliding friction coefficient")
+    position: tuple[float, ...] = key("numbers", [0.0, 0.0], length=2, doc="(x, y) of its centre on the table [m]")
+
+
+@dataclass(frozen=True)
+class GraspTable:
+    """``[grasp]``: which fingers, how hard, and the planner's search."""
+
+    fingers: tuple[str, ...] = key("strings", [], check=distinct,
+                                   doc="fingers that close on the object, checked against the model's (empty: every finger)")
+    grip_force: float = key("number", 2.0, check=between(0, 50, lo_open=True), doc="normal force of each finger [N]")
+    clearance: float = key("number", 0.01, check=between(0, 0.05), doc="pre-contact distance from the surface [m]")
+    gap: tuple[float, ...] = key("numbers", [0.003, 0.03], length=2, check=pair, doc="palm height above the object, searched [m]")
+    palm_offset: float = key("number", 0.03, check=between(0, 0.1), doc="palm x offset over the object, searched ± [m]")
+    contact_angle_max: float = key("number", 1.0, check=between(0, 1.4), doc="contact below the equator up to [rad]")
+    abduction: str = key("string", "parallel", check=one_of("parallel", "converge"),
+                         doc="parallel: the fingers' planes stay parallel (MCP abduction 0); converge: around a sphere each "
+                             "finger's MCP abduction turns its plane through the centre, so that it presses along the "
+                             "surface normal")
+    recentre: bool = key("bool", True, doc="closed loop: the first touch re-centres the palm on the object sensed "
+                                            "off its perceived pose")
+    loop: str = key("string", "closed", check=one_of("open", "closed"),
+                    doc="open: follow the plan; closed: stop each finger where it touches, then, in the squeeze and "
+                        "lift, reach its planned normal force by moving its target along the sensed contact normal")
+
+
+@dataclass(frozen=True)
+class MotionTable:
+    """``[motion]``: the phases' durations and the palm's path."""
+
+    approach_height: float = key("number", 0.08, check=between(0, 0.3), doc="palm starts this high above the grasp [m]")
+    settle: float = key("number", 0.2, check=non_negative, doc="duration of the settle phase, the hand high and open [s]")
+    descend: float = key("number", 0.6, check=positive, doc="duration of the palm's descent to the grasp pose [s]")
+    close: float = key("number", 0.8, check=positive, doc="duration of the fingers' approach paths [s]")
+    squeeze: float = key("number", 0.4, check=positive, doc="duration of the squeeze to the planned forces [s]")
+    lift_height: float = key("number", 0.12, check=between(0, 0.3), doc="how far the palm rises [m]")
+    lift: float = key("number", 1.0, check=positive, doc="duration of the lift [s]")
+    hold: float = key("number", 2.0, check=non_negative, doc="duration of the hold, the palm still [s]")
+    control_rate: float = key("number", 100.0, check=between(1, 1000), doc="IK and servo targets per second [Hz]")
+    ik_iterations: int = key("integer", 200, check=between(1, 1e6),
+                             doc="IK learning iterations per control tick at most (and at most [ik] max_iterations); a "
+                                 "target that needs more goes on learning next tick")
+
+
+@dataclass(frozen=True)
+class GraspSuccessTable:
+    """``[success]`` of a grasp."""
+
+    min_lift: float = key("number", 0.10, check=non_negative, doc="object raised at least [m]")
+    max_slip: float = key("number", 0.005, check=positive, doc="object moves relative to the palm during the hold at most [m]")
+    max_penetration: float = key("number", 0.002, check=positive, doc="deepest contact penetration [m]")
+    max_rotation: float = key("number", 0.0873, check=positive,
+                              doc="object turns relative to the palm during the hold at most (5°) [rad]")
+
+
+@dataclass(frozen=True)
+class EvaluationTable:
+    """``[evaluation]``: the perturbation test after the hold (part of ``ok``) and the palm shake
+    reported beside it (handsim/grasp/evaluation.py)."""
+
+    perturbation: bool = key("bool", True, doc="push the held object along ±x, ±y, ±z after the hold, part of ok")
+    perturbation_g: float = key("number", 1.0, check=between(0, 10),
+                                doc="the push, in multiples of the object's weight, on top of gravity")
+    duration: float = key("number", 1.0, check=between(0.01, 10), doc="each push, and the shake, lasts [s]")
+    max_displacement: float = key("number", 0.02, check=positive, doc="the object moves relative to the palm at most [m]")
+    max_rotation: float = key("number", 0.2618, check=positive, doc="and turns at most (15°) [rad]")
+    shake: float = key("number", 0.02, check=between(0, 0.1), doc="palm shake amplitude, along each axis, reported [m]")
+    shake_frequency: float = key("number", 2.0, check=between(0.1, 20), doc="palm shake frequency [Hz]")
+
+
+@dataclass(frozen=True)
+class PerceptionTable:
+    """``[perception]``: what the planner is told of the object's pose. The physics has the true pose
+    (``[object] position``, axes aligned); the planner is told it shifted by ``position_error`` and
+    turned by ``yaw_error``, plus noise drawn from the scenario's seed."""
+
+    position_error: tuple[float, ...] = key("numbers", [0.0, 0.0], length=2, doc="(dx, dy) told to the planner [m]")
+    yaw_error: float = key("number", 0.0, check=between(-3.1416, 3.1416), doc="yaw told to the planner [rad]")
+    noise: tuple[float, ...] = key("numbers", [0.0, 0.0], length=2, check=all_nonnegative,
+                                   doc="(σ_xy [m], σ_yaw [rad]) of Gaussian errors added, from the seed")
+
+
+@dataclass(frozen=True)
+class GraspConfig:
+    """A ``grasp`` scenario: the hand descends onto an object, grasps, lifts and holds it."""
+
+    scenario: ScenarioTable
+    ik: IKTable
+    recording: RecordingTable
+    object: ObjectTable
+    grasp: GraspTable
+    motion: MotionTable
+    success: GraspSuccessTable
+    evaluation: EvaluationTable
+    perception: PerceptionTable
+
+
+FINGER_PATH: Schema = schema_of(FingerPathConfig)
+GRASP: Schema = schema_of(GraspConfig)
