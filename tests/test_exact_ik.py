@@ -103,3 +103,45 @@ def test_scalar_path_for_a_few_targets_equals_the_vectorised_solve(paper_finger:
         np.testing.assert_allclose(scalar.theta[:, :2], theta12, rtol=0, atol=1e-12)
         np.testing.assert_array_equal(scalar.converged, reachable & (scalar.error <= 1e-9))
     assert SCALAR_ROWS >= 1
+
+
+def _shipped_fingers() -> list[Finger]:
+    from handsim.physics.simulation import Simulation
+    from tests.conftest import MODELS
+
+    out = [Finger.from_mjcf(MODELS / "finger" / name) for name in ("scene.xml", "scene_tendon.xml")]
+    for scene in ("scene_grasp.xml", "scene_grasp_tendon.xml"):
+        out += Simulation(MODELS / "hand" / scene).fingers
+    return out
+
+
+@pytest.mark.parametrize("finger", _shipped_fingers(), ids=lambda f: f.name)
+def test_exact_ik_is_exact_on_a_fine_sweep_of_every_shipped_finger_bracket_edges_included(finger: Finger) -> None:
+    """θ2 in 2001 steps over its range (so every node of the finger's table, where a root lies on
+    a bracket's end, and full extension, where θ2 is determined only to sqrt(eps)) at seven θ1
+    across the MCP range, the range's ends included: every target converges within the solver's
+    precision, 1e-9 m, through the vectorised path and the scalar one (a few targets)."""
+    (lo1, hi1), (lo2, hi2) = finger.coupled_limits
+    t2 = np.linspace(lo2, hi2, 2001)
+    for t1 in np.linspace(lo1, hi1, 7):
+        targets = finger.tip(np.column_stack([np.full_like(t2, t1), t2]))
+        res = solve_exact(finger, targets)
+        assert res.converged.all() and res.error.max() <= ROUND_TRIP_ATOL, (t1, t2[np.argmax(res.error)], res.error.max())
+        for i in range(0, len(t2), 50):
+            few = solve_exact(finger, targets[i : i + 3])
+            assert few.converged.all() and few.error.max() <= ROUND_TRIP_ATOL, (t1, t2[i], few.error.max())
+
+
+def test_a_scenarios_ik_tolerance_governs_the_exact_solvers_verdict(tmp_path) -> None:
+    """The exact solver's ``converged`` is its error against the scenario's ``[ik] tolerance``: a
+    finger path through reachable points with ``solver = "exact"`` is ok."""
+    from handsim.runner import run_scenario
+    from tests.conftest import FINGER_SCENE
+
+    path = tmp_path / "exact.toml"
+    path.write_text(f'[scenario]\nname = "exact"\nkind = "finger_path"\nmodel = "{FINGER_SCENE}"\n\n'
+                    '[ik]\nsolver = "exact"\ntolerance = 5e-4\n\n[path]\ncurve = "points"\n'
+                    'xy = [0.08, 0.04, 0.07, 0.05, 0.06, 0.06]\n')
+    out = run_scenario(path, tmp_path / "run", show_progress=False)
+    assert out.exit_code == 0, out.summary["reasons"]
+    assert all(t["ik_converged"] for t in out.summary["targets"])
