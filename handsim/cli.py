@@ -233,7 +233,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--model", default=DEFAULT_MODEL, help="MJCF model (default: %(default)s)")
     p.add_argument("--finger", default=None, help="finger name in a hand model")
     p.add_argument("--tolerance", type=_positive, default=5e-4, help="fingertip tolerance [m] (default: %(default)s)")
-    p.add_argument("--seed", type=int, default=0, help="seed of the network initialisation (default: %(default)s)")
+    p.add_argument("--seed", type=_whole(0, 2**63 - 1), default=0,
+                   help="seed of the network initialisation, a whole number >= 0 (default: %(default)s)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=_ik)
 

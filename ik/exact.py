@@ -33,7 +33,10 @@ _ANGLE_SLACK = 1e-7
 
 def as_targets(targets: npt.ArrayLike) -> np.ndarray:
     """Validate targets: (N, 2) or (2,) finite numbers [m] -> (N, 2) float array."""
-    t = np.asarray(targets, dtype=float)
+    try:
+        t = np.asarray(targets, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"targets must be numbers [m] of shape (N, 2), got {targets!r:.60}: {exc}") from None
     if t.ndim == 1:
         t = t[None, :]
     if t.ndim != 2 or t.shape[1] != 2:

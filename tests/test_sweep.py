@@ -202,3 +202,36 @@ def test_a_blown_up_simulation_fails_alone_naming_the_cause(tmp_path: Path, monk
     for i in (0, 3):
         assert outcome.rows[i] == clean.rows[i]
 
+
+
+def test_a_sweep_holds_one_window_of_variants_whatever_its_length(tmp_path: Path, monkeypatch) -> None:
+    """Variants are made a window of ``[sweep] batch`` at a time and dropped when it has run: the
+    variants alive at once (each a compiled model and its data, ~2.5 MB) never exceed two windows'
+    (the next planned while the last is released), for a sweep three windows long or a million."""
+    import gc
+    import weakref
+
+    from handsim import grasp
+
+    alive: list[weakref.ref] = []
+    most = [0]
+    original = grasp.GraspVariant.__init__
+
+    def counted(self, scenario, **kwargs):  # noqa: ANN001
+        original(self, scenario, **kwargs)
+        gc.collect()
+        alive[:] = [r for r in alive if r() is not None] + [weakref.ref(self)]
+        most[0] = max(most[0], len(alive))
+
+    monkeypatch.setattr(grasp.GraspVariant, "__init__", counted)
+    path = sweep_file(tmp_path, '"scenario.seed" = {range = [0, 6]}', batch=2, quick=True)
+    outcome = run_sweep(path, tmp_path / "out", show_progress=False)
+    assert len(outcome.rows) == 6 and [r["index"] for r in outcome.rows] == list(range(6))
+    assert most[0] <= 2 * 2, most[0]
+
+    made = len(alive)
+    million = tmp_path / "million.toml"
+    million.write_text(path.read_text().replace("{range = [0, 6]}", "{range = [0, 1000000]}"))
+    sweep = load_sweep(million)  # a million variants: loaded without making one
+    assert len(sweep) == 1_000_000 and sweep.values(999_999)[0] == 999_999
+    assert len(alive) == made, "loading made no variant"

@@ -11,14 +11,15 @@ import numpy as np
 
 from handsim.config.scenario import Scenario
 from handsim.errors import ScenarioError
-from handsim.grasp.phases import PHASES, Phase, along, arc_lengths, min_jerk
+from handsim.grasp.phases import PHASES, WAIT_MAX, Phase, along, arc_lengths, min_jerk
 from handsim.grasp.planner import GraspPlan, open_pose, plan_grasp
 from handsim.grasp.plans import PlanCache
 from handsim.objects.body import GraspObject, make_shape
 from handsim.objects.scene import check_on_table, insert_object
 from handsim.physics.batching import STATE
+from handsim.physics.budget import MASS_RATIO, check_memory, check_steps, check_timestep, mass_range
 from handsim.physics.names import OBJECT_BODY, TABLE_GEOM
-from handsim.physics.sensors import add_contact_sensors
+from handsim.physics.sensors import CONTACT_SLOTS, add_contact_sensors
 from handsim.physics.simulation import Simulation, load_spec
 from handsim.tasks.schemas import GraspConfig
 from ik.mjcf import finger_names
@@ -72,8 +73,13 @@ class GraspVariant:
         self.sim = Simulation(scenario.model, spec=spec, timestep=timestep)
         model = self.sim.model
         self._check_on_table()
+        self.active = self._active_fingers(cfg.grasp.fingers)
+        self.motion = m = cfg.motion
+        self.steps_per_tick = max(1, round(1.0 / (m.control_rate * self.sim.timestep)))
+        self.ticks_per_frame = max(1, round(m.control_rate / cfg.recording.rate))
+        self.durations = {p.name: float(getattr(m, p.name)) for p in PHASES}  # the phases' names are [motion]'s keys
+        self._check_budget()
         g = cfg.grasp
-        self.active = self._active_fingers(g.fingers)
 
         def plan() -> GraspPlan:
             return plan_grasp(self.sim, self.perceived, self.active, g.grip_force, g.clearance, (g.gap[0], g.gap[1]),
@@ -86,10 +92,6 @@ class GraspVariant:
         self.plan: GraspPlan = plan() if plans is None else plans.get(key, plan)
         self.active_idx = np.array([self.sim.finger_names.index(f) for f in self.active])
         self._arc = {f: arc_lengths(fp.approach) for f, fp in self.plan.fingers.items()}
-        self.motion = m = cfg.motion
-        self.steps_per_tick = max(1, round(1.0 / (m.control_rate * self.sim.timestep)))
-        self.ticks_per_frame = max(1, round(m.control_rate / cfg.recording.rate))
-        self.durations = {p.name: float(getattr(m, p.name)) for p in PHASES}  # the phases' names are [motion]'s keys
         self.sim.set_plane_angles(self.plan.plane_angles)
         _, rot = self.sim.plane_frames()  # the planes as the plan turned them
         self.open = np.array([self.plan.fingers[f.name].theta_open if f.name in self.plan.fingers else open_pose(f, r)
@@ -210,6 +212,28 @@ class GraspVariant:
         problem = check_on_table(self.true_obj, centre[:2], half[:2])
         if problem:
             raise ScenarioError(f"{source}: [object] {problem}")
+
+    def _check_budget(self) -> None:
+        """Refuse what the run cannot do (``handsim.physics.budget``): a timestep that would soften
+        the model's contacts, a mass the solver cannot carry beside the hand, more steps or memory
+        than a run takes."""
+        cfg, model, source = self.config, self.sim.model, self.scenario.path
+        check_timestep(model, str(source), cfg.scenario.timestep or None)
+        lo, hi = mass_range(model, exclude=model.body(OBJECT_BODY).id)
+        if not lo <= self.obj.mass <= hi:
+            raise ScenarioError(f"{source}: [object] mass = {self.obj.mass:g} kg is outside what the solver carries beside "
+                                f"this hand: {lo:.3g} .. {hi:.3g} kg ({MASS_RATIO:g} times its lightest body each way)")
+        tick = self.steps_per_tick * self.sim.timestep
+        ticks = sum(max(1, round(d / tick)) if d > 0 else 0 for d in self.durations.values())
+        ev = cfg.evaluation
+        trials = 9 * max(1, round(ev.duration / tick)) if ev.perturbation else 0  # six pushes, three shakes
+        check_steps(float(ticks + trials) * self.steps_per_tick, str(source),
+                    "the grasp ([motion]'s durations, the perturbation test) at this timestep")
+        # per tick: the schedule (palm, phase, targets) and the monitor's raw rows (poses, joints, sensors)
+        nf = len(self.sim.finger_names)
+        per_tick = 8 * (3 + 3 + 2 * len(self.active) + 6 + 8 + 3 * nf + 2 + (nf + 1) * (1 + CONTACT_SLOTS))
+        self.memory_bytes = float(ticks + WAIT_MAX) * per_tick
+        check_memory(self.memory_bytes, str(source), "the grasp's schedule and metrics ([motion]'s durations)")
 
     def _check_start_clear(self) -> None:
         """Refuse an object that the hand's start pose (palm above the grasp, fingers open) already

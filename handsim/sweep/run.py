@@ -23,7 +23,7 @@ from typing import Any
 from handsim.errors import EXIT_INTERRUPTED, HandsimError, Interrupted, catching_signals
 from handsim.io.output import atomic_write_json, check_output, prepare_output
 from handsim.sweep.engines import LocalEngine
-from handsim.sweep.rows import ResultsFile, Tally
+from handsim.sweep.rows import PLOT_VALUES, ResultsFile, Tally
 from handsim.sweep.spec import Sweep, load_sweep, show
 
 __all__ = ["run_sweep", "SweepOutcome", "RESULTS", "SWEEP_JSON", "PLOT", "RECORDINGS", "read_results"]
@@ -197,7 +197,8 @@ def _info(sweep: Sweep, engine: str, record: str, setup_s: float) -> dict[str, A
 
     from handsim import __version__
 
-    vary = {k: sorted({show(v) for v in values}, key=str) for k, values in sweep.vary.items()}
+    vary = {k: sorted({show(v) for v in values}, key=str) if len(values) <= PLOT_VALUES
+            else {"values": len(values), "first": values[0], "last": values[-1]} for k, values in sweep.vary.items()}
     cases = {k: sorted({show(c[k]) for c in sweep.cases if k in c}, key=str) for k in sweep.keys if k not in sweep.vary}
     return {"sweep_file": str(sweep.path), "base_scenario": str(sweep.base), "kind": sweep.kind,
             "fingerprint": sweep.fingerprint, "vary": {**cases, **vary}, "variants": len(sweep), "batch": sweep.batch,
