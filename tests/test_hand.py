@@ -160,7 +160,7 @@ def test_recording_holds_meshes_paths_contacts_and_height(grasp_run) -> None:
     assert "Transform3D:translation" in rec["/world/bodies/palm"]
     active = grasp_run["summary"]["plan"]["fingers"]
     for f in active:
-        assert f"/world/desired/{f}/path" in rec and f"/world/actual/{f}/tip" in rec
+        assert f"/world/bodies/palm/desired/{f}/path" in rec and f"/world/actual/{f}/tip" in rec
         assert f"/plots/joints/{f}/theta3" in rec
     t, force = rec["/plots/contact/total"]["Scalars:scalars"]
     assert max(v[0] for v in force) > 0.5  # [N] the fingers did press
@@ -217,7 +217,7 @@ def test_seeded_grasp_runs_are_deterministic(tmp_path: Path) -> None:
     assert json.dumps(a, sort_keys=True) == json.dumps(b, sort_keys=True)
 
 
-@pytest.mark.parametrize(("size", "message"), [("[0.08, 0.06]", "out of the hand's grasp range"),
+@pytest.mark.parametrize(("size", "message"), [("[0.08, 0.06]", "out of the fingers' reach within their joint limits"),
                                                ("[0.03, 0.01]", "is missed by the plane of finger")])
 def test_object_the_hand_cannot_grasp_is_refused_before_the_run(tmp_path: Path, size: str, message: str) -> None:
     text = (ROOT / "scenarios" / "power_grasp_cylinder.toml").read_text().replace("size = [0.03, 0.06]", f"size = {size}")

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import io
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -33,9 +34,10 @@ def object_rows(img: np.ndarray) -> np.ndarray:
 
 
 def finger_columns(img: np.ndarray) -> np.ndarray:
-    """Columns of the finger's pixels (skin: 0.93 0.78 0.66, shaded)."""
+    """Columns of the finger's pixels (skin: 0.93 0.78 0.66, lit and shaded: its hue, g/r ~0.84 and
+    b/r ~0.71, not the orange desired path's, 0.58 and 0.08)."""
     r, g, b = img[..., 0], img[..., 1], img[..., 2]
-    return np.nonzero((r > 150) & (r > g) & (g > b) & (r - b > 40))[1]
+    return np.nonzero((r > 90) & (g < r) & (b < g) & (g > 0.72 * r) & (b > 0.55 * r))[1]
 
 
 @pytest.fixture(scope="module")
@@ -61,12 +63,15 @@ def test_every_shipped_recording_plays_back_in_the_real_viewer(viewer, recording
     rate = 1 / 100  # [s] the recordings' frame period
     assert start == pytest.approx(0.0, abs=rate) and end == pytest.approx(summary["timing"]["sim_s"], abs=rate)
     views = {v.name: v for v in state.views}
-    assert len(views) == 4, "the default blueprint: a 3D view and three plots"
     finger = name.startswith("paper_curve")
+    # the default blueprint: a 3D view and three plots; a hand's joint angles a tab a finger (one shown)
+    tabs = 0 if finger else len(summary["metrics"]["coupling_max_error_rad"])
+    assert len(views) == (4 if finger else 3 + tabs), sorted(views)
     own = "Fig. 4: fingertip x, y [m]" if finger else "contact normal force [N]"
     assert own in views, f"the recording's own layout, not another's: {sorted(views)}"
     for v in views.values():
         assert v.visible and not v.reports, (v.name, v.reports)
+    assert sum(n.startswith("joint angles [rad]: ") for n in views) == tabs
     (view3d,) = [v for v in state.views if v.view_class == "3D"]
     viewer.seek("start", state)
     first = pixels(viewer.png(view3d.view_id))
@@ -139,3 +144,20 @@ def test_a_run_without_live_flags_opens_no_connection(tmp_path: Path) -> None:
         proc.send_signal(signal.SIGINT)
         proc.communicate(timeout=60)
     assert proc.returncode == 130
+
+
+def test_a_run_that_logs_camera_frames_shows_them_in_an_image_view(viewer, tmp_path: Path) -> None:
+    """With ``--camera`` the default layout has an image view of the rendered frames beside the
+    3D view (without, none: a view of nothing would only take room)."""
+    from handsim.io import gl
+
+    if not (gl.backend_loads("egl") or gl.backend_loads("osmesa")):
+        pytest.skip("no offscreen GL backend here (neither EGL nor OSMesa loads): nothing to render with")
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY", "MUJOCO_GL")}
+    out = tmp_path / "run"
+    res = subprocess.run([sys.executable, "-m", "handsim", "run", str(ROOT / "scenarios" / "paper_curve.toml"), "--out",
+                          str(out), "--camera"], capture_output=True, text=True, env=env)
+    assert res.returncode == 0, res.stderr
+    views = {v.name: v for v in viewer.open(out / "recording.rrd").views}
+    assert "camera (MuJoCo)" in views and views["camera (MuJoCo)"].view_class == "2D", sorted(views)
+    assert not views["camera (MuJoCo)"].reports

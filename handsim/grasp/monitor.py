@@ -16,9 +16,14 @@ from handsim.grasp.variant import GraspVariant
 from handsim.physics.quat import quat_angle, quat_relative
 from handsim.physics.sensors import ContactSensors
 
-__all__ = ["GraspMonitor", "GraspMetrics", "GraspOutcome", "LIFT_WINDOW"]
+__all__ = ["GraspMonitor", "GraspMetrics", "GraspOutcome", "LIFT_WINDOW", "mm"]
 
 LIFT_WINDOW = 0.3  # [s] the end of the lift over which the regulated forces are averaged
+
+
+def mm(metres: float, digits: int = 1) -> str:
+    """A length in millimetres for a message, rounded to ``digits`` (never "-0.0")."""
+    return f"{round(metres * 1e3, digits) + 0.0:.{digits}f}"
 
 
 class GraspMonitor:
@@ -196,18 +201,21 @@ class GraspMonitor:
             hint = (f"; the grip's friction, μ {v.obj.friction:g} × {normal:.1f} N of planned normal force = "
                     f"{grip:.1f} N, is below the object's weight, {weight:.1f} N: raise [grasp] grip_force or the "
                     "friction, or lower [object] mass" if grip < weight else "")
-            reasons.append(f"object rose {lift * 1e3:.1f} mm, less than min_lift = {succ.min_lift * 1e3:.0f} mm "
-                           f"(it slipped out of the hand{hint})")
+            rise = v.motion.lift_height
+            where = (f"the object stayed in the hand, {mm(rise - lift)} mm lower than it was held" if metrics.contacts
+                     else "the hand lost it")
+            reasons.append(f"object rose {mm(lift)} mm, less than min_lift = {mm(succ.min_lift, 0)} mm "
+                           f"(the palm rose {mm(rise, 0)} mm; {where}{hint})")
         if v.durations["hold"] > 0 and slip > succ.max_slip:
-            reasons.append(f"object slipped {slip * 1e3:.1f} mm relative to the palm during the hold "
-                           f"(allowed {succ.max_slip * 1e3:.1f} mm)")
+            reasons.append(f"object slipped {mm(slip)} mm relative to the palm during the hold "
+                           f"(allowed {mm(succ.max_slip)} mm)")
         tests = metrics.perturbation or {}
         ev = v.config.evaluation
         for name, r in tests.items():
             if "pass" in r and not r["pass"]:
                 why = [] if r["contact"] else ["lost contact with the hand"]
                 if r["displacement_m"] > ev.max_displacement:
-                    why.append(f"moved {r['displacement_m'] * 1e3:.1f} mm (allowed {ev.max_displacement * 1e3:.0f})")
+                    why.append(f"moved {mm(r['displacement_m'])} mm (allowed {mm(ev.max_displacement, 0)})")
                 if r["rotation_rad"] > ev.max_rotation:
                     why.append(f"turned {np.degrees(r['rotation_rad']):.1f}° (allowed {np.degrees(ev.max_rotation):.0f}°)")
                 reasons.append(f"perturbation {name}: pushed with {ev.perturbation_g:g} × its weight for {ev.duration:g} s "
@@ -217,7 +225,7 @@ class GraspMonitor:
             reasons.append(f"object turned {np.degrees(turn):.1f}° relative to the palm during the hold "
                            f"(allowed {np.degrees(succ.max_rotation):.1f}°, max_rotation = {succ.max_rotation:.4g} rad)")
         if deepest > succ.max_penetration:
-            reasons.append(f"a contact penetrated {deepest * 1e3:.2f} mm (allowed {succ.max_penetration * 1e3:.1f} mm)")
+            reasons.append(f"a contact penetrated {mm(deepest, 2)} mm (allowed {mm(succ.max_penetration)} mm)")
         return reasons
 
 

@@ -42,7 +42,7 @@ from handsim.objects.body import GraspObject
 from handsim.physics.simulation import Simulation
 from ik import Finger, solve_exact
 
-__all__ = ["FingerPlan", "GraspPlan", "plan_grasp"]
+__all__ = ["FingerPlan", "GraspPlan", "Refusals", "plan_grasp"]
 
 PATH_POINTS = 25  # points of each approach path
 MIN_MARGIN = 0.05  # [rad] every target keeps this far from its joint limits
@@ -207,14 +207,34 @@ def open_poses(finger: Finger, rot: np.ndarray) -> list[np.ndarray]:
     return [first] + [np.array([first[0], t]) for t in np.linspace(first[1], hi2 - OPEN_MARGIN, 5)[1:]]
 
 
+@dataclass
+class Refusals:
+    """Why the planner's candidates were refused, counted by reason, so that a grasp out of range
+    says what stops it: ``strongest`` holds, per finger, the largest normal force its servos'
+    torque limits allow at a contact refused for torque [N]."""
+
+    counts: dict[str, int] = dataclasses.field(default_factory=dict)
+    strongest: dict[str, float] = dataclasses.field(default_factory=dict)
+    asked: dict[str, float] = dataclasses.field(default_factory=dict)
+
+    def add(self, reason: str) -> None:
+        self.counts[reason] = self.counts.get(reason, 0) + 1
+
+    def main(self) -> str | None:
+        return max(self.counts, key=lambda r: self.counts[r]) if self.counts else None
+
+
 def _finger_plan(finger: Finger, origin: np.ndarray, rot: np.ndarray, obj: GraspObject, phi: float, force: float,
                  clearance: float, r_tip: float, table_top: float, kp: np.ndarray,
-                 torque_limit: np.ndarray) -> tuple[FingerPlan, float] | None:
+                 torque_limit: np.ndarray, why: Refusals | None = None) -> tuple[FingerPlan, float] | None:
     """One finger's contact, squeeze target and approach path in its vertical plane (origin,
-    axes ``rot``); points on the plane are worked in (s, z), s = p·u along its horizontal u."""
+    axes ``rot``); points on the plane are worked in (s, z), s = p·u along its horizontal u.
+    None where there is none (the reason counted in ``why``)."""
+    why = why if why is not None else Refusals()
     u = horizontal(rot)
     section = obj.section(origin, u)
     if section is None:
+        why.add("missed")
         return None
     s0 = float(origin @ u)
     side = 1.0 if s0 > section.centre[0] else -1.0
@@ -229,20 +249,28 @@ def _finger_plan(finger: Finger, origin: np.ndarray, rot: np.ndarray, obj: Grasp
     pre_xz = p + n * r_tip + np.array([side * clearance, 0.0])  # approach sideways, then press along -n
     touch_xz = p + n * r_tip  # the pad just touching
     if min(pre_xz[1], touch_xz[1]) - r_tip < table_top + TABLE_CLEARANCE:
+        why.add("table")
         return None
     pre, touch = plane(np.array([pre_xz, touch_xz]))
     normal_world = n[0] * u + np.array([0.0, 0.0, n[1]])
     n_plane = normal_world @ rot  # outward normal in the finger plane
     at_touch = solve_exact(finger, touch[None], best_effort=True)
     if not at_touch.converged[0]:
+        why.add("reach")
         return None
     jac = finger.jacobian(at_touch.theta[0, :2])  # (2, 2) [m/rad]
     sq = touch + jac @ ((jac.T @ (-n_plane)) / kp) * force
     torque = jac.T @ (-n_plane * force)  # joint torques that press with the force [N m]
     if np.any(np.abs(torque) > torque_limit):
+        why.add("torque")
+        per_newton = np.abs(jac.T @ n_plane)  # [N m] per newton pressed
+        strongest = float(np.min(torque_limit / np.maximum(per_newton, 1e-12)))
+        why.strongest[finger.name] = max(why.strongest.get(finger.name, 0.0), strongest)
+        why.asked[finger.name] = float(force)
         return None
     ends = solve_exact(finger, np.array([pre, sq]), best_effort=True)
     if not ends.converged.all():
+        why.add("reach")
         return None
     margin = min(_margin(finger, ends.theta[0]), _margin(finger, ends.theta[1]))
     def world_xz(points: np.ndarray) -> np.ndarray:
@@ -286,11 +314,30 @@ def _finger_plan(finger: Finger, origin: np.ndarray, rot: np.ndarray, obj: Grasp
         if chosen is not None:
             break
     if chosen is None:
+        why.add("path")
         return None
     kind, path, theta_open = chosen
     contact_world = world(p[None])[0]
     return FingerPlan(finger.name, contact_world, normal_world, path, sq, ends.theta[1], kind, float(force),
                       theta_open), margin
+
+
+def _refusal(why: Refusals, grip_force: float) -> str:
+    """What stopped every candidate, in words, with what to change."""
+    reason = why.main()
+    if reason == "torque":
+        f = min(why.strongest, key=lambda k: why.strongest[k] / max(why.asked[k], 1e-12))
+        return (f"the servos' torque limits let {f} press at most {why.strongest[f]:.1f} N where it would touch, less than "
+                f"the {why.asked[f]:.1f} N planned ([grasp] grip_force = {grip_force:g} N): lower grip_force")
+    if reason == "table":
+        return f"its contacts lie too low: a fingertip would come within {TABLE_CLEARANCE * 1e3:.0f} mm of the table"
+    if reason == "path":
+        return "no approach path of the fingertips passes clear of it (it is too large for the open hand)"
+    if reason == "missed":
+        return "a finger's plane misses it at every palm placement"
+    if reason == "margin":
+        return f"every placement puts a joint within {MIN_MARGIN:g} rad of its limit"
+    return "it is out of the fingers' reach within their joint limits (too large or too small for the hand)"
 
 
 def _torque_weights(origin: np.ndarray, idx: list[int], fingers: list[str], sides: dict[str, float],
@@ -375,10 +422,14 @@ def plan_grasp(sim: Simulation, obj: GraspObject, fingers: list[str], grip_force
     missed = sorted(f for k, f in zip(idx, fingers) if k not in aims
                     and obj.section(origin0[k] + [0.0, palm_y - palm0[1], 0.0], horizontal(rot[k])) is None)
     if missed:
+        ys = ", ".join(f"{origin0[sim.finger_names.index(f), 1] + palm_y - palm0[1]:.3g}" for f in missed)
+        half_y = obj.footprint[1]
         raise ScenarioError(f"{source}: [object] {shape} of size [{dims}] m is missed by the plane of finger(s) "
-                            f"{', '.join(missed)}; make it longer or use fewer [grasp] fingers")
+                            f"{', '.join(missed)} (at y = {ys} m; the object spans y {centre[1] - half_y:.3g} .. "
+                            f"{centre[1] + half_y:.3g} m across the fingers): a larger object, or fewer [grasp] fingers")
     order = sorted(zip(idx, fingers), key=lambda kf: sides[kf[1]] != majority)  # majority first
     minority = [f for f in fingers if sides[f] != majority]
+    why = Refusals()
 
     def candidate(dx: float, g: float, phi: float) -> GraspPlan | None:
         palm = np.array([centre[0] + dx, palm_y, top + g + palm_half])
@@ -404,14 +455,17 @@ def plan_grasp(sim: Simulation, obj: GraspObject, fingers: list[str], grip_force
                 nx = abs(sec.contact(sides[f], phi)[1][0]) if sec is not None else 1.0
                 force = pushed / (len(minority) * max(nx, 1e-3))
             fp = _finger_plan(sim.fingers[k], o, r, obj, phi, force, clearance, r_tips[f], table_top,
-                              kp[f], torque_limit[f])
+                              kp[f], torque_limit[f], why)
             if fp is None:
                 return None
             if sides[f] == majority:
                 pushed += force * abs(fp[0].normal_world[0])
             plans[f] = dataclasses.replace(fp[0], balancing=sides[f] != majority)
             margin = min(margin, fp[1])
-        return GraspPlan(palm, float(phi), float(margin), plans, psi) if margin >= MIN_MARGIN else None
+        if margin < MIN_MARGIN:
+            why.add("margin")
+            return None
+        return GraspPlan(palm, float(phi), float(margin), plans, psi)
 
     # The plan kept maximises (φ, -gap, margin) in that order, so search φ from high to low and the
     # gap from low to high: the first (φ, gap) with a feasible palm offset holds the answer.
@@ -424,6 +478,6 @@ def plan_grasp(sim: Simulation, obj: GraspObject, fingers: list[str], grip_force
                     best = plan
             if best is not None:
                 return best
-    raise ScenarioError(f"{source}: [object] {shape} of size [{dims}] m is out of the hand's grasp range: no palm "
-                        f"placement lets {', '.join(fingers)} reach it within their joint limits")
+    raise ScenarioError(f"{source}: [object] {shape} of size [{dims}] m: no palm placement lets "
+                        f"{', '.join(fingers)} grasp it: {_refusal(why, grip_force)}")
 

@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import os
 import platform
-import shutil
 import signal
 import time
 from collections.abc import Callable
@@ -21,7 +20,7 @@ from pathlib import Path
 from typing import Any
 
 from handsim.errors import EXIT_INTERRUPTED, HandsimError, Interrupted, catching_signals
-from handsim.io.output import atomic_write_json, check_output, prepare_output
+from handsim.io.output import atomic_write_json, check_output, clear_outputs, prepare_output
 from handsim.sweep.engines import LocalEngine
 from handsim.sweep.rows import PLOT_VALUES, ResultsFile, Tally
 from handsim.sweep.spec import Sweep, load_sweep, show
@@ -142,7 +141,7 @@ def _run(path: str | Path, out_dir: str | Path, engine: str, address: str | None
         raise
     out = prepare_output(out, force or resume)
     if force:
-        _clear(out)
+        clear_outputs(out, OUTPUTS)
     setup_s = time.perf_counter() - t_setup
     info = _info(sweep, engine, record, setup_s)
     atomic_write_json(out / SWEEP_JSON, info)
@@ -179,16 +178,6 @@ def _run(path: str | Path, out_dir: str | Path, engine: str, address: str | None
                 not_run=len(sweep) - tally.finished, wall_s=wall, interrupted=interrupted, simulated_s=tally.simulated_s)
     atomic_write_json(out / SWEEP_JSON, info)
     return SweepOutcome(out, exit_code, interrupted, info)
-
-
-def _clear(out: Path) -> None:
-    """``--force``: the previous sweep's outputs go (a user's own files in the directory stay)."""
-    for name in OUTPUTS:
-        p = out / name
-        if p.is_dir() and not p.is_symlink():
-            shutil.rmtree(p)
-        elif p.exists() or p.is_symlink():
-            p.unlink()
 
 
 def _info(sweep: Sweep, engine: str, record: str, setup_s: float) -> dict[str, Any]:

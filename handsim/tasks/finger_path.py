@@ -86,10 +86,10 @@ class FingerPathTask:
     def total(self) -> int:
         return len(self.targets)
 
-    def blueprint(self) -> rrb.Blueprint:
+    def blueprint(self, camera: bool = False) -> rrb.Blueprint:
         plots = [("Fig. 4: fingertip x, y [m]", "/plots/fig4"), ("Fig. 5: joint angles [rad]", "/plots/fig5"),
                  ("IK per target", "/plots/ik")]
-        return layout("finger", plots, eye=camera_eye(self.sim, "side"))
+        return layout("finger", plots, eye=camera_eye(self.sim, "side"), camera=camera)
 
     def summary_extra(self) -> dict[str, Any]:
         f = self.finger
