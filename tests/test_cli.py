@@ -8,8 +8,10 @@ import shutil
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
+from handsim.cli import main
 from ik import Finger
 from tests.conftest import ROOT
 
@@ -184,3 +186,57 @@ def _free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         return int(s.getsockname()[1])
+
+
+def test_force_replaces_a_runs_previous_outputs_and_keeps_a_users_own_files(tmp_path: Path) -> None:
+    """``run --force`` over an earlier run with a video and an export: the new run's files, none
+    of the old ones beside them; a file of the user's in the directory stays."""
+    out = tmp_path / "run"
+    out.mkdir()
+    for name in ("video.gif", "timeseries.npz", "summary.json"):
+        (out / name).write_text("old")
+    (out / "timeseries").mkdir()
+    (out / "notes.txt").write_text("mine")
+    assert main(["run", str(ROOT / "scenarios" / "paper_curve.toml"), "--out", str(out), "--force"]) == 0
+    assert sorted(p.name for p in out.iterdir()) == ["notes.txt", "recording.rrd", "summary.json"]
+    assert json.loads((out / "summary.json").read_text())["ok"]
+
+
+@pytest.mark.parametrize("fmt", ["csv", "npz", "parquet"])
+def test_export_writes_the_recordings_time_series(tmp_path: Path, fmt: str) -> None:
+    """``handsim export`` writes the series the recording holds: the Fig. 4 fingertip x equals the
+    summary's simulated tip at each target's end, in every format."""
+    out = tmp_path / "run"
+    assert main(["run", str(ROOT / "scenarios" / "paper_curve.toml"), "--out", str(out)]) == 0
+    assert main(["export", str(out), "--format", fmt]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    last = summary["targets"][-1]
+    if fmt == "csv":
+        import csv
+
+        rows = list(csv.DictReader((out / "timeseries" / "plots.fig4.x_actual.csv").open()))
+        t, x = np.array([float(r["time_s"]) for r in rows]), np.array([float(r["value"]) for r in rows])
+        assert (out / "timeseries" / "events.csv").is_file()
+    elif fmt == "npz":
+        data = np.load(out / "timeseries.npz")
+        t, x = data["plots/fig4/x_actual/time_s"], data["plots/fig4/x_actual/values"][:, 0]
+    else:
+        import pyarrow.parquet as pq
+
+        table = pq.read_table(out / "timeseries.parquet").to_pydict()
+        pick = [i for i, s in enumerate(table["series"]) if s == "plots/fig4/x_actual"]
+        t = np.array([table["time_s"][i] for i in pick])
+        x = np.array([table["values"][i][0] for i in pick])
+    assert len(t) > 100 and np.all(np.diff(t) > 0)
+    assert x[np.argmin(np.abs(t - last["t_end_s"]))] == pytest.approx(last["sim_tip"][0], abs=1e-6)
+    assert main(["export", str(out), "--format", fmt]) == 2, "an earlier export is not overwritten silently"
+
+
+def test_a_run_held_in_memory_writes_nothing_and_returns_its_series(tmp_path: Path, monkeypatch) -> None:
+    from handsim.runner import run_scenario
+
+    monkeypatch.chdir(tmp_path)
+    out = run_scenario(ROOT / "scenarios" / "paper_curve.toml", write=False, show_progress=False)
+    assert out.exit_code == 0 and out.out_dir is None and not any(tmp_path.iterdir())
+    t, tip = out.series["world/actual/tip"]
+    assert tip.shape == (len(t), 3) and out.summary["ok"]

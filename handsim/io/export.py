@@ -84,7 +84,7 @@ def export(run_dir: str | Path, fmt: str, force: bool = False) -> Path:
         arrays |= {f"{name}/values": v for name, (_, v) in series.items()}
         arrays |= {"events/time_s": event_t, "events/text": np.array(event_text, dtype=str)}
         with tmp.open("wb") as f:
-            np.savez_compressed(f, **arrays)
+            np.savez_compressed(f, **arrays)  # type: ignore[arg-type]
     else:
         import pyarrow as pa
         import pyarrow.parquet as pq

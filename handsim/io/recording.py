@@ -11,6 +11,7 @@ from __future__ import annotations
 import time
 import uuid
 from collections import defaultdict
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -44,7 +45,7 @@ def camera_eye(sim: Simulation, camera: str) -> rrb.EyeControls3D:
 CAMERA = "/camera"  # MuJoCo-rendered frames (``handsim.io.render.CameraLogger``)
 
 
-def layout(view: str, plots: list[tuple[str, str | list[tuple[str, str]]]], eye: rrb.EyeControls3D | None = None,
+def layout(view: str, plots: Sequence[tuple[str, str | list[tuple[str, str]]]], eye: rrb.EyeControls3D | None = None,
            camera: bool = False) -> rrb.Blueprint:
     """The default viewer layout: a 3D view of /world (above the rendered frames, when the run
     logs them) beside a column of time-series plots.
