@@ -14,16 +14,18 @@ from handsim.tasks import SCHEMAS
 from tests.conftest import ROOT
 
 README = (ROOT / "README.md").read_text()
-SNIPPETS = re.findall(r"```python\n(.*?)```", README, re.S)
+SNIPPETS = [(doc, code) for doc in ("README.md", "docs/api.md")
+            for code in re.findall(r"```python\n(.*?)```", (ROOT / doc).read_text(), re.S)]
 
 
 def test_readme_has_python_snippets() -> None:
-    assert len(SNIPPETS) >= 2
+    assert sum(doc == "README.md" for doc, _ in SNIPPETS) >= 2 and sum(doc == "docs/api.md" for doc, _ in SNIPPETS) >= 4
 
 
-@pytest.mark.parametrize("index", range(len(SNIPPETS)))
+@pytest.mark.parametrize("index", range(len(SNIPPETS)), ids=lambda i: f"{SNIPPETS[i][0]}-{i}")
 def test_every_readme_python_snippet_runs_as_written(index: int) -> None:
-    res = subprocess.run([sys.executable, "-c", SNIPPETS[index]], capture_output=True, text=True, cwd=ROOT, timeout=300)
+    """The README's and docs/api.md's snippets, from the repository's root."""
+    res = subprocess.run([sys.executable, "-c", SNIPPETS[index][1]], capture_output=True, text=True, cwd=ROOT, timeout=300)
     assert res.returncode == 0, res.stderr
     assert res.stdout.strip(), "each snippet prints what it shows"
 
