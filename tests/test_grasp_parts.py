@@ -197,13 +197,13 @@ def test_a_first_touch_off_the_perceived_pose_re_centres_the_palm_and_backs_the_
     loop.touched[0] = True
     changed, _ = loop.update(10, _plan(CLOSE, t, before=np.array([[0.049, 0.0]])), sensors, np.array([True]), _frames,
                              lambda s, f: None)
-    np.testing.assert_allclose(loop.shift_goal[0], [0.005, 0.0, 0.0], atol=1e-12)
+    np.testing.assert_allclose(loop.shift_goal[0], [0.005, 0.0, 0.0], atol=5e-4)  # the planning mesh's facets
     assert loop.recentre_at[0] == 10 and changed[0]
     np.testing.assert_allclose(loop.stop[0], [0.049 - BACKOFF, 0.0], atol=1e-12)  # "backed off along its pressing direction"
     for k in range(11, 11 + RECENTRE_TICKS):
         loop.update(k, _plan(CLOSE, t), sensors, np.array([True]), _frames, lambda s, f: None)
-    np.testing.assert_allclose(loop.shift[0], [0.005, 0.0, 0.0], atol=1e-12)  # "min-jerk to the goal"
-    assert loop.recentred(0) == pytest.approx([0.005, 0.0])
+    np.testing.assert_allclose(loop.shift[0], loop.shift_goal[0], atol=1e-12)  # "min-jerk to the goal"
+    assert loop.recentred(0) == pytest.approx([0.005, 0.0], abs=5e-4)
 
 
 def test_closed_loop_targets_stay_within_each_fingers_reach() -> None:

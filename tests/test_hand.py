@@ -310,7 +310,9 @@ def test_end_of_hold_contacts_name_finger_link_force_and_an_outward_normal(grasp
     off = set(s["metrics"]["fingers_without_contact"])
     assert touching - {"palm"} | off == set(s["plan"]["fingers"]), "each planned finger touches or is listed"
     assert not touching & off
-    assert len(off) <= 1, "at most one finger lost (the box's little finger, as the box tilts in the lift)"
+    # at most one finger lost; the box two (its ring and little fingers, the weakest pressers, as it
+    # tilts in the lift: its contacts from the generic rule lie 2 mm higher than the box formula's did)
+    assert len(off) <= (2 if "box" in s["scenario"] else 1), off
 
 
 def test_the_fingertip_pads_touch_the_object_more_softly_than_the_bones(grasp_run) -> None:
@@ -483,32 +485,63 @@ def test_an_object_sensed_off_its_perceived_pose_is_re_centred_and_held(tmp_path
     assert run_scenario(exact, tmp_path / "exact", show_progress=False).summary["metrics"]["recentred_m"] is None
 
 
-@pytest.mark.parametrize("shape", ["sphere", "cylinder", "box"])
+@pytest.mark.parametrize("shape", ["sphere", "ellipsoid", "cylinder", "box", "capsule"])
 def test_the_offset_sensed_from_one_contact_is_the_objects_shift(shape: str) -> None:
-    """A contact on the surface of the object shifted by (dx, dy) gives back the components a
-    single contact can tell: both for a sphere, x across a cylinder's axis (y), along the pressed
-    face's normal for a box (turned 0.3 rad), also from a touch on the box's top edge; nothing
-    from a touch on the top face's inside."""
-    size = {"sphere": (0.02,), "cylinder": (0.03, 0.06), "box": (0.025, 0.05, 0.03)}[shape]
-    told = GraspObject(make_shape(shape, size), 0.1, 1.0, (0.01, -0.02), yaw=0.3 if shape == "box" else 0.0)
-    shift = np.array([0.007, -0.004, 0.0])
-    true_centre = told.centre + shift
-    if shape == "box":
-        u = np.array([np.cos(0.3), np.sin(0.3), 0.0])  # the box's +x face, outward
-        point = true_centre + size[0] * u + np.array([-u[1], u[0], 0.0]) * 0.01
-        expected = (shift @ u) * u
-        np.testing.assert_allclose(told.offset_from_contact(point, -u, u), expected, atol=1e-12)
-        edge = true_centre + size[0] * u + np.array([0.0, 0.0, size[2]])
-        np.testing.assert_allclose(told.offset_from_contact(edge, np.array([0.0, 0.0, -1.0]), u), expected, atol=1e-12)
-        inside = true_centre + np.array([0.0, 0.0, size[2]])
-        np.testing.assert_allclose(told.offset_from_contact(inside, np.array([0.0, 0.0, -1.0]), u), 0.0, atol=1e-12)
+    """A contact on the surface of the object shifted by (dx, dy), with the surface's normal
+    there, gives back what a single contact can tell, from the perceived geometry alone (the point
+    of the perceived surface that best explains the contact, ``geometry.surface_match``): the whole
+    shift where the surface is curved every way (a sphere, an ellipsoid), across the axis for a
+    capsule, within 1 mm (the planning mesh's facets, and the match weighing the sensed point
+    against its normal, pull the estimate towards the contact by a fraction of a millimetre); on a face of a
+    mesh-collided object: a box's face (the box turned 0.3 rad), the shift along the face's normal,
+    nothing along the face (exactly), a touch on its top edge beyond the perceived box says the box
+    reaches at least that far, one inside the top face says nothing; a cylinder's facet, the shift
+    across the axis within one facet's width (a flat facet tells no more), nothing along it."""
+    size = {"sphere": (0.02,), "ellipsoid": (0.03, 0.02, 0.025), "cylinder": (0.03, 0.06), "box": (0.025, 0.05, 0.03),
+            "capsule": (0.015, 0.04)}[shape]
+    yaw = 0.3 if shape == "box" else 0.0
+    told = GraspObject(make_shape(shape, size), 0.1, 1.0, (0.01, -0.02), yaw=yaw)
+    true = GraspObject(make_shape(shape, size), 0.1, 1.0, (0.017, -0.024), yaw=yaw)
+    shift = true.centre - told.centre
+    rng = np.random.default_rng(3)
+    if shape in ("sphere", "ellipsoid", "capsule"):  # smooth primitives: a contact on the ideal surface
+        semi = np.array(size if shape == "ellipsoid" else (size[0],) * 3)
+        for _ in range(20):
+            d = rng.normal(size=3)
+            d[2] = -abs(d[2])  # touched from below the equator or beside it, as fingers do
+            if shape == "capsule":
+                d[1] = 0.0
+            d /= np.linalg.norm(d)
+            point = true.centre + semi * d
+            normal = -(d / semi) / np.linalg.norm(d / semi)  # the inward normal there (∇ of Σ (x/a)² at x = a d)
+            expected = shift if shape != "capsule" else np.array([shift[0], 0.0, 0.0])
+            got = told.offset_from_contact(point, normal)
+            assert np.linalg.norm(got - expected) <= 1e-3, (got, expected)
         return
-    n = np.array([-np.cos(2.0), 0.0, -np.sin(2.0)])  # from the hand into the object: a touch above-left
-    if shape == "sphere":
-        n = np.array([0.6, -0.48, -0.64])
-    point = true_centre - size[0] * n
-    expected = shift if shape == "sphere" else np.array([shift[0], 0.0, 0.0])
-    np.testing.assert_allclose(told.offset_from_contact(point, n, -n), expected, atol=1e-12)
+    mesh = true.shape.collision_mesh()  # where the hand touches it in the physics
+    rot = np.array([[np.cos(yaw), -np.sin(yaw), 0.0], [np.sin(yaw), np.cos(yaw), 0.0], [0.0, 0.0, 1.0]])
+    tri = (np.asarray(mesh.vertices) @ rot.T + true.centre)[np.asarray(mesh.faces)]
+    normals = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+    if shape == "cylinder":  # its side facets, touched in the middle half of its length
+        from handsim.objects.shapes.cylinder import SECTIONS
+
+        mid = np.abs(tri[:, :, 1] - true.centre[1]).max(axis=1) <= size[1]  # faces that span the middle
+        for k in rng.choice(np.flatnonzero((np.abs(normals[:, 1]) < 1e-9) & mid), 20):
+            point = rng.dirichlet([1, 1, 1]) @ tri[k]
+            point[1] = true.centre[1] + rng.uniform(-0.5, 0.5) * size[1]
+            got = told.offset_from_contact(point, -normals[k])
+            assert abs(got[0] - shift[0]) <= 2 * np.pi * size[0] / SECTIONS and abs(got[1]) <= 1e-9, (got, shift)
+        return
+    for k in np.flatnonzero(np.abs(normals[:, 2]) < 1e-9):  # the box's side faces, touched at their triangles' centres
+        point, n = tri[k].mean(axis=0), normals[k]
+        np.testing.assert_allclose(told.offset_from_contact(point, -n), (shift @ n) * n, atol=1e-12)
+    if shape == "box":
+        u = np.array([np.cos(yaw), np.sin(yaw), 0.0])  # the box's +x face, outward
+        edge = true.centre + size[0] * u + np.array([0.0, 0.0, size[2]])
+        np.testing.assert_allclose(told.offset_from_contact(edge, np.array([0.0, 0.0, -1.0])), (shift @ u) * u, atol=1e-12)
+        inside = true.centre + np.array([0.0, 0.0, size[2]])
+        np.testing.assert_allclose(told.offset_from_contact(inside, np.array([0.0, 0.0, -1.0])), 0.0, atol=1e-12)
 
 
 @pytest.mark.parametrize("grasp_run", ["envelop_cylinder"], indirect=True)

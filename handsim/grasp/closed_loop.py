@@ -263,8 +263,8 @@ class ClosedLoop:
             new_sims, at = np.unique(sims[idx], return_index=True)
             sel = idx[at]  # each simulation's first touching row
             pos, normal = sensors.point(sims[sel], fingers[sel]), sensors.normal(sims[sel], fingers[sel])
-            goal = np.array([self.perceived[int(i)].offset_from_contact(p, nrm, self.rows.normal[row])
-                             for i, row, p, nrm in zip(new_sims, rows[sel], pos, normal)]).reshape(-1, 3)
+            goal = np.array([self.perceived[int(i)].offset_from_contact(p, nrm)
+                             for i, p, nrm in zip(new_sims, pos, normal)]).reshape(-1, 3)
             far = np.linalg.norm(goal, axis=1) >= RECENTRE_MIN
             self.recentre_at[new_sims[~far]] = -2  # sensed where planned: nothing to correct, ever
             new_sims, goal = new_sims[far], goal[far]

@@ -118,7 +118,11 @@ class GraspMonitor:
         turn = quat_angle(rel_q.reshape(-1, 4), np.broadcast_to(ref_q, (t, n, 4)).reshape(-1, 4)).reshape(t, n)
         self.slip = np.where(has_hold, np.where(hold, drift, 0.0).max(axis=0), 0.0)
         self.rotation = np.where(has_hold, np.where(hold, turn, 0.0).max(axis=0), 0.0)
-        self.deepest = self.deep.max(axis=0)
+        if self._sensors is not None:  # each finger's pad's deepest sinking (n, F), the rigid parts' (n,) [m]
+            pads, rigid = self._sensors.decode_depths(self.raw)
+            self.pad_deepest, self.deepest = pads.max(axis=0), rigid.max(axis=0)
+        else:
+            self.pad_deepest, self.deepest = np.zeros((n, len(self._lam))), self.deep.max(axis=0)
         self.coupling = np.where(np.isnan(self.dip_error), 0.0, self.dip_error).max(axis=0)
         # before the hand first touches it the object should not move
         touched, first_touch, _ = first_and_last(self.touching)
@@ -183,6 +187,7 @@ class GraspMonitor:
             fingers_without_contact=sorted(set(v.active) - {c["finger"] for c in self.contacts[i]}),
             slip_during_lift_m=lift_slip,
             max_penetration_m=float(self.deepest[i]),
+            pad_penetration_m={n: float(d) for n, d in zip(v.sim.finger_names, self.pad_deepest[i])},
             coupling_max_error_rad={n: float(e) for n, e in zip(v.sim.finger_names, self.coupling[i])},
             ik_unconverged=int(self.unconverged[i]),
             perturbation=perturbation,
@@ -225,7 +230,14 @@ class GraspMonitor:
             reasons.append(f"object turned {np.degrees(turn):.1f}° relative to the palm during the hold "
                            f"(allowed {np.degrees(succ.max_rotation):.1f}°, max_rotation = {succ.max_rotation:.4g} rad)")
         if deepest > succ.max_penetration:
-            reasons.append(f"a contact penetrated {mm(deepest, 2)} mm (allowed {mm(succ.max_penetration)} mm)")
+            reasons.append(f"a rigid contact (a bone, the palm or the table) penetrated the object {mm(deepest, 2)} mm "
+                           f"(allowed {mm(succ.max_penetration)} mm)")
+        hand = v.sim.hand
+        for f, depth in metrics.pad_penetration_m.items():
+            pulp = float(hand.pulp[hand.index(f)])
+            if depth > pulp:
+                reasons.append(f"the {f}'s pad sank {mm(depth, 2)} mm into the object, deeper than its pulp "
+                               f"({mm(pulp)} mm: bone would meet it)")
         return reasons
 
 
@@ -244,7 +256,9 @@ class GraspMetrics:
         contacts_per_link: those contacts counted by link.
         fingers_without_contact: planned fingers off the object at the end of the hold.
         slip_during_lift_m: its motion relative to the palm over the lift [m] (None: no lift).
-        max_penetration_m: the deepest contact with it [m].
+        max_penetration_m: the deepest contact with it of a rigid part: a bone (a finger's
+            proximal or middle link), the palm or the table [m].
+        pad_penetration_m: how deep each finger's pad (a compliant pulp) sank into it [m].
         coupling_max_error_rad: each finger's largest |θ3 - λ θ2| [rad].
         ik_unconverged: control ticks on which an IK row did not converge.
         perturbation: the perturbation trials after the hold (None: not run).
@@ -261,6 +275,7 @@ class GraspMetrics:
     fingers_without_contact: list[str]
     slip_during_lift_m: float | None
     max_penetration_m: float
+    pad_penetration_m: dict[str, float]
     coupling_max_error_rad: dict[str, float]
     ik_unconverged: int
     perturbation: dict[str, dict[str, Any]] | None

@@ -46,6 +46,7 @@ __all__ = ["FingerPlan", "GraspPlan", "Refusals", "plan_grasp"]
 
 PATH_POINTS = 25  # points of each approach path
 MIN_MARGIN = 0.05  # [rad] every target keeps this far from its joint limits
+PHI_STEPS = 7  # contact angles searched from contact_angle_max down to 0 (every 1/6 of it)
 
 
 @dataclass(frozen=True)
@@ -238,7 +239,11 @@ def _finger_plan(finger: Finger, origin: np.ndarray, rot: np.ndarray, obj: Grasp
         return None
     s0 = float(origin @ u)
     side = 1.0 if s0 > section.centre[0] else -1.0
-    p, n = section.contact(side, phi)
+    hit = section.contact(side, phi)
+    if hit is None:
+        why.add("missed")
+        return None
+    p, n = hit
 
     def world(sz: np.ndarray) -> np.ndarray:
         return origin + np.outer(sz[:, 0] - s0, u) + np.outer(sz[:, 1] - origin[2], [0.0, 0.0, 1.0])
@@ -452,7 +457,8 @@ def plan_grasp(sim: Simulation, obj: GraspObject, fingers: list[str], grip_force
                 force = grip_force * weights[f]
             else:
                 sec = obj.section(o, horizontal(r))
-                nx = abs(sec.contact(sides[f], phi)[1][0]) if sec is not None else 1.0
+                hit = sec.contact(sides[f], phi) if sec is not None else None
+                nx = abs(hit[1][0]) if hit is not None else 1.0
                 force = pushed / (len(minority) * max(nx, 1e-3))
             fp = _finger_plan(sim.fingers[k], o, r, obj, phi, force, clearance, r_tips[f], table_top,
                               kp[f], torque_limit[f], why)
@@ -469,7 +475,7 @@ def plan_grasp(sim: Simulation, obj: GraspObject, fingers: list[str], grip_force
 
     # The plan kept maximises (φ, -gap, margin) in that order, so search φ from high to low and the
     # gap from low to high: the first (φ, gap) with a feasible palm offset holds the answer.
-    for phi in np.linspace(0.0, phi_max, 7)[::-1]:
+    for phi in np.linspace(0.0, phi_max, PHI_STEPS)[::-1]:
         for g in np.linspace(gap[0], gap[1], 5):
             best: GraspPlan | None = None
             for dx in np.linspace(-palm_offset, palm_offset, 13):

@@ -231,7 +231,7 @@ class GraspVariant:
                     "the grasp ([motion]'s durations, the perturbation test) at this timestep")
         # per tick: the schedule (palm, phase, targets) and the monitor's raw rows (poses, joints, sensors)
         nf = len(self.sim.finger_names)
-        per_tick = 8 * (3 + 3 + 2 * len(self.active) + 6 + 8 + 3 * nf + 2 + (nf + 1) * (1 + CONTACT_SLOTS))
+        per_tick = 8 * (3 + 3 + 2 * len(self.active) + 6 + 8 + 3 * nf + 2 + (nf + 1) * (1 + CONTACT_SLOTS) + 2 * (3 * nf + 2))
         self.memory_bytes = float(ticks + WAIT_MAX) * per_tick
         check_memory(self.memory_bytes, str(source), "the grasp's schedule and metrics ([motion]'s durations)")
 

@@ -63,10 +63,17 @@ class GraspObject:
 
     def section(self, point: np.ndarray, u: np.ndarray) -> Section | None:
         """Its cross-section by the vertical plane through ``point`` (3,) along the horizontal
-        unit ``u`` (3,), in plane coordinates (s, z) with s = p·u (see ``Shape.section``)."""
-        return self.shape.section(self.centre, point, u)
+        unit ``u`` (3,), in plane coordinates (s, z) with s = p·u (see ``Shape.section``). Each
+        plane is cut once: the planner asks the same planes again at other palm placements."""
+        u = np.asarray(u, dtype=float)
+        n = np.array([-u[1], u[0], 0.0])
+        key = (*np.round(u, 12), round(float(n @ np.asarray(point, dtype=float)), 12))
+        cache = self.__dict__.setdefault("_sections", {})
+        if key not in cache:
+            cache[key] = self.shape.section(self.centre, self.yaw, point, u)
+        return cache[key]
 
-    def offset_from_contact(self, point: np.ndarray, normal: np.ndarray, face: np.ndarray) -> np.ndarray:
+    def offset_from_contact(self, point: np.ndarray, normal: np.ndarray) -> np.ndarray:
         """Where the object is relative to this (perceived) one, from one sensed contact (see
         ``Shape.offset_from_contact``)."""
-        return self.shape.offset_from_contact(self.centre, self.yaw, point, normal, face)
+        return self.shape.offset_from_contact(self.centre, self.yaw, point, normal)

@@ -37,12 +37,12 @@ def check_on_table(obj: GraspObject, table_centre: np.ndarray, table_half: np.nd
     if allowed_lo[0] <= x <= allowed_hi[0] and allowed_lo[1] <= y <= allowed_hi[1]:
         return None
     where = (f"the table top spans x {lo[0]:g} .. {hi[0]:g} m, y {lo[1]:g} .. {hi[1]:g} m, so this {obj.shape.name} "
-             f"(half extents {fx:g} × {fy:g} m) must have its centre within ")
+             f"(half extents {fx:.3g} × {fy:.3g} m) must have its centre within ")
     if allowed_lo[0] > allowed_hi[0] or allowed_lo[1] > allowed_hi[1]:
         return (f"position {[x, y]} m: the {obj.shape.name} is larger than the table top "
                 f"(x {lo[0]:g} .. {hi[0]:g} m, y {lo[1]:g} .. {hi[1]:g} m)")
     return (f"position {[x, y]} m puts the {obj.shape.name} (partly) off the table: {where}"
-            f"x {allowed_lo[0]:g} .. {allowed_hi[0]:g} m, y {allowed_lo[1]:g} .. {allowed_hi[1]:g} m")
+            f"x {allowed_lo[0]:.3g} .. {allowed_hi[0]:.3g} m, y {allowed_lo[1]:.3g} .. {allowed_hi[1]:.3g} m")
 
 
 def insert_object(spec: mujoco.MjSpec, obj: GraspObject) -> None:
