@@ -122,20 +122,20 @@ def test_held_object_is_in_static_equilibrium_under_its_contact_forces(grasp_run
     the 2 s hold) and the solver's tolerance is 1e-8; ~1e-5 is measured."""
     task = grasp_run["task"]
     m, d = task.sim.model, task.sim.data
-    body, geom = task.variant.object_body, task.variant.object_geom
+    body = task.variant.object_body
     hand_bodies = set(task.sim.hand.parts())
     force, torque, f6 = np.zeros(3), np.zeros(3), np.zeros(6)
     touching = 0
     for i in range(d.ncon):
         c = d.contact[i]
-        if geom not in (c.geom1, c.geom2):
+        b1, b2 = int(m.geom_bodyid[c.geom1]), int(m.geom_bodyid[c.geom2])
+        if body not in (b1, b2):
             continue
-        other = c.geom1 + c.geom2 - geom
-        assert int(m.geom_bodyid[other]) in hand_bodies, "only the hand touches the held object"
+        assert (b2 if b1 == body else b1) in hand_bodies, "only the hand touches the held object"
         touching += 1
         mujoco.mj_contactForce(m, d, i, f6)  # in the contact frame, on geom2 from geom1
         frame = c.frame.reshape(3, 3)  # rows: normal, then the two tangents
-        sign = 1.0 if c.geom2 == geom else -1.0
+        sign = 1.0 if b2 == body else -1.0
         f, t = sign * frame.T @ f6[:3], sign * frame.T @ f6[3:]
         force += f
         torque += np.cross(c.pos - d.xipos[body], f) + t

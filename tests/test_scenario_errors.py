@@ -49,7 +49,7 @@ CASES = {
     "unknown finger lists the valid ones": (PAPER + '\n[finger]\nname = "index"\n', "no finger 'index'; fingers are: ''"),
     "unreachable target": (edit("x_start = 0.100 ", "x_start = 0.150 "), "reachable distances are"),
     "NaN in a target": (edit("x_start = 0.100 ", "x_start = nan "), "[path] x_start must be a finite number"),
-    "missing required key": (edit('name = "paper_curve"', ""), "[scenario] name is missing"),
+    "missing required key": (edit(MODEL_LINE, ""), "[scenario] model is missing"),
     "unknown kind": (edit('kind = "finger_path"', 'kind = "dance"'), "kind must be one of"),
 }
 

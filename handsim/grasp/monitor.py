@@ -142,20 +142,21 @@ class GraspMonitor:
         (``data`` is a scratch copy; the simulation goes on unchanged)."""
         mujoco.mj_forward(model, data)
         v = self.variants[i]
-        obj = v.object_geom
+        ob = v.object_body
         f6 = np.zeros(6)
         out = []
         for k in range(data.ncon):
             c = data.contact[k]
             g1, g2 = int(c.geom[0]), int(c.geom[1])
-            if obj not in (g1, g2):
+            b1, b2 = int(model.geom_bodyid[g1]), int(model.geom_bodyid[g2])
+            if ob not in (b1, b2):
                 continue
-            other = g2 if g1 == obj else g1
-            body = int(model.geom_bodyid[other])
+            first = b1 == ob  # the object is geom1
+            body = b2 if first else b1
             if body not in parts:
                 continue  # the table, say: not the hand
             mujoco.mj_contactForce(model, data, k, f6)
-            normal = c.frame[:3] * (1.0 if g1 == obj else -1.0)  # the frame's normal points from geom1 to geom2
+            normal = c.frame[:3] * (1.0 if first else -1.0)  # the frame's normal points from geom1 to geom2
             finger, segment = parts[body]
             out.append({"finger": finger, "link": model.body(body).name, "segment": segment, "force_n": float(f6[0]),
                         "normal": normal.tolist()})

@@ -38,11 +38,12 @@ import numpy as np
 
 from handsim.curves import paper_curve
 from handsim.errors import ScenarioError
+from handsim.grasp.approach import Approach, TurnedObject, approaches, floor, to_world
 from handsim.objects.body import GraspObject
 from handsim.physics.simulation import Simulation
 from ik import Finger, solve_exact
 
-__all__ = ["FingerPlan", "GraspPlan", "Refusals", "plan_grasp"]
+__all__ = ["FingerPlan", "GraspPlan", "Refusals", "plan_grasp", "plan_chosen", "finger_sets"]
 
 PATH_POINTS = 25  # points of each approach path
 MIN_MARGIN = 0.05  # [rad] every target keeps this far from its joint limits
@@ -70,6 +71,7 @@ class GraspPlan:
     margin: float  # smallest distance of any target's joints from their limits [rad]
     fingers: dict[str, FingerPlan]
     plane_angles: np.ndarray  # (F,) every finger's plane joint (abduction) angle [rad], 0 where none
+    approach: Approach = Approach("top")  # the palm's orientation (``handsim.grasp.approach``)
 
 
 def _rotate(axis: np.ndarray, angle: float, v: np.ndarray) -> np.ndarray:
@@ -225,8 +227,11 @@ class Refusals:
         return max(self.counts, key=lambda r: self.counts[r]) if self.counts else None
 
 
-def _finger_plan(finger: Finger, origin: np.ndarray, rot: np.ndarray, obj: GraspObject, phi: float, force: float,
-                 clearance: float, r_tip: float, table_top: float, kp: np.ndarray,
+Floor = tuple[np.ndarray, float]  # the table top in the plan frame: x is n·x - c above it (``approach.floor``)
+
+
+def _finger_plan(finger: Finger, origin: np.ndarray, rot: np.ndarray, obj: GraspObject | TurnedObject, phi: float,
+                 force: float, clearance: float, r_tip: float, floor: Floor, kp: np.ndarray,
                  torque_limit: np.ndarray, why: Refusals | None = None) -> tuple[FingerPlan, float] | None:
     """One finger's contact, squeeze target and approach path in its vertical plane (origin,
     axes ``rot``); points on the plane are worked in (s, z), s = p·u along its horizontal u.
@@ -253,7 +258,8 @@ def _finger_plan(finger: Finger, origin: np.ndarray, rot: np.ndarray, obj: Grasp
 
     pre_xz = p + n * r_tip + np.array([side * clearance, 0.0])  # approach sideways, then press along -n
     touch_xz = p + n * r_tip  # the pad just touching
-    if min(pre_xz[1], touch_xz[1]) - r_tip < table_top + TABLE_CLEARANCE:
+    up, table_at = floor
+    if float((world(np.array([pre_xz, touch_xz])) @ up).min()) - r_tip < table_at + TABLE_CLEARANCE:
         why.add("table")
         return None
     pre, touch = plane(np.array([pre_xz, touch_xz]))
@@ -284,7 +290,8 @@ def _finger_plan(finger: Finger, origin: np.ndarray, rot: np.ndarray, obj: Grasp
 
     def clear(points: np.ndarray, margin: float) -> bool:
         xz = world_xz(points)
-        return bool(section.outside(xz, margin).all() and (xz[:, 1] - r_tip >= table_top + TABLE_CLEARANCE).all())
+        height = (origin + points @ rot.T) @ up  # above the table, along its normal
+        return bool(section.outside(xz, margin).all() and (height - r_tip >= table_at + TABLE_CLEARANCE).all())
 
     def descends_clear(tip: np.ndarray) -> bool:
         """The open fingertip, lowered onto the grasp from above, passes beside the object (on
@@ -327,6 +334,12 @@ def _finger_plan(finger: Finger, origin: np.ndarray, rot: np.ndarray, obj: Grasp
                       theta_open), margin
 
 
+def table_top(sim: Simulation) -> float:
+    """The height of the scene's table top [m] (-inf: no table)."""
+    table = sim.hand.table_geom
+    return float(sim.data.geom_xpos[table][2] + sim.model.geom_size[table][2]) if table >= 0 else -np.inf
+
+
 def _refusal(why: Refusals, grip_force: float) -> str:
     """What stopped every candidate, in words, with what to change."""
     reason = why.main()
@@ -365,9 +378,9 @@ def _torque_weights(origin: np.ndarray, idx: list[int], fingers: list[str], side
     return dict(zip(major, w.tolist()))
 
 
-def plan_grasp(sim: Simulation, obj: GraspObject, fingers: list[str], grip_force: float, clearance: float,
-               gap: tuple[float, float], palm_offset: float, phi_max: float, source: str,
-               converge: bool = False) -> GraspPlan:
+def plan_grasp(sim: Simulation, obj: GraspObject | TurnedObject, fingers: list[str], grip_force: float,
+               clearance: float, gap: tuple[float, float], palm_offset: float, phi_max: float, source: str,
+               converge: bool = False, floor: Floor | None = None) -> GraspPlan:
     """Search palm placements and contact angles for a grasp of ``obj`` with ``fingers``.
 
     ``converge``: around a sphere, each finger whose plane turns about the vertical (MCP
@@ -387,8 +400,11 @@ def plan_grasp(sim: Simulation, obj: GraspObject, fingers: list[str], grip_force
     palm0 = sim.data.xpos[hand.palm_body].copy()
     palm_half = float(sim.model.geom_size[hand.palm_geom][2])
     r_tips = {f: float(hand.tip_radius[k]) for k, f in zip(idx, fingers)}
-    table = hand.table_geom
-    table_top = float(sim.data.geom_xpos[table][2] + sim.model.geom_size[table][2]) if table >= 0 else -np.inf
+    if floor is None:
+        floor = (np.array([0.0, 0.0, 1.0]), table_top(sim))
+    palm_box = np.asarray(sim.model.geom_size[hand.palm_geom], dtype=float)  # its collision box's half sizes [m]
+    # the lowest the palm may be along the table's normal: its box clear of the table
+    palm_low = floor[1] + TABLE_CLEARANCE + float(np.abs(floor[0]) @ palm_box)
     kp = {f: hand.gains[k] for k, f in zip(idx, fingers)}  # (2,) [N m/rad]
     torque_limit = {f: hand.torque_limits[k] for k, f in zip(idx, fingers)}
     centre = obj.centre
@@ -424,6 +440,10 @@ def plan_grasp(sim: Simulation, obj: GraspObject, fingers: list[str], grip_force
     idle = [k for k in range(len(joints)) if k not in idx and joints[k].turns_about_vertical()]
     if aims and fixed:  # the planes that cannot turn through the centre, centred on it
         palm_y = centre[1] - float(np.mean(origin0[fixed, 1] - palm0[1]))
+    if abs(floor[0][1]) > 0.5:  # the table beside the palm (a side approach): the palm raised clear of it
+        short = palm_low - np.array([centre[0], palm_y, top + gap[0] + palm_half]) @ floor[0]
+        if short > 0:
+            palm_y += short / floor[0][1]
     missed = sorted(f for k, f in zip(idx, fingers) if k not in aims
                     and obj.section(origin0[k] + [0.0, palm_y - palm0[1], 0.0], horizontal(rot[k])) is None)
     if missed:
@@ -438,6 +458,9 @@ def plan_grasp(sim: Simulation, obj: GraspObject, fingers: list[str], grip_force
 
     def candidate(dx: float, g: float, phi: float) -> GraspPlan | None:
         palm = np.array([centre[0] + dx, palm_y, top + g + palm_half])
+        if palm @ floor[0] < palm_low:  # the palm would sink into the table
+            why.add("table")
+            return None
         shift = palm - palm0
         psi = psi0
         if aims:
@@ -460,7 +483,7 @@ def plan_grasp(sim: Simulation, obj: GraspObject, fingers: list[str], grip_force
                 hit = sec.contact(sides[f], phi) if sec is not None else None
                 nx = abs(hit[1][0]) if hit is not None else 1.0
                 force = pushed / (len(minority) * max(nx, 1e-3))
-            fp = _finger_plan(sim.fingers[k], o, r, obj, phi, force, clearance, r_tips[f], table_top,
+            fp = _finger_plan(sim.fingers[k], o, r, obj, phi, force, clearance, r_tips[f], floor,
                               kp[f], torque_limit[f], why)
             if fp is None:
                 return None
@@ -487,3 +510,59 @@ def plan_grasp(sim: Simulation, obj: GraspObject, fingers: list[str], grip_force
     raise ScenarioError(f"{source}: [object] {shape} of size [{dims}] m: no palm placement lets "
                         f"{', '.join(fingers)} grasp it: {_refusal(why, grip_force)}")
 
+
+
+def finger_sets(sim: Simulation) -> list[list[str]]:
+    """The finger sets a grasp chosen from the object tries, best first: every finger that opposes
+    the others (the thumb) with a run of the others side by side, the longest runs first and, of
+    runs as long, the one nearest the thumb (a person pinches with the index, not the little
+    finger). A run is contiguous because a finger between two that touch cannot stay out of the
+    way, and the thumb is in every set because nothing opposes the fingers without it."""
+    joints = plane_joints(sim)
+    palm0 = sim.data.xpos[sim.hand.palm_body]
+    usable = [k for k, j in enumerate(joints) if j.upright() is not None]
+    origin = {k: joints[k].frame(joints[k].upright() or 0.0)[0] for k in usable}
+    side = {k: float(np.sign(origin[k][0] - palm0[0])) for k in usable}
+    majority = 1.0 if sum(side.values()) >= 0 else -1.0
+    opposers = [k for k in usable if side[k] != majority]
+    if not opposers:
+        return [[sim.finger_names[k] for k in usable]]
+    thumb_y = float(np.mean([origin[k][1] for k in opposers]))
+    row = sorted((k for k in usable if side[k] == majority), key=lambda k: origin[k][1])  # side by side across y
+    sets: list[tuple[int, float, list[int]]] = []
+    for n in range(len(row), 0, -1):
+        for s in range(len(row) - n + 1):
+            run = row[s:s + n]
+            sets.append((-n, float(np.mean([abs(origin[k][1] - thumb_y) for k in run])), run))
+    sets.sort(key=lambda t: (t[0], t[1]))
+    return [[sim.finger_names[k] for k in sorted(run + opposers)] for _, _, run in sets]
+
+
+def plan_chosen(sim: Simulation, obj: GraspObject, fingers: list[str] | None, approach: str, grip_force: float,
+                clearance: float, gap: tuple[float, float], palm_offset: float, phi_max: float, source: str,
+                converge: bool = False) -> GraspPlan:
+    """The grasp of ``obj``: for each of its approaches (``approach.approaches``: "top", "side" or
+    "auto"), best first, with ``fingers`` or, None, with each of ``finger_sets`` in turn, the
+    first the planner can place (every finger's plane cuts the object and reaches its contact
+    within its range and torque), turned into the world. Refused with the first approach's and
+    the first set's reason when none can.
+
+    Raises:
+        ScenarioError: no approach and no finger set grasps it.
+    """
+    sets = [list(fingers)] if fingers else finger_sets(sim)
+    first: ScenarioError | None = None
+    tried = []
+    for a in approaches(obj, approach):
+        view = obj if a.name == "top" else TurnedObject(obj, a.rotation)
+        fl = floor(a, obj.centre, table_top(sim))
+        tried.append(a.name if a.name == "top" else f"side at yaw {np.degrees(a.yaw):.0f}°")
+        for fs in sets:
+            try:
+                return to_world(plan_grasp(sim, view, fs, grip_force, clearance, gap, palm_offset, phi_max, source,
+                                           converge, floor=fl), a, obj.centre)
+            except ScenarioError as exc:
+                first = first or exc
+    assert first is not None
+    also = "" if fingers else ", nor with fewer fingers (the thumb and every run of side-by-side fingers)"
+    raise ScenarioError(f"{first} (approached {tried[0]}{also}; also tried: {', '.join(tried[1:]) or 'nothing else'})")

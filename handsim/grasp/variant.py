@@ -12,7 +12,7 @@ import numpy as np
 from handsim.config.scenario import Scenario
 from handsim.errors import ScenarioError
 from handsim.grasp.phases import PHASES, WAIT_MAX, Phase, along, arc_lengths, min_jerk
-from handsim.grasp.planner import GraspPlan, open_pose, plan_grasp
+from handsim.grasp.planner import GraspPlan, open_pose, plan_chosen
 from handsim.grasp.plans import PlanCache
 from handsim.objects.body import GraspObject, make_shape
 from handsim.objects.scene import check_on_table, insert_object
@@ -59,14 +59,17 @@ class GraspVariant:
         assert isinstance(cfg, GraspConfig)
         o = cfg.object
         try:
-            self.obj = GraspObject(make_shape(o.shape, tuple(o.size)), o.mass, o.friction, (o.position[0], o.position[1]))
+            mesh = (scenario.path.parent / o.mesh).resolve() if o.mesh else None
+            shape = make_shape(o.shape, tuple(o.size), mesh, o.scale, o.rest, o.max_pieces, cfg.success.max_penetration)
+            self.obj = GraspObject(shape, o.mass, o.friction, (o.position[0], o.position[1]), yaw=o.yaw)
             self.perceived, self.perception_error = perceive(self.obj, cfg.perception, scenario.seed)
         except ScenarioError as exc:
             raise ScenarioError(f"{scenario.path}: [object] {exc}") from exc
         spec = load_spec(scenario.model)
         # the physics has the true object; the planner's frame is the perceived one, its axes
         # aligned: relative to it the true object is turned by minus the perceived yaw
-        self.true_obj = dataclasses.replace(self.obj, yaw=-self.perception_error[2]) if self.perception_error[2] else self.obj
+        self.true_obj = (dataclasses.replace(self.obj, yaw=self.obj.yaw - self.perception_error[2]) if self.perception_error[2]
+                         else self.obj)
         insert_object(spec, self.true_obj)
         add_contact_sensors(spec, finger_names(spec))
         timestep = cfg.scenario.timestep or None
@@ -82,14 +85,17 @@ class GraspVariant:
         g = cfg.grasp
 
         def plan() -> GraspPlan:
-            return plan_grasp(self.sim, self.perceived, self.active, g.grip_force, g.clearance, (g.gap[0], g.gap[1]),
-                              g.palm_offset, g.contact_angle_max, str(scenario.path), converge=g.abduction == "converge")
+            return plan_chosen(self.sim, self.perceived, self.active if g.fingers else None, g.approach, g.grip_force,
+                               g.clearance, (g.gap[0], g.gap[1]), g.palm_offset, g.contact_angle_max, str(scenario.path),
+                               converge=g.abduction == "converge")
 
         # The plan depends on the hand, the object's geometry and pose and the grasp table, not on
         # its mass, friction or the seed: a sweep over those plans once.
         key = (str(scenario.model), float(self.sim.timestep), self.perceived.shape, self.perceived.position,
-               tuple(self.active), g.grip_force, g.clearance, tuple(g.gap), g.palm_offset, g.contact_angle_max, g.abduction)
+               tuple(g.fingers) or "chosen", g.approach, g.grip_force, g.clearance, tuple(g.gap), g.palm_offset, g.contact_angle_max, g.abduction)
         self.plan: GraspPlan = plan() if plans is None else plans.get(key, plan)
+        if not g.fingers:
+            self.active = [f for f in self.sim.finger_names if f in self.plan.fingers]
         self.active_idx = np.array([self.sim.finger_names.index(f) for f in self.active])
         self._arc = {f: arc_lengths(fp.approach) for f, fp in self.plan.fingers.items()}
         self.sim.set_plane_angles(self.plan.plane_angles)
@@ -97,7 +103,7 @@ class GraspVariant:
         self.open = np.array([self.plan.fingers[f.name].theta_open if f.name in self.plan.fingers else open_pose(f, r)
                               for f, r in zip(self.sim.fingers, rot)])  # (F, 2) [rad]
         self.object_body = model.body(OBJECT_BODY).id
-        self.object_geom = model.geom(OBJECT_BODY).id
+        self.object_geoms = {int(g) for g in np.flatnonzero(model.geom_bodyid == self.object_body)}
         hand = self.sim.hand
         if hand.palm_body < 0:
             raise ScenarioError(f"{scenario.model}: the hand needs a palm: a free body welded to a mocap target")
@@ -117,7 +123,9 @@ class GraspVariant:
         self.recentre = self.closed_loop and cfg.grasp.recentre
         self.planned_force = np.array([self.plan.fingers[f].force for f in self.active])  # (A,) [N]
         # (A, 2) each active finger's planned pressing direction (the inward normal) in its plane
-        inward = np.array([-(self.plan.fingers[f].normal_world @ rot[k])
+        # (the planes at the model's palm pose: the plan frame, where the normal is Rᵀ n)
+        turn = self.plan.approach.rotation
+        inward = np.array([-((turn.T @ self.plan.fingers[f].normal_world) @ rot[k])
                            for f, k in zip(self.active, self.active_idx)])
         self.planned_inward = inward / np.linalg.norm(inward, axis=1, keepdims=True)
 
@@ -127,7 +135,8 @@ class GraspVariant:
         return PlanCache()
 
     def _active_fingers(self, names: tuple[str, ...]) -> list[str]:
-        """The active fingers: ``[grasp] fingers``, each a finger of the model (none: all of them)."""
+        """The active fingers: ``[grasp] fingers``, each a finger of the model (none: all of them
+        until the plan chooses its own, ``plan_chosen``)."""
         model_fingers = list(self.sim.finger_names)
         if not names:
             return model_fingers
@@ -159,7 +168,7 @@ class GraspVariant:
 
     def _palm(self, phase: Phase, s: np.ndarray) -> np.ndarray:
         """(T, 3) palm target [m] at phase fractions s (T,)."""
-        up = np.array([0.0, 0.0, self.motion.approach_height])
+        up = self.plan.approach.away * self.motion.approach_height  # above it, or beside it (a side approach)
         lift = np.array([0.0, 0.0, self.motion.lift_height])
         return self.plan.palm + phase.above(s)[:, None] * up + phase.lifted(s)[:, None] * lift
 
@@ -191,6 +200,9 @@ class GraspVariant:
         mujoco.mj_resetData(sim.model, d)
         d.mocap_pos[self._palm_mocap] = self._palm(PHASES[0], np.zeros(1))[0]
         d.qpos[self._palm_qadr : self._palm_qadr + 3] = d.mocap_pos[self._palm_mocap]
+        quat = np.empty(4)  # the approach's turn of the palm's model orientation
+        mujoco.mju_mulQuat(quat, self.plan.approach.quat, sim.model.qpos0[self._palm_qadr + 3 : self._palm_qadr + 7])
+        d.mocap_quat[self._palm_mocap] = d.qpos[self._palm_qadr + 3 : self._palm_qadr + 7] = quat
         sim.set_plane_angles(self.plan.plane_angles)
         sim.set_pose(self.open)
         sim.command(self.open)
@@ -244,9 +256,9 @@ class GraspVariant:
         for i in range(d.ncon):
             c = d.contact[i]
             g1, g2 = int(c.geom[0]), int(c.geom[1])
-            if self.object_geom not in (g1, g2) or table in (g1, g2) or c.dist >= 0:
+            if not self.object_geoms & {g1, g2} or table in (g1, g2) or c.dist >= 0:
                 continue
-            other = g2 if g1 == self.object_geom else g1
+            other = g2 if g1 in self.object_geoms else g1
             body = model.body(int(model.geom_bodyid[other])).name
             raise ScenarioError(
                 f"{self.scenario.path}: [object] at position {list(self.obj.position)} m overlaps the hand's start pose "

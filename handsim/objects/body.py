@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from pathlib import Path
+
 import numpy as np
 
 from handsim.errors import ScenarioError
@@ -12,10 +14,21 @@ from handsim.objects.shapes import SHAPES, Section, Shape
 __all__ = ["GraspObject", "make_shape"]
 
 
-def make_shape(name: str, size: tuple[float, ...]) -> Shape:
-    """The shape ``[object] shape`` names, of ``[object] size``."""
+def make_shape(name: str, size: tuple[float, ...] = (), mesh: Path | None = None, scale: float = 1.0,
+               rest: str = "file", max_pieces: int = 32, hull_tolerance: float = 0.002) -> Shape:
+    """The shape ``[object] shape`` names: a primitive of ``[object] size``, or ``mesh``'s file."""
     if name not in SHAPES:
         raise ScenarioError(f"object shape must be one of {', '.join(map(repr, SHAPES))}, got {name!r}")
+    if name == "mesh":
+        from handsim.objects.shapes.mesh import MeshShape
+
+        if mesh is None:
+            raise ScenarioError('shape = "mesh" needs mesh = "FILE" (a mesh file, relative to the scenario file)')
+        if size:
+            raise ScenarioError("a mesh has its own size: leave out size (scale it with scale = ...)")
+        return MeshShape.from_file(mesh, scale, rest, max_pieces, hull_tolerance)
+    if mesh is not None:
+        raise ScenarioError(f"mesh = ... is for shape = \"mesh\"; a {name} is made from size")
     return SHAPES[name].from_size(tuple(float(v) for v in size))
 
 

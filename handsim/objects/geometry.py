@@ -153,14 +153,26 @@ def closest_on_triangles(tris: np.ndarray, p: np.ndarray) -> np.ndarray:
     return q[int(np.argmin(np.linalg.norm(q - p, axis=1)))]
 
 
+def distances(tris: np.ndarray, points: np.ndarray, chunk: int = 64) -> np.ndarray:
+    """(P,) the distance of each point (P, 3) from the nearest of the triangles (T, 3, 3) [m]."""
+    out = np.empty(len(points))
+    for i in range(0, len(points), chunk):
+        p = points[i : i + chunk, None, :]  # (c, 1, 3)
+        q = _closest_points(tris[None], p)  # (c, T, 3)
+        out[i : i + chunk] = np.linalg.norm(q - p, axis=-1).min(axis=-1)
+    return out
+
+
 def _closest_points(tris: np.ndarray, p: np.ndarray) -> np.ndarray:
-    """(T, 3) the point of each triangle (T, 3, 3) nearest to ``p`` (3,) (Ericson, Real-Time
-    Collision Detection, 5.1.5: the Voronoi regions of each triangle's vertices, edges and face)."""
-    a, b, c = tris[:, 0], tris[:, 1], tris[:, 2]
+    """(..., T, 3) the point of each triangle (..., T, 3, 3) nearest to ``p`` (..., 3) or (..., 1, 3)
+    (Ericson, Real-Time Collision Detection, 5.1.5: the Voronoi regions of each triangle's
+    vertices, edges and face)."""
+    a, b, c = tris[..., 0, :], tris[..., 1, :], tris[..., 2, :]
+    a, b, c, p = np.broadcast_arrays(a, b, c, p)
     ab, ac, ap = b - a, c - a, p - a
 
     def dot(x: np.ndarray, y: np.ndarray) -> np.ndarray:
-        return np.einsum("ti,ti->t", x, y)
+        return np.einsum("...i,...i->...", x, y)
 
     d1, d2 = dot(ab, ap), dot(ac, ap)
     bp, cp = p - b, p - c
@@ -169,18 +181,18 @@ def _closest_points(tris: np.ndarray, p: np.ndarray) -> np.ndarray:
     with np.errstate(divide="ignore", invalid="ignore"):
         denom = va + vb + vc
         v, w = vb / denom, vc / denom
-        out = a + ab * v[:, None] + ac * w[:, None]  # inside the face
+        out = a + ab * v[..., None] + ac * w[..., None]  # inside the face
         t_ab, t_ac = d1 / (d1 - d3), d2 / (d2 - d6)
         t_bc = (d4 - d3) / ((d4 - d3) + (d5 - d6))
     regions = [
         ((d1 <= 0) & (d2 <= 0), a),
         ((d3 >= 0) & (d4 <= d3), b),
         ((d6 >= 0) & (d5 <= d6), c),
-        ((vc <= 0) & (d1 >= 0) & (d3 <= 0), a + ab * t_ab[:, None]),
-        ((vb <= 0) & (d2 >= 0) & (d6 <= 0), a + ac * t_ac[:, None]),
-        ((va <= 0) & ((d4 - d3) >= 0) & ((d5 - d6) >= 0), b + (c - b) * t_bc[:, None]),
+        ((vc <= 0) & (d1 >= 0) & (d3 <= 0), a + ab * t_ab[..., None]),
+        ((vb <= 0) & (d2 >= 0) & (d6 <= 0), a + ac * t_ac[..., None]),
+        ((va <= 0) & ((d4 - d3) >= 0) & ((d5 - d6) >= 0), b + (c - b) * t_bc[..., None]),
     ]
-    taken = np.zeros(len(tris), dtype=bool)
+    taken = np.zeros(d1.shape, dtype=bool)
     for mask, point in regions:
         pick = mask & ~taken
         out[pick] = point[pick]

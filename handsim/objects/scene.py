@@ -50,8 +50,7 @@ def insert_object(spec: mujoco.MjSpec, obj: GraspObject) -> None:
     old = spec.body(OBJECT_BODY)
     if old is not None:
         spec.delete(old)
-    mesh = spec.mesh(f"{OBJECT_BODY}_mesh")
-    if mesh is not None:
+    for mesh in [m for m in spec.meshes if m.name.startswith(OBJECT_BODY)]:
         spec.delete(mesh)
     half = 0.5 * obj.yaw
     body = spec.worldbody.add_body(name=OBJECT_BODY, pos=obj.centre.tolist(), quat=[np.cos(half), 0.0, 0.0, np.sin(half)])
@@ -80,8 +79,11 @@ def _pad_pairs(spec: mujoco.MjSpec, obj: GraspObject) -> None:
         return
     slide, torsion, rolling = _friction(obj)
     friction = [slide, slide, torsion, rolling, rolling]  # a pair's five coefficients
+    body = spec.body(OBJECT_BODY)
+    pieces = [g.name for g in body.geoms if g.contype or g.conaffinity]  # each of its collision geoms
     for geom in spec.geoms:
         if geom.classname.name != FINGERTIP_CLASS:
             continue
         spec.add_exclude(bodyname1=OBJECT_BODY, bodyname2=geom.parent.name)
-        spec.add_pair(pad, name=f"pad_{geom.name}", geomname1=geom.name, geomname2=OBJECT_BODY, friction=friction)
+        for piece in pieces:
+            spec.add_pair(pad, name=f"pad_{geom.name}_{piece}", geomname1=geom.name, geomname2=piece, friction=friction)
