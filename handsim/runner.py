@@ -130,9 +130,11 @@ def _run(path: str | Path | Scenario, out_dir: str | Path, force: bool, camera: 
     wall0 = time.perf_counter()
     timing = Timing()
     with timing.measure("log"):
-        # one application per kind: rerun keeps a blueprint per application, so a viewer showing a
-        # finger path and a grasp lays each out as its own
-        recorder = Recorder(partial, task.sim, task.blueprint(camera=bool(renders)), application_id=f"handsim_{scenario.kind}",
+        # one application per kind and per layout: rerun keeps a blueprint per application (and a
+        # viewer keeps the first it saw), so a finger path, a grasp and a run with camera frames are
+        # each laid out as their own
+        app = f"handsim_{scenario.kind}" + ("_camera" if renders else "")
+        recorder = Recorder(partial, task.sim, task.blueprint(camera=bool(renders)), application_id=app,
                             meshes=meshes, live=live)
     progress = Progress(task.total(), scenario.name, enabled=show_progress)
     sinks: list[Any] = []  # what renders frames: the recording's camera, the video

@@ -135,7 +135,7 @@ def test_spawn_without_a_display_says_so_and_names_connect(tmp_path) -> None:
 
 def test_native_viewer_without_a_display_says_so_and_names_the_web_viewer(tmp_path) -> None:
     rec = tmp_path / "recording.rrd"
-    rec.write_bytes(b"")  # only its existence matters before the display check
+    rec.write_bytes(b"RRF2" + bytes(60))  # only its header matters before the display check
     env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
     res = subprocess.run([sys.executable, "-m", "handsim", "view", str(tmp_path)], capture_output=True, text=True, env=env)
     assert res.returncode == 2

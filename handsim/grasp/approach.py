@@ -29,12 +29,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from handsim.objects.body import GraspObject
-from handsim.objects.geometry import plane_section
+from handsim.objects.geometry import plane_section, revolution_twist
 from handsim.objects.shapes import Section
+from handsim.objects.shapes.base import RADIAL_TWIST
 
-__all__ = ["Approach", "TurnedObject", "approaches", "floor", "to_world", "SIDE_YAWS"]
+__all__ = ["Approach", "TurnedObject", "approaches", "floor", "to_world", "YAWS"]
 
-SIDE_YAWS = 8  # directions a side approach may face, evenly about the vertical
+YAWS = 8  # directions an approach may face, evenly about the vertical
 
 
 def _rz(a: float) -> np.ndarray:
@@ -47,8 +48,8 @@ _RX90 = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])  # +90° 
 
 @dataclass(frozen=True)
 class Approach:
-    """How the palm meets the object: ``name`` "top" or "side"; ``yaw`` [rad] the turn about the
-    vertical of a side approach (0: the palm faces +y, the fingers point +x)."""
+    """How the palm meets the object: ``name`` "top" or "side"; ``yaw`` [rad] the hand's turn
+    about the vertical (0: the fingers point +x; a side approach's palm then faces +y)."""
 
     name: str
     yaw: float = 0.0
@@ -56,7 +57,7 @@ class Approach:
     @property
     def rotation(self) -> np.ndarray:
         """(3, 3) world <- plan frame: the palm's orientation at the grasp."""
-        return np.eye(3) if self.name == "top" else _rz(self.yaw) @ _RX90
+        return _rz(self.yaw) if self.name == "top" else _rz(self.yaw) @ _RX90
 
     @property
     def away(self) -> np.ndarray:
@@ -74,8 +75,7 @@ class Approach:
         return q
 
     def describe(self) -> dict[str, object]:
-        return {"approach": self.name, **({"yaw_rad": self.yaw} if self.name == "side" else {}),
-                "palm_faces": (-self.away).round(6).tolist()}
+        return {"approach": self.name, "yaw_rad": self.yaw, "palm_faces": (-self.away).round(6).tolist()}
 
 
 class TurnedObject:
@@ -83,14 +83,16 @@ class TurnedObject:
     ``rotation``ᵀ about its centre; the interface of ``GraspObject`` the planner reads."""
 
     def __init__(self, obj: GraspObject, rotation: np.ndarray) -> None:
-        self.obj, self.shape, self.size = obj, obj.shape, obj.size
+        self.obj, self.shape, self.size, self.friction = obj, obj.shape, obj.size, obj.friction
         self.centre = obj.centre
+        self.com = self.centre + rotation.T @ (obj.com - self.centre)
         v, self._faces = obj.shape.world(obj.centre, obj.yaw)
         self._v = self.centre + (v - self.centre) @ rotation  # rows: Rᵀ (v - c)
         self.half_height = float(self._v[:, 2].max() - self.centre[2])
         lo, hi = self._v[:, :2].min(axis=0), self._v[:, :2].max(axis=0)
         self.footprint = (float(hi[0] - lo[0]) / 2, float(hi[1] - lo[1]) / 2)
         self._sections: dict[tuple[float, ...], Section | None] = {}
+        self.radial = revolution_twist(self._v, self._faces, self.centre) <= RADIAL_TWIST
 
     def section(self, point: np.ndarray, u: np.ndarray) -> Section | None:
         u = np.asarray(u, dtype=float)
@@ -108,32 +110,36 @@ def floor(approach: Approach, centre: np.ndarray, table_top: float) -> tuple[np.
     return n, float(table_top - centre[2] + n @ centre)
 
 
-def approaches(obj: GraspObject, which: str) -> list[Approach]:
-    """The approaches to try, best first (the module docstring): ``which`` "top", "side" or "auto"."""
-    half = obj.shape.extents / 2
+def _turns(obj: GraspObject, name: str) -> list[Approach]:
+    """The ``name`` approaches at every yaw, best first: the narrowest across the fingers'
+    contacts (the plan frame's x), then the one whose near side is nearest the object's centre
+    of mass (a mug's handle away from the palm, not towards it); extents a millimetre apart count
+    as ties, and a yaw that repeats another's extents is taken as a symmetry of the object and
+    dropped."""
     mesh = obj.shape.mesh()
     v = obj.shape.world(np.zeros(3), obj.yaw)[0]  # about its centre
     com = _rz(obj.yaw) @ np.asarray(mesh.center_mass)  # uniform density
-    sides = []
-    for k in range(SIDE_YAWS):
-        a = Approach("side", float((2 * np.pi * k / SIDE_YAWS + np.pi) % (2 * np.pi) - np.pi))
+    turns = []
+    for k in range(YAWS):
+        a = Approach(name, float((2 * np.pi * k / YAWS + np.pi) % (2 * np.pi) - np.pi))
         R = a.rotation
-        # the fingers' contacts lie along the plan frame's x; the palm comes in along -away: the
-        # narrowest across the contacts first, then the one whose near side is nearest its centre
-        # of mass (a mug's handle away from the palm, not towards it), mm apart counted as ties
-        across = float(np.ptp(v @ R[:, 0]))
-        depth = float(((v - com) @ R[:, 2]).max())
-        sides.append((round(across, 3), round(depth, 3), k, a))
-    side, seen = [], set()
-    for across, depth, _, a in sorted(sides, key=lambda t: t[:3]):
-        if (across, depth) not in seen:  # the same extents the same way: taken as a symmetry of the object
+        turns.append((round(float(np.ptp(v @ R[:, 0])), 3), round(float(((v - com) @ R[:, 2]).max()), 3), k, a))
+    out, seen = [], set()
+    for across, depth, _, a in sorted(turns, key=lambda t: t[:3]):
+        if (across, depth) not in seen:
             seen.add((across, depth))
-            side.append(a)
-    top = [Approach("top")]
+            out.append(a)
+    return out
+
+
+def approaches(obj: GraspObject, which: str) -> list[Approach]:
+    """The approaches to try, best first (the module docstring): ``which`` "top", "side" or "auto"."""
+    top, side = _turns(obj, "top"), _turns(obj, "side")
     if which == "top":
         return top
     if which == "side":
         return side
+    half = obj.shape.extents / 2
     upright = half[2] > min(obj.footprint)  # taller than it is wide across its narrower footprint axis
     return side + top if upright else top + side
 
@@ -141,8 +147,6 @@ def approaches(obj: GraspObject, which: str) -> list[Approach]:
 def to_world(plan, approach: Approach, centre: np.ndarray):  # type: ignore[no-untyped-def]
     """A plan found in ``approach``'s plan frame, turned into the world (its palm position and its
     contacts; the finger-plane targets and joint angles are the hand's own and stay)."""
-    if approach.name == "top":
-        return dataclasses.replace(plan, approach=approach)
     R = approach.rotation
 
     def point(x: np.ndarray) -> np.ndarray:

@@ -7,6 +7,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+# A palm planned on the object (or within PALM_RISE [m] of it) rises by PALM_RISE while its
+# fingers close, so that they wrap it rather than press it into the palm (the closed loop); a plan
+# whose palm gap is searched no higher is an enveloping grasp (the planner's grasp_type).
+PALM_RISE = 0.004
+
 
 def min_jerk(s: np.ndarray) -> np.ndarray:
     """Minimum-jerk profile 0 -> 1 over s in [0, 1] (elementwise)."""

@@ -39,14 +39,16 @@ import numpy as np
 from handsim.curves import paper_curve
 from handsim.errors import ScenarioError
 from handsim.grasp.approach import Approach, TurnedObject, approaches, floor, to_world
+from handsim.grasp.phases import PALM_RISE
 from handsim.objects.body import GraspObject
 from handsim.physics.simulation import Simulation
 from ik import Finger, solve_exact
 
-__all__ = ["FingerPlan", "GraspPlan", "Refusals", "plan_grasp", "plan_chosen", "finger_sets"]
+__all__ = ["FingerPlan", "GraspPlan", "Refusals", "plan_grasp", "plan_chosen", "finger_sets", "grasp_type", "grip_for_load"]
 
 PATH_POINTS = 25  # points of each approach path
 MIN_MARGIN = 0.05  # [rad] every target keeps this far from its joint limits
+GAP_STEP = 0.01  # [m] the palm gaps searched are this far apart at most (and at least 5)
 PHI_STEPS = 7  # contact angles searched from contact_angle_max down to 0 (every 1/6 of it)
 
 
@@ -293,10 +295,10 @@ def _finger_plan(finger: Finger, origin: np.ndarray, rot: np.ndarray, obj: Grasp
         height = (origin + points @ rot.T) @ up  # above the table, along its normal
         return bool(section.outside(xz, margin).all() and (height - r_tip >= table_at + TABLE_CLEARANCE).all())
 
-    def descends_clear(tip: np.ndarray) -> bool:
+    def descends_clear(theta_open: np.ndarray) -> bool:
         """The open fingertip, lowered onto the grasp from above, passes beside the object (on
         the finger's side of it) or stays above it."""
-        sz = world_xz(tip[None])[0]
+        sz = world_xz(finger.tip(theta_open[None]))[0]
         beside = side * (sz[0] - section.centre[0]) >= section.half_width + 0.5 * r_tip
         above = sz[1] - r_tip >= section.top
         return bool(beside or above)
@@ -305,24 +307,29 @@ def _finger_plan(finger: Finger, origin: np.ndarray, rot: np.ndarray, obj: Grasp
     goal = ends.theta[0, :2]
     half = np.clip(2 * s, 0, 1), np.clip(2 * s - 1, 0, 1)
 
-    def usable(path: np.ndarray, needs_ik: bool) -> bool:
-        reachable = not needs_ik or bool(solve_exact(finger, path, best_effort=True).converged.all())
-        return reachable and clear(path[:-1], 0.5 * r_tip)
+    def usable(path: np.ndarray, thetas: np.ndarray | None) -> bool:
+        """The tip's path reachable (``thetas`` None: solved for) and clear of the object and the
+        table. (Its links are not checked: in an enveloping grasp they wrap the object as the pad
+        closes, and a check that kept them clear refused the grasp that holds it on the palm.)"""
+        if thetas is None and not bool(solve_exact(finger, path, best_effort=True).converged.all()):
+            return False
+        return clear(path[:-1], 0.5 * r_tip)
 
     chosen = None
     for theta_open in open_poses(finger, rot):
         open_tip = finger.tip(theta_open[None])[0]
-        if not descends_clear(open_tip):
+        if not descends_clear(theta_open):
             continue
         # Candidate approach paths, most human-like first.
         curl_then_swing = np.column_stack([theta_open[0] + half[1][:, 0] * (goal[0] - theta_open[0]),
                                            theta_open[1] + half[0][:, 0] * (goal[1] - theta_open[1])])
+        sweep = theta_open + s * (goal - theta_open)
         candidates = [
-            ("paper curve", _similarity_path(open_tip, pre, PATH_POINTS), True),
-            ("joint sweep", finger.tip(theta_open + s * (goal - theta_open)), False),
-            ("curl, then swing", finger.tip(curl_then_swing), False),
+            ("paper curve", _similarity_path(open_tip, pre, PATH_POINTS), None),
+            ("joint sweep", finger.tip(sweep), sweep),
+            ("curl, then swing", finger.tip(curl_then_swing), curl_then_swing),
         ]
-        chosen = next(((kind, path, theta_open) for kind, path, needs_ik in candidates if usable(path, needs_ik)), None)
+        chosen = next(((kind, path, theta_open) for kind, path, thetas in candidates if usable(path, thetas)), None)
         if chosen is not None:
             break
     if chosen is None:
@@ -425,7 +432,7 @@ def plan_grasp(sim: Simulation, obj: GraspObject | TurnedObject, fingers: list[s
     # Which side of the object each finger is on: the larger group presses with grip_force.
     sides = {f: (1.0 if origin0[k][0] - palm0[0] > 0 else -1.0) for k, f in zip(idx, fingers)}
     majority = 1.0 if sum(sides.values()) >= 0 else -1.0
-    # Palm y: the object's centre under the centroid of the planned forces (each finger's plane
+    # Palm y: the object's centre of mass under the centroid of the planned forces (each finger's plane
     # weighted by the force it will press with; the opposing fingers share the others' sum), so
     # that the grip carries the weight without a roll about x. For a pinch between two parallel
     # planes a distance Δ apart this is midway: the contacts antipodal but for 2 asin(Δ / 2r), the
@@ -434,8 +441,8 @@ def plan_grasp(sim: Simulation, obj: GraspObject | TurnedObject, fingers: list[s
     pressing = {f: weights[f] for f in fingers if sides[f] == majority}
     share = sum(pressing.values()) / max(1, len(fingers) - len(pressing))
     planned = np.array([pressing.get(f, share) for f in fingers])
-    palm_y = centre[1] - float(planned @ (origin0[idx, 1] - palm0[1]) / planned.sum())
-    aims = [k for k in idx if converge and obj.shape.radial and joints[k].turns_about_vertical()]
+    palm_y = obj.com[1] - float(planned @ (origin0[idx, 1] - palm0[1]) / planned.sum())
+    aims = [k for k in idx if converge and obj.radial and joints[k].turns_about_vertical()]
     fixed = [k for k in idx if k not in aims]
     idle = [k for k in range(len(joints)) if k not in idx and joints[k].turns_about_vertical()]
     if aims and fixed:  # the planes that cannot turn through the centre, centred on it
@@ -449,7 +456,7 @@ def plan_grasp(sim: Simulation, obj: GraspObject | TurnedObject, fingers: list[s
     if missed:
         ys = ", ".join(f"{origin0[sim.finger_names.index(f), 1] + palm_y - palm0[1]:.3g}" for f in missed)
         half_y = obj.footprint[1]
-        raise ScenarioError(f"{source}: [object] {shape} of size [{dims}] m is missed by the plane of finger(s) "
+        raise MissedPlanes(f"{source}: [object] {shape} of size [{dims}] m is missed by the plane of finger(s) "
                             f"{', '.join(missed)} (at y = {ys} m; the object spans y {centre[1] - half_y:.3g} .. "
                             f"{centre[1] + half_y:.3g} m across the fingers): a larger object, or fewer [grasp] fingers")
     order = sorted(zip(idx, fingers), key=lambda kf: sides[kf[1]] != majority)  # majority first
@@ -497,9 +504,13 @@ def plan_grasp(sim: Simulation, obj: GraspObject | TurnedObject, fingers: list[s
         return GraspPlan(palm, float(phi), float(margin), plans, psi)
 
     # The plan kept maximises (φ, -gap, margin) in that order, so search φ from high to low and the
-    # gap from low to high: the first (φ, gap) with a feasible palm offset holds the answer.
-    for phi in np.linspace(0.0, phi_max, PHI_STEPS)[::-1]:
-        for g in np.linspace(gap[0], gap[1], 5):
+    # gap from low to high: the first (φ, gap) with a feasible palm offset holds the answer. Last,
+    # contacts above the equator (an object too thin for a pad to reach below it, a marker on the
+    # table): a pinch there presses the object down by F sin|φ| and friction must lift it, so
+    # |φ| stays within half the friction cone's angle, atan(μ) / 2.
+    above = -0.5 * float(np.arctan(obj.friction))
+    for phi in [*np.linspace(0.0, phi_max, PHI_STEPS)[::-1], *np.linspace(0.0, above, 3)[1:]]:
+        for g in np.linspace(gap[0], gap[1], max(5, int(np.ceil((gap[1] - gap[0]) / GAP_STEP)) + 1)):
             best: GraspPlan | None = None
             for dx in np.linspace(-palm_offset, palm_offset, 13):
                 plan = candidate(float(dx), float(g), float(phi))
@@ -510,6 +521,10 @@ def plan_grasp(sim: Simulation, obj: GraspObject | TurnedObject, fingers: list[s
     raise ScenarioError(f"{source}: [object] {shape} of size [{dims}] m: no palm placement lets "
                         f"{', '.join(fingers)} grasp it: {_refusal(why, grip_force)}")
 
+
+
+class MissedPlanes(ScenarioError):
+    """A finger's plane does not cut the object: the least informative refusal."""
 
 
 def finger_sets(sim: Simulation) -> list[list[str]]:
@@ -538,31 +553,75 @@ def finger_sets(sim: Simulation) -> list[list[str]]:
     return [[sim.finger_names[k] for k in sorted(run + opposers)] for _, _, run in sets]
 
 
-def plan_chosen(sim: Simulation, obj: GraspObject, fingers: list[str] | None, approach: str, grip_force: float,
+GRIP_SAFETY = 1.5  # the grip exceeds what friction needs by half: a person's margin is 10-40 % above slip in a
+# steady lift (Westling & Johansson, "Factors influencing the force control during precision grip", Exp. Brain
+# Res. 1984), and the load here is taken without the cage a contact below the equator adds
+GRIP_MIN = 0.5  # [N] the least a finger presses with: ten times the force loop's deadband on it, felt by its sensor
+
+
+def grip_for_load(load: float, friction: float, pressing: int) -> float:
+    """The normal force each of ``pressing`` fingers presses with so that friction carries
+    ``load`` [N] with ``GRIP_SAFETY`` to spare: the opposing side presses back as hard, so the
+    contacts' normal forces sum to twice the pressing side's, and friction carries μ times
+    that (the Coulomb bound, with no help from the cage); at least ``GRIP_MIN``."""
+    return max(GRIP_MIN, GRIP_SAFETY * load / (2.0 * friction * max(1, pressing)))
+
+
+def _pressing(sim: Simulation, fingers: list[str]) -> int:
+    """How many of ``fingers`` press on the larger side (the others, the thumb, balance them)."""
+    joints = plane_joints(sim)
+    palm0 = sim.data.xpos[sim.hand.palm_body]
+    side = [float(np.sign(joints[k].frame(joints[k].upright() or 0.0)[0][0] - palm0[0]))
+            for k in (sim.finger_names.index(f) for f in fingers)]
+    return max(side.count(1.0), side.count(-1.0))
+
+
+def plan_chosen(sim: Simulation, obj: GraspObject, fingers: list[str] | None, approach: str, grip_force: float | None,
                 clearance: float, gap: tuple[float, float], palm_offset: float, phi_max: float, source: str,
-                converge: bool = False) -> GraspPlan:
+                converge: bool = False, load: float = 0.0) -> GraspPlan:
     """The grasp of ``obj``: for each of its approaches (``approach.approaches``: "top", "side" or
     "auto"), best first, with ``fingers`` or, None, with each of ``finger_sets`` in turn, the
     first the planner can place (every finger's plane cuts the object and reaches its contact
-    within its range and torque), turned into the world. Refused with the first approach's and
+    within its range and torque), turned into the world. ``grip_force`` None or 0: each set's
+    from ``load`` [N] (``grip_for_load``). Refused with the first approach's and
     the first set's reason when none can.
 
     Raises:
         ScenarioError: no approach and no finger set grasps it.
     """
     sets = [list(fingers)] if fingers else finger_sets(sim)
-    first: ScenarioError | None = None
+    grips = {tuple(fs): grip_force if grip_force else grip_for_load(load, obj.friction, _pressing(sim, fs)) for fs in sets}
+    first: ScenarioError | None = None  # the first refusal of a set whose planes all cut the object
+    missed: ScenarioError | None = None
     tried = []
     for a in approaches(obj, approach):
-        view = obj if a.name == "top" else TurnedObject(obj, a.rotation)
+        view = obj if a.name == "top" and a.yaw == 0 else TurnedObject(obj, a.rotation)
         fl = floor(a, obj.centre, table_top(sim))
-        tried.append(a.name if a.name == "top" else f"side at yaw {np.degrees(a.yaw):.0f}°")
+        tried.append(f"{'from above' if a.name == 'top' else 'from the side'} at yaw {np.degrees(a.yaw):.0f}°")
         for fs in sets:
             try:
-                return to_world(plan_grasp(sim, view, fs, grip_force, clearance, gap, palm_offset, phi_max, source,
+                return to_world(plan_grasp(sim, view, fs, grips[tuple(fs)], clearance, gap, palm_offset, phi_max, source,
                                            converge, floor=fl), a, obj.centre)
+            except MissedPlanes as exc:
+                missed = missed or exc
             except ScenarioError as exc:
                 first = first or exc
+    first = first or missed
     assert first is not None
     also = "" if fingers else ", nor with fewer fingers (the thumb and every run of side-by-side fingers)"
     raise ScenarioError(f"{first} (approached {tried[0]}{also}; also tried: {', '.join(tried[1:]) or 'nothing else'})")
+
+
+def grasp_type(plan: GraspPlan, gap_max: float) -> str:
+    """The plan's grasp by a person's names for it (Feix et al., "The GRASP taxonomy of human
+    grasp types", IEEE THMS 2016): the palm on the object (its gap searched no higher than the
+    closed loop's palm rise) is an enveloping grasp; else by the fingers opposing the thumb, one a
+    pinch, two a tripod, more a wrap, from above a fingertip wrap and from the side a side wrap."""
+    if gap_max <= PALM_RISE:
+        return "enveloping"
+    pressing = sum(not fp.balancing for fp in plan.fingers.values())
+    if pressing <= 1:
+        return "pinch"
+    if pressing == 2:
+        return "tripod"
+    return "fingertip wrap" if plan.approach.name == "top" else "side wrap"

@@ -12,10 +12,11 @@ import numpy as np
 from handsim.config.scenario import Scenario
 from handsim.errors import ScenarioError
 from handsim.grasp.phases import PHASES, WAIT_MAX, Phase, along, arc_lengths, min_jerk
-from handsim.grasp.planner import GraspPlan, open_pose, plan_chosen
+from handsim.grasp.planner import GraspPlan, grasp_type, open_pose, plan_chosen
 from handsim.grasp.plans import PlanCache
 from handsim.objects.body import GraspObject, make_shape
 from handsim.objects.scene import check_on_table, insert_object
+from handsim.objects.shapes.mesh import MeshShape
 from handsim.physics.batching import STATE
 from handsim.physics.budget import MASS_RATIO, check_memory, check_steps, check_timestep, mass_range
 from handsim.physics.names import OBJECT_BODY, TABLE_GEOM
@@ -38,6 +39,15 @@ def perceive(obj: GraspObject, p: Any, seed: int) -> tuple[GraspObject, tuple[fl
     told = dataclasses.replace(obj, position=(obj.position[0] + dx, obj.position[1] + dy))
     return told, (float(dx), float(dy), float(dyaw))
 
+
+# A mesh left alone on the table for REST_CHECK_S must have settled where it was put: moved less
+# than the closed loop's RECENTRE_MIN (what it does not correct), turned less than the hold's
+# default max_rotation, and be still at the end (a tessellated egg rocks onto its true low point
+# and stops; pieces chattering on the table rock at up to 2 mm/s and 0.1 rad/s, measured on the
+# banana, without going anywhere; an apple balanced on a bump was past 0.06 m/s in 0.5 s).
+REST_CHECK_S = 0.5  # [s]
+REST_MOVE, REST_TURN = 0.002, 0.0873  # [m], [rad]
+REST_SPEED, REST_SPIN = 0.01, 0.5  # [m/s], [rad/s] at the end
 
 class GraspVariant:
     """One grasp scenario, planned and scheduled; validated here (exit 2 on bad input).
@@ -83,16 +93,23 @@ class GraspVariant:
         self.durations = {p.name: float(getattr(m, p.name)) for p in PHASES}  # the phases' names are [motion]'s keys
         self._check_budget()
         g = cfg.grasp
+        # what the grip must carry: the weight, the perturbation test's push on top of it and the
+        # lift's peak acceleration (a min-jerk rise of h in T peaks at 10 h / (√3 T²))
+        ev = cfg.evaluation
+        accel = 10 * m.lift_height / (np.sqrt(3) * m.lift**2) if m.lift > 0 else 0.0
+        push = ev.perturbation_g if ev.perturbation else 0.0
+        self.load = self.obj.mass * (float(np.linalg.norm(model.opt.gravity)) * (1 + push) + accel)  # [N]
 
         def plan() -> GraspPlan:
             return plan_chosen(self.sim, self.perceived, self.active if g.fingers else None, g.approach, g.grip_force,
                                g.clearance, (g.gap[0], g.gap[1]), g.palm_offset, g.contact_angle_max, str(scenario.path),
-                               converge=g.abduction == "converge")
+                               converge=g.abduction == "converge", load=self.load)
 
         # The plan depends on the hand, the object's geometry and pose and the grasp table, not on
         # its mass, friction or the seed: a sweep over those plans once.
         key = (str(scenario.model), float(self.sim.timestep), self.perceived.shape, self.perceived.position,
-               tuple(g.fingers) or "chosen", g.approach, g.grip_force, g.clearance, tuple(g.gap), g.palm_offset, g.contact_angle_max, g.abduction)
+               tuple(g.fingers) or "chosen", g.approach, g.grip_force or (self.load, o.friction), g.clearance,
+               tuple(g.gap), g.palm_offset, g.contact_angle_max, g.abduction)
         self.plan: GraspPlan = plan() if plans is None else plans.get(key, plan)
         if not g.fingers:
             self.active = [f for f in self.sim.finger_names if f in self.plan.fingers]
@@ -112,6 +129,8 @@ class GraspVariant:
         self._palm_mocap = hand.palm_mocap
         self.schedule = self.phase_paths()
         self._check_start_clear()
+        if self.obj.shape.name == "mesh":
+            self._check_rests()
         # the start state, as MuJoCo's state vector (a run starts there, alone or in a batch)
         self.reset_to_start()
         self.start = np.empty(mujoco.mj_stateSize(model, STATE))
@@ -264,16 +283,55 @@ class GraspVariant:
                 f"{self.scenario.path}: [object] at position {list(self.obj.position)} m overlaps the hand's start pose "
                 f"({body} is {-c.dist * 1e3:.1f} mm inside it); move the object, or raise [motion] approach_height")
 
+    def _check_rests(self) -> None:
+        """Refuse a mesh that does not rest as it was put down (the file's orientation, its
+        centre of mass beyond what it stands on, or on a point that tips): left alone on the
+        table under the hand's start pose for ``REST_CHECK_S`` it rolls or topples (the
+        constants' comment), and the plan made for it would meet an object that has gone."""
+        self.reset_to_start()
+        model, d = self.sim.model, self.sim.data
+        body = self.object_body
+        p0, q0 = d.xpos[body].copy(), d.xquat[body].copy()
+        for _ in range(max(1, round(REST_CHECK_S / model.opt.timestep))):
+            mujoco.mj_step(model, d)
+        moved = float(np.linalg.norm(d.xpos[body] - p0))
+        turned = float(2 * np.arccos(np.clip(abs(float(np.dot(d.xquat[body], q0))), 0.0, 1.0)))
+        vel = np.empty(6)
+        mujoco.mj_objectVelocity(model, d, mujoco.mjtObj.mjOBJ_BODY, body, vel, 0)
+        still = np.linalg.norm(vel[3:]) <= REST_SPEED and np.linalg.norm(vel[:3]) <= REST_SPIN
+        if moved > REST_MOVE or turned > REST_TURN or not still:
+            o = self.config.object
+            how = ("as the file stands (+z up)" if o.rest == "file" else "in the stable pose trimesh found")
+            hint = '; use rest = "stable"' if o.rest == "file" else ""
+            raise ScenarioError(f"{self.scenario.path}: [object] mesh {o.mesh!r} does not rest on the table {how}: left "
+                                f"alone it moved {moved * 1e3:.1f} mm and turned {np.degrees(turned):.1f}° in "
+                                f"{REST_CHECK_S:g} s (rolling or toppling){hint}")
+
     # -- the summary --------------------------------------------------------------------------
     def describe(self) -> dict[str, Any]:
         """The object and the plan, for the summary."""
         o = self.obj
         dx, dy, dyaw = self.perception_error
+        shape = o.shape
+        geometry: dict[str, Any] = {"extents_m": shape.extents.tolist(), "volume_m3": float(shape.mesh().volume),
+                                    "rest_height_m": shape.rest_height, "yaw_rad": o.yaw}
+        if isinstance(shape, MeshShape):
+            pieces, how, gap = shape.collision
+            geometry.update(mesh=shape.path, scale=shape.scale, rest=shape.rest, mended=list(shape.mended),
+                            resting_pose=shape.rest_transform.tolist(), collision_pieces=len(pieces), collision=how,
+                            hull_gap_m=gap)
+        else:
+            geometry.update(collision_pieces=1, collision="convex hull")
+        plan = self.plan
         return {
-            "object": {"shape": o.shape.name, "size_m": list(o.size), "mass_kg": o.mass, "friction": o.friction,
-                       "position_m": list(o.position),
+            "object": {"shape": shape.name, "size_m": list(o.size), "mass_kg": o.mass, "friction": o.friction,
+                       "position_m": list(o.position), **geometry,
                        "perceived": {"position_m": list(self.perceived.position), "yaw_rad": dyaw,
                                      "error": {"dx_m": dx, "dy_m": dy, "yaw_rad": dyaw}}},
+            "grasp": {"type": grasp_type(plan, self.config.grasp.gap[1]), **plan.approach.describe(),
+                      "fingers": list(self.active), "chosen": not self.config.grasp.fingers,
+                      "grip_force_n": float(np.mean([fp.force for fp in plan.fingers.values() if not fp.balancing])),
+                      "grip_from_load": not self.config.grasp.grip_force, "load_n": self.load},
             "plan": {
                 "palm_m": self.plan.palm.tolist(),
                 "contact_angle_rad": self.plan.contact_angle,

@@ -84,20 +84,31 @@ class HeadlessViewer:
         return lines[-1] if lines else ""
 
     def open(self, path: str | Path, timeout: float = 30.0) -> Any:
-        """Open a recording and wait until it has loaded; returns the viewer's state."""
-        self.client.open(str(Path(path).resolve()))
+        """Open a recording and wait until it has loaded and is the one shown (not a recording
+        opened before it); returns the viewer's state."""
+        opened = set(self.client.open(str(Path(path).resolve())).store_ids)
         deadline = time.monotonic() + timeout
         while True:
             state = self.client.get_state()
-            if state.recordings and not state.loading and any(t.name == TIMELINE for t in state.recordings[-1].timelines):
+            rec = self._active(state)
+            if (rec is not None and (not opened or state.active_recording in opened) and not state.loading
+                    and any(t.name == TIMELINE for t in rec.timelines) and state.views):
                 return state
             if time.monotonic() > deadline:
                 raise HandsimError(f"the viewer did not finish loading {path} within {timeout:.0f} s")
             time.sleep(0.2)
 
+    @staticmethod
+    def _active(state: Any) -> Any:
+        """The recording the viewer shows (the last opened where none is marked active)."""
+        for rec in state.recordings:
+            if rec.store_id == state.active_recording:
+                return rec
+        return state.recordings[-1] if state.recordings else None
+
     def span(self, state: Any) -> tuple[float, float]:
         """The ``sim_time`` timeline's start and end [s] in a state."""
-        t = next(t for t in state.recordings[-1].timelines if t.name == TIMELINE)
+        t = next(t for t in self._active(state).timelines if t.name == TIMELINE)
         return t.start / 1e9, t.end / 1e9
 
     def seek(self, at: str | float, state: Any) -> float:

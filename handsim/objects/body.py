@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-
 from pathlib import Path
 
 import numpy as np
@@ -58,6 +57,18 @@ class GraspObject:
     @property
     def size(self) -> tuple[float, ...]:
         return self.shape.size
+
+    @property
+    def com(self) -> np.ndarray:
+        """(3,) its centre of mass resting on the table (uniform density) [m]."""
+        c, s = np.cos(self.yaw), np.sin(self.yaw)
+        local = self.shape.center_mass
+        return self.centre + np.array([c * local[0] - s * local[1], s * local[0] + c * local[1], local[2]])
+
+    @property
+    def radial(self) -> bool:
+        """Every vertical plane through its centre cuts it alike (``Shape.radial``)."""
+        return self.shape.radial
 
     @property
     def half_height(self) -> float:

@@ -28,7 +28,7 @@ from handsim.errors import ScenarioError
 if TYPE_CHECKING:
     import trimesh
 
-__all__ = ["THRESHOLD", "hull_gap", "decompose", "cache_dir", "pieces_key"]
+__all__ = ["THRESHOLD", "hull_gap", "decompose", "cache_dir", "pieces_key", "write_pieces"]
 
 THRESHOLD = 0.05  # CoACD's concavity threshold: its default, and the grasp benchmarks' choice
 _VERSION = 1  # of the cached files' layout
@@ -86,7 +86,7 @@ def _read(path: Path, key: str) -> list[tuple[np.ndarray, np.ndarray]] | None:
         return None  # a damaged cache file: decompose again
 
 
-def _write(path: Path, key: str, pieces: list[tuple[np.ndarray, np.ndarray]]) -> None:
+def write_pieces(path: Path, key: str, pieces: list[tuple[np.ndarray, np.ndarray]]) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     arrays = {"key": np.array(key), "n": np.array(len(pieces))}
     for i, (v, f) in enumerate(pieces):
@@ -128,5 +128,5 @@ def decompose(mesh: trimesh.Trimesh, max_pieces: int, beside: Path | None = None
     if len(pieces) > max_pieces:
         raise ScenarioError(f"{source}: the mesh decomposes into {len(pieces)} convex pieces, more than "
                             f"[object] max_pieces = {max_pieces}; raise max_pieces or simplify the mesh")
-    _write(cache_dir() / "coacd" / f"{key}.npz", key, pieces)
+    write_pieces(cache_dir() / "coacd" / f"{key}.npz", key, pieces)
     return pieces, "decomposed"

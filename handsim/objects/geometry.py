@@ -10,7 +10,8 @@ import numpy as np
 
 CREASE = np.radians(30.0)  # boundary segments meeting at less than this are one smooth curve (smoothing groups)
 
-__all__ = ["Section", "MeshSection", "plane_section", "surface_match", "closest_on_triangles"]
+__all__ = ["Section", "MeshSection", "plane_section", "surface_match", "closest_on_triangles", "distances",
+           "revolution_twist"]
 
 
 class Section:
@@ -198,3 +199,25 @@ def _closest_points(tris: np.ndarray, p: np.ndarray) -> np.ndarray:
         out[pick] = point[pick]
         taken |= pick
     return out
+
+
+def revolution_twist(vertices: np.ndarray, faces: np.ndarray, centre: np.ndarray) -> float:
+    """How far a surface is from one of revolution about the vertical through ``centre`` [rad]:
+    of its side faces' normals, the angle out of the vertical plane through the axis and the
+    face, at the 95th percentile of their area (0 for a sphere, a standing can or an egg on its
+    end; large for a box or a lying cylinder). A mesh's facets add their own: a 32-gon's are
+    π/32 ≈ 0.1 rad at most, which is the tolerance ``Shape.radial`` uses."""
+    tri = np.asarray(vertices, dtype=float)[np.asarray(faces)]
+    c = tri.mean(axis=1) - np.asarray(centre, dtype=float)
+    n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    area = np.linalg.norm(n, axis=1)
+    r = np.linalg.norm(c[:, :2], axis=1)
+    side = (area > 0) & (r > 1e-9) & (np.abs(n[:, 2]) < 0.999 * np.maximum(area, 1e-300))
+    if not side.any():
+        return 0.0
+    n, c, r, area = n[side] / area[side, None], c[side], r[side], area[side]
+    tangent = np.column_stack([-c[:, 1], c[:, 0]]) / r[:, None]  # horizontal, across the plane through the axis
+    twist = np.arcsin(np.clip(np.abs(np.einsum("ij,ij->i", n[:, :2], tangent)), 0.0, 1.0))
+    order = np.argsort(twist)
+    cum = np.cumsum(area[order]) / area.sum()
+    return float(twist[order][np.searchsorted(cum, 0.95)])

@@ -111,16 +111,24 @@ class GraspTable:
     """``[grasp]``: which fingers, how hard, and the planner's search."""
 
     fingers: tuple[str, ...] = key("strings", [], check=distinct,
-                                   doc="fingers that close on the object, checked against the model's (empty: chosen from the object: the thumb and the most fingers side by side that the planner can place on it, nearest the thumb first)")
-    grip_force: float = key("number", 2.0, check=between(0, 50, lo_open=True), doc="normal force of each finger [N]")
+                                   doc="fingers that close on the object, checked against the model's (empty: chosen "
+                                       "from the object: the thumb and the most fingers side by side that the planner "
+                                       "can place on it, nearest the thumb first)")
+    grip_force: float = key("number", 0.0, check=between(0, 50),
+                            doc="normal force of each pressing finger [N]; 0: from the load, as a person grips: friction "
+                                "carries the weight, the perturbation test's push and the lift's acceleration 1.5 times over "
+                                "(at least 0.5 N a finger)")
     clearance: float = key("number", 0.01, check=between(0, 0.05), doc="pre-contact distance from the surface [m]")
-    gap: tuple[float, ...] = key("numbers", [0.003, 0.03], length=2, check=pair, doc="palm height above the object, searched [m]")
-    palm_offset: float = key("number", 0.03, check=between(0, 0.1), doc="palm x offset over the object, searched ± [m]")
+    gap: tuple[float, ...] = key("numbers", [0.003, 0.07], length=2, check=pair,
+                                 doc="palm distance from the object, searched from the nearest [m]")
+    palm_offset: float = key("number", 0.06, check=between(0, 0.1),
+                             doc="palm offset along the fingers over the object, searched ± [m]")
     contact_angle_max: float = key("number", 1.0, check=between(0, 1.4), doc="contact below the equator up to [rad]")
-    abduction: str = key("string", "parallel", check=one_of("parallel", "converge"),
-                         doc="parallel: the fingers' planes stay parallel (MCP abduction 0); converge: around a sphere each "
-                             "finger's MCP abduction turns its plane through the centre, so that it presses along the "
-                             "surface normal")
+    abduction: str = key("string", "converge", check=one_of("parallel", "converge"),
+                         doc="parallel: the fingers' planes stay parallel (MCP abduction 0); converge: around an object "
+                             "every plane through whose axis cuts it alike (a sphere, an apple; a can from above) each "
+                             "finger's MCP abduction turns its plane through the axis, so that it presses along the "
+                             "surface normal, and elsewhere parallel")
     approach: str = key("string", "auto", check=one_of("auto", "top", "side"),
                         doc="top: the palm down onto the object; side: the palm facing it, the fingers' row upright, "
                             "as a person takes a bottle; auto: from the side first for an object that stands upright "

@@ -1,4 +1,6 @@
-"""The ``handsim`` command line."""
+"""handsim: a MuJoCo hand grasping objects, driven by the neural inverse kinematics of coupled three-joint fingers.
+
+Run a scenario headless, sweep its keys, play a recording back, export its time series, or solve one IK target."""
 
 from __future__ import annotations
 
@@ -110,12 +112,16 @@ def _run(args: argparse.Namespace) -> int:
 
     outcome = run_scenario(scenario, args.out, force=args.force, camera=True if args.camera else None, video=args.video,
                            live=live)
+    assert outcome.out_dir is not None
     s = outcome.summary
     state = "INTERRUPTED" if s["interrupted"] else ("ok" if s["ok"] else "FAILED")
-    done = f"{len(s['targets'])} phases" if "plan" in s else f"{len(s['targets'])} targets"  # a grasp logs phases
-    rtf = s["timing"]["real_time_factor"]
-    print(f"{s['scenario']}: {state}; {done}, simulated {s['timing']['sim_s']:.2f} s in {s['timing']['wall_s']:.2f} s"
-          + (f" (real-time factor {rtf:.0f})" if rtf else ""))
+    n = len(s["targets"])
+    done = f"{n} phase{'s' if n != 1 else ''}" if "plan" in s else f"{n} target{'s' if n != 1 else ''}"  # a grasp logs phases
+    tm = s["timing"]
+    extra = f" (+ {tm['evaluation_sim_s']:.2f} s of perturbation trials)" if tm.get("evaluation_sim_s") else ""
+    rtf = tm["real_time_factor"]
+    print(f"{s['scenario']}: {state}; {done}, simulated {tm['sim_s']:.2f} s{extra} in {tm['wall_s']:.2f} s of wall time"
+          + (f" (real-time factor {rtf:.1f}: all simulated time / wall time)" if rtf else ""))
     for reason in s["reasons"][:10]:
         print(f"  {reason}")
     print(f"recording: {outcome.recording}")
@@ -147,6 +153,14 @@ def _sweep(args: argparse.Namespace) -> int:
     if o.interrupted:
         print(f"continue:  {_self_command()} sweep {shlex.quote(args.sweep)} --out {shlex.quote(args.out)} --resume")
     return o.exit_code
+
+
+def _export(args: argparse.Namespace) -> int:
+    from handsim.io.export import export
+
+    out = export(args.run, args.format, force=args.force)
+    print(f"time series: {out}")
+    return 0
 
 
 def _view(args: argparse.Namespace) -> int:
@@ -233,7 +247,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--model", default=DEFAULT_MODEL, help="MJCF model (default: %(default)s)")
     p.add_argument("--finger", default=None, help="finger name in a hand model")
     p.add_argument("--tolerance", type=_positive, default=5e-4, help="fingertip tolerance [m] (default: %(default)s)")
-    p.add_argument("--seed", type=int, default=0, help="seed of the network initialisation (default: %(default)s)")
+    p.add_argument("--seed", type=_whole(0, 2**63 - 1), default=0,
+                   help="seed of the network initialisation, a whole number >= 0 (default: %(default)s)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=_ik)
 
@@ -265,6 +280,13 @@ def build_parser() -> argparse.ArgumentParser:
     again.add_argument("--force", action="store_true", help="start again in an existing output directory")
     again.add_argument("--resume", action="store_true", help="continue an interrupted sweep, keeping its finished rows")
     p.set_defaults(func=_sweep)
+
+    p = sub.add_parser("export", help="write a run's time series (fingertips, joints, forces, poses) as csv, npz or parquet")
+    p.add_argument("run", help="a run directory (or its recording.rrd)")
+    p.add_argument("--format", choices=("csv", "npz", "parquet"), default="csv",
+                   help="csv: DIR/timeseries/, a file a series; npz or parquet: DIR/timeseries.npz|.parquet (default: csv)")
+    p.add_argument("--force", action="store_true", help="replace an earlier export")
+    p.set_defaults(func=_export)
 
     p = sub.add_parser("view", help="play a recording back in the rerun viewer")
     p.add_argument("recording", help="a recording.rrd, or the run directory holding one")

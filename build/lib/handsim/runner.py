@@ -22,9 +22,9 @@ import numpy as np
 import rerun as rr
 
 from handsim.config.scenario import Scenario, load_scenario
-from handsim.errors import EXIT_INTERRUPTED, Interrupted, SimulationError, catching_signals
+from handsim.errors import EXIT_INTERRUPTED, Interrupted, OutputError, SimulationError, catching_signals
 from handsim.io.meshes import body_meshes
-from handsim.io.output import atomic_replace, atomic_write_json, check_output, prepare_output
+from handsim.io.output import atomic_replace, atomic_write_json, check_output, clear_outputs, prepare_output
 from handsim.io.progress import Progress
 from handsim.io.recording import Recorder
 from handsim.physics.warnings import WarningLog
@@ -36,17 +36,25 @@ __all__ = ["RunOutcome", "Interrupted", "run_scenario"]
 RECORDING = "recording.rrd"
 SUMMARY = "summary.json"
 VIDEO = "video.gif"
+#: What a run writes into its directory: ``--force`` replaces them all (a user's own files stay).
+OUTPUTS = (RECORDING, SUMMARY, VIDEO, "timeseries", "timeseries.npz", "timeseries.parquet")
 
 
 @dataclass(frozen=True)
 class RunOutcome:
+    """A run's result: its summary, its exit code, where it wrote (None: ``write=False``), the
+    task as it ran and, without files, the time series its recording held (``io.export.time_series``)."""
+
     summary: dict[str, Any]
     exit_code: int
-    out_dir: Path
-    task: Any = field(default=None, repr=False, compare=False)  # for benchmarks: the task as it ran
+    out_dir: Path | None
+    task: Any = field(default=None, repr=False, compare=False)
+    series: dict[str, tuple[np.ndarray, np.ndarray]] | None = field(default=None, repr=False, compare=False)
 
     @property
     def recording(self) -> Path:
+        if self.out_dir is None:
+            raise ValueError("a run with write=False wrote no recording; its series are in RunOutcome.series")
         return self.out_dir / RECORDING
 
 
@@ -57,13 +65,14 @@ def _versions() -> dict[str, str]:
 
 def run_scenario(
     path: str | Path | Scenario,
-    out_dir: str | Path,
+    out_dir: str | Path | None = None,
     force: bool = False,
     camera: bool | None = None,
     video: bool = False,
     live: str | None = None,
     show_progress: bool | None = None,
     hooks: Sequence[Any] = (),
+    write: bool = True,
 ) -> RunOutcome:
     """Run a scenario headless; writes ``out_dir/recording.rrd`` and ``out_dir/summary.json``.
 
@@ -74,11 +83,24 @@ def run_scenario(
         live: also stream the recording to the viewer at this gRPC URL as the run goes.
         hooks: observers of a grasp's control ticks (``handsim.grasp.controller.BatchHook``; a
             benchmark's log of the inputs, say).
+        write: False: write nothing (``out_dir`` unused): the outcome holds the summary and the
+            recording's time series (``RunOutcome.series``) in memory.
 
     Raises:
         ScenarioError, OutputExistsError: bad input, before anything is written.
     """
     flag: list[int] = []
+    if not write:
+        import tempfile
+
+        from handsim.io.export import time_series
+
+        with tempfile.TemporaryDirectory(prefix="handsim-run-") as tmp, catching_signals(flag):
+            out = _run(path, Path(tmp) / "run", False, camera, show_progress, flag, False, live, tuple(hooks))
+            series, _ = time_series(out.recording)
+        return RunOutcome(out.summary, out.exit_code, None, out.task, series)
+    if out_dir is None:
+        raise OutputError("run_scenario needs out_dir, or write=False for a run held in memory")
     with catching_signals(flag):  # from the first line: a Ctrl-C anywhere ends cleanly
         return _run(path, out_dir, force, camera, show_progress, flag, video, live, tuple(hooks))
 
@@ -102,13 +124,17 @@ def _run(path: str | Path | Scenario, out_dir: str | Path, force: bool, camera: 
 
         Camera(task.sim.model, 16, 16).close()
     out = prepare_output(out_dir, force)
+    if force:
+        clear_outputs(out, OUTPUTS)  # the previous run's outputs: none stays beside the new ones
     partial = out / f".{RECORDING}.partial"
     wall0 = time.perf_counter()
     timing = Timing()
     with timing.measure("log"):
-        # one application per kind: rerun keeps a blueprint per application, so a viewer showing a
-        # finger path and a grasp lays each out as its own
-        recorder = Recorder(partial, task.sim, task.blueprint(), application_id=f"handsim_{scenario.kind}",
+        # one application per kind and per layout: rerun keeps a blueprint per application (and a
+        # viewer keeps the first it saw), so a finger path, a grasp and a run with camera frames are
+        # each laid out as their own
+        app = f"handsim_{scenario.kind}" + ("_camera" if renders else "")
+        recorder = Recorder(partial, task.sim, task.blueprint(camera=bool(renders)), application_id=app,
                             meshes=meshes, live=live)
     progress = Progress(task.total(), scenario.name, enabled=show_progress)
     sinks: list[Any] = []  # what renders frames: the recording's camera, the video
@@ -166,7 +192,9 @@ def _run(path: str | Path | Scenario, out_dir: str | Path, force: bool, camera: 
         "timing": {
             "wall_s": wall,
             "sim_s": sim_s,
-            "real_time_factor": sim_s / wall if wall > 0 else None,
+            "evaluation_sim_s": timing.evaluation_sim_s,  # a grasp's perturbation trials, simulated beside sim_s
+            # every simulated second (the task's and its evaluation's) over the wall time of the run
+            "real_time_factor": (sim_s + timing.evaluation_sim_s) / wall if wall > 0 else None,
             "step_s": timing.step,
             "ik_s": timing.ik,
             "log_s": timing.log,

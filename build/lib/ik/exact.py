@@ -22,8 +22,10 @@ from ik.result import IKResult
 __all__ = ["ExactIK", "solve_exact", "check_targets", "exact_theta12", "exact_theta12_scalar", "SCALAR_ROWS"]
 
 _BISECTIONS = 20  # bracket width (θ2 range) / 2**20 < 2e-6 rad before Newton (mixed fingers)
-_NEWTON = 4  # guarded Newton steps from a bracket of <= 2e-3 rad: 1e-3 -> 1e-6 -> 1e-12 -> eps
+_NEWTON = 4  # guarded Newton steps from the table's interpolation (~1e-6 rad off) or a bisected bracket (< 2e-6 rad)
 _SLACK = 1e-12  # [m] round-off admitted at the workspace boundary
+_EXTENDED = 8 * np.finfo(float).eps  # relative rounding of r² (a target's x² + y², the table's r²)
+
 # [rad] admitted on the MCP range: at full extension r(θ2) has a maximum, so θ2 (and with it the
 # bearing θ1) is only determined to ~sqrt(eps) ~ 1e-8 rad there; 1e-7 rad moves the tip < 1e-8 m.
 _ANGLE_SLACK = 1e-7
@@ -31,7 +33,10 @@ _ANGLE_SLACK = 1e-7
 
 def as_targets(targets: npt.ArrayLike) -> np.ndarray:
     """Validate targets: (N, 2) or (2,) finite numbers [m] -> (N, 2) float array."""
-    t = np.asarray(targets, dtype=float)
+    try:
+        t = np.asarray(targets, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"targets must be numbers [m] of shape (N, 2), got {targets!r:.60}: {exc}") from None
     if t.ndim == 1:
         t = t[None, :]
     if t.ndim != 2 or t.shape[1] != 2:
@@ -73,18 +78,21 @@ def exact_theta12(fa: FingerArrays, targets: np.ndarray) -> tuple[np.ndarray, np
     # f(θ2) = r² - goal is decreasing, f(lo) >= 0 >= f(hi). Bracket it: from the finger's table
     # when all rows share one finger, else by bisection.
     if steps_used(fa) == _NEWTON:
-        lo, hi = fa.fingers[0].theta2_bracket(goal)
+        lo, hi, t2 = fa.fingers[0].theta2_bracket(goal)  # Newton starts from the table's interpolation
     else:
         for _ in range(_BISECTIONS):
             mid = 0.5 * (lo + hi)
             above = kinematics.tip_distance_sq(lengths, lam, mid) > goal
             lo = np.where(above, mid, lo)
             hi = np.where(above, hi, mid)
+        t2 = 0.5 * (lo + hi)
     # Guarded Newton on h(θ2) = sqrt(D(θ2)) - sqrt(D_goal), D(θ2) = r²(θ2_lo) - r²(θ2) >= 0: h is
     # nearly linear even at θ2_lo, where r² has its maximum and Newton on r² would crawl.
     t2_lo = lim[:, 1, 0]
-    goal_drop = np.sqrt(np.maximum(r2_max - goal, 0.0))
-    t2 = 0.5 * (lo + hi)
+    # within rounding of full extension (r² at its maximum, where θ2 is determined only to
+    # sqrt(eps)) the root is the range's end itself: the tip is then exact, not 1e-9 m off
+    gap = np.where(r2_max - goal <= _EXTENDED * r2_max, 0.0, r2_max - goal)
+    goal_drop = np.sqrt(np.maximum(gap, 0.0))
     for _ in range(_NEWTON):
         drop, ddrop = kinematics.tip_distance_drop(lengths, lam, t2_lo, t2)
         root = np.sqrt(np.maximum(drop, 0.0))
@@ -134,10 +142,10 @@ def exact_theta12_scalar(finger: Finger, x: float, y: float) -> tuple[float, flo
     r_target = math.sqrt(r2_target)
     in_annulus = math.sqrt(r2_min) - _SLACK <= r_target <= math.sqrt(r2_max) + _SLACK
     goal = min(max(r2_target, r2_min), r2_max)
-    lo_a, hi_a = finger.theta2_bracket(np.array([goal]))
-    lo, hi = float(lo_a[0]), float(hi_a[0])
-    goal_drop = math.sqrt(max(r2_max - goal, 0.0))
-    t2 = 0.5 * (lo + hi)
+    lo_a, hi_a, start = finger.theta2_bracket(np.array([goal]))
+    lo, hi, t2 = float(lo_a[0]), float(hi_a[0]), float(start[0])
+    gap = 0.0 if r2_max - goal <= _EXTENDED * r2_max else r2_max - goal
+    goal_drop = math.sqrt(max(gap, 0.0))
     for _ in range(_NEWTON):  # as in exact_theta12: guarded Newton on sqrt(r²(θ2_lo) - r²(θ2))
         drop = 0.0
         for w, k in ws:

@@ -104,12 +104,18 @@ class Finger:
         lam = self.coupling
         return max(plo, dlo / lam), min(phi, dhi / lam)
 
-    def theta2_bracket(self, r2: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(lo, hi) θ2 [rad] bracketing r(θ2)² = r2 (r2 clipped to the reach), from a table."""
+    def theta2_bracket(self, r2: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(lo, hi, start) θ2 [rad] for r(θ2)² = r2 (r2 clipped to the reach), from a table: the
+        table's cell holding the root widened by a cell each side (within the range), so that a
+        root on a node of the table lies inside the bracket, not on its end; and the linear
+        interpolation of the cell, Newton's start."""
         grid, table = self._r2_table  # table decreases along grid
         k = np.searchsorted(-table, -r2)  # first index with table <= r2
         k = np.clip(k, 1, len(grid) - 1)
-        return grid[k - 1], grid[k]
+        r2a, r2b = table[k - 1], table[k]
+        frac = np.clip((r2a - r2) / np.where(r2a > r2b, r2a - r2b, 1.0), 0.0, 1.0)
+        start = grid[k - 1] + frac * (grid[k] - grid[k - 1])
+        return grid[np.maximum(k - 2, 0)], grid[np.minimum(k + 1, len(grid) - 1)], start
 
     @property
     def reach_range(self) -> tuple[float, float]:

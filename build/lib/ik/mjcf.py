@@ -29,12 +29,20 @@ def _compile(path: str | Path):  # -> mujoco.MjModel
     except ImportError as exc:  # pragma: no cover - mujoco is a dependency of the package
         raise ModelError("reading MJCF needs MuJoCo: pip install 'mujoco>=4.0.1'") from exc
     p = Path(path)
+    if p.is_dir():
+        raise ModelError(f"model file {str(p)!r} is a directory; give an MJCF file (.xml)")
     if not p.is_file():
         raise ModelError(f"model file {str(p)!r} does not exist")
     try:
         return mujoco.MjModel.from_xml_path(str(p))
     except ValueError as exc:
-        raise ModelError(f"model file {str(p)!r} does not compile: {str(exc).strip().splitlines()[0]}") from exc
+        raise ModelError(f"model file {str(p)!r} does not compile: {mujoco_message(exc)}") from exc
+
+
+def mujoco_message(exc: Exception) -> str:
+    """MuJoCo's error as one line: its lines joined (an XML parse error's first line alone says
+    only "XML parse error 8:"; its line number is on the next)."""
+    return "; ".join(line.strip() for line in str(exc).strip().splitlines() if line.strip()).replace(":;", ":")
 
 
 #: The three in-plane joints of a finger (θ1, θ2, θ3 of the paper), by the suffix of their names:

@@ -573,7 +573,10 @@ class NeuralIK:
         Args:
             targets: (N, 2) fingertip targets [m], N fixed across calls.
         """
-        t = np.asarray(targets, dtype=float)
+        try:
+            t = np.asarray(targets, dtype=float)
+        except (TypeError, ValueError) as exc:
+            raise InputError(f"targets must be numbers [m] of shape (N, 2), got {targets!r:.60}: {exc}") from None
         if self._track_last is not None and self._track_rows is not None and np.array_equal(t, self._track_rows.target):
             return self._track_last  # same targets as the last tick: the same solution, no learning
         if self._track_rows is None or self._track_rows.target.shape != t.shape:

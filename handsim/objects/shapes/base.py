@@ -20,13 +20,15 @@ from typing import TYPE_CHECKING, Any, ClassVar
 import numpy as np
 
 from handsim.errors import ScenarioError
-from handsim.objects.geometry import MeshSection, plane_section, surface_match
+from handsim.objects.geometry import MeshSection, plane_section, revolution_twist, surface_match
 
 if TYPE_CHECKING:  # trimesh and MuJoCo only where a mesh or a geom is built
     import mujoco
     import trimesh
 
-__all__ = ["Shape", "REGISTRY"]
+__all__ = ["Shape", "REGISTRY", "RADIAL_TWIST"]
+
+RADIAL_TWIST = 0.1  # [rad] a surface of revolution's facets twist its normals by up to this (a 32-gon's π/32)
 
 #: Every shape class by its name (``[object] shape``), filled as the shape modules are imported.
 REGISTRY: dict[str, type[Shape]] = {}
@@ -45,14 +47,13 @@ class Shape(ABC):
         name: its ``[object] shape`` name.
         size_doc: what ``[object] size`` lists for it, with units.
         size_names: the dataclass fields ``[object] size`` fills, in order.
-        radial: every vertical plane through its centre cuts it alike (a sphere): fingers'
-            planes may turn through the centre (``[grasp] abduction = "converge"``).
+    Its ``radial`` (every vertical plane through its centre cuts it alike: a sphere, a standing
+    can) is measured on its mesh (``geometry.revolution_twist`` within ``RADIAL_TWIST``).
     """
 
     name: ClassVar[str]
     size_doc: ClassVar[str]
     size_names: ClassVar[tuple[str, ...]]
-    radial: ClassVar[bool] = False
 
     def __init_subclass__(cls, **kwargs: Any) -> None:
         super().__init_subclass__(**kwargs)
@@ -86,13 +87,19 @@ class Shape(ABC):
         return self.build_mesh()
 
     @functools.cached_property
-    def _meshes(self) -> tuple[trimesh.Trimesh, trimesh.Trimesh]:
-        """(surface, collision), both moved so that the collision mesh's bounding box is centred."""
+    def _meshes(self) -> tuple[trimesh.Trimesh, trimesh.Trimesh, np.ndarray]:
+        """(surface, collision, shift): both moved by shift (3,) [m] so that the collision mesh's
+        bounding box is centred."""
         surface, collision = self.build_mesh(), self.build_collision_mesh()
         shift = -collision.bounds.mean(axis=0)
         surface.apply_translation(shift)
         collision.apply_translation(shift)
-        return surface, collision
+        return surface, collision, shift
+
+    @property
+    def body_shift(self) -> np.ndarray:
+        """(3,) what moves ``build_mesh``'s frame onto the body frame [m]."""
+        return self._meshes[2].copy()
 
     @property
     def _mesh(self) -> trimesh.Trimesh:
@@ -115,6 +122,18 @@ class Shape(ABC):
     @functools.cached_property
     def _collision_vertices(self) -> np.ndarray:
         return np.asarray(self._meshes[1].vertices, dtype=float)
+
+    @functools.cached_property
+    def center_mass(self) -> np.ndarray:
+        """(3,) its centre of mass in its body frame, of uniform density [m]."""
+        return np.asarray(self._mesh.center_mass, dtype=float)
+
+    @functools.cached_property
+    def radial(self) -> bool:
+        """Every vertical plane through its centre cuts it alike (a surface of revolution about
+        the vertical): fingers' planes may turn through its centre (``[grasp] abduction``)."""
+        v, f = self._arrays
+        return revolution_twist(v, f, np.zeros(3)) <= RADIAL_TWIST
 
     @property
     def rest_height(self) -> float:

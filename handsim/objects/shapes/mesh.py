@@ -72,7 +72,7 @@ class MeshShape(Shape):
 
     # -- the mesh ---------------------------------------------------------------------------------
     @functools.cached_property
-    def _loaded(self) -> tuple[trimesh.Trimesh, tuple[str, ...]]:
+    def _loaded(self) -> tuple[trimesh.Trimesh, tuple[str, ...], np.ndarray]:
         import trimesh
 
         where = f"mesh {self.path!r}"
@@ -85,12 +85,9 @@ class MeshShape(Shape):
         mesh = loaded.copy()
         mesh.apply_scale(self.scale)
         notes: list[str] = []
-        merged = len(mesh.vertices)
         mesh.merge_vertices()
         mesh.update_faces(mesh.nondegenerate_faces())
         mesh.remove_unreferenced_vertices()
-        if len(mesh.vertices) < merged:
-            notes.append(f"merged {merged - len(mesh.vertices)} duplicate vertices")
         if len(mesh.faces) == 0:
             raise ScenarioError(f"{where} is degenerate: every triangle has no area")
         if not mesh.is_watertight:
@@ -127,18 +124,26 @@ class MeshShape(Shape):
             hint = "; is it in metres already? (scale = 1)" if self.scale < 1 else ""
             raise ScenarioError(f"{where} is {np.round(ext, 5).tolist()} m across, smaller than a hand grasps (at "
                                 f"least {SMALLEST} m across){hint}")
+        pose = np.eye(4)
         if self.rest == "stable":
             transforms, probabilities = trimesh.poses.compute_stable_poses(mesh, n_samples=1)
             if len(transforms):
-                mesh.apply_transform(transforms[int(np.argmax(probabilities))])
+                pose = np.asarray(transforms[int(np.argmax(probabilities))], dtype=float)
+                mesh.apply_transform(pose)
                 notes.append(f"rests in its most probable stable pose (p = {float(np.max(probabilities)):.2f})")
         elif self.rest != "file":
             raise ScenarioError(f"[object] rest must be 'file' (as the file stands, +z up) or 'stable' (its most probable "
                                 f"stable pose), got {self.rest!r}")
-        return mesh, tuple(notes)
+        return mesh, tuple(notes), pose
 
     def build_mesh(self) -> trimesh.Trimesh:
         return self._loaded[0].copy()
+
+    @property
+    def rest_transform(self) -> np.ndarray:
+        """(4, 4) what turned the file's mesh (scaled) to rest as it does (identity: as the file
+        stands), before its body frame's centring."""
+        return self._loaded[2].copy()
 
     @property
     def mended(self) -> tuple[str, ...]:
@@ -147,18 +152,25 @@ class MeshShape(Shape):
 
     @functools.cached_property
     def collision(self) -> tuple[list[tuple[np.ndarray, np.ndarray]], str, float]:
-        """Its collision geometry in its body frame: convex pieces [(vertices, faces)], how they
-        came ("convex hull" or the decomposition's origin), and the hull's largest gap from the
-        surface [m]."""
+        """Its collision geometry in the file's frame (as ``build_mesh``): convex pieces
+        [(vertices, faces)], how they came ("convex hull" or the decomposition's origin), and the
+        hull's largest gap from the surface [m]."""
         from handsim.objects.decompose import decompose, hull_gap
 
-        mesh = self._mesh
+        mesh = self._loaded[0]
         gap = hull_gap(mesh)
         if gap <= self.hull_tolerance:
             hull = mesh.convex_hull
             return [(np.asarray(hull.vertices, dtype=float), np.asarray(hull.faces, dtype=np.int64))], "convex hull", gap
         pieces, where = decompose(mesh, self.max_pieces, beside=Path(self.path), source=f"mesh {self.path!r}")
         return pieces, f"{len(pieces)} convex pieces ({where})", gap
+
+    def build_collision_mesh(self) -> trimesh.Trimesh:
+        import trimesh
+
+        joined = trimesh.util.concatenate([trimesh.Trimesh(v, f, process=False) for v, f in self.collision[0]])
+        assert isinstance(joined, trimesh.Trimesh)
+        return joined
 
     def add_geom(self, body: mujoco.MjsBody, spec: mujoco.MjSpec, mass: float, geom: dict[str, Any]) -> None:
         """Its visual mesh (the original, drawn, not collided) and its collision pieces, each a
@@ -173,7 +185,9 @@ class MeshShape(Shape):
         body.add_geom(name=f"{name}_visual", type=mujoco.mjtGeom.mjGEOM_MESH, meshname=f"{name}_visual_mesh", contype=0,
                       conaffinity=0, group=2, mass=0, density=0, rgba=geom.get("rgba", [0.7, 0.7, 0.7, 1.0]))
         pieces, _, _ = self.collision
+        shift = self.body_shift
         for k, (v, f) in enumerate(pieces):
+            v = np.asarray(v, dtype=float) + shift  # into the body frame, as the surface was
             piece = name if k == 0 else f"{name}_{k}"
             spec.add_mesh(name=f"{piece}_mesh", uservert=np.asarray(v, dtype=float).ravel().tolist(),
                           userface=np.asarray(f, dtype=int).ravel().tolist())

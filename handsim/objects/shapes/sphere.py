@@ -19,7 +19,6 @@ class Sphere(Shape):
     name = "sphere"
     size_doc = "(radius,)"
     size_names = ("radius",)
-    radial = True
 
     def build_mesh(self) -> trimesh.Trimesh:
         import trimesh

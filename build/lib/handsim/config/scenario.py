@@ -95,4 +95,4 @@ def scenario_from_tables(p: Path, raw: Mapping[str, Any], source: str | None = N
         what = "is a directory" if model.is_dir() else "does not exist"
         raise ScenarioError(f"{src}: [scenario] model {config.scenario.model!r} {what} (looked for {where}); give an MJCF "
                             "file, relative to the scenario file")
-    return Scenario(p, kind, config.scenario.name, model, config.scenario.seed, config)
+    return Scenario(p, kind, config.scenario.name or p.stem, model, config.scenario.seed, config)

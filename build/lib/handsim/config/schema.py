@@ -18,7 +18,7 @@ from typing import Any, get_type_hints
 from handsim.errors import ScenarioError
 
 __all__ = ["Field", "Check", "Schema", "key", "table_schema", "schema_of", "validate", "positive", "non_negative",
-           "all_positive", "between", "one_of", "REQUIRED"]
+           "all_positive", "between", "one_of", "coerce", "REQUIRED"]
 
 REQUIRED = object()
 
@@ -96,7 +96,9 @@ def _type_name(v: Any) -> str:
     )
 
 
-def _coerce(where: str, f: Field, v: Any) -> Any:
+def coerce(where: str, f: Field, v: Any) -> Any:
+    """A value of key ``f`` checked and converted (numbers to float, lists to tuples); ``where``
+    names it in the ScenarioError."""
     def bad(what: str) -> ScenarioError:
         return ScenarioError(f"{where} must be {what}, got {_type_name(v)} {v!r}")
 
@@ -158,7 +160,7 @@ def validate(source: str, raw: Mapping[str, Any], schema: Schema) -> dict[str, d
         for key, f in keys.items():
             where = f"{source}: [{table}] {key}"
             if key in given:
-                values[key] = _coerce(where, f, given[key])
+                values[key] = coerce(where, f, given[key])
             elif f.default is REQUIRED:
                 raise ScenarioError(f"{where} is missing ({f.doc})")
             else:

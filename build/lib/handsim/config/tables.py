@@ -14,9 +14,9 @@ __all__ = ["ScenarioTable", "IKTable", "RecordingTable", "COMMON"]
 class ScenarioTable:
     """``[scenario]``: what the scenario is."""
 
-    name: str = key("string", doc="scenario name")
     kind: str = key("string", doc="what the scenario does: one of the kinds in handsim.tasks.KINDS")
     model: str = key("string", doc="MJCF scene, relative to the scenario file")
+    name: str = key("string", "", doc="scenario name (empty: the file's name without .toml)")
     description: str = key("string", "", doc="one line for people")
     seed: int = key("integer", 0, check=non_negative, doc="seed of the IK and of any noise")
     timestep: float = key("number", 0.0, check=between(0, 0.05), doc="physics timestep, 0 keeps the model's [s]")

@@ -30,7 +30,7 @@ from typing import Protocol
 import numpy as np
 
 from handsim.grasp.fingers import FingerRows
-from handsim.grasp.phases import CLOSE, HOLD, LIFT, SQUEEZE, min_jerk
+from handsim.grasp.phases import CLOSE, HOLD, LIFT, PALM_RISE, SQUEEZE, min_jerk
 from handsim.objects.body import GraspObject
 from handsim.physics.sensors import ContactSensors
 
@@ -45,7 +45,7 @@ FORCE_DEADBAND = 0.05  # a force within 5% of the plan is left as it is
 # re-centring on the first touch: the palm moves by where the object was sensed over
 # RECENTRE_TICKS, by at most RECENTRE_MAX [m] a side (a palm on the object rising by PALM_RISE [m]
 # meanwhile), the touching fingers backed off by BACKOFF [m] along their pressing directions
-RECENTRE_TICKS, RECENTRE_MAX, PALM_RISE, BACKOFF = 15, 0.02, 0.004, 0.004
+RECENTRE_TICKS, RECENTRE_MAX, BACKOFF = 15, 0.02, 0.004
 SEEK_LEAD = 0.003  # [m] how far ahead of its tip a finger seeking the object has its target
 RESUME_STEP = 2.5e-4  # [m] a tick: how fast the fingers go back to their plan after a re-centring
 RECENTRE_MIN = 0.002  # [m] an object sensed nearer than this to where it was perceived is left alone
@@ -263,8 +263,8 @@ class ClosedLoop:
             new_sims, at = np.unique(sims[idx], return_index=True)
             sel = idx[at]  # each simulation's first touching row
             pos, normal = sensors.point(sims[sel], fingers[sel]), sensors.normal(sims[sel], fingers[sel])
-            goal = np.array([self.perceived[int(i)].offset_from_contact(p, nrm, self.rows.normal[row])
-                             for i, row, p, nrm in zip(new_sims, rows[sel], pos, normal)]).reshape(-1, 3)
+            goal = np.array([self.perceived[int(i)].offset_from_contact(p, nrm)
+                             for i, p, nrm in zip(new_sims, pos, normal)]).reshape(-1, 3)
             far = np.linalg.norm(goal, axis=1) >= RECENTRE_MIN
             self.recentre_at[new_sims[~far]] = -2  # sensed where planned: nothing to correct, ever
             new_sims, goal = new_sims[far], goal[far]

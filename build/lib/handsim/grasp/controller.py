@@ -31,7 +31,9 @@ from handsim.physics.batching import batch_of, start_from
 from handsim.physics.sensors import ContactSensors
 from ik import make_solver
 
-__all__ = ["GraspBatch", "BatchHook"]
+__all__ = ["GraspBatch", "BatchHook", "STEP_CHUNK"]
+
+STEP_CHUNK = 500  # physics steps stepped between two checks for a signal (a hand's 500 steps: ~50 ms)
 
 
 class BatchHook(Protocol):
@@ -123,7 +125,7 @@ class GraspBatch:
             self._command(moving, timing)
             for h in hooks:
                 h.before_step(k)
-            self._step(live, timing)
+            self._step(live, timing, check)
             self.monitor.record(k, live, sched.phase_now, st, self.sensors)
             self._end_phases(live & sched.last_now())
             for h in hooks:
@@ -193,15 +195,23 @@ class GraspBatch:
         self.ik_ticks.append(dt)
         self.ik_moving.append(True)
 
-    def _step(self, live: np.ndarray, timing: Any) -> None:
-        """One tick of physics for the live simulations, then their health (diverged ones retired)."""
+    def _step(self, live: np.ndarray, timing: Any, check: Callable[[], None]) -> None:
+        """One tick of physics for the live simulations, then their health (diverged ones retired).
+        A tick of more than ``STEP_CHUNK`` steps (a tiny timestep) is stepped in chunks, ``check``
+        between them: a signal is honoured within a chunk."""
         st, every = self.state, bool(live.all())
         sims = np.flatnonzero(live)
         ids: Any = slice(None) if every else sims  # a view when every simulation steps
         t0 = time.perf_counter()
         error = None
+        left = self.steps_per_tick
         try:
-            self.batch.step(None if every else sims, nstep=self.steps_per_tick, stage=mujoco.mjtStage.mjSTAGE_VEL)
+            while left > 0:
+                n = min(left, STEP_CHUNK)
+                self.batch.step(None if every else sims, nstep=n, stage=mujoco.mjtStage.mjSTAGE_VEL)
+                left -= n
+                if left:
+                    check()
         except mujoco.batch.SimulationError as exc:
             error = exc
         if timing is not None:

@@ -77,8 +77,8 @@ class Health:
                 self.failed[i] = (f"physics diverged at {when}: a contact penetrates {deep[j] * 1e3:.1f} mm "
                                   f"(bound {bound[j] * 1e3:.0f} mm)")
 
-    def phase_end(self, batch: mujoco.batch.Batch, sims: Sequence[int], phases: Sequence[str], scratch: mujoco.MjData,
-                  clocks: np.ndarray) -> list[int]:
+    def phase_end(self, batch: mujoco.batch.Batch, sims: Sequence[int] | np.ndarray, phases: Sequence[str],
+                  scratch: mujoco.MjData, clocks: np.ndarray) -> list[int]:
         """MuJoCo's warnings of simulations ending a phase (``phases``, by name) at ``clocks`` [s];
         returns those that failed now."""
         out = []

@@ -16,9 +16,14 @@ from handsim.grasp.variant import GraspVariant
 from handsim.physics.quat import quat_angle, quat_relative
 from handsim.physics.sensors import ContactSensors
 
-__all__ = ["GraspMonitor", "GraspMetrics", "GraspOutcome", "LIFT_WINDOW"]
+__all__ = ["GraspMonitor", "GraspMetrics", "GraspOutcome", "LIFT_WINDOW", "mm"]
 
 LIFT_WINDOW = 0.3  # [s] the end of the lift over which the regulated forces are averaged
+
+
+def mm(metres: float, digits: int = 1) -> str:
+    """A length in millimetres for a message, rounded to ``digits`` (never "-0.0")."""
+    return f"{round(metres * 1e3, digits) + 0.0:.{digits}f}"
 
 
 class GraspMonitor:
@@ -113,7 +118,11 @@ class GraspMonitor:
         turn = quat_angle(rel_q.reshape(-1, 4), np.broadcast_to(ref_q, (t, n, 4)).reshape(-1, 4)).reshape(t, n)
         self.slip = np.where(has_hold, np.where(hold, drift, 0.0).max(axis=0), 0.0)
         self.rotation = np.where(has_hold, np.where(hold, turn, 0.0).max(axis=0), 0.0)
-        self.deepest = self.deep.max(axis=0)
+        if self._sensors is not None:  # each finger's pad's deepest sinking (n, F), the rigid parts' (n,) [m]
+            pads, rigid = self._sensors.decode_depths(self.raw)
+            self.pad_deepest, self.deepest = pads.max(axis=0), rigid.max(axis=0)
+        else:
+            self.pad_deepest, self.deepest = np.zeros((n, len(self._lam))), self.deep.max(axis=0)
         self.coupling = np.where(np.isnan(self.dip_error), 0.0, self.dip_error).max(axis=0)
         # before the hand first touches it the object should not move
         touched, first_touch, _ = first_and_last(self.touching)
@@ -133,20 +142,21 @@ class GraspMonitor:
         (``data`` is a scratch copy; the simulation goes on unchanged)."""
         mujoco.mj_forward(model, data)
         v = self.variants[i]
-        obj = v.object_geom
+        ob = v.object_body
         f6 = np.zeros(6)
         out = []
         for k in range(data.ncon):
             c = data.contact[k]
             g1, g2 = int(c.geom[0]), int(c.geom[1])
-            if obj not in (g1, g2):
+            b1, b2 = int(model.geom_bodyid[g1]), int(model.geom_bodyid[g2])
+            if ob not in (b1, b2):
                 continue
-            other = g2 if g1 == obj else g1
-            body = int(model.geom_bodyid[other])
+            first = b1 == ob  # the object is geom1
+            body = b2 if first else b1
             if body not in parts:
                 continue  # the table, say: not the hand
             mujoco.mj_contactForce(model, data, k, f6)
-            normal = c.frame[:3] * (1.0 if g1 == obj else -1.0)  # the frame's normal points from geom1 to geom2
+            normal = c.frame[:3] * (1.0 if first else -1.0)  # the frame's normal points from geom1 to geom2
             finger, segment = parts[body]
             out.append({"finger": finger, "link": model.body(body).name, "segment": segment, "force_n": float(f6[0]),
                         "normal": normal.tolist()})
@@ -161,28 +171,29 @@ class GraspMonitor:
         links: dict[str, int] = {}
         for c in self.contacts[i]:
             links[c["link"]] = links.get(c["link"], 0) + 1
-        return GraspMetrics(**{
-            "lift_m": float(obj_z - self.z0[i]),
-            "slip_during_hold_m": float(self.slip[i]),
-            "rotation_during_hold_rad": float(self.rotation[i]),
-            "before_contact": {"displacement_m": float(self.moved_before[i]), "rotation_rad": float(self.turned_before[i])},
-            "contacts": self.contacts[i],
-            "normal_force_n": {when: {n: float(f) for n, f in zip([*v.sim.finger_names, "palm"], forces[i]) if f > 0}
+        return GraspMetrics(
+            lift_m=float(obj_z - self.z0[i]),
+            slip_during_hold_m=float(self.slip[i]),
+            rotation_during_hold_rad=float(self.rotation[i]),
+            before_contact={"displacement_m": float(self.moved_before[i]), "rotation_rad": float(self.turned_before[i])},
+            contacts=self.contacts[i],
+            normal_force_n={when: {n: float(f) for n, f in zip([*v.sim.finger_names, "palm"], forces[i]) if f > 0}
                                for when, forces in (("end_of_squeeze", self.force_squeezed),
                                                     ("end_of_lift", self.force_lifted),
                                                     (f"last_{LIFT_WINDOW:g}_s_of_lift_mean", self.force_lifted_mean),
                                                     ("end_of_hold", self.force_held))},
-            "contacts_per_link": links,
+            contacts_per_link=links,
             # planned fingers off the object at the end of the hold (lost in the lift, say): the
             # grasp may still hold, and the count says on how many fingers
-            "fingers_without_contact": sorted(set(v.active) - {c["finger"] for c in self.contacts[i]}),
-            "slip_during_lift_m": lift_slip,
-            "max_penetration_m": float(self.deepest[i]),
-            "coupling_max_error_rad": {n: float(e) for n, e in zip(v.sim.finger_names, self.coupling[i])},
-            "ik_unconverged": int(self.unconverged[i]),
-            "perturbation": perturbation,
-            "recentred_m": recentred,
-        })
+            fingers_without_contact=sorted(set(v.active) - {c["finger"] for c in self.contacts[i]}),
+            slip_during_lift_m=lift_slip,
+            max_penetration_m=float(self.deepest[i]),
+            pad_penetration_m={n: float(d) for n, d in zip(v.sim.finger_names, self.pad_deepest[i])},
+            coupling_max_error_rad={n: float(e) for n, e in zip(v.sim.finger_names, self.coupling[i])},
+            ik_unconverged=int(self.unconverged[i]),
+            perturbation=perturbation,
+            recentred_m=recentred,
+        )
 
     def verdict(self, i: int, metrics: GraspMetrics) -> list[str]:
         """The reasons simulation i failed its success criteria (none: ok)."""
@@ -196,18 +207,21 @@ class GraspMonitor:
             hint = (f"; the grip's friction, μ {v.obj.friction:g} × {normal:.1f} N of planned normal force = "
                     f"{grip:.1f} N, is below the object's weight, {weight:.1f} N: raise [grasp] grip_force or the "
                     "friction, or lower [object] mass" if grip < weight else "")
-            reasons.append(f"object rose {lift * 1e3:.1f} mm, less than min_lift = {succ.min_lift * 1e3:.0f} mm "
-                           f"(it slipped out of the hand{hint})")
+            rise = v.motion.lift_height
+            where = (f"the object stayed in the hand, {mm(rise - lift)} mm lower than it was held" if metrics.contacts
+                     else "the hand lost it")
+            reasons.append(f"object rose {mm(lift)} mm, less than min_lift = {mm(succ.min_lift, 0)} mm "
+                           f"(the palm rose {mm(rise, 0)} mm; {where}{hint})")
         if v.durations["hold"] > 0 and slip > succ.max_slip:
-            reasons.append(f"object slipped {slip * 1e3:.1f} mm relative to the palm during the hold "
-                           f"(allowed {succ.max_slip * 1e3:.1f} mm)")
+            reasons.append(f"object slipped {mm(slip)} mm relative to the palm during the hold "
+                           f"(allowed {mm(succ.max_slip)} mm)")
         tests = metrics.perturbation or {}
         ev = v.config.evaluation
         for name, r in tests.items():
             if "pass" in r and not r["pass"]:
                 why = [] if r["contact"] else ["lost contact with the hand"]
                 if r["displacement_m"] > ev.max_displacement:
-                    why.append(f"moved {r['displacement_m'] * 1e3:.1f} mm (allowed {ev.max_displacement * 1e3:.0f})")
+                    why.append(f"moved {mm(r['displacement_m'])} mm (allowed {mm(ev.max_displacement, 0)})")
                 if r["rotation_rad"] > ev.max_rotation:
                     why.append(f"turned {np.degrees(r['rotation_rad']):.1f}° (allowed {np.degrees(ev.max_rotation):.0f}°)")
                 reasons.append(f"perturbation {name}: pushed with {ev.perturbation_g:g} × its weight for {ev.duration:g} s "
@@ -217,7 +231,14 @@ class GraspMonitor:
             reasons.append(f"object turned {np.degrees(turn):.1f}° relative to the palm during the hold "
                            f"(allowed {np.degrees(succ.max_rotation):.1f}°, max_rotation = {succ.max_rotation:.4g} rad)")
         if deepest > succ.max_penetration:
-            reasons.append(f"a contact penetrated {deepest * 1e3:.2f} mm (allowed {succ.max_penetration * 1e3:.1f} mm)")
+            reasons.append(f"a rigid contact (a bone, the palm or the table) penetrated the object {mm(deepest, 2)} mm "
+                           f"(allowed {mm(succ.max_penetration)} mm)")
+        hand = v.sim.hand
+        for f, depth in metrics.pad_penetration_m.items():
+            pulp = float(hand.pulp[hand.index(f)])
+            if depth > pulp:
+                reasons.append(f"the {f}'s pad sank {mm(depth, 2)} mm into the object, deeper than its pulp "
+                               f"({mm(pulp)} mm: bone would meet it)")
         return reasons
 
 
@@ -236,7 +257,9 @@ class GraspMetrics:
         contacts_per_link: those contacts counted by link.
         fingers_without_contact: planned fingers off the object at the end of the hold.
         slip_during_lift_m: its motion relative to the palm over the lift [m] (None: no lift).
-        max_penetration_m: the deepest contact with it [m].
+        max_penetration_m: the deepest contact with it of a rigid part: a bone (a finger's
+            proximal or middle link), the palm or the table [m].
+        pad_penetration_m: how deep each finger's pad (a compliant pulp) sank into it [m].
         coupling_max_error_rad: each finger's largest |θ3 - λ θ2| [rad].
         ik_unconverged: control ticks on which an IK row did not converge.
         perturbation: the perturbation trials after the hold (None: not run).
@@ -253,6 +276,7 @@ class GraspMetrics:
     fingers_without_contact: list[str]
     slip_during_lift_m: float | None
     max_penetration_m: float
+    pad_penetration_m: dict[str, float]
     coupling_max_error_rad: dict[str, float]
     ik_unconverged: int
     perturbation: dict[str, dict[str, Any]] | None

@@ -7,6 +7,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+# A palm planned on the object (or within PALM_RISE [m] of it) rises by PALM_RISE while its
+# fingers close, so that they wrap it rather than press it into the palm (the closed loop); a plan
+# whose palm gap is searched no higher is an enveloping grasp (the planner's grasp_type).
+PALM_RISE = 0.004
+
 
 def min_jerk(s: np.ndarray) -> np.ndarray:
     """Minimum-jerk profile 0 -> 1 over s in [0, 1] (elementwise)."""
@@ -64,5 +69,6 @@ PHASES: tuple[Phase, ...] = (
 
 
 PHASE_INDEX = {p.name: k for k, p in enumerate(PHASES)}
+WAIT_MAX = 50  # ticks the closed loop may hold a simulation's schedule, in all (0.5 s at 100 Hz)
 CLOSE = PHASE_INDEX["close"]  # the first phase whose ticks run the IK
 SQUEEZE, LIFT, HOLD = PHASE_INDEX["squeeze"], PHASE_INDEX["lift"], PHASE_INDEX["hold"]

@@ -38,14 +38,18 @@ import numpy as np
 
 from handsim.curves import paper_curve
 from handsim.errors import ScenarioError
+from handsim.grasp.approach import Approach, TurnedObject, approaches, floor, to_world
+from handsim.grasp.phases import PALM_RISE
 from handsim.objects.body import GraspObject
 from handsim.physics.simulation import Simulation
 from ik import Finger, solve_exact
 
-__all__ = ["FingerPlan", "GraspPlan", "plan_grasp"]
+__all__ = ["FingerPlan", "GraspPlan", "Refusals", "plan_grasp", "plan_chosen", "finger_sets", "grasp_type", "grip_for_load"]
 
 PATH_POINTS = 25  # points of each approach path
 MIN_MARGIN = 0.05  # [rad] every target keeps this far from its joint limits
+GAP_STEP = 0.01  # [m] the palm gaps searched are this far apart at most (and at least 5)
+PHI_STEPS = 7  # contact angles searched from contact_angle_max down to 0 (every 1/6 of it)
 
 
 @dataclass(frozen=True)
@@ -69,6 +73,7 @@ class GraspPlan:
     margin: float  # smallest distance of any target's joints from their limits [rad]
     fingers: dict[str, FingerPlan]
     plane_angles: np.ndarray  # (F,) every finger's plane joint (abduction) angle [rad], 0 where none
+    approach: Approach = Approach("top")  # the palm's orientation (``handsim.grasp.approach``)
 
 
 def _rotate(axis: np.ndarray, angle: float, v: np.ndarray) -> np.ndarray:
@@ -207,18 +212,45 @@ def open_poses(finger: Finger, rot: np.ndarray) -> list[np.ndarray]:
     return [first] + [np.array([first[0], t]) for t in np.linspace(first[1], hi2 - OPEN_MARGIN, 5)[1:]]
 
 
-def _finger_plan(finger: Finger, origin: np.ndarray, rot: np.ndarray, obj: GraspObject, phi: float, force: float,
-                 clearance: float, r_tip: float, table_top: float, kp: np.ndarray,
-                 torque_limit: np.ndarray) -> tuple[FingerPlan, float] | None:
+@dataclass
+class Refusals:
+    """Why the planner's candidates were refused, counted by reason, so that a grasp out of range
+    says what stops it: ``strongest`` holds, per finger, the largest normal force its servos'
+    torque limits allow at a contact refused for torque [N]."""
+
+    counts: dict[str, int] = dataclasses.field(default_factory=dict)
+    strongest: dict[str, float] = dataclasses.field(default_factory=dict)
+    asked: dict[str, float] = dataclasses.field(default_factory=dict)
+
+    def add(self, reason: str) -> None:
+        self.counts[reason] = self.counts.get(reason, 0) + 1
+
+    def main(self) -> str | None:
+        return max(self.counts, key=lambda r: self.counts[r]) if self.counts else None
+
+
+Floor = tuple[np.ndarray, float]  # the table top in the plan frame: x is n·x - c above it (``approach.floor``)
+
+
+def _finger_plan(finger: Finger, origin: np.ndarray, rot: np.ndarray, obj: GraspObject | TurnedObject, phi: float,
+                 force: float, clearance: float, r_tip: float, floor: Floor, kp: np.ndarray,
+                 torque_limit: np.ndarray, why: Refusals | None = None) -> tuple[FingerPlan, float] | None:
     """One finger's contact, squeeze target and approach path in its vertical plane (origin,
-    axes ``rot``); points on the plane are worked in (s, z), s = p·u along its horizontal u."""
+    axes ``rot``); points on the plane are worked in (s, z), s = p·u along its horizontal u.
+    None where there is none (the reason counted in ``why``)."""
+    why = why if why is not None else Refusals()
     u = horizontal(rot)
     section = obj.section(origin, u)
     if section is None:
+        why.add("missed")
         return None
     s0 = float(origin @ u)
     side = 1.0 if s0 > section.centre[0] else -1.0
-    p, n = section.contact(side, phi)
+    hit = section.contact(side, phi)
+    if hit is None:
+        why.add("missed")
+        return None
+    p, n = hit
 
     def world(sz: np.ndarray) -> np.ndarray:
         return origin + np.outer(sz[:, 0] - s0, u) + np.outer(sz[:, 1] - origin[2], [0.0, 0.0, 1.0])
@@ -228,21 +260,30 @@ def _finger_plan(finger: Finger, origin: np.ndarray, rot: np.ndarray, obj: Grasp
 
     pre_xz = p + n * r_tip + np.array([side * clearance, 0.0])  # approach sideways, then press along -n
     touch_xz = p + n * r_tip  # the pad just touching
-    if min(pre_xz[1], touch_xz[1]) - r_tip < table_top + TABLE_CLEARANCE:
+    up, table_at = floor
+    if float((world(np.array([pre_xz, touch_xz])) @ up).min()) - r_tip < table_at + TABLE_CLEARANCE:
+        why.add("table")
         return None
     pre, touch = plane(np.array([pre_xz, touch_xz]))
     normal_world = n[0] * u + np.array([0.0, 0.0, n[1]])
     n_plane = normal_world @ rot  # outward normal in the finger plane
     at_touch = solve_exact(finger, touch[None], best_effort=True)
     if not at_touch.converged[0]:
+        why.add("reach")
         return None
     jac = finger.jacobian(at_touch.theta[0, :2])  # (2, 2) [m/rad]
     sq = touch + jac @ ((jac.T @ (-n_plane)) / kp) * force
     torque = jac.T @ (-n_plane * force)  # joint torques that press with the force [N m]
     if np.any(np.abs(torque) > torque_limit):
+        why.add("torque")
+        per_newton = np.abs(jac.T @ n_plane)  # [N m] per newton pressed
+        strongest = float(np.min(torque_limit / np.maximum(per_newton, 1e-12)))
+        why.strongest[finger.name] = max(why.strongest.get(finger.name, 0.0), strongest)
+        why.asked[finger.name] = float(force)
         return None
     ends = solve_exact(finger, np.array([pre, sq]), best_effort=True)
     if not ends.converged.all():
+        why.add("reach")
         return None
     margin = min(_margin(finger, ends.theta[0]), _margin(finger, ends.theta[1]))
     def world_xz(points: np.ndarray) -> np.ndarray:
@@ -251,12 +292,13 @@ def _finger_plan(finger: Finger, origin: np.ndarray, rot: np.ndarray, obj: Grasp
 
     def clear(points: np.ndarray, margin: float) -> bool:
         xz = world_xz(points)
-        return bool(section.outside(xz, margin).all() and (xz[:, 1] - r_tip >= table_top + TABLE_CLEARANCE).all())
+        height = (origin + points @ rot.T) @ up  # above the table, along its normal
+        return bool(section.outside(xz, margin).all() and (height - r_tip >= table_at + TABLE_CLEARANCE).all())
 
-    def descends_clear(tip: np.ndarray) -> bool:
+    def descends_clear(theta_open: np.ndarray) -> bool:
         """The open fingertip, lowered onto the grasp from above, passes beside the object (on
         the finger's side of it) or stays above it."""
-        sz = world_xz(tip[None])[0]
+        sz = world_xz(finger.tip(theta_open[None]))[0]
         beside = side * (sz[0] - section.centre[0]) >= section.half_width + 0.5 * r_tip
         above = sz[1] - r_tip >= section.top
         return bool(beside or above)
@@ -265,32 +307,62 @@ def _finger_plan(finger: Finger, origin: np.ndarray, rot: np.ndarray, obj: Grasp
     goal = ends.theta[0, :2]
     half = np.clip(2 * s, 0, 1), np.clip(2 * s - 1, 0, 1)
 
-    def usable(path: np.ndarray, needs_ik: bool) -> bool:
-        reachable = not needs_ik or bool(solve_exact(finger, path, best_effort=True).converged.all())
-        return reachable and clear(path[:-1], 0.5 * r_tip)
+    def usable(path: np.ndarray, thetas: np.ndarray | None) -> bool:
+        """The tip's path reachable (``thetas`` None: solved for) and clear of the object and the
+        table. (Its links are not checked: in an enveloping grasp they wrap the object as the pad
+        closes, and a check that kept them clear refused the grasp that holds it on the palm.)"""
+        if thetas is None and not bool(solve_exact(finger, path, best_effort=True).converged.all()):
+            return False
+        return clear(path[:-1], 0.5 * r_tip)
 
     chosen = None
     for theta_open in open_poses(finger, rot):
         open_tip = finger.tip(theta_open[None])[0]
-        if not descends_clear(open_tip):
+        if not descends_clear(theta_open):
             continue
         # Candidate approach paths, most human-like first.
         curl_then_swing = np.column_stack([theta_open[0] + half[1][:, 0] * (goal[0] - theta_open[0]),
                                            theta_open[1] + half[0][:, 0] * (goal[1] - theta_open[1])])
+        sweep = theta_open + s * (goal - theta_open)
         candidates = [
-            ("paper curve", _similarity_path(open_tip, pre, PATH_POINTS), True),
-            ("joint sweep", finger.tip(theta_open + s * (goal - theta_open)), False),
-            ("curl, then swing", finger.tip(curl_then_swing), False),
+            ("paper curve", _similarity_path(open_tip, pre, PATH_POINTS), None),
+            ("joint sweep", finger.tip(sweep), sweep),
+            ("curl, then swing", finger.tip(curl_then_swing), curl_then_swing),
         ]
-        chosen = next(((kind, path, theta_open) for kind, path, needs_ik in candidates if usable(path, needs_ik)), None)
+        chosen = next(((kind, path, theta_open) for kind, path, thetas in candidates if usable(path, thetas)), None)
         if chosen is not None:
             break
     if chosen is None:
+        why.add("path")
         return None
     kind, path, theta_open = chosen
     contact_world = world(p[None])[0]
     return FingerPlan(finger.name, contact_world, normal_world, path, sq, ends.theta[1], kind, float(force),
                       theta_open), margin
+
+
+def table_top(sim: Simulation) -> float:
+    """The height of the scene's table top [m] (-inf: no table)."""
+    table = sim.hand.table_geom
+    return float(sim.data.geom_xpos[table][2] + sim.model.geom_size[table][2]) if table >= 0 else -np.inf
+
+
+def _refusal(why: Refusals, grip_force: float) -> str:
+    """What stopped every candidate, in words, with what to change."""
+    reason = why.main()
+    if reason == "torque":
+        f = min(why.strongest, key=lambda k: why.strongest[k] / max(why.asked[k], 1e-12))
+        return (f"the servos' torque limits let {f} press at most {why.strongest[f]:.1f} N where it would touch, less than "
+                f"the {why.asked[f]:.1f} N planned ([grasp] grip_force = {grip_force:g} N): lower grip_force")
+    if reason == "table":
+        return f"its contacts lie too low: a fingertip would come within {TABLE_CLEARANCE * 1e3:.0f} mm of the table"
+    if reason == "path":
+        return "no approach path of the fingertips passes clear of it (it is too large for the open hand)"
+    if reason == "missed":
+        return "a finger's plane misses it at every palm placement"
+    if reason == "margin":
+        return f"every placement puts a joint within {MIN_MARGIN:g} rad of its limit"
+    return "it is out of the fingers' reach within their joint limits (too large or too small for the hand)"
 
 
 def _torque_weights(origin: np.ndarray, idx: list[int], fingers: list[str], sides: dict[str, float],
@@ -313,9 +385,9 @@ def _torque_weights(origin: np.ndarray, idx: list[int], fingers: list[str], side
     return dict(zip(major, w.tolist()))
 
 
-def plan_grasp(sim: Simulation, obj: GraspObject, fingers: list[str], grip_force: float, clearance: float,
-               gap: tuple[float, float], palm_offset: float, phi_max: float, source: str,
-               converge: bool = False) -> GraspPlan:
+def plan_grasp(sim: Simulation, obj: GraspObject | TurnedObject, fingers: list[str], grip_force: float,
+               clearance: float, gap: tuple[float, float], palm_offset: float, phi_max: float, source: str,
+               converge: bool = False, floor: Floor | None = None) -> GraspPlan:
     """Search palm placements and contact angles for a grasp of ``obj`` with ``fingers``.
 
     ``converge``: around a sphere, each finger whose plane turns about the vertical (MCP
@@ -335,8 +407,11 @@ def plan_grasp(sim: Simulation, obj: GraspObject, fingers: list[str], grip_force
     palm0 = sim.data.xpos[hand.palm_body].copy()
     palm_half = float(sim.model.geom_size[hand.palm_geom][2])
     r_tips = {f: float(hand.tip_radius[k]) for k, f in zip(idx, fingers)}
-    table = hand.table_geom
-    table_top = float(sim.data.geom_xpos[table][2] + sim.model.geom_size[table][2]) if table >= 0 else -np.inf
+    if floor is None:
+        floor = (np.array([0.0, 0.0, 1.0]), table_top(sim))
+    palm_box = np.asarray(sim.model.geom_size[hand.palm_geom], dtype=float)  # its collision box's half sizes [m]
+    # the lowest the palm may be along the table's normal: its box clear of the table
+    palm_low = floor[1] + TABLE_CLEARANCE + float(np.abs(floor[0]) @ palm_box)
     kp = {f: hand.gains[k] for k, f in zip(idx, fingers)}  # (2,) [N m/rad]
     torque_limit = {f: hand.torque_limits[k] for k, f in zip(idx, fingers)}
     centre = obj.centre
@@ -357,7 +432,7 @@ def plan_grasp(sim: Simulation, obj: GraspObject, fingers: list[str], grip_force
     # Which side of the object each finger is on: the larger group presses with grip_force.
     sides = {f: (1.0 if origin0[k][0] - palm0[0] > 0 else -1.0) for k, f in zip(idx, fingers)}
     majority = 1.0 if sum(sides.values()) >= 0 else -1.0
-    # Palm y: the object's centre under the centroid of the planned forces (each finger's plane
+    # Palm y: the object's centre of mass under the centroid of the planned forces (each finger's plane
     # weighted by the force it will press with; the opposing fingers share the others' sum), so
     # that the grip carries the weight without a roll about x. For a pinch between two parallel
     # planes a distance Δ apart this is midway: the contacts antipodal but for 2 asin(Δ / 2r), the
@@ -366,22 +441,33 @@ def plan_grasp(sim: Simulation, obj: GraspObject, fingers: list[str], grip_force
     pressing = {f: weights[f] for f in fingers if sides[f] == majority}
     share = sum(pressing.values()) / max(1, len(fingers) - len(pressing))
     planned = np.array([pressing.get(f, share) for f in fingers])
-    palm_y = centre[1] - float(planned @ (origin0[idx, 1] - palm0[1]) / planned.sum())
-    aims = [k for k in idx if converge and obj.shape.radial and joints[k].turns_about_vertical()]
+    palm_y = obj.com[1] - float(planned @ (origin0[idx, 1] - palm0[1]) / planned.sum())
+    aims = [k for k in idx if converge and obj.radial and joints[k].turns_about_vertical()]
     fixed = [k for k in idx if k not in aims]
     idle = [k for k in range(len(joints)) if k not in idx and joints[k].turns_about_vertical()]
     if aims and fixed:  # the planes that cannot turn through the centre, centred on it
         palm_y = centre[1] - float(np.mean(origin0[fixed, 1] - palm0[1]))
+    if abs(floor[0][1]) > 0.5:  # the table beside the palm (a side approach): the palm raised clear of it
+        short = palm_low - np.array([centre[0], palm_y, top + gap[0] + palm_half]) @ floor[0]
+        if short > 0:
+            palm_y += short / floor[0][1]
     missed = sorted(f for k, f in zip(idx, fingers) if k not in aims
                     and obj.section(origin0[k] + [0.0, palm_y - palm0[1], 0.0], horizontal(rot[k])) is None)
     if missed:
-        raise ScenarioError(f"{source}: [object] {shape} of size [{dims}] m is missed by the plane of finger(s) "
-                            f"{', '.join(missed)}; make it longer or use fewer [grasp] fingers")
+        ys = ", ".join(f"{origin0[sim.finger_names.index(f), 1] + palm_y - palm0[1]:.3g}" for f in missed)
+        half_y = obj.footprint[1]
+        raise MissedPlanes(f"{source}: [object] {shape} of size [{dims}] m is missed by the plane of finger(s) "
+                            f"{', '.join(missed)} (at y = {ys} m; the object spans y {centre[1] - half_y:.3g} .. "
+                            f"{centre[1] + half_y:.3g} m across the fingers): a larger object, or fewer [grasp] fingers")
     order = sorted(zip(idx, fingers), key=lambda kf: sides[kf[1]] != majority)  # majority first
     minority = [f for f in fingers if sides[f] != majority]
+    why = Refusals()
 
     def candidate(dx: float, g: float, phi: float) -> GraspPlan | None:
         palm = np.array([centre[0] + dx, palm_y, top + g + palm_half])
+        if palm @ floor[0] < palm_low:  # the palm would sink into the table
+            why.add("table")
+            return None
         shift = palm - palm0
         psi = psi0
         if aims:
@@ -401,22 +487,30 @@ def plan_grasp(sim: Simulation, obj: GraspObject, fingers: list[str], grip_force
                 force = grip_force * weights[f]
             else:
                 sec = obj.section(o, horizontal(r))
-                nx = abs(sec.contact(sides[f], phi)[1][0]) if sec is not None else 1.0
+                hit = sec.contact(sides[f], phi) if sec is not None else None
+                nx = abs(hit[1][0]) if hit is not None else 1.0
                 force = pushed / (len(minority) * max(nx, 1e-3))
-            fp = _finger_plan(sim.fingers[k], o, r, obj, phi, force, clearance, r_tips[f], table_top,
-                              kp[f], torque_limit[f])
+            fp = _finger_plan(sim.fingers[k], o, r, obj, phi, force, clearance, r_tips[f], floor,
+                              kp[f], torque_limit[f], why)
             if fp is None:
                 return None
             if sides[f] == majority:
                 pushed += force * abs(fp[0].normal_world[0])
             plans[f] = dataclasses.replace(fp[0], balancing=sides[f] != majority)
             margin = min(margin, fp[1])
-        return GraspPlan(palm, float(phi), float(margin), plans, psi) if margin >= MIN_MARGIN else None
+        if margin < MIN_MARGIN:
+            why.add("margin")
+            return None
+        return GraspPlan(palm, float(phi), float(margin), plans, psi)
 
     # The plan kept maximises (φ, -gap, margin) in that order, so search φ from high to low and the
-    # gap from low to high: the first (φ, gap) with a feasible palm offset holds the answer.
-    for phi in np.linspace(0.0, phi_max, 7)[::-1]:
-        for g in np.linspace(gap[0], gap[1], 5):
+    # gap from low to high: the first (φ, gap) with a feasible palm offset holds the answer. Last,
+    # contacts above the equator (an object too thin for a pad to reach below it, a marker on the
+    # table): a pinch there presses the object down by F sin|φ| and friction must lift it, so
+    # |φ| stays within half the friction cone's angle, atan(μ) / 2.
+    above = -0.5 * float(np.arctan(obj.friction))
+    for phi in [*np.linspace(0.0, phi_max, PHI_STEPS)[::-1], *np.linspace(0.0, above, 3)[1:]]:
+        for g in np.linspace(gap[0], gap[1], max(5, int(np.ceil((gap[1] - gap[0]) / GAP_STEP)) + 1)):
             best: GraspPlan | None = None
             for dx in np.linspace(-palm_offset, palm_offset, 13):
                 plan = candidate(float(dx), float(g), float(phi))
@@ -424,6 +518,110 @@ def plan_grasp(sim: Simulation, obj: GraspObject, fingers: list[str], grip_force
                     best = plan
             if best is not None:
                 return best
-    raise ScenarioError(f"{source}: [object] {shape} of size [{dims}] m is out of the hand's grasp range: no palm "
-                        f"placement lets {', '.join(fingers)} reach it within their joint limits")
+    raise ScenarioError(f"{source}: [object] {shape} of size [{dims}] m: no palm placement lets "
+                        f"{', '.join(fingers)} grasp it: {_refusal(why, grip_force)}")
 
+
+
+class MissedPlanes(ScenarioError):
+    """A finger's plane does not cut the object: the least informative refusal."""
+
+
+def finger_sets(sim: Simulation) -> list[list[str]]:
+    """The finger sets a grasp chosen from the object tries, best first: every finger that opposes
+    the others (the thumb) with a run of the others side by side, the longest runs first and, of
+    runs as long, the one nearest the thumb (a person pinches with the index, not the little
+    finger). A run is contiguous because a finger between two that touch cannot stay out of the
+    way, and the thumb is in every set because nothing opposes the fingers without it."""
+    joints = plane_joints(sim)
+    palm0 = sim.data.xpos[sim.hand.palm_body]
+    usable = [k for k, j in enumerate(joints) if j.upright() is not None]
+    origin = {k: joints[k].frame(joints[k].upright() or 0.0)[0] for k in usable}
+    side = {k: float(np.sign(origin[k][0] - palm0[0])) for k in usable}
+    majority = 1.0 if sum(side.values()) >= 0 else -1.0
+    opposers = [k for k in usable if side[k] != majority]
+    if not opposers:
+        return [[sim.finger_names[k] for k in usable]]
+    thumb_y = float(np.mean([origin[k][1] for k in opposers]))
+    row = sorted((k for k in usable if side[k] == majority), key=lambda k: origin[k][1])  # side by side across y
+    sets: list[tuple[int, float, list[int]]] = []
+    for n in range(len(row), 0, -1):
+        for s in range(len(row) - n + 1):
+            run = row[s:s + n]
+            sets.append((-n, float(np.mean([abs(origin[k][1] - thumb_y) for k in run])), run))
+    sets.sort(key=lambda t: (t[0], t[1]))
+    return [[sim.finger_names[k] for k in sorted(run + opposers)] for _, _, run in sets]
+
+
+GRIP_SAFETY = 1.5  # the grip exceeds what friction needs by half: a person's margin is 10-40 % above slip in a
+# steady lift (Westling & Johansson, "Factors influencing the force control during precision grip", Exp. Brain
+# Res. 1984), and the load here is taken without the cage a contact below the equator adds
+GRIP_MIN = 0.5  # [N] the least a finger presses with: ten times the force loop's deadband on it, felt by its sensor
+
+
+def grip_for_load(load: float, friction: float, pressing: int) -> float:
+    """The normal force each of ``pressing`` fingers presses with so that friction carries
+    ``load`` [N] with ``GRIP_SAFETY`` to spare: the opposing side presses back as hard, so the
+    contacts' normal forces sum to twice the pressing side's, and friction carries μ times
+    that (the Coulomb bound, with no help from the cage); at least ``GRIP_MIN``."""
+    return max(GRIP_MIN, GRIP_SAFETY * load / (2.0 * friction * max(1, pressing)))
+
+
+def _pressing(sim: Simulation, fingers: list[str]) -> int:
+    """How many of ``fingers`` press on the larger side (the others, the thumb, balance them)."""
+    joints = plane_joints(sim)
+    palm0 = sim.data.xpos[sim.hand.palm_body]
+    side = [float(np.sign(joints[k].frame(joints[k].upright() or 0.0)[0][0] - palm0[0]))
+            for k in (sim.finger_names.index(f) for f in fingers)]
+    return max(side.count(1.0), side.count(-1.0))
+
+
+def plan_chosen(sim: Simulation, obj: GraspObject, fingers: list[str] | None, approach: str, grip_force: float | None,
+                clearance: float, gap: tuple[float, float], palm_offset: float, phi_max: float, source: str,
+                converge: bool = False, load: float = 0.0) -> GraspPlan:
+    """The grasp of ``obj``: for each of its approaches (``approach.approaches``: "top", "side" or
+    "auto"), best first, with ``fingers`` or, None, with each of ``finger_sets`` in turn, the
+    first the planner can place (every finger's plane cuts the object and reaches its contact
+    within its range and torque), turned into the world. ``grip_force`` None or 0: each set's
+    from ``load`` [N] (``grip_for_load``). Refused with the first approach's and
+    the first set's reason when none can.
+
+    Raises:
+        ScenarioError: no approach and no finger set grasps it.
+    """
+    sets = [list(fingers)] if fingers else finger_sets(sim)
+    grips = {tuple(fs): grip_force if grip_force else grip_for_load(load, obj.friction, _pressing(sim, fs)) for fs in sets}
+    first: ScenarioError | None = None  # the first refusal of a set whose planes all cut the object
+    missed: ScenarioError | None = None
+    tried = []
+    for a in approaches(obj, approach):
+        view = obj if a.name == "top" and a.yaw == 0 else TurnedObject(obj, a.rotation)
+        fl = floor(a, obj.centre, table_top(sim))
+        tried.append(f"{'from above' if a.name == 'top' else 'from the side'} at yaw {np.degrees(a.yaw):.0f}°")
+        for fs in sets:
+            try:
+                return to_world(plan_grasp(sim, view, fs, grips[tuple(fs)], clearance, gap, palm_offset, phi_max, source,
+                                           converge, floor=fl), a, obj.centre)
+            except MissedPlanes as exc:
+                missed = missed or exc
+            except ScenarioError as exc:
+                first = first or exc
+    first = first or missed
+    assert first is not None
+    also = "" if fingers else ", nor with fewer fingers (the thumb and every run of side-by-side fingers)"
+    raise ScenarioError(f"{first} (approached {tried[0]}{also}; also tried: {', '.join(tried[1:]) or 'nothing else'})")
+
+
+def grasp_type(plan: GraspPlan, gap_max: float) -> str:
+    """The plan's grasp by a person's names for it (Feix et al., "The GRASP taxonomy of human
+    grasp types", IEEE THMS 2016): the palm on the object (its gap searched no higher than the
+    closed loop's palm rise) is an enveloping grasp; else by the fingers opposing the thumb, one a
+    pinch, two a tripod, more a wrap, from above a fingertip wrap and from the side a side wrap."""
+    if gap_max <= PALM_RISE:
+        return "enveloping"
+    pressing = sum(not fp.balancing for fp in plan.fingers.values())
+    if pressing <= 1:
+        return "pinch"
+    if pressing == 2:
+        return "tripod"
+    return "fingertip wrap" if plan.approach.name == "top" else "side wrap"

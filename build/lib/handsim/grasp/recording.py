@@ -68,14 +68,18 @@ class GraspRecording:
             self.rec.style(f"/plots/contact/{name}", rr.SeriesLines(colors=[self.colours[name]], names=[name]))
         for part in ("palm", "total"):
             self.rec.style(f"/plots/contact/{part}", rr.SeriesLines(colors=[self.colours[part]], names=[part]))
-        v.reset_to_start()  # the desired paths at the grasp pose, in the world
+        # the desired paths in the palm's frame, under its body's entity: they move with the hand
+        # (the plan holds the finger planes' angles fixed relative to the palm)
+        v.reset_to_start()
         origin0, rot = sim.plane_frames()
-        shift = v.plan.palm - sim.data.xpos[v.palm_body]
+        palm = sim.data.xpos[v.palm_body]
+        palm_rot = sim.data.xmat[v.palm_body].reshape(3, 3)
+        palm_entity = f"/world/bodies/{sim.model.body(v.palm_body).name}"
         for f, fp in v.plan.fingers.items():
             k = names.index(f)
             pts = np.vstack([fp.approach, fp.squeeze[None]])
-            world = origin0[k] + shift + pts @ rot[k].T
-            self.rec.static(f"/world/desired/{f}/path", rr.LineStrips3D([world], colors=[DESIRED], radii=[0.0005]))
+            local = (origin0[k] + pts @ rot[k].T - palm) @ palm_rot  # world -> palm frame
+            self.rec.static(f"{palm_entity}/desired/{f}/path", rr.LineStrips3D([local], colors=[DESIRED], radii=[0.0005]))
         self.trails = {f: [] for f in v.active}
         self.active, self.n_active = list(v.active), len(v.active)
         self.tip_sites = sim.hand.tip_sites[v.active_idx]

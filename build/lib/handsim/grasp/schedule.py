@@ -14,12 +14,10 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from handsim.grasp.phases import PHASE_INDEX, PHASES
+from handsim.grasp.phases import PHASE_INDEX, PHASES, WAIT_MAX
 from handsim.grasp.variant import GraspVariant
 
 __all__ = ["Schedule", "WAIT_MAX"]
-
-WAIT_MAX = 50  # ticks the closed loop may hold a simulation's schedule, in all (0.5 s at 100 Hz)
 
 
 class Schedule:

@@ -36,12 +36,13 @@ class GraspTask:
     def total(self) -> float:
         return self.variant.total()
 
-    def blueprint(self) -> rrb.Blueprint:
+    def blueprint(self, camera: bool = False) -> rrb.Blueprint:
         from handsim.io.recording import camera_eye, layout
 
-        plots = [("contact normal force [N]", "/plots/contact"), ("object height [m]", "/plots/object"),
-                 ("joint angles [rad]", "/plots/joints")]
-        return layout("hand", plots, eye=camera_eye(self.sim, "opposition"))
+        joints = [(f, f"/plots/joints/{f}") for f in self.sim.finger_names]  # a tab a finger: θ1, θ2, θ3 each
+        plots: list = [("contact normal force [N]", "/plots/contact"), ("object height [m]", "/plots/object"),
+                       ("joint angles [rad]", joints)]
+        return layout("hand", plots, eye=camera_eye(self.sim, "opposition"), camera=camera)
 
     def summary_extra(self) -> dict[str, Any]:
         return {**self.variant.describe(), "metrics": self.metrics}
@@ -69,6 +70,8 @@ class GraspTask:
             raise
         self.results = outcome.phases
         self.metrics = {**outcome.metrics.to_dict(), "ik_per_tick_us": self._ik_per_tick_us()}
+        trials = outcome.metrics.perturbation or {}
+        ctx.timing.evaluation_sim_s += len(trials) * self.variant.config.evaluation.duration
         self.batch.final_data(0, self.sim.data)  # the whole final state, contacts included
         if outcome.failed:
             raise SimulationError(outcome.reasons[0])

@@ -11,14 +11,16 @@ import numpy as np
 
 from handsim.config.scenario import Scenario
 from handsim.errors import ScenarioError
-from handsim.grasp.phases import PHASES, Phase, along, arc_lengths, min_jerk
-from handsim.grasp.planner import GraspPlan, open_pose, plan_grasp
+from handsim.grasp.phases import PHASES, WAIT_MAX, Phase, along, arc_lengths, min_jerk
+from handsim.grasp.planner import GraspPlan, grasp_type, open_pose, plan_chosen
 from handsim.grasp.plans import PlanCache
 from handsim.objects.body import GraspObject, make_shape
 from handsim.objects.scene import check_on_table, insert_object
+from handsim.objects.shapes.mesh import MeshShape
 from handsim.physics.batching import STATE
+from handsim.physics.budget import MASS_RATIO, check_memory, check_steps, check_timestep, mass_range
 from handsim.physics.names import OBJECT_BODY, TABLE_GEOM
-from handsim.physics.sensors import add_contact_sensors
+from handsim.physics.sensors import CONTACT_SLOTS, add_contact_sensors
 from handsim.physics.simulation import Simulation, load_spec
 from handsim.tasks.schemas import GraspConfig
 from ik.mjcf import finger_names
@@ -37,6 +39,15 @@ def perceive(obj: GraspObject, p: Any, seed: int) -> tuple[GraspObject, tuple[fl
     told = dataclasses.replace(obj, position=(obj.position[0] + dx, obj.position[1] + dy))
     return told, (float(dx), float(dy), float(dyaw))
 
+
+# A mesh left alone on the table for REST_CHECK_S must have settled where it was put: moved less
+# than the closed loop's RECENTRE_MIN (what it does not correct), turned less than the hold's
+# default max_rotation, and be still at the end (a tessellated egg rocks onto its true low point
+# and stops; pieces chattering on the table rock at up to 2 mm/s and 0.1 rad/s, measured on the
+# banana, without going anywhere; an apple balanced on a bump was past 0.06 m/s in 0.5 s).
+REST_CHECK_S = 0.5  # [s]
+REST_MOVE, REST_TURN = 0.002, 0.0873  # [m], [rad]
+REST_SPEED, REST_SPIN = 0.01, 0.5  # [m/s], [rad/s] at the end
 
 class GraspVariant:
     """One grasp scenario, planned and scheduled; validated here (exit 2 on bad input).
@@ -58,44 +69,58 @@ class GraspVariant:
         assert isinstance(cfg, GraspConfig)
         o = cfg.object
         try:
-            self.obj = GraspObject(make_shape(o.shape, tuple(o.size)), o.mass, o.friction, (o.position[0], o.position[1]))
+            mesh = (scenario.path.parent / o.mesh).resolve() if o.mesh else None
+            shape = make_shape(o.shape, tuple(o.size), mesh, o.scale, o.rest, o.max_pieces, cfg.success.max_penetration)
+            self.obj = GraspObject(shape, o.mass, o.friction, (o.position[0], o.position[1]), yaw=o.yaw)
             self.perceived, self.perception_error = perceive(self.obj, cfg.perception, scenario.seed)
         except ScenarioError as exc:
             raise ScenarioError(f"{scenario.path}: [object] {exc}") from exc
         spec = load_spec(scenario.model)
         # the physics has the true object; the planner's frame is the perceived one, its axes
         # aligned: relative to it the true object is turned by minus the perceived yaw
-        self.true_obj = dataclasses.replace(self.obj, yaw=-self.perception_error[2]) if self.perception_error[2] else self.obj
+        self.true_obj = (dataclasses.replace(self.obj, yaw=self.obj.yaw - self.perception_error[2]) if self.perception_error[2]
+                         else self.obj)
         insert_object(spec, self.true_obj)
         add_contact_sensors(spec, finger_names(spec))
         timestep = cfg.scenario.timestep or None
         self.sim = Simulation(scenario.model, spec=spec, timestep=timestep)
         model = self.sim.model
         self._check_on_table()
-        g = cfg.grasp
-        self.active = self._active_fingers(g.fingers)
-
-        def plan() -> GraspPlan:
-            return plan_grasp(self.sim, self.perceived, self.active, g.grip_force, g.clearance, (g.gap[0], g.gap[1]),
-                              g.palm_offset, g.contact_angle_max, str(scenario.path), converge=g.abduction == "converge")
-
-        # The plan depends on the hand, the object's geometry and pose and the grasp table, not on
-        # its mass, friction or the seed: a sweep over those plans once.
-        key = (str(scenario.model), float(self.sim.timestep), self.perceived.shape, self.perceived.position,
-               tuple(self.active), g.grip_force, g.clearance, tuple(g.gap), g.palm_offset, g.contact_angle_max, g.abduction)
-        self.plan: GraspPlan = plan() if plans is None else plans.get(key, plan)
-        self.active_idx = np.array([self.sim.finger_names.index(f) for f in self.active])
-        self._arc = {f: arc_lengths(fp.approach) for f, fp in self.plan.fingers.items()}
+        self.active = self._active_fingers(cfg.grasp.fingers)
         self.motion = m = cfg.motion
         self.steps_per_tick = max(1, round(1.0 / (m.control_rate * self.sim.timestep)))
         self.ticks_per_frame = max(1, round(m.control_rate / cfg.recording.rate))
         self.durations = {p.name: float(getattr(m, p.name)) for p in PHASES}  # the phases' names are [motion]'s keys
+        self._check_budget()
+        g = cfg.grasp
+        # what the grip must carry: the weight, the perturbation test's push on top of it and the
+        # lift's peak acceleration (a min-jerk rise of h in T peaks at 10 h / (√3 T²))
+        ev = cfg.evaluation
+        accel = 10 * m.lift_height / (np.sqrt(3) * m.lift**2) if m.lift > 0 else 0.0
+        push = ev.perturbation_g if ev.perturbation else 0.0
+        self.load = self.obj.mass * (float(np.linalg.norm(model.opt.gravity)) * (1 + push) + accel)  # [N]
+
+        def plan() -> GraspPlan:
+            return plan_chosen(self.sim, self.perceived, self.active if g.fingers else None, g.approach, g.grip_force,
+                               g.clearance, (g.gap[0], g.gap[1]), g.palm_offset, g.contact_angle_max, str(scenario.path),
+                               converge=g.abduction == "converge", load=self.load)
+
+        # The plan depends on the hand, the object's geometry and pose and the grasp table, not on
+        # its mass, friction or the seed: a sweep over those plans once.
+        key = (str(scenario.model), float(self.sim.timestep), self.perceived.shape, self.perceived.position,
+               tuple(g.fingers) or "chosen", g.approach, g.grip_force or (self.load, o.friction), g.clearance,
+               tuple(g.gap), g.palm_offset, g.contact_angle_max, g.abduction)
+        self.plan: GraspPlan = plan() if plans is None else plans.get(key, plan)
+        if not g.fingers:
+            self.active = [f for f in self.sim.finger_names if f in self.plan.fingers]
+        self.active_idx = np.array([self.sim.finger_names.index(f) for f in self.active])
+        self._arc = {f: arc_lengths(fp.approach) for f, fp in self.plan.fingers.items()}
         self.sim.set_plane_angles(self.plan.plane_angles)
         _, rot = self.sim.plane_frames()  # the planes as the plan turned them
         self.open = np.array([self.plan.fingers[f.name].theta_open if f.name in self.plan.fingers else open_pose(f, r)
                               for f, r in zip(self.sim.fingers, rot)])  # (F, 2) [rad]
         self.object_body = model.body(OBJECT_BODY).id
-        self.object_geom = model.geom(OBJECT_BODY).id
+        self.object_geoms = {int(g) for g in np.flatnonzero(model.geom_bodyid == self.object_body)}
         hand = self.sim.hand
         if hand.palm_body < 0:
             raise ScenarioError(f"{scenario.model}: the hand needs a palm: a free body welded to a mocap target")
@@ -104,6 +129,8 @@ class GraspVariant:
         self._palm_mocap = hand.palm_mocap
         self.schedule = self.phase_paths()
         self._check_start_clear()
+        if self.obj.shape.name == "mesh":
+            self._check_rests()
         # the start state, as MuJoCo's state vector (a run starts there, alone or in a batch)
         self.reset_to_start()
         self.start = np.empty(mujoco.mj_stateSize(model, STATE))
@@ -115,7 +142,9 @@ class GraspVariant:
         self.recentre = self.closed_loop and cfg.grasp.recentre
         self.planned_force = np.array([self.plan.fingers[f].force for f in self.active])  # (A,) [N]
         # (A, 2) each active finger's planned pressing direction (the inward normal) in its plane
-        inward = np.array([-(self.plan.fingers[f].normal_world @ rot[k])
+        # (the planes at the model's palm pose: the plan frame, where the normal is Rᵀ n)
+        turn = self.plan.approach.rotation
+        inward = np.array([-((turn.T @ self.plan.fingers[f].normal_world) @ rot[k])
                            for f, k in zip(self.active, self.active_idx)])
         self.planned_inward = inward / np.linalg.norm(inward, axis=1, keepdims=True)
 
@@ -125,7 +154,8 @@ class GraspVariant:
         return PlanCache()
 
     def _active_fingers(self, names: tuple[str, ...]) -> list[str]:
-        """The active fingers: ``[grasp] fingers``, each a finger of the model (none: all of them)."""
+        """The active fingers: ``[grasp] fingers``, each a finger of the model (none: all of them
+        until the plan chooses its own, ``plan_chosen``)."""
         model_fingers = list(self.sim.finger_names)
         if not names:
             return model_fingers
@@ -157,7 +187,7 @@ class GraspVariant:
 
     def _palm(self, phase: Phase, s: np.ndarray) -> np.ndarray:
         """(T, 3) palm target [m] at phase fractions s (T,)."""
-        up = np.array([0.0, 0.0, self.motion.approach_height])
+        up = self.plan.approach.away * self.motion.approach_height  # above it, or beside it (a side approach)
         lift = np.array([0.0, 0.0, self.motion.lift_height])
         return self.plan.palm + phase.above(s)[:, None] * up + phase.lifted(s)[:, None] * lift
 
@@ -189,6 +219,9 @@ class GraspVariant:
         mujoco.mj_resetData(sim.model, d)
         d.mocap_pos[self._palm_mocap] = self._palm(PHASES[0], np.zeros(1))[0]
         d.qpos[self._palm_qadr : self._palm_qadr + 3] = d.mocap_pos[self._palm_mocap]
+        quat = np.empty(4)  # the approach's turn of the palm's model orientation
+        mujoco.mju_mulQuat(quat, self.plan.approach.quat, sim.model.qpos0[self._palm_qadr + 3 : self._palm_qadr + 7])
+        d.mocap_quat[self._palm_mocap] = d.qpos[self._palm_qadr + 3 : self._palm_qadr + 7] = quat
         sim.set_plane_angles(self.plan.plane_angles)
         sim.set_pose(self.open)
         sim.command(self.open)
@@ -211,6 +244,28 @@ class GraspVariant:
         if problem:
             raise ScenarioError(f"{source}: [object] {problem}")
 
+    def _check_budget(self) -> None:
+        """Refuse what the run cannot do (``handsim.physics.budget``): a timestep that would soften
+        the model's contacts, a mass the solver cannot carry beside the hand, more steps or memory
+        than a run takes."""
+        cfg, model, source = self.config, self.sim.model, self.scenario.path
+        check_timestep(model, str(source), cfg.scenario.timestep or None)
+        lo, hi = mass_range(model, exclude=model.body(OBJECT_BODY).id)
+        if not lo <= self.obj.mass <= hi:
+            raise ScenarioError(f"{source}: [object] mass = {self.obj.mass:g} kg is outside what the solver carries beside "
+                                f"this hand: {lo:.3g} .. {hi:.3g} kg ({MASS_RATIO:g} times its lightest body each way)")
+        tick = self.steps_per_tick * self.sim.timestep
+        ticks = sum(max(1, round(d / tick)) if d > 0 else 0 for d in self.durations.values())
+        ev = cfg.evaluation
+        trials = 9 * max(1, round(ev.duration / tick)) if ev.perturbation else 0  # six pushes, three shakes
+        check_steps(float(ticks + trials) * self.steps_per_tick, str(source),
+                    "the grasp ([motion]'s durations, the perturbation test) at this timestep")
+        # per tick: the schedule (palm, phase, targets) and the monitor's raw rows (poses, joints, sensors)
+        nf = len(self.sim.finger_names)
+        per_tick = 8 * (3 + 3 + 2 * len(self.active) + 6 + 8 + 3 * nf + 2 + (nf + 1) * (1 + CONTACT_SLOTS) + 2 * (3 * nf + 2))
+        self.memory_bytes = float(ticks + WAIT_MAX) * per_tick
+        check_memory(self.memory_bytes, str(source), "the grasp's schedule and metrics ([motion]'s durations)")
+
     def _check_start_clear(self) -> None:
         """Refuse an object that the hand's start pose (palm above the grasp, fingers open) already
         penetrates: the run would start inside it."""
@@ -220,24 +275,63 @@ class GraspVariant:
         for i in range(d.ncon):
             c = d.contact[i]
             g1, g2 = int(c.geom[0]), int(c.geom[1])
-            if self.object_geom not in (g1, g2) or table in (g1, g2) or c.dist >= 0:
+            if not self.object_geoms & {g1, g2} or table in (g1, g2) or c.dist >= 0:
                 continue
-            other = g2 if g1 == self.object_geom else g1
+            other = g2 if g1 in self.object_geoms else g1
             body = model.body(int(model.geom_bodyid[other])).name
             raise ScenarioError(
                 f"{self.scenario.path}: [object] at position {list(self.obj.position)} m overlaps the hand's start pose "
                 f"({body} is {-c.dist * 1e3:.1f} mm inside it); move the object, or raise [motion] approach_height")
+
+    def _check_rests(self) -> None:
+        """Refuse a mesh that does not rest as it was put down (the file's orientation, its
+        centre of mass beyond what it stands on, or on a point that tips): left alone on the
+        table under the hand's start pose for ``REST_CHECK_S`` it rolls or topples (the
+        constants' comment), and the plan made for it would meet an object that has gone."""
+        self.reset_to_start()
+        model, d = self.sim.model, self.sim.data
+        body = self.object_body
+        p0, q0 = d.xpos[body].copy(), d.xquat[body].copy()
+        for _ in range(max(1, round(REST_CHECK_S / model.opt.timestep))):
+            mujoco.mj_step(model, d)
+        moved = float(np.linalg.norm(d.xpos[body] - p0))
+        turned = float(2 * np.arccos(np.clip(abs(float(np.dot(d.xquat[body], q0))), 0.0, 1.0)))
+        vel = np.empty(6)
+        mujoco.mj_objectVelocity(model, d, mujoco.mjtObj.mjOBJ_BODY, body, vel, 0)
+        still = np.linalg.norm(vel[3:]) <= REST_SPEED and np.linalg.norm(vel[:3]) <= REST_SPIN
+        if moved > REST_MOVE or turned > REST_TURN or not still:
+            o = self.config.object
+            how = ("as the file stands (+z up)" if o.rest == "file" else "in the stable pose trimesh found")
+            hint = '; use rest = "stable"' if o.rest == "file" else ""
+            raise ScenarioError(f"{self.scenario.path}: [object] mesh {o.mesh!r} does not rest on the table {how}: left "
+                                f"alone it moved {moved * 1e3:.1f} mm and turned {np.degrees(turned):.1f}° in "
+                                f"{REST_CHECK_S:g} s (rolling or toppling){hint}")
 
     # -- the summary --------------------------------------------------------------------------
     def describe(self) -> dict[str, Any]:
         """The object and the plan, for the summary."""
         o = self.obj
         dx, dy, dyaw = self.perception_error
+        shape = o.shape
+        geometry: dict[str, Any] = {"extents_m": shape.extents.tolist(), "volume_m3": float(shape.mesh().volume),
+                                    "rest_height_m": shape.rest_height, "yaw_rad": o.yaw}
+        if isinstance(shape, MeshShape):
+            pieces, how, gap = shape.collision
+            geometry.update(mesh=shape.path, scale=shape.scale, rest=shape.rest, mended=list(shape.mended),
+                            resting_pose=shape.rest_transform.tolist(), collision_pieces=len(pieces), collision=how,
+                            hull_gap_m=gap)
+        else:
+            geometry.update(collision_pieces=1, collision="convex hull")
+        plan = self.plan
         return {
-            "object": {"shape": o.shape.name, "size_m": list(o.size), "mass_kg": o.mass, "friction": o.friction,
-                       "position_m": list(o.position),
+            "object": {"shape": shape.name, "size_m": list(o.size), "mass_kg": o.mass, "friction": o.friction,
+                       "position_m": list(o.position), **geometry,
                        "perceived": {"position_m": list(self.perceived.position), "yaw_rad": dyaw,
                                      "error": {"dx_m": dx, "dy_m": dy, "yaw_rad": dyaw}}},
+            "grasp": {"type": grasp_type(plan, self.config.grasp.gap[1]), **plan.approach.describe(),
+                      "fingers": list(self.active), "chosen": not self.config.grasp.fingers,
+                      "grip_force_n": float(np.mean([fp.force for fp in plan.fingers.values() if not fp.balancing])),
+                      "grip_from_load": not self.config.grasp.grip_force, "load_n": self.load},
             "plan": {
                 "palm_m": self.plan.palm.tolist(),
                 "contact_angle_rad": self.plan.contact_angle,

@@ -29,6 +29,7 @@ _LIBRARIES: dict[str, tuple[tuple[str, ...], ...]] = {
 }
 _HEADLESS_ORDER = ("egl", "osmesa")
 _OFF = ("disable", "disabled", "off", "false", "0")
+_KNOWN = ("glfw", "egl", "osmesa", "glx", "cgl", "wgl")  # the values MuJoCo's MUJOCO_GL accepts
 
 INSTALL_HINT = ("install a software OpenGL: apt-get install libegl1 libegl-mesa0 libgl1-mesa-dri (EGL, then "
                 "MUJOCO_GL=egl) or apt-get install libosmesa6 (MUJOCO_GL=osmesa)")
@@ -83,6 +84,9 @@ def select_backend() -> str:
     if user:
         if user in _OFF:
             raise RenderingUnavailable(f"rendering is off (MUJOCO_GL={user}); unset MUJOCO_GL or set it to egl or osmesa")
+        if user not in _KNOWN:
+            raise RenderingUnavailable(f"MUJOCO_GL={user} is not a backend MuJoCo knows; allowed: {', '.join(_KNOWN)} "
+                                       "(or unset it: handsim then picks EGL or OSMesa headless)")
         missing = _missing(user)
         if missing:
             raise RenderingUnavailable(f"MUJOCO_GL={user} but {', '.join(missing)} cannot be loaded; {INSTALL_HINT}")
@@ -101,6 +105,6 @@ def without_rendering() -> None:
     if "mujoco" in sys.modules:
         return
     user = os.environ.get("MUJOCO_GL", "").strip().lower()
-    if user and (user in _OFF or user not in _LIBRARIES or not _missing(user)):
+    if user and (user in _OFF or (user in _KNOWN and (user not in _LIBRARIES or not _missing(user)))):
         return  # the user's choice, and it cannot fail to import (glfw imports without a display)
     os.environ["MUJOCO_GL"] = "disable"

@@ -22,6 +22,7 @@ class BodyMesh:
     vertices: np.ndarray  # (V, 3) [m], body frame
     faces: np.ndarray  # (F, 3) int
     colors: np.ndarray  # (V, 4) uint8 RGBA
+    normals: np.ndarray  # (V, 3) unit vertex normals (the viewer shades with them)
 
 
 def _geom_mesh(model: mujoco.MjModel, g: int) -> trimesh.Trimesh | None:
@@ -76,5 +77,5 @@ def body_meshes(model: mujoco.MjModel) -> list[BodyMesh]:
             continue
         merged: trimesh.Trimesh = trimesh.util.concatenate(parts)  # type: ignore[assignment]
         out.append(BodyMesh(b, model.body(b).name or f"body{b}", np.asarray(merged.vertices), np.asarray(merged.faces),
-                            np.concatenate(colors)))
+                            np.concatenate(colors), np.asarray(merged.vertex_normals, dtype=np.float32)))
     return out

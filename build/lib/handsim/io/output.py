@@ -11,7 +11,7 @@ from typing import Any
 
 from handsim.errors import OutputError, OutputExistsError
 
-__all__ = ["check_output", "prepare_output", "atomic_write_json", "atomic_replace"]
+__all__ = ["check_output", "prepare_output", "clear_outputs", "atomic_write_json", "atomic_replace"]
 
 _PSEUDO = (Path("/proc"), Path("/sys"), Path("/dev"))  # kernel file systems: nowhere to keep results
 
@@ -77,6 +77,18 @@ def prepare_output(directory: str | Path, force: bool) -> Path:
         _remove(created)
         raise OutputError(f"output directory {str(d)!r} is not writable: {exc.strerror}") from exc
     return d
+
+
+def clear_outputs(directory: Path, names: tuple[str, ...]) -> None:
+    """Remove what an earlier run or sweep wrote (``names``, files or directories) from
+    ``directory``: ``--force`` replaces a directory's outputs, it does not mix old with new. Other
+    files (a user's own) stay."""
+    for name in names:
+        p = directory / name
+        if p.is_dir() and not p.is_symlink():
+            shutil.rmtree(p)
+        elif p.exists() or p.is_symlink():
+            p.unlink()
 
 
 def _remove(created: Path | None) -> None:

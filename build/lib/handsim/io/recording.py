@@ -11,6 +11,7 @@ from __future__ import annotations
 import time
 import uuid
 from collections import defaultdict
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -41,20 +42,31 @@ def camera_eye(sim: Simulation, camera: str) -> rrb.EyeControls3D:
     return rrb.EyeControls3D(position=pos.tolist(), look_target=target.tolist(), eye_up=up.tolist())
 
 
-def layout(view: str, plots: list[tuple[str, str]], eye: rrb.EyeControls3D | None = None) -> rrb.Blueprint:
-    """The default viewer layout: a 3D view of /world beside a column of time-series plots.
+CAMERA = "/camera"  # MuJoCo-rendered frames (``handsim.io.render.CameraLogger``)
+
+
+def layout(view: str, plots: Sequence[tuple[str, str | list[tuple[str, str]]]], eye: rrb.EyeControls3D | None = None,
+           camera: bool = False) -> rrb.Blueprint:
+    """The default viewer layout: a 3D view of /world (above the rendered frames, when the run
+    logs them) beside a column of time-series plots.
 
     Args:
         view: the 3D view's title.
-        plots: (title, entity origin) of each plot, top to bottom.
+        plots: (title, entity origin) of each plot, top to bottom; an origin may be a list of
+            (tab title, origin): tabs of plots, each with a legend of its own (a hand's joints).
         eye: where the 3D view looks from (``camera_eye``); None: the viewer's own framing.
+        camera: the run logs rendered frames at ``CAMERA``: an image view for them.
     """
+    def plot(title: str, origin: str | list[tuple[str, str]]) -> rrb.TimeSeriesView | rrb.Tabs:
+        if isinstance(origin, str):
+            return rrb.TimeSeriesView(name=title, origin=origin)
+        return rrb.Tabs(*(rrb.TimeSeriesView(name=f"{title}: {tab}", origin=o) for tab, o in origin))
+
+    space: rrb.Spatial3DView | rrb.Vertical = rrb.Spatial3DView(name=view, origin="/world", eye_controls=eye)
+    if camera:
+        space = rrb.Vertical(space, rrb.Spatial2DView(name="camera (MuJoCo)", origin=CAMERA), row_shares=[3, 2])
     return rrb.Blueprint(
-        rrb.Horizontal(
-            rrb.Spatial3DView(name=view, origin="/world", eye_controls=eye),
-            rrb.Vertical(*(rrb.TimeSeriesView(name=title, origin=origin) for title, origin in plots)),
-            column_shares=[3, 2],
-        ),
+        rrb.Horizontal(space, rrb.Vertical(*(plot(title, origin) for title, origin in plots)), column_shares=[3, 2]),
         collapse_panels=True,
     )
 
@@ -98,7 +110,8 @@ class Recorder:
         for m in self.meshes:
             self.rec.log(
                 f"/world/bodies/{m.name}",
-                rr.Mesh3D(vertex_positions=m.vertices, triangle_indices=m.faces, vertex_colors=m.colors),
+                rr.Mesh3D(vertex_positions=m.vertices, triangle_indices=m.faces, vertex_normals=m.normals,
+                          vertex_colors=m.colors),  # normals: the viewer shades (lights) the hand
                 static=True,
             )
 

@@ -22,7 +22,7 @@ import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 import rerun as rr  # noqa: E402
 
-from handsim.io.recording import Recorder  # noqa: E402
+from handsim.io.recording import CAMERA, Recorder  # noqa: E402
 from handsim.physics.simulation import Simulation  # noqa: E402
 
 __all__ = ["Camera", "CameraLogger"]
@@ -76,7 +76,7 @@ class CameraLogger:
             return
         self.next_t = t + self.period
         frame = self.camera.render(self.sim.data)
-        self.recorder.log_at("/camera", t, rr.Image(frame).compress(jpeg_quality=85))
+        self.recorder.log_at(CAMERA, t, rr.Image(frame).compress(jpeg_quality=85))
 
     def close(self) -> None:
         self.camera.close()

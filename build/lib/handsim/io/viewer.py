@@ -52,6 +52,14 @@ def recording_path(arg: str | Path) -> Path:
         path = path / RECORDING
     if not path.is_file():
         raise HandsimError(f"recording {str(path)!r} does not exist (give a .rrd file or a run directory holding {RECORDING})")
+    try:
+        with path.open("rb") as f:
+            magic = f.read(4)
+    except OSError as exc:
+        raise HandsimError(f"recording {str(path)!r} cannot be read: {exc.strerror}") from exc
+    if magic != b"RRF2":  # rerun's .rrd files begin so
+        raise HandsimError(f"{str(path)!r} is not a rerun recording (an .rrd file begins with RRF2); give the "
+                           f"recording.rrd a run wrote, or its directory")
     return path
 
 

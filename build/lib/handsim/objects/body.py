@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -12,10 +13,21 @@ from handsim.objects.shapes import SHAPES, Section, Shape
 __all__ = ["GraspObject", "make_shape"]
 
 
-def make_shape(name: str, size: tuple[float, ...]) -> Shape:
-    """The shape ``[object] shape`` names, of ``[object] size``."""
+def make_shape(name: str, size: tuple[float, ...] = (), mesh: Path | None = None, scale: float = 1.0,
+               rest: str = "file", max_pieces: int = 32, hull_tolerance: float = 0.002) -> Shape:
+    """The shape ``[object] shape`` names: a primitive of ``[object] size``, or ``mesh``'s file."""
     if name not in SHAPES:
         raise ScenarioError(f"object shape must be one of {', '.join(map(repr, SHAPES))}, got {name!r}")
+    if name == "mesh":
+        from handsim.objects.shapes.mesh import MeshShape
+
+        if mesh is None:
+            raise ScenarioError('shape = "mesh" needs mesh = "FILE" (a mesh file, relative to the scenario file)')
+        if size:
+            raise ScenarioError("a mesh has its own size: leave out size (scale it with scale = ...)")
+        return MeshShape.from_file(mesh, scale, rest, max_pieces, hull_tolerance)
+    if mesh is not None:
+        raise ScenarioError(f"mesh = ... is for shape = \"mesh\"; a {name} is made from size")
     return SHAPES[name].from_size(tuple(float(v) for v in size))
 
 
@@ -47,6 +59,18 @@ class GraspObject:
         return self.shape.size
 
     @property
+    def com(self) -> np.ndarray:
+        """(3,) its centre of mass resting on the table (uniform density) [m]."""
+        c, s = np.cos(self.yaw), np.sin(self.yaw)
+        local = self.shape.center_mass
+        return self.centre + np.array([c * local[0] - s * local[1], s * local[0] + c * local[1], local[2]])
+
+    @property
+    def radial(self) -> bool:
+        """Every vertical plane through its centre cuts it alike (``Shape.radial``)."""
+        return self.shape.radial
+
+    @property
     def half_height(self) -> float:
         """How high above the table its centre rests [m]."""
         return self.shape.rest_height
@@ -63,10 +87,17 @@ class GraspObject:
 
     def section(self, point: np.ndarray, u: np.ndarray) -> Section | None:
         """Its cross-section by the vertical plane through ``point`` (3,) along the horizontal
-        unit ``u`` (3,), in plane coordinates (s, z) with s = p·u (see ``Shape.section``)."""
-        return self.shape.section(self.centre, point, u)
+        unit ``u`` (3,), in plane coordinates (s, z) with s = p·u (see ``Shape.section``). Each
+        plane is cut once: the planner asks the same planes again at other palm placements."""
+        u = np.asarray(u, dtype=float)
+        n = np.array([-u[1], u[0], 0.0])
+        key = (*np.round(u, 12), round(float(n @ np.asarray(point, dtype=float)), 12))
+        cache = self.__dict__.setdefault("_sections", {})
+        if key not in cache:
+            cache[key] = self.shape.section(self.centre, self.yaw, point, u)
+        return cache[key]
 
-    def offset_from_contact(self, point: np.ndarray, normal: np.ndarray, face: np.ndarray) -> np.ndarray:
+    def offset_from_contact(self, point: np.ndarray, normal: np.ndarray) -> np.ndarray:
         """Where the object is relative to this (perceived) one, from one sensed contact (see
         ``Shape.offset_from_contact``)."""
-        return self.shape.offset_from_contact(self.centre, self.yaw, point, normal, face)
+        return self.shape.offset_from_contact(self.centre, self.yaw, point, normal)

@@ -37,12 +37,12 @@ def check_on_table(obj: GraspObject, table_centre: np.ndarray, table_half: np.nd
     if allowed_lo[0] <= x <= allowed_hi[0] and allowed_lo[1] <= y <= allowed_hi[1]:
         return None
     where = (f"the table top spans x {lo[0]:g} .. {hi[0]:g} m, y {lo[1]:g} .. {hi[1]:g} m, so this {obj.shape.name} "
-             f"(half extents {fx:g} × {fy:g} m) must have its centre within ")
+             f"(half extents {fx:.3g} × {fy:.3g} m) must have its centre within ")
     if allowed_lo[0] > allowed_hi[0] or allowed_lo[1] > allowed_hi[1]:
         return (f"position {[x, y]} m: the {obj.shape.name} is larger than the table top "
                 f"(x {lo[0]:g} .. {hi[0]:g} m, y {lo[1]:g} .. {hi[1]:g} m)")
     return (f"position {[x, y]} m puts the {obj.shape.name} (partly) off the table: {where}"
-            f"x {allowed_lo[0]:g} .. {allowed_hi[0]:g} m, y {allowed_lo[1]:g} .. {allowed_hi[1]:g} m")
+            f"x {allowed_lo[0]:.3g} .. {allowed_hi[0]:.3g} m, y {allowed_lo[1]:.3g} .. {allowed_hi[1]:.3g} m")
 
 
 def insert_object(spec: mujoco.MjSpec, obj: GraspObject) -> None:
@@ -50,8 +50,7 @@ def insert_object(spec: mujoco.MjSpec, obj: GraspObject) -> None:
     old = spec.body(OBJECT_BODY)
     if old is not None:
         spec.delete(old)
-    mesh = spec.mesh(f"{OBJECT_BODY}_mesh")
-    if mesh is not None:
+    for mesh in [m for m in spec.meshes if m.name.startswith(OBJECT_BODY)]:
         spec.delete(mesh)
     half = 0.5 * obj.yaw
     body = spec.worldbody.add_body(name=OBJECT_BODY, pos=obj.centre.tolist(), quat=[np.cos(half), 0.0, 0.0, np.sin(half)])
@@ -80,8 +79,11 @@ def _pad_pairs(spec: mujoco.MjSpec, obj: GraspObject) -> None:
         return
     slide, torsion, rolling = _friction(obj)
     friction = [slide, slide, torsion, rolling, rolling]  # a pair's five coefficients
+    body = spec.body(OBJECT_BODY)
+    pieces = [g.name for g in body.geoms if g.contype or g.conaffinity]  # each of its collision geoms
     for geom in spec.geoms:
         if geom.classname.name != FINGERTIP_CLASS:
             continue
         spec.add_exclude(bodyname1=OBJECT_BODY, bodyname2=geom.parent.name)
-        spec.add_pair(pad, name=f"pad_{geom.name}", geomname1=geom.name, geomname2=OBJECT_BODY, friction=friction)
+        for piece in pieces:
+            spec.add_pair(pad, name=f"pad_{geom.name}_{piece}", geomname1=geom.name, geomname2=piece, friction=friction)

@@ -24,6 +24,11 @@ from ik.mjcf import chain_joints
 __all__ = ["HandModel", "SEGMENTS"]
 
 SEGMENTS = ("proximal", "middle", "distal")  # a chain's θ1, θ2 and θ3 links (a thumb's metacarpal, proximal, distal)
+# [m] half the width of the distal phalanx's bone under the pad: its tuft is about 7 mm wide
+# (C. Dumontier, "Anatomy and physiology of the fingertip pulp", after Mintalucci et al. 2014, J
+# Hand Surg Am 39:1068, and Wang et al. 2015, J Hand Surg Am 40:1404). A pad's pulp, what may sink
+# into an object before bone meets it, is the pad's radius less this.
+DISTAL_BONE_HALF_WIDTH = 0.0035
 
 
 def _prefix(finger: str) -> str:
@@ -58,6 +63,8 @@ class HandModel:
         link_bodies: (F, 3) the bodies of the θ1, θ2, θ3 joints.
         tip_radius: (F,) radius of each finger's fingertip pad: its distal link's colliding
             geom nearest the tip site [m] (0 if it has none).
+        pulp: (F,) how deep each pad may sink into an object, its radius less half the bone's
+            width (``DISTAL_BONE_HALF_WIDTH``) [m].
         palm_body: the palm, a free body welded to a mocap target (-1: no palm, a fixed finger).
         palm_geom: the palm's colliding geom (the largest, if several; -1: none).
         palm_qpos: the qpos address of the palm's free joint (-1: none).
@@ -86,6 +93,7 @@ class HandModel:
     rot_local: np.ndarray  # (F, 3, 2) its axes in the base body's frame
     link_bodies: np.ndarray
     tip_radius: np.ndarray
+    pulp: np.ndarray
     palm_body: int
     palm_geom: int
     palm_qpos: int
@@ -178,7 +186,8 @@ class HandModel:
                       tip_sites=sites, actuators=act, ctrl_scale=np.array(scales).reshape(-1, 2),
                       gains=m.actuator_gainprm[act, 0], torque_limits=torque, bases=bases, plane_joints=plane_j_arr,
                       plane_actuators=np.array(plane_a, dtype=int), plane_limits=plane_limits, origin_local=origin_local,
-                      rot_local=rot_local, link_bodies=links, tip_radius=tip_radius)
+                      rot_local=rot_local, link_bodies=links, tip_radius=tip_radius,
+                      pulp=np.maximum(tip_radius - DISTAL_BONE_HALF_WIDTH, 0.0))
         for a in arrays.values():
             a.flags.writeable = False
         return cls(source=source, finger_names=tuple(names), fingers=fingers, chains=chains, palm_body=palm,

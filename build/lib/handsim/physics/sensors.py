@@ -8,7 +8,7 @@ from collections.abc import Sequence
 import mujoco
 import numpy as np
 
-from handsim.physics.names import OBJECT_BODY
+from handsim.physics.names import OBJECT_BODY, TABLE_GEOM
 from ik.mjcf import chain_joints
 
 CONTACT_SLOTS = 8  # contacts a contact sensor reports per finger (the largest forces first)
@@ -33,6 +33,19 @@ def add_contact_sensors(spec: mujoco.MjSpec, fingers: Sequence[str]) -> None:
                     reftype=body, refname=OBJECT_BODY, intprm=[_FOUND | _FORCE | _POS | _NORMAL, _MAXFORCE, CONTACT_SLOTS])
     spec.add_sensor(name="object_deepest", type=mujoco.mjtSensor.mjSENS_CONTACT, objtype=body, objname=OBJECT_BODY,
                     intprm=[_FOUND | _DIST, _MINDIST, 1])
+    # the object's deepest contact with each finger's pad (its distal link: a compliant pulp), and
+    # with each rigid part that can touch it (the other links, the palm, the table)
+    for f in fingers:
+        chain = chain_joints(spec, f)
+        for k, joint in enumerate(chain):
+            link = spec.joint(joint).parent.name
+            spec.add_sensor(name=f"{'pad' if k == 2 else 'rigid'}_{link}", type=mujoco.mjtSensor.mjSENS_CONTACT,
+                            objtype=body, objname=link, reftype=body, refname=OBJECT_BODY, intprm=[_FOUND | _DIST, _MINDIST, 1])
+    spec.add_sensor(name="rigid_palm", type=mujoco.mjtSensor.mjSENS_CONTACT, objtype=body, objname=palm_name(spec),
+                    reftype=body, refname=OBJECT_BODY, intprm=[_FOUND | _DIST, _MINDIST, 1])
+    if spec.geom(TABLE_GEOM) is not None:
+        spec.add_sensor(name="rigid_table", type=mujoco.mjtSensor.mjSENS_CONTACT, objtype=mujoco.mjtObj.mjOBJ_GEOM,
+                        objname=TABLE_GEOM, reftype=body, refname=OBJECT_BODY, intprm=[_FOUND | _DIST, _MINDIST, 1])
     spec.add_sensor(name="any_deepest", type=mujoco.mjtSensor.mjSENS_CONTACT, intprm=[_FOUND | _DIST, _MINDIST, 1])
 
 
@@ -77,6 +90,10 @@ class ContactSensors:
         # (F + 1, K) where each slot's normal force is
         self.slot_normals = self.adr[:, None] + OFF_FORCE + _SLOT * np.arange(CONTACT_SLOTS)[None, :]
         self.object_deepest = int(model.sensor("object_deepest").adr[0])
+        names = [model.sensor(i).name for i in range(model.nsensor)]
+        # each finger's pad, in the fingers' order, then every rigid part: where each sensor's (found, dist) is
+        self.pads = np.array([model.sensor(n).adr[0] for n in names if n.startswith("pad_")], dtype=int)  # added in finger order
+        self.rigid = np.array([model.sensor(n).adr[0] for n in names if n.startswith("rigid_")], dtype=int)
         self.any_deepest = int(model.sensor("any_deepest").adr[0])
         self.sens = np.zeros((0, model.nsensordata))
 
@@ -86,7 +103,7 @@ class ContactSensors:
 
     def touching(self, sims: np.ndarray, fingers: np.ndarray) -> np.ndarray:
         """(r,) whether each row's finger touches the object."""
-        return self.sens[sims, self.adr[fingers]] > 0
+        return np.asarray(self.sens[sims, self.adr[fingers]] > 0)
 
     def normal_force(self, sims: np.ndarray, fingers: np.ndarray) -> np.ndarray:
         """(r,) each row's finger's normal force on the object, over its contacts [N]."""
@@ -111,23 +128,33 @@ class ContactSensors:
 
     def hand_touching(self, sims: np.ndarray | slice) -> np.ndarray:
         """(s,) whether any part of the hand touches the object."""
-        return (self.sens[sims][:, self.adr] > 0).any(axis=1)
+        return np.asarray((self.sens[sims][:, self.adr] > 0).any(axis=1))
 
     @property
     def record_columns(self) -> np.ndarray:
-        """The sensordata columns a monitor keeps each tick (``decode`` reads them back): the
-        object's deepest contact (found, dist), each finger's and the palm's first slot, every
-        slot's normal force."""
-        return np.concatenate([[self.object_deepest, self.object_deepest + 1], self.adr, self.slot_normals.ravel()])
+        """The sensordata columns a monitor keeps each tick (``decode`` and ``decode_depths`` read
+        them back): the object's deepest contact (found, dist), each finger's and the palm's first
+        slot, every slot's normal force, and (found, dist) of each pad's and each rigid part's."""
+        depths = np.concatenate([self.pads, self.rigid])
+        return np.concatenate([[self.object_deepest, self.object_deepest + 1], self.adr, self.slot_normals.ravel(),
+                               np.column_stack([depths, depths + 1]).ravel()])
 
     def decode(self, raw: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """From kept columns (..., C): the object's deepest penetration (...,) [m], whether the
         hand touches it (...,), and the fingers' and palm's normal forces on it (..., F + 1) [N]."""
         nf = len(self.adr)
         depth = np.where(raw[..., 0] > 0, -raw[..., 1], 0.0)
-        touching = (raw[..., 2 : 2 + nf] > 0).any(axis=-1)
-        forces = raw[..., 2 + nf :].reshape(*raw.shape[:-1], *self.slot_normals.shape).sum(axis=-1)
-        return depth, touching, forces
+        touching = np.asarray((raw[..., 2 : 2 + nf] > 0).any(axis=-1))
+        forces = raw[..., 2 + nf : 2 + nf + self.slot_normals.size].reshape(*raw.shape[:-1], *self.slot_normals.shape)
+        return depth, touching, forces.sum(axis=-1)
+
+    def decode_depths(self, raw: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """From kept columns (..., C): each finger's pad's penetration into the object (..., F) and
+        the deepest of its rigid contacts (bones, palm, table) (...,) [m] (0 where none)."""
+        start = 2 + len(self.adr) + self.slot_normals.size
+        pairs = raw[..., start:].reshape(*raw.shape[:-1], -1, 2)  # (..., S, 2): found, dist
+        depth = np.where(pairs[..., 0] > 0, -pairs[..., 1], 0.0)
+        return depth[..., : len(self.pads)], depth[..., len(self.pads) :].max(axis=-1, initial=0.0)
 
     def object_depth(self, sims: np.ndarray | slice) -> np.ndarray:
         """(s,) the object's deepest contact's penetration [m] (0 where it touches nothing)."""

@@ -19,7 +19,7 @@ from handsim.physics.hand import HandModel
 from handsim.physics.names import TIP_SITE
 from handsim.physics.warnings import WarningLog
 from ik import Finger, ModelError
-from ik.mjcf import chain_joints, finger_names
+from ik.mjcf import chain_joints, finger_names, mujoco_message
 
 __all__ = ["FingerOverride", "Simulation", "load_spec"]
 
@@ -75,12 +75,14 @@ def apply_override(spec: mujoco.MjSpec, finger: str | None, override: FingerOver
 
 def load_spec(path: str | Path) -> mujoco.MjSpec:
     p = Path(path)
+    if p.is_dir():
+        raise ScenarioError(f"model file {str(p)!r} is a directory; give an MJCF file (.xml)")
     if not p.is_file():
         raise ScenarioError(f"model file {str(p)!r} does not exist")
     try:
         return mujoco.MjSpec.from_file(str(p))
     except ValueError as exc:
-        raise ScenarioError(f"model file {str(p)!r} does not load: {str(exc).strip().splitlines()[0]}") from exc
+        raise ScenarioError(f"model file {str(p)!r} does not load: {mujoco_message(exc)}") from exc
 
 
 class Simulation:
@@ -115,7 +117,7 @@ class Simulation:
         try:
             self.model: mujoco.MjModel = spec.compile()
         except ValueError as exc:
-            raise ScenarioError(f"model {str(self.path)!r} does not compile: {str(exc).strip().splitlines()[0]}") from exc
+            raise ScenarioError(f"model {str(self.path)!r} does not compile: {mujoco_message(exc)}") from exc
         self.spec = spec
         self.data = mujoco.MjData(self.model)
         available = finger_names(self.model)

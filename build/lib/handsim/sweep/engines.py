@@ -9,6 +9,7 @@ from collections.abc import Callable, Iterable, Iterator
 from typing import Any
 
 from handsim.errors import ScenarioError
+from handsim.physics.budget import check_memory
 from handsim.sweep.rows import make_row
 from handsim.sweep.spec import Sweep
 
@@ -49,6 +50,8 @@ def plan_window(sweep: Sweep, idx: list[int], plans: Any = None, check: Callable
         out.append((i, sweep.values(i, scenario), variant))
         if planned is not None:
             planned(j + 1)
+    check_memory(sum(getattr(v, "memory_bytes", 0.0) for _, _, v in out), str(sweep.path),
+                 f"a window of {len(out)} variants ([sweep] batch = {sweep.batch})")
     return out
 
 
@@ -102,8 +105,10 @@ class LocalEngine:
         while pending is not None:
             idx, planned = pending
             n = len(idx)
-            rows = run_window(self.sweep, planned, self.sweep.threads, self.check,
-                              within=lambda f, n=n, d=done: self.progress(d, f * n, ""))
+            def within(f: float, n: int = n, d: int = done) -> None:
+                self.progress(d, f * n, "")
+
+            rows = run_window(self.sweep, planned, self.sweep.threads, self.check, within=within)
             del planned, pending  # the window's variants: memory stays bounded by one window
             done += n
             yield rows

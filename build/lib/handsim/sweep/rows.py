@@ -28,12 +28,18 @@ def make_row(sweep: Sweep, i: int, values: tuple[Any, ...], outcome: Any) -> dic
     return row
 
 
+PLOT_VALUES = 200  # a key with more values than this has no bars in the plot (a bar would be under 2 px)
+
+
 class Tally:
     """What a sweep's summary and plot need of its rows, without keeping them: counts, simulated
-    time, and per varied key's value (and per pair of values, for two keys) the ok count and lift."""
+    time, and per varied key's value (and per pair of values, for two keys) the ok count and lift;
+    keys of more than ``PLOT_VALUES`` values (a long list of seeds) are counted, not drawn."""
 
     def __init__(self, sweep: Sweep) -> None:
         self.keys = sweep.keys
+        sizes = [len(sweep.vary[k]) if k in sweep.vary else len(sweep.cases) + 1 for k in sweep.keys]
+        self.drawn = [n <= PLOT_VALUES for n in sizes]  # which keys get bars
         self.finished = self.ok = 0
         self.simulated_s = 0.0
         self.by_value: list[dict[str, list[float]]] = [{} for _ in sweep.keys]  # value label -> [rows, ok, lift sum]
@@ -46,11 +52,13 @@ class Tally:
         labels = [str(row[k]) for k in self.keys]
         lift = float(row.get("lift_m") or 0.0)
         for j, label in enumerate(labels):
+            if not self.drawn[j]:
+                continue
             cell = self.by_value[j].setdefault(label, [0.0, 0.0, 0.0])
             cell[0] += 1
             cell[1] += bool(row["ok"])
             cell[2] += lift
-        if len(labels) == 2:
+        if len(labels) == 2 and all(self.drawn):
             self.by_pair[(labels[0], labels[1])] = (bool(row["ok"]), lift)
 
 

@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import os
 import platform
-import shutil
 import signal
 import time
 from collections.abc import Callable
@@ -21,9 +20,9 @@ from pathlib import Path
 from typing import Any
 
 from handsim.errors import EXIT_INTERRUPTED, HandsimError, Interrupted, catching_signals
-from handsim.io.output import atomic_write_json, check_output, prepare_output
+from handsim.io.output import atomic_write_json, check_output, clear_outputs, prepare_output
 from handsim.sweep.engines import LocalEngine
-from handsim.sweep.rows import ResultsFile, Tally
+from handsim.sweep.rows import PLOT_VALUES, ResultsFile, Tally
 from handsim.sweep.spec import Sweep, load_sweep, show
 
 __all__ = ["run_sweep", "SweepOutcome", "RESULTS", "SWEEP_JSON", "PLOT", "RECORDINGS", "read_results"]
@@ -142,7 +141,7 @@ def _run(path: str | Path, out_dir: str | Path, engine: str, address: str | None
         raise
     out = prepare_output(out, force or resume)
     if force:
-        _clear(out)
+        clear_outputs(out, OUTPUTS)
     setup_s = time.perf_counter() - t_setup
     info = _info(sweep, engine, record, setup_s)
     atomic_write_json(out / SWEEP_JSON, info)
@@ -181,23 +180,14 @@ def _run(path: str | Path, out_dir: str | Path, engine: str, address: str | None
     return SweepOutcome(out, exit_code, interrupted, info)
 
 
-def _clear(out: Path) -> None:
-    """``--force``: the previous sweep's outputs go (a user's own files in the directory stay)."""
-    for name in OUTPUTS:
-        p = out / name
-        if p.is_dir() and not p.is_symlink():
-            shutil.rmtree(p)
-        elif p.exists() or p.is_symlink():
-            p.unlink()
-
-
 def _info(sweep: Sweep, engine: str, record: str, setup_s: float) -> dict[str, Any]:
     import mujoco
     import numpy as np
 
     from handsim import __version__
 
-    vary = {k: sorted({show(v) for v in values}, key=str) for k, values in sweep.vary.items()}
+    vary = {k: sorted({show(v) for v in values}, key=str) if len(values) <= PLOT_VALUES
+            else {"values": len(values), "first": values[0], "last": values[-1]} for k, values in sweep.vary.items()}
     cases = {k: sorted({show(c[k]) for c in sweep.cases if k in c}, key=str) for k in sweep.keys if k not in sweep.vary}
     return {"sweep_file": str(sweep.path), "base_scenario": str(sweep.base), "kind": sweep.kind,
             "fingerprint": sweep.fingerprint, "vary": {**cases, **vary}, "variants": len(sweep), "batch": sweep.batch,

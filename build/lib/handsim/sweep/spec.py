@@ -11,7 +11,10 @@ A sweep file (TOML)::
     "object.mass" = [0.1, 0.2, 0.5]
     "scenario.seed" = [0, 1, 2]
 
-The sweep is the Cartesian product of the lists (here 9 variants). Listed cases instead, or as well::
+The sweep is the Cartesian product of the lists (here 9 variants). A long list may be given as a
+range of integers, ``"scenario.seed" = {range = [0, 20000]}`` (start, stop exclusive, optional
+step, as Python's), or of evenly spaced numbers, ``"object.mass" = {linspace = [0.1, 1.0, 10]}``
+(first, last, count). Listed cases instead, or as well::
 
     [[case]]                                    # one variant: dotted keys, one value each
     "perception.position_error" = [0.01, 0.0]
@@ -35,18 +38,21 @@ import difflib
 import hashlib
 import json
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from handsim.config.scenario import Scenario, read_toml, scenario_from_tables
-from handsim.config.schema import Field, validate
+from handsim.config.schema import Field, coerce, validate
 from handsim.errors import ScenarioError
 from handsim.tasks import KINDS, TaskKind
 
 __all__ = ["Sweep", "load_sweep"]
 
+WHOLE = ("scenario.model", "scenario.kind")  # keys a scenario checks beyond their declaration (the model's file)
 _SCHEMA = {"sweep": {
     "scenario": Field("string", doc="the base scenario, relative to the sweep file"),
     "batch": Field("integer", 64, doc="simulations per batch"),
@@ -77,7 +83,7 @@ class Sweep:
     kind: str
     keys: tuple[str, ...]
     cases: tuple[Mapping[str, Any], ...]
-    vary: Mapping[str, tuple[Any, ...]]
+    vary: Mapping[str, Sequence[Any]]
     base_raw: Mapping[str, Any]
     fingerprint: str  # of the sweep file and the base scenario: what --resume checks
 
@@ -166,21 +172,48 @@ def load_sweep(path: str | Path) -> Sweep:
         _check_key(p, "[[case]]", key, kind.schema)
     for key in vary:
         _check_key(p, "[vary]", key, kind.schema)
+    vary = {key: _values(p, key, v) for key, v in vary.items()}
     for key in vary:
         if key in case_keys:
             raise ScenarioError(f"{p}: [vary] {key!r} is also set by a [[case]]; set it in one place")
-        if not isinstance(vary[key], list) or not vary[key]:
-            raise ScenarioError(f"{p}: [vary] {key!r} must be a non-empty list of values, got {vary[key]!r}")
-    # each value on its own, and each case, against the base: a mistyped or implausible value is
-    # refused now, in one line, without making the product
+    # each case against the base, and each value against its key's declaration (and, for the keys
+    # a scenario checks beyond their declaration, its model and kind, against the base): a
+    # mistyped or implausible value is refused now, in one line, without making the product
     for j, case in enumerate(cases):
         _validate_edit(p, base_path, base_raw, case, f"[[case]] {j + 1}")
     for key, values in vary.items():
-        for value in values:
-            _validate_edit(p, base_path, base_raw, {key: value}, f"[vary] {key!r}")
+        table, _, name = key.partition(".")
+        field = kind.schema[table][name]
+        # a range's values are its ends' kind: its ends are checked now, the rest as their windows come
+        checked = (values[0], values[-1]) if isinstance(values, range) else values
+        for value in checked:
+            if key in WHOLE:
+                _validate_edit(p, base_path, base_raw, {key: value}, f"[vary] {key!r}")
+            else:
+                coerce(f"{p}: [vary] {key!r} ({key} = {show(value)}): [{table}] {name}", field, value)
     digest = hashlib.sha256(p.read_bytes() + b"\0" + base.read_bytes()).hexdigest()[:16]
     return Sweep(p, base_path, head["batch"], head["threads"], first.kind, (*case_keys, *vary),
-                 tuple(dict(c) for c in cases), {k: tuple(v) for k, v in vary.items()}, base_raw, digest)
+                 tuple(dict(c) for c in cases), vary, base_raw, digest)
+
+
+def _values(p: Path, key: str, v: Any) -> Sequence[Any]:
+    """A [vary] key's values: a non-empty list, ``{range = [start, stop(, step)]}`` or
+    ``{linspace = [first, last, count]}``."""
+    if isinstance(v, list) and v:
+        return tuple(v)
+    if isinstance(v, dict) and len(v) == 1 and isinstance(v.get("range"), list):
+        args = v["range"]
+        if 2 <= len(args) <= 3 and all(isinstance(a, int) and not isinstance(a, bool) for a in args):
+            r = range(*args)
+            if len(r):
+                return r
+    if isinstance(v, dict) and len(v) == 1 and isinstance(v.get("linspace"), list):
+        args = v["linspace"]
+        if (len(args) == 3 and all(isinstance(a, int | float) and not isinstance(a, bool) for a in args)
+                and isinstance(args[2], int) and args[2] >= 1):
+            return tuple(float(x) for x in np.linspace(args[0], args[1], args[2]))
+    raise ScenarioError(f"{p}: [vary] {key!r} must be a non-empty list of values, {{range = [start, stop]}} (integers, "
+                        f"stop excluded; a step may follow) or {{linspace = [first, last, count]}}, got {v!r}")
 
 
 def _validate_edit(p: Path, base: Path, base_raw: Mapping[str, Any], edit: Mapping[str, Any], where: str) -> None:

@@ -43,6 +43,7 @@ class Timing:
     step: float = 0.0
     ik: float = 0.0
     log: float = 0.0
+    evaluation_sim_s: float = 0.0  # simulated time of the evaluation after the task (a grasp's perturbation trials) [s]
     _parts: dict[str, _Part] = field(default_factory=dict, repr=False)
 
     def measure(self, part: str) -> _Part:
@@ -76,7 +77,7 @@ class Task(Protocol):
     sim: Simulation
     results: list[dict[str, Any]]
 
-    def blueprint(self) -> rrb.Blueprint: ...
+    def blueprint(self, camera: bool = False) -> rrb.Blueprint: ...  # camera: the run logs rendered frames
 
     def total(self) -> float: ...  # progress units: targets (int) or simulated seconds (float)
 

@@ -19,6 +19,7 @@ from handsim.config.scenario import Scenario
 from handsim.curves import paper_curve
 from handsim.errors import ScenarioError
 from handsim.io.recording import Recorder, camera_eye, layout
+from handsim.physics.budget import check_steps, check_timestep
 from handsim.physics.simulation import FingerOverride, Simulation
 from handsim.tasks.base import RunContext
 from handsim.tasks.schemas import FingerPathConfig
@@ -55,6 +56,10 @@ class FingerPathTask:
         timestep = cfg.scenario.timestep or None
         self.sim = Simulation(scenario.model, fingers=[f.name], overrides=overrides, timestep=timestep)
         self.finger = self.sim.fingers[0]
+        check_timestep(self.sim.model, str(scenario.path), cfg.scenario.timestep or None)
+        n = cfg.path.points if cfg.path.curve == "paper" else len(cfg.path.xy or ()) // 2
+        check_steps(n * cfg.control.max_hold / self.sim.timestep, str(scenario.path),
+                    f"a path of {n} targets held up to [control] max_hold = {cfg.control.max_hold:g} s each")
         self.targets = path_targets(scenario)  # (N, 2) [m]
         try:
             check_targets(self.finger, self.targets)
@@ -81,10 +86,10 @@ class FingerPathTask:
     def total(self) -> int:
         return len(self.targets)
 
-    def blueprint(self) -> rrb.Blueprint:
+    def blueprint(self, camera: bool = False) -> rrb.Blueprint:
         plots = [("Fig. 4: fingertip x, y [m]", "/plots/fig4"), ("Fig. 5: joint angles [rad]", "/plots/fig5"),
                  ("IK per target", "/plots/ik")]
-        return layout("finger", plots, eye=camera_eye(self.sim, "side"))
+        return layout("finger", plots, eye=camera_eye(self.sim, "side"), camera=camera)
 
     def summary_extra(self) -> dict[str, Any]:
         f = self.finger

@@ -89,11 +89,21 @@ class ObjectTable:
     """``[object]``: what is grasped, and where it rests."""
 
     shape: str = key("string", check=one_of(*SHAPES), doc="object shape")
-    size: tuple[float, ...] = key("numbers", check=all_positive,
-                                  doc="; ".join(f"{n}: {c.size_doc}" for n, c in SHAPES.items()) + " [m]")
     mass: float = key("number", check=positive, doc="mass [kg]")
+    size: tuple[float, ...] = key("numbers", [], check=all_positive,
+                                  doc="; ".join(f"{n}: {c.size_doc}" for n, c in SHAPES.items() if n != "mesh") + " [m]")
+    mesh: str = key("string", "", doc="shape = 'mesh': the mesh file (STL, OBJ, PLY, OFF, GLB/GLTF), relative to the "
+                                      "scenario file")
+    scale: float = key("number", 1.0, check=positive, doc="shape = 'mesh': the file's units to metres (0.001 for mm)")
+    rest: str = key("string", "file", check=one_of("file", "stable"),
+                    doc="shape = 'mesh': 'file' rests it as the file stands (+z up), 'stable' in its most probable stable "
+                        "pose")
+    max_pieces: int = key("integer", 32, check=between(1, 256),
+                          doc="shape = 'mesh': at most this many convex pieces when it must be decomposed")
     friction: float = key("number", 1.0, check=non_negative, doc="sliding friction coefficient")
     position: tuple[float, ...] = key("numbers", [0.0, 0.0], length=2, doc="(x, y) of its centre on the table [m]")
+    yaw: float = key("number", 0.0, check=between(-3.1416, 3.1416), doc="its turn about the vertical through its centre "
+                                                                         "[rad]")
 
 
 @dataclass(frozen=True)
@@ -101,16 +111,28 @@ class GraspTable:
     """``[grasp]``: which fingers, how hard, and the planner's search."""
 
     fingers: tuple[str, ...] = key("strings", [], check=distinct,
-                                   doc="fingers that close on the object, checked against the model's (empty: every finger)")
-    grip_force: float = key("number", 2.0, check=between(0, 50, lo_open=True), doc="normal force of each finger [N]")
+                                   doc="fingers that close on the object, checked against the model's (empty: chosen "
+                                       "from the object: the thumb and the most fingers side by side that the planner "
+                                       "can place on it, nearest the thumb first)")
+    grip_force: float = key("number", 0.0, check=between(0, 50),
+                            doc="normal force of each pressing finger [N]; 0: from the load, as a person grips: friction "
+                                "carries the weight, the perturbation test's push and the lift's acceleration 1.5 times over "
+                                "(at least 0.5 N a finger)")
     clearance: float = key("number", 0.01, check=between(0, 0.05), doc="pre-contact distance from the surface [m]")
-    gap: tuple[float, ...] = key("numbers", [0.003, 0.03], length=2, check=pair, doc="palm height above the object, searched [m]")
-    palm_offset: float = key("number", 0.03, check=between(0, 0.1), doc="palm x offset over the object, searched ± [m]")
+    gap: tuple[float, ...] = key("numbers", [0.003, 0.07], length=2, check=pair,
+                                 doc="palm distance from the object, searched from the nearest [m]")
+    palm_offset: float = key("number", 0.06, check=between(0, 0.1),
+                             doc="palm offset along the fingers over the object, searched ± [m]")
     contact_angle_max: float = key("number", 1.0, check=between(0, 1.4), doc="contact below the equator up to [rad]")
-    abduction: str = key("string", "parallel", check=one_of("parallel", "converge"),
-                         doc="parallel: the fingers' planes stay parallel (MCP abduction 0); converge: around a sphere each "
-                             "finger's MCP abduction turns its plane through the centre, so that it presses along the "
-                             "surface normal")
+    abduction: str = key("string", "converge", check=one_of("parallel", "converge"),
+                         doc="parallel: the fingers' planes stay parallel (MCP abduction 0); converge: around an object "
+                             "every plane through whose axis cuts it alike (a sphere, an apple; a can from above) each "
+                             "finger's MCP abduction turns its plane through the axis, so that it presses along the "
+                             "surface normal, and elsewhere parallel")
+    approach: str = key("string", "auto", check=one_of("auto", "top", "side"),
+                        doc="top: the palm down onto the object; side: the palm facing it, the fingers' row upright, "
+                            "as a person takes a bottle; auto: from the side first for an object that stands upright "
+                            "(taller than its narrower footprint is wide), else from above first")
     recentre: bool = key("bool", True, doc="closed loop: the first touch re-centres the palm on the object sensed "
                                             "off its perceived pose")
     loop: str = key("string", "closed", check=one_of("open", "closed"),
@@ -142,7 +164,9 @@ class GraspSuccessTable:
 
     min_lift: float = key("number", 0.10, check=non_negative, doc="object raised at least [m]")
     max_slip: float = key("number", 0.005, check=positive, doc="object moves relative to the palm during the hold at most [m]")
-    max_penetration: float = key("number", 0.002, check=positive, doc="deepest contact penetration [m]")
+    max_penetration: float = key("number", 0.002, check=positive,
+                                 doc="deepest penetration of the object by a rigid part: a bone, the palm, the table (a "
+                                     "fingertip pad may sink as deep as its pulp, from the model) [m]")
     max_rotation: float = key("number", 0.0873, check=positive,
                               doc="object turns relative to the palm during the hold at most (5°) [rad]")
 

@@ -6,7 +6,8 @@ from __future__ import annotations
 import importlib
 import pkgutil
 
-from handsim.objects.shapes.base import REGISTRY, CircleSection, RectSection, Section, Shape
+from handsim.objects.geometry import MeshSection, Section
+from handsim.objects.shapes.base import REGISTRY, Shape
 
 for _m in pkgutil.iter_modules(__path__):
     if _m.name != "base":
@@ -15,4 +16,4 @@ for _m in pkgutil.iter_modules(__path__):
 #: The shape classes by name, in a fixed order.
 SHAPES: dict[str, type[Shape]] = dict(sorted(REGISTRY.items()))
 
-__all__ = ["SHAPES", "Shape", "Section", "CircleSection", "RectSection"]
+__all__ = ["SHAPES", "Shape", "Section", "MeshSection"]

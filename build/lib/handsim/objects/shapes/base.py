@@ -1,104 +1,59 @@
-"""The shape of a graspable object, and its cross-sections in a finger's vertical plane.
+"""The shape of a graspable object: a class a shape, whose triangle mesh is its geometry.
 
-A shape is a class: its surface (a trimesh mesh), where its centre rests above the table, its
-footprint, its section by a vertical plane, the offset of the object that a sensed contact implies,
-and the MuJoCo geom it collides as. The planner and the closed loop ask only these questions, so a
-new shape is one file in this package (each subclass registers itself by its ``name``).
+A shape says only what it is: its ``[object] size`` values and its surface as a mesh, centred
+(its bounding box's centre at the origin) and resting as it lies on the table, and, where MuJoCo
+has a smooth primitive for it (a sphere, a capsule, an ellipsoid), which geom it collides as.
+Everything the planner and the closed loop ask of it is read from that mesh, the same way for
+every shape (``handsim.objects.geometry``): the height its centre rests at and its footprint (the
+mesh's bounds), its section by a finger's vertical plane, a contact and its normal on that section
+(a ray from the section's centre), and the point of its surface a sensed contact implies (its
+support point along the sensed normal). So a new shape is one file here (each subclass registers
+itself by its ``name``).
 """
 
 from __future__ import annotations
 
+import functools
 from abc import ABC, abstractmethod
 from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 
 from handsim.errors import ScenarioError
+from handsim.objects.geometry import MeshSection, plane_section, revolution_twist, surface_match
 
 if TYPE_CHECKING:  # trimesh and MuJoCo only where a mesh or a geom is built
     import mujoco
     import trimesh
 
-__all__ = ["Shape", "Section", "CircleSection", "RectSection", "REGISTRY"]
+__all__ = ["Shape", "REGISTRY", "RADIAL_TWIST"]
+
+RADIAL_TWIST = 0.1  # [rad] a surface of revolution's facets twist its normals by up to this (a 32-gon's π/32)
 
 #: Every shape class by its name (``[object] shape``), filled as the shape modules are imported.
 REGISTRY: dict[str, type[Shape]] = {}
 
 
-class Section(ABC):
-    """A shape's cross-section by a vertical plane, in plane coordinates (s, z): s along the
-    plane's horizontal unit u (s = p·u for a world point p), z up.
-
-    Attributes:
-        centre: (2,) the section's centre (s, z) [m].
-        half_width: its half extent along s [m].
-        top: the z of its highest point [m].
-    """
-
-    centre: np.ndarray
-    half_width: float
-    top: float
-
-    @abstractmethod
-    def contact(self, side: float, phi: float) -> tuple[np.ndarray, np.ndarray]:
-        """Contact point (2,) and outward unit normal (2,) on one side (+1: +s) of the section,
-        ``phi`` [rad] below its equator."""
-
-    @abstractmethod
-    def outside(self, sz: np.ndarray, margin: float) -> np.ndarray:
-        """(M,) True where points (M, 2) keep ``margin`` [m] from the section."""
-
-
-class CircleSection(Section):
-    """A disc of radius ``radius``: the section of a sphere, or of a cylinder across its axis."""
-
-    def __init__(self, centre: np.ndarray, radius: float) -> None:
-        self.centre, self.radius = np.asarray(centre, dtype=float), float(radius)
-        self.half_width, self.top = self.radius, float(self.centre[1] + self.radius)
-
-    def contact(self, side: float, phi: float) -> tuple[np.ndarray, np.ndarray]:
-        n = np.array([side * np.cos(phi), -np.sin(phi)])
-        return self.centre + self.radius * n, n
-
-    def outside(self, sz: np.ndarray, margin: float) -> np.ndarray:
-        return np.linalg.norm(sz - self.centre, axis=1) >= self.radius + margin
-
-
-class RectSection(Section):
-    """A rectangle of half extents ``half`` (2,): the section of a box by a plane across a face.
-
-    Its contact lies on the vertical side, ``sin φ`` of 0.9 of the half height below the middle
-    (φ here picks the height on a flat side; the normal is the side's)."""
-
-    def __init__(self, centre: np.ndarray, half: np.ndarray) -> None:
-        self.centre, self.half = np.asarray(centre, dtype=float), np.asarray(half, dtype=float)
-        self.half_width, self.top = float(self.half[0]), float(self.centre[1] + self.half[1])
-
-    def contact(self, side: float, phi: float) -> tuple[np.ndarray, np.ndarray]:
-        hx, hz = self.half
-        return np.array([self.centre[0] + side * hx, self.centre[1] - 0.9 * hz * np.sin(phi)]), np.array([side, 0.0])
-
-    def outside(self, sz: np.ndarray, margin: float) -> np.ndarray:
-        q = np.abs(sz - self.centre) - self.half
-        dist = np.linalg.norm(np.maximum(q, 0), axis=1) + np.minimum(np.max(q, axis=1), 0)
-        return dist >= margin
+def _yaw(yaw: float) -> np.ndarray:
+    c, s = np.cos(yaw), np.sin(yaw)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
 class Shape(ABC):
-    """A shape of given size, in its body frame: centred at the origin, resting as it lies on the
-    table (yaw 0). Subclasses are frozen dataclasses of their dimensions [m].
+    """A shape of given size, in its body frame: its bounding box centred at the origin, resting
+    as it lies on the table (yaw 0). Subclasses are frozen dataclasses of their dimensions [m].
 
     Class attributes:
         name: its ``[object] shape`` name.
         size_doc: what ``[object] size`` lists for it, with units.
-        radial: every vertical plane through its centre cuts it alike (a sphere): fingers'
-            planes may turn through the centre (``[grasp] abduction = "converge"``).
+        size_names: the dataclass fields ``[object] size`` fills, in order.
+    Its ``radial`` (every vertical plane through its centre cuts it alike: a sphere, a standing
+    can) is measured on its mesh (``geometry.revolution_twist`` within ``RADIAL_TWIST``).
     """
 
     name: ClassVar[str]
     size_doc: ClassVar[str]
     size_names: ClassVar[tuple[str, ...]]
-    radial: ClassVar[bool] = False
 
     def __init_subclass__(cls, **kwargs: Any) -> None:
         super().__init_subclass__(**kwargs)
@@ -121,54 +76,123 @@ class Shape(ABC):
         """Its ``[object] size`` values [m]."""
         return tuple(float(getattr(self, n)) for n in self.size_names)
 
-    @property
     @abstractmethod
-    def rest_height(self) -> float:
-        """How high above the table its centre rests [m]."""
+    def build_mesh(self) -> trimesh.Trimesh:
+        """Its surface as it rests (any placement: ``mesh`` centres it), fine enough that its
+        facets' normals sample its curvature (the planner's and the closed loop's geometry)."""
 
-    @abstractmethod
-    def half_extents(self) -> tuple[float, float]:
-        """Half its extents along its body x and y [m], as it rests."""
+    def build_collision_mesh(self) -> trimesh.Trimesh:
+        """The surface MuJoCo collides it as, placed as ``build_mesh`` places its surface: by
+        default the same mesh; a shape may collide as a coarser one (a cylinder's 48 facets)."""
+        return self.build_mesh()
+
+    @functools.cached_property
+    def _meshes(self) -> tuple[trimesh.Trimesh, trimesh.Trimesh, np.ndarray]:
+        """(surface, collision, shift): both moved by shift (3,) [m] so that the collision mesh's
+        bounding box is centred."""
+        surface, collision = self.build_mesh(), self.build_collision_mesh()
+        shift = -collision.bounds.mean(axis=0)
+        surface.apply_translation(shift)
+        collision.apply_translation(shift)
+        return surface, collision, shift
+
+    @property
+    def body_shift(self) -> np.ndarray:
+        """(3,) what moves ``build_mesh``'s frame onto the body frame [m]."""
+        return self._meshes[2].copy()
+
+    @property
+    def _mesh(self) -> trimesh.Trimesh:
+        return self._meshes[0]
+
+    def mesh(self) -> trimesh.Trimesh:
+        """Its surface, placed in its body frame (the collision mesh's bounding box centred at the
+        origin), as it rests (a copy)."""
+        return self._meshes[0].copy()
+
+    def collision_mesh(self) -> trimesh.Trimesh:
+        """What MuJoCo collides it as, in its body frame (a copy)."""
+        return self._meshes[1].copy()
+
+    @functools.cached_property
+    def _arrays(self) -> tuple[np.ndarray, np.ndarray]:
+        m = self._mesh
+        return np.asarray(m.vertices, dtype=float), np.asarray(m.faces, dtype=int)
+
+    @functools.cached_property
+    def _collision_vertices(self) -> np.ndarray:
+        return np.asarray(self._meshes[1].vertices, dtype=float)
+
+    @functools.cached_property
+    def center_mass(self) -> np.ndarray:
+        """(3,) its centre of mass in its body frame, of uniform density [m]."""
+        return np.asarray(self._mesh.center_mass, dtype=float)
+
+    @functools.cached_property
+    def radial(self) -> bool:
+        """Every vertical plane through its centre cuts it alike (a surface of revolution about
+        the vertical): fingers' planes may turn through its centre (``[grasp] abduction``)."""
+        v, f = self._arrays
+        return revolution_twist(v, f, np.zeros(3)) <= RADIAL_TWIST
+
+    @property
+    def rest_height(self) -> float:
+        """How high above the table its centre rests [m]: half its collision mesh's height."""
+        return float(-self._collision_vertices[:, 2].min())
+
+    @property
+    def extents(self) -> np.ndarray:
+        """(3,) its extents along its body axes [m]."""
+        v = self._collision_vertices
+        return v.max(axis=0) - v.min(axis=0)
 
     def footprint(self, yaw: float) -> tuple[float, float]:
-        """Half the extents along world x and y of its footprint turned by ``yaw`` [rad] (the
-        box bounding the turned footprint) [m]."""
-        fx, fy = self.half_extents()
-        c, s = abs(np.cos(yaw)), abs(np.sin(yaw))
-        return c * fx + s * fy, s * fx + c * fy
+        """Half the extents along world x and y of its footprint turned by ``yaw`` [rad] [m]."""
+        xy = self._collision_vertices[:, :2]
+        if yaw:
+            xy = xy @ _yaw(yaw)[:2, :2].T
+        half = 0.5 * (xy.max(axis=0) - xy.min(axis=0))
+        return float(half[0]), float(half[1])
 
-    @abstractmethod
-    def mesh(self) -> trimesh.Trimesh:
-        """Its surface, centred at the origin, as it rests."""
+    def world(self, centre: np.ndarray, yaw: float) -> tuple[np.ndarray, np.ndarray]:
+        """Its mesh placed: vertices (V, 3) [m] with its centre at ``centre`` turned by ``yaw``, faces (F, 3)."""
+        v, f = self._arrays
+        return (v @ _yaw(yaw).T if yaw else v) + np.asarray(centre, dtype=float), f
 
-    @abstractmethod
-    def section(self, centre: np.ndarray, point: np.ndarray, u: np.ndarray) -> Section | None:
+    def section(self, centre: np.ndarray, yaw: float, point: np.ndarray, u: np.ndarray) -> MeshSection | None:
         """Its section by the vertical plane through ``point`` (3,) along the horizontal unit ``u``
-        (3,), with its centre at ``centre`` (3,) and yaw 0; None where the plane misses it (or
-        cuts it where the planner has no section of it)."""
+        (3,), placed at ``centre`` turned by ``yaw``; None where the plane misses it."""
+        v, f = self.world(centre, yaw)
+        return plane_section(v, f, np.asarray(point, dtype=float), np.asarray(u, dtype=float))
 
-    @abstractmethod
-    def offset_from_contact(self, centre: np.ndarray, yaw: float, point: np.ndarray, normal: np.ndarray,
-                            face: np.ndarray) -> np.ndarray:
-        """Where the object is relative to one at ``centre`` (3,) turned by ``yaw``, from one
-        sensed contact: the horizontal shift (3,) [m] that puts ``point`` (3,) on its surface;
-        ``normal`` (3,) is the sensed unit normal from the hand into the object, ``face`` (3,) the
-        outward normal where the touching finger was planned to press."""
+    def offset_from_contact(self, centre: np.ndarray, yaw: float, point: np.ndarray, normal: np.ndarray) -> np.ndarray:
+        """Where the object is relative to one at ``centre`` turned by ``yaw``, from one sensed
+        contact at ``point`` (3,) with unit normal ``normal`` (3,) from the hand into the object:
+        the horizontal shift (3,) [m] from the perceived surface's point that best explains the
+        contact (``geometry.surface_match``: its normal the sensed one reversed, and, where the
+        surface is flat along some direction, the nearest along it) to the contact. A sphere's centre, a cylinder's axis across it
+        (nothing learned along it), a box's face along its normal (nothing learned along the face;
+        a touch on the top face beyond the perceived box: the box reaches at least that far)."""
+        v, f = self.world(centre, yaw)
+        q = surface_match(v, f, np.asarray(point, dtype=float), -np.asarray(normal, dtype=float))
+        out = np.asarray(point, dtype=float) - q
+        out[2] = 0.0
+        return out
 
     def add_geom(self, body: mujoco.MjsBody, spec: mujoco.MjSpec, mass: float, geom: dict[str, Any]) -> None:
         """Add its collision geom to ``body`` (a mesh asset of ``mesh()``, with that mesh's
         inertia scaled to ``mass`` [kg], uniform density); ``geom``: the geom's other attributes."""
         import mujoco
 
-        mesh = self.mesh()
+        mesh = self._meshes[1]
         spec.add_mesh(name=f"{geom['name']}_mesh", uservert=np.asarray(mesh.vertices, dtype=float).ravel().tolist(),
                       userface=np.asarray(mesh.faces, dtype=int).ravel().tolist())
-        inertia = np.asarray(mesh.moment_inertia) * (mass / mesh.volume)  # (3, 3) [kg m^2] about the centre of mass
-        body.ipos = np.asarray(mesh.center_mass, dtype=float)
-        body.fullinertia = [inertia[0, 0], inertia[1, 1], inertia[2, 2], inertia[0, 1], inertia[0, 2], inertia[1, 2]]
+        set_inertia(body, mesh, mass)
         body.add_geom(type=mujoco.mjtGeom.mjGEOM_MESH, meshname=f"{geom['name']}_mesh", **geom)
 
 
-def horizontal_normal(u: np.ndarray) -> np.ndarray:
-    """(3,) the horizontal unit normal of the vertical plane along the horizontal unit ``u``."""
-    return np.array([-u[1], u[0], 0.0])
+def set_inertia(body: mujoco.MjsBody, mesh: trimesh.Trimesh, mass: float) -> None:
+    """The body's inertia: the mesh's, of uniform density, scaled to ``mass`` [kg]."""
+    inertia = np.asarray(mesh.moment_inertia) * (mass / mesh.volume)  # (3, 3) [kg m^2] about the centre of mass
+    body.ipos = np.asarray(mesh.center_mass, dtype=float)
+    body.fullinertia = [inertia[0, 0], inertia[1, 1], inertia[2, 2], inertia[0, 1], inertia[0, 2], inertia[1, 2]]

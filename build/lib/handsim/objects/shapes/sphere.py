@@ -5,9 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
-import numpy as np
-
-from handsim.objects.shapes.base import CircleSection, Section, Shape, horizontal_normal
+from handsim.objects.shapes.base import Shape
 
 if TYPE_CHECKING:
     import mujoco
@@ -21,35 +19,11 @@ class Sphere(Shape):
     name = "sphere"
     size_doc = "(radius,)"
     size_names = ("radius",)
-    radial = True
 
-    @property
-    def rest_height(self) -> float:
-        return float(self.radius)
-
-    def half_extents(self) -> tuple[float, float]:
-        return float(self.radius), float(self.radius)
-
-    def footprint(self, yaw: float) -> tuple[float, float]:
-        return float(self.radius), float(self.radius)
-
-    def mesh(self) -> trimesh.Trimesh:
+    def build_mesh(self) -> trimesh.Trimesh:
         import trimesh
 
-        return trimesh.creation.icosphere(subdivisions=3, radius=self.radius)
-
-    def section(self, centre: np.ndarray, point: np.ndarray, u: np.ndarray) -> Section | None:
-        u = np.asarray(u, dtype=float)
-        d = float((centre - np.asarray(point, dtype=float)) @ horizontal_normal(u))  # the centre's distance from the plane
-        r = self.radius
-        return CircleSection(np.array([float(centre @ u), centre[2]]), np.sqrt(r * r - d * d)) if abs(d) < r else None
-
-    def offset_from_contact(self, centre: np.ndarray, yaw: float, point: np.ndarray, normal: np.ndarray,
-                            face: np.ndarray) -> np.ndarray:
-        """The centre is the point plus the radius along the normal (both horizontal components)."""
-        out = np.zeros(3)
-        out[:2] = (np.asarray(point, dtype=float) + self.radius * np.asarray(normal, dtype=float) - centre)[:2]
-        return out
+        return trimesh.creation.icosphere(subdivisions=5, radius=self.radius)
 
     def add_geom(self, body: mujoco.MjsBody, spec: mujoco.MjSpec, mass: float, geom: dict[str, Any]) -> None:
         import mujoco

@@ -1,0 +1,132 @@
+"""Collision that keeps a concave object's shape: CoACD's convex pieces, cached on disk.
+
+MuJoCo collides every mesh geom as its convex hull: a mug's inside and a ring's hole would be
+filled. An object whose hull stands farther from its surface than a contact may penetrate it
+(``[success] max_penetration``: the hull's phantom surface would be touched where there is
+nothing) is decomposed by CoACD (Wei et al., "Approximate convex decomposition for 3D meshes with
+collision-aware concavity and tree search", SIGGRAPH 2022; the decomposition DexGraspNet and
+DexGraspBench use) into at most ``max_pieces`` convex pieces, each then a geom of its own.
+
+A decomposition takes seconds to minutes; its pieces are cached, keyed by the mesh's vertices and
+faces and CoACD's parameters: beside a shipped object's mesh (``<mesh>.pieces.npz``, written by
+``tools/objects.py``) and in the user's cache (``$HANDSIM_CACHE``, else
+``$XDG_CACHE_HOME/handsim``, else ``~/.cache/handsim``), so that an object's second run pays
+nothing.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from handsim.errors import ScenarioError
+
+if TYPE_CHECKING:
+    import trimesh
+
+__all__ = ["THRESHOLD", "hull_gap", "decompose", "cache_dir", "pieces_key", "write_pieces"]
+
+THRESHOLD = 0.05  # CoACD's concavity threshold: its default, and the grasp benchmarks' choice
+_VERSION = 1  # of the cached files' layout
+
+
+def cache_dir() -> Path:
+    """Where decompositions are cached for this user."""
+    env = os.environ.get("HANDSIM_CACHE")
+    if env:
+        return Path(env)
+    base = os.environ.get("XDG_CACHE_HOME")
+    return (Path(base) if base else Path.home() / ".cache") / "handsim"
+
+
+def hull_gap(mesh: trimesh.Trimesh, samples: int = 512) -> float:
+    """How far the mesh's convex hull stands from its surface at most [m]: the largest distance
+    from points evenly sampled on the hull (a fixed sequence: reproducible) to the mesh; 0 for a
+    convex mesh."""
+    from handsim.objects.geometry import distances
+
+    hull = mesh.convex_hull
+    if hull.volume - mesh.volume <= 1e-9 * max(hull.volume, 1e-12):
+        return 0.0
+    tri = np.asarray(hull.triangles)
+    area = np.asarray(hull.area_faces)
+    # stratified: each hull face gets samples in proportion to its area, at fixed barycentric points
+    counts = np.maximum(1, np.round(samples * area / area.sum())).astype(int)
+    rng = np.random.default_rng(0)
+    points = []
+    for t, n in zip(tri, counts):
+        w = rng.dirichlet([1.0, 1.0, 1.0], n)
+        points.append(w @ t)
+    return float(distances(np.asarray(mesh.triangles), np.concatenate(points)).max())
+
+
+def pieces_key(mesh: trimesh.Trimesh, max_pieces: int) -> str:
+    """The cache key of a decomposition: the mesh's vertices and faces and CoACD's parameters."""
+    h = hashlib.sha256()
+    h.update(np.ascontiguousarray(mesh.vertices, dtype=np.float64).tobytes())
+    h.update(np.ascontiguousarray(mesh.faces, dtype=np.int64).tobytes())
+    h.update(f"coacd threshold={THRESHOLD} max_convex_hull={max_pieces} seed=0 v{_VERSION}".encode())
+    return h.hexdigest()[:32]
+
+
+def _read(path: Path, key: str) -> list[tuple[np.ndarray, np.ndarray]] | None:
+    if not path.is_file():
+        return None
+    try:
+        with np.load(path) as data:
+            if str(data["key"]) != key:
+                return None
+            n = int(data["n"])
+            return [(data[f"v{i}"], data[f"f{i}"]) for i in range(n)]
+    except (OSError, KeyError, ValueError):
+        return None  # a damaged cache file: decompose again
+
+
+def write_pieces(path: Path, key: str, pieces: list[tuple[np.ndarray, np.ndarray]]) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    arrays = {"key": np.array(key), "n": np.array(len(pieces))}
+    for i, (v, f) in enumerate(pieces):
+        arrays[f"v{i}"], arrays[f"f{i}"] = v, f
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.partial")
+    with tmp.open("wb") as fh:
+        np.savez_compressed(fh, **arrays)  # type: ignore[arg-type]
+    os.replace(tmp, path)
+
+
+def decompose(mesh: trimesh.Trimesh, max_pieces: int, beside: Path | None = None,
+              source: str = "") -> tuple[list[tuple[np.ndarray, np.ndarray]], str]:
+    """The convex pieces of ``mesh``: [(vertices (V, 3), faces (F, 3))], at most ``max_pieces``,
+    and where they came from ("cached beside the mesh", "cached", "decomposed").
+
+    Raises:
+        ScenarioError: CoACD is missing, fails, or needs more than ``max_pieces`` pieces.
+    """
+    key = pieces_key(mesh, max_pieces)
+    shipped = beside.with_name(f"{beside.name}.pieces.npz") if beside is not None else None
+    for path, where in ((shipped, "cached beside the mesh"), (cache_dir() / "coacd" / f"{key}.npz", "cached")):
+        if path is not None:
+            pieces = _read(path, key)
+            if pieces is not None:
+                return pieces, where
+    try:
+        import coacd
+    except ImportError:
+        raise ScenarioError(f"{source}: the object is concave and its decomposition needs CoACD: pip install coacd") from None
+    coacd.set_log_level("error")
+    try:
+        parts = coacd.run_coacd(coacd.Mesh(np.asarray(mesh.vertices), np.asarray(mesh.faces)), threshold=THRESHOLD,
+                                max_convex_hull=max_pieces, seed=0)
+    except Exception as exc:  # CoACD's own errors (a mesh it cannot read)
+        raise ScenarioError(f"{source}: CoACD could not decompose the mesh: {exc}") from exc
+    pieces = [(np.asarray(v, dtype=float), np.asarray(f, dtype=np.int64)) for v, f in parts]
+    if not pieces:
+        raise ScenarioError(f"{source}: CoACD returned no convex pieces for the mesh")
+    if len(pieces) > max_pieces:
+        raise ScenarioError(f"{source}: the mesh decomposes into {len(pieces)} convex pieces, more than "
+                            f"[object] max_pieces = {max_pieces}; raise max_pieces or simplify the mesh")
+    write_pieces(cache_dir() / "coacd" / f"{key}.npz", key, pieces)
+    return pieces, "decomposed"

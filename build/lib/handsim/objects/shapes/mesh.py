@@ -1,0 +1,194 @@
+"""An object a user brings: a mesh file (any format trimesh reads: STL, OBJ, PLY, OFF, GLB/GLTF).
+
+``[object] shape = "mesh"``, ``mesh = "FILE"`` (relative to the scenario file), ``scale`` (the
+file's units to metres), ``rest`` ("file": as the file stands, +z up; "stable": its most probable
+stable pose, trimesh's ``compute_stable_poses``). The mesh is checked and, where it can be, mended
+(vertices merged, holes filled, faces wound outward: said in the summary); a mesh of more faces
+than ``MAX_FACES`` is simplified (quadric decimation, said too). It collides as its convex hull
+when the hull keeps within ``[success] max_penetration`` of its surface, else as CoACD's convex
+pieces (``handsim.objects.decompose``); it is drawn as the original mesh.
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from handsim.errors import ScenarioError
+from handsim.objects.shapes.base import Shape, set_inertia
+
+if TYPE_CHECKING:
+    import mujoco
+    import trimesh
+
+__all__ = ["MeshShape", "MAX_FACES", "LOADABLE"]
+
+MAX_FACES = 20_000  # more is simplified to this: a grasp's contacts need no more, and planning stays under a second
+LOADABLE = (".stl", ".obj", ".ply", ".off", ".glb", ".gltf", ".dae", ".3mf")  # what trimesh reads (the first five tested)
+# a mesh smaller than this across (in every direction) or larger (in any) is not an object for a hand [m]
+SMALLEST, LARGEST = 0.005, 0.5
+
+
+@dataclass(frozen=True)
+class MeshShape(Shape):
+    """A mesh from a file, scaled, resting as the file has it or in its most stable pose."""
+
+    path: str
+    digest: str  # of the file's bytes: a changed file is another shape (the plan cache, the decomposition)
+    scale: float = 1.0
+    rest: str = "file"
+    max_pieces: int = 32
+    hull_tolerance: float = 0.002  # [m] the hull may stand this far from the surface and still be collided as
+
+    name = "mesh"
+    size_doc = "(not used: the mesh file's own size, times scale)"
+    size_names = ()
+
+    @classmethod
+    def from_file(cls, path: Path, scale: float = 1.0, rest: str = "file", max_pieces: int = 32,
+                  hull_tolerance: float = 0.002) -> MeshShape:
+        """Read and check a mesh file (``ScenarioError`` naming what is wrong and what is allowed)."""
+        if path.is_dir():
+            raise ScenarioError(f"mesh {str(path)!r} is a directory; give a mesh file ({', '.join(LOADABLE)})")
+        if not path.is_file():
+            raise ScenarioError(f"mesh {str(path)!r} does not exist (a path relative to the scenario file)")
+        if path.suffix.lower() not in LOADABLE:
+            raise ScenarioError(f"mesh {str(path)!r}: {path.suffix or 'no extension'} is not a mesh format trimesh "
+                                f"reads; allowed: {', '.join(LOADABLE)}")
+        if not scale > 0:
+            raise ScenarioError(f"[object] scale must be > 0 (the file's units to metres), got {scale}")
+        try:
+            data = path.read_bytes()
+        except OSError as exc:
+            raise ScenarioError(f"mesh {str(path)!r} cannot be read: {exc.strerror}") from exc
+        shape = cls(str(path), hashlib.sha256(data).hexdigest()[:16], float(scale), rest, max_pieces, hull_tolerance)
+        shape.mended  # noqa: B018 - read and check it now: a bad file is refused here, in one line
+        return shape
+
+    # -- the mesh ---------------------------------------------------------------------------------
+    @functools.cached_property
+    def _loaded(self) -> tuple[trimesh.Trimesh, tuple[str, ...], np.ndarray]:
+        import trimesh
+
+        where = f"mesh {self.path!r}"
+        try:
+            loaded = trimesh.load(self.path, force="mesh", process=False)
+        except Exception as exc:  # trimesh raises many kinds on a file that is not a mesh
+            raise ScenarioError(f"{where} is not a mesh trimesh can read: {str(exc).splitlines()[0][:160]}") from None
+        if not isinstance(loaded, trimesh.Trimesh) or len(loaded.faces) == 0 or len(loaded.vertices) < 4:
+            raise ScenarioError(f"{where} holds no triangles (an empty or a point-cloud file); give a closed surface")
+        mesh = loaded.copy()
+        mesh.apply_scale(self.scale)
+        notes: list[str] = []
+        mesh.merge_vertices()
+        mesh.update_faces(mesh.nondegenerate_faces())
+        mesh.remove_unreferenced_vertices()
+        if len(mesh.faces) == 0:
+            raise ScenarioError(f"{where} is degenerate: every triangle has no area")
+        if not mesh.is_watertight:
+            trimesh.repair.fill_holes(mesh)
+            if not mesh.is_watertight:
+                open_edges = len(trimesh.grouping.group_rows(mesh.edges_sorted, require_count=1))
+                raise ScenarioError(f"{where} is not a closed surface ({open_edges} open edges) and its holes could not "
+                                    "be filled: its volume, and so its inertia and what is inside it, are undefined; "
+                                    "close it (e.g. in Blender: 3D-Print toolbox, Make Manifold)")
+            notes.append("filled its holes")
+        if not mesh.is_winding_consistent or mesh.volume < 0:
+            trimesh.repair.fix_winding(mesh)
+            trimesh.repair.fix_inversion(mesh)
+            notes.append("wound its faces outward")
+        if not mesh.volume > 0:
+            raise ScenarioError(f"{where} is degenerate: it encloses no volume")
+        if len(mesh.faces) > MAX_FACES:
+            n = len(mesh.faces)
+            try:
+                mesh = mesh.simplify_quadric_decimation(face_count=MAX_FACES)
+            except (ImportError, ModuleNotFoundError):
+                raise ScenarioError(f"{where} has {n} faces, more than {MAX_FACES}: simplify it, or pip install "
+                                    "fast-simplification (handsim then simplifies it)") from None
+            if not mesh.is_watertight:
+                raise ScenarioError(f"{where} has {n} faces, more than {MAX_FACES}, and simplifying it opened its "
+                                    "surface: simplify it yourself")
+            notes.append(f"simplified from {n} to {len(mesh.faces)} faces")
+        ext = mesh.extents
+        if ext.max() > LARGEST:
+            hint = "; is it in millimetres? (scale = 0.001)" if ext.max() > 5 else ""
+            raise ScenarioError(f"{where} is {np.round(ext, 4).tolist()} m across, larger than a hand holds (at most "
+                                f"{LARGEST} m in any direction){hint}")
+        if ext.max() < SMALLEST:
+            hint = "; is it in metres already? (scale = 1)" if self.scale < 1 else ""
+            raise ScenarioError(f"{where} is {np.round(ext, 5).tolist()} m across, smaller than a hand grasps (at "
+                                f"least {SMALLEST} m across){hint}")
+        pose = np.eye(4)
+        if self.rest == "stable":
+            transforms, probabilities = trimesh.poses.compute_stable_poses(mesh, n_samples=1)
+            if len(transforms):
+                pose = np.asarray(transforms[int(np.argmax(probabilities))], dtype=float)
+                mesh.apply_transform(pose)
+                notes.append(f"rests in its most probable stable pose (p = {float(np.max(probabilities)):.2f})")
+        elif self.rest != "file":
+            raise ScenarioError(f"[object] rest must be 'file' (as the file stands, +z up) or 'stable' (its most probable "
+                                f"stable pose), got {self.rest!r}")
+        return mesh, tuple(notes), pose
+
+    def build_mesh(self) -> trimesh.Trimesh:
+        return self._loaded[0].copy()
+
+    @property
+    def rest_transform(self) -> np.ndarray:
+        """(4, 4) what turned the file's mesh (scaled) to rest as it does (identity: as the file
+        stands), before its body frame's centring."""
+        return self._loaded[2].copy()
+
+    @property
+    def mended(self) -> tuple[str, ...]:
+        """What was done to the file's mesh (merged, filled, rewound, simplified, turned)."""
+        return self._loaded[1]
+
+    @functools.cached_property
+    def collision(self) -> tuple[list[tuple[np.ndarray, np.ndarray]], str, float]:
+        """Its collision geometry in the file's frame (as ``build_mesh``): convex pieces
+        [(vertices, faces)], how they came ("convex hull" or the decomposition's origin), and the
+        hull's largest gap from the surface [m]."""
+        from handsim.objects.decompose import decompose, hull_gap
+
+        mesh = self._loaded[0]
+        gap = hull_gap(mesh)
+        if gap <= self.hull_tolerance:
+            hull = mesh.convex_hull
+            return [(np.asarray(hull.vertices, dtype=float), np.asarray(hull.faces, dtype=np.int64))], "convex hull", gap
+        pieces, where = decompose(mesh, self.max_pieces, beside=Path(self.path), source=f"mesh {self.path!r}")
+        return pieces, f"{len(pieces)} convex pieces ({where})", gap
+
+    def build_collision_mesh(self) -> trimesh.Trimesh:
+        import trimesh
+
+        joined = trimesh.util.concatenate([trimesh.Trimesh(v, f, process=False) for v, f in self.collision[0]])
+        assert isinstance(joined, trimesh.Trimesh)
+        return joined
+
+    def add_geom(self, body: mujoco.MjsBody, spec: mujoco.MjSpec, mass: float, geom: dict[str, Any]) -> None:
+        """Its visual mesh (the original, drawn, not collided) and its collision pieces, each a
+        mesh geom of its own; the inertia the original mesh's (uniform density)."""
+        import mujoco
+
+        mesh = self._mesh
+        name = geom["name"]
+        set_inertia(body, mesh, mass)
+        spec.add_mesh(name=f"{name}_visual_mesh", uservert=np.asarray(mesh.vertices, dtype=float).ravel().tolist(),
+                      userface=np.asarray(mesh.faces, dtype=int).ravel().tolist())
+        body.add_geom(name=f"{name}_visual", type=mujoco.mjtGeom.mjGEOM_MESH, meshname=f"{name}_visual_mesh", contype=0,
+                      conaffinity=0, group=2, mass=0, density=0, rgba=geom.get("rgba", [0.7, 0.7, 0.7, 1.0]))
+        pieces, _, _ = self.collision
+        shift = self.body_shift
+        for k, (v, f) in enumerate(pieces):
+            v = np.asarray(v, dtype=float) + shift  # into the body frame, as the surface was
+            piece = name if k == 0 else f"{name}_{k}"
+            spec.add_mesh(name=f"{piece}_mesh", uservert=np.asarray(v, dtype=float).ravel().tolist(),
+                          userface=np.asarray(f, dtype=int).ravel().tolist())
+            body.add_geom(type=mujoco.mjtGeom.mjGEOM_MESH, meshname=f"{piece}_mesh", **{**geom, "name": piece, "group": 3})
