@@ -1,1 +1,0 @@
-"""Scenario files: the schema machinery, the tables every kind has, the loader, the reference."""

@@ -1,1 +1,0 @@
-"""What writes and shows: recordings, rendering, viewers, output directories, progress."""
