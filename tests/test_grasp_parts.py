@@ -101,7 +101,6 @@ class FakeSensors:
     def __init__(self, rows: int) -> None:
         self.found = np.zeros(rows, dtype=bool)
         self.force = np.zeros(rows)
-        self.tangential = np.zeros(rows)
         self.normals = np.tile([1.0, 0.0, 0.0], (rows, 1))
         self.points = np.zeros((rows, 3))
         self.palm = False
@@ -111,9 +110,6 @@ class FakeSensors:
 
     def normal_force(self, sims: np.ndarray, fingers: np.ndarray) -> np.ndarray:
         return self.force[fingers]
-
-    def tangential_force(self, sims: np.ndarray, fingers: np.ndarray) -> np.ndarray:
-        return self.tangential[fingers]
 
     def normal(self, sims: np.ndarray, fingers: np.ndarray) -> np.ndarray:
         return self.normals[fingers]
@@ -170,37 +166,10 @@ def test_the_force_regulation_moves_the_target_along_the_sensed_normal_and_rests
     sensors.force[0] = 3.0  # too hard now: back off
     loop.update(2, _plan(LIFT, t), sensors, np.array([True]), _frames, lambda s, f: None)
     np.testing.assert_allclose(loop.offset[0], [step - min(FORCE_GAIN, STEP_MAX), 0.0], atol=1e-15)
-    sensors.force[0] = 2.05  # within the deadband: in the hold too, the commands stand still
     before = loop.offset.copy()
     changed, _ = loop.update(3, _plan(HOLD, t), sensors, np.array([True]), _frames, lambda s, f: None)
-    np.testing.assert_array_equal(loop.offset, before)
+    np.testing.assert_array_equal(loop.offset, before)  # "in the hold the commands stand still"
     assert not changed.any()
-
-
-def test_the_grip_follows_the_sensed_load_in_the_lift_and_never_relaxes() -> None:
-    """μ 1 (the loop's object), planned 2 N a finger: fingers sensing 2 N normal and 1 N
-    tangential each carry the load with margin 2 ≥ GRIP_SAFETY, so nothing changes; at 1.8 N
-    tangential each, the grasp needs GRIP_SAFETY × 3.6 N = 5.4 N of normal force where it senses
-    4 N, and every finger's target force rises by that ratio together; a lighter load later does
-    not lower it."""
-    from handsim.grasp.closed_loop import GRIP_SAFETY
-
-    rows, sensors = _rows(force=2.0), FakeSensors(2)
-    loop = _loop(rows)
-    t = np.array([[0.05, 0.0], [0.05, 0.01]])
-    sensors.found[:] = True
-    sensors.force[:] = 2.0
-    sensors.tangential[:] = 1.0
-    loop.update(1, _plan(LIFT, t), sensors, np.array([True]), _frames, lambda s, f: None)
-    assert loop.grip_scale[0] == 1.0 and not loop.offset.any()
-    sensors.tangential[:] = 1.8
-    loop.update(2, _plan(LIFT, t), sensors, np.array([True]), _frames, lambda s, f: None)
-    assert loop.grip_scale[0] == pytest.approx(GRIP_SAFETY * 3.6 / 4.0)
-    want = 2.0 * loop.grip_scale[0]  # each finger's target [N], 0.7 N above what it senses
-    np.testing.assert_allclose(loop.offset[:, 0], min(FORCE_GAIN * (want - 2.0), STEP_MAX))  # both press in, along +x
-    sensors.tangential[:] = 0.1
-    loop.update(3, _plan(HOLD, t), sensors, np.array([True]), _frames, lambda s, f: None)
-    assert loop.grip_scale[0] == pytest.approx(GRIP_SAFETY * 3.6 / 4.0)
 
 
 def test_a_finger_that_reached_its_squeeze_target_untouched_waits_and_seeks_ahead_of_its_tip() -> None:

@@ -10,9 +10,8 @@ Every control tick from the close on, for each simulation that runs it (``[grasp
   a palm on the object rising ``PALM_RISE`` and back), every finger waiting where it is and the
   touching ones backed off by ``BACKOFF`` along their pressing direction; then the fingers go
   back to their plan from the moved palm, ``RESUME_STEP`` a tick;
-- in the squeeze, the lift and the hold a touching finger's target moves along the sensed contact
-  normal so that its normal force approaches the planned one (``FORCE_GAIN``), in the lift and
-  the hold scaled up with the sensed load: grip follows load (``GRIP_SAFETY``);
+- in the squeeze and the lift a touching finger's target moves along the sensed contact normal
+  so that its normal force approaches the planned one (``FORCE_GAIN``);
 - the schedule waits while the palm re-centres or its fingers go back, and at the squeeze's end
   until every finger touches; meanwhile, and in the lift, a finger that reached its squeeze
   target without touching closes further along its planned pressing direction until it touches,
@@ -35,8 +34,7 @@ from handsim.grasp.phases import CLOSE, HOLD, LIFT, PALM_RISE, SQUEEZE, min_jerk
 from handsim.objects.body import GraspObject
 from handsim.physics.sensors import ContactSensors
 
-__all__ = ["ClosedLoop", "Plan", "TickPlan", "FORCE_GAIN", "STEP_MAX", "OFFSET_MAX", "FORCE_DEADBAND", "GRIP_SAFETY",
-           "GRIP_SCALE_MAX", "RECENTRE_TICKS",
+__all__ = ["ClosedLoop", "Plan", "TickPlan", "FORCE_GAIN", "STEP_MAX", "OFFSET_MAX", "FORCE_DEADBAND", "RECENTRE_TICKS",
            "RECENTRE_MAX", "PALM_RISE", "BACKOFF", "SEEK_LEAD", "RESUME_STEP", "RECENTRE_MIN"]
 
 # the force regulation: target motion per newton short of the planned force, per tick [m/N] (the
@@ -44,15 +42,6 @@ __all__ = ["ClosedLoop", "Plan", "TickPlan", "FORCE_GAIN", "STEP_MAX", "OFFSET_M
 # tick and its largest offset from where the finger stopped [m]
 FORCE_GAIN, STEP_MAX, OFFSET_MAX = 4e-4, 5e-4, 0.015
 FORCE_DEADBAND = 0.05  # a force within 5% of the plan is left as it is
-# grip follows load (Johansson & Westling 1984, "Roles of glabrous skin receptors and sensorimotor
-# memory in automatic control of precision grip when lifting rougher or more slippery objects", Exp
-# Brain Res 56: the grip force rises with the load force, keeping a safety margin over the slip
-# ratio): in the lift and the hold, when a touching finger's tangential-to-normal force ratio comes
-# within GRIP_SAFETY of the friction coefficient, every finger of that grasp presses harder
-# together (their forces balance across the object), up to GRIP_SCALE_MAX times the plan; the
-# grip never relaxes in the lift and the hold (a person who felt the object slip keeps the
-# firmer grip)
-GRIP_SAFETY, GRIP_SCALE_MAX = 1.5, 4.0
 # re-centring on the first touch: the palm moves by where the object was sensed over
 # RECENTRE_TICKS, by at most RECENTRE_MAX [m] a side (a palm on the object rising by PALM_RISE [m]
 # meanwhile), the touching fingers backed off by BACKOFF [m] along their pressing directions
@@ -126,8 +115,6 @@ class ClosedLoop:
         self.stopped = np.zeros(r, dtype=bool)  # its target is where it stopped, not the plan's
         self.stop = np.zeros((r, 2))  # where it stopped [m]
         self.offset = np.zeros((r, 2))  # its offset along the sensed normal that holds its force [m]
-        self.friction = np.array([o.friction for o in self.perceived])  # (n,) the friction the hand expects
-        self.grip_scale = np.ones(n)  # (n,) each grasp's grip over its plan, from the sensed load
         self._unchanged, self._nobody = np.zeros(n, dtype=bool), np.zeros(0, dtype=int)  # a tick where nothing changes
 
     @staticmethod
@@ -170,7 +157,7 @@ class ClosedLoop:
         """
         phase_r = plan.phase[self.rows.sim]
         active = self.rows.closed & live[self.rows.sim] & (phase_r >= CLOSE)
-        if not active.any():
+        if not active.any() or self._resting(k, active, phase_r):
             return self._unchanged, self._nobody
         rows = np.flatnonzero(active)
         sims, fingers = self.rows.sim[rows], self.rows.finger[rows]
@@ -189,12 +176,9 @@ class ClosedLoop:
             self.stop[r] = plan.before[r]
             self.stopped[r] = True
         changed = new.copy()
-        # in the squeeze, the lift and the hold, the planned force (in the lift and the hold scaled
-        # by the sensed load) along the sensed normal, in the finger's plane
-        loaded = found & ((phase == LIFT) | (phase == HOLD))
-        if loaded.any():
-            self._follow_load(sims[loaded], fingers[loaded], sensors)
-        regulate = found & ((phase == SQUEEZE) | (phase == LIFT) | (phase == HOLD))
+        # in the squeeze and the lift, the planned force along the sensed normal, in the finger's
+        # plane; in the hold the commands stand still (the held object comes to rest)
+        regulate = found & ((phase == SQUEEZE) | (phase == LIFT))
         if regulate.any():
             sm, fg = sims[regulate], fingers[regulate]
             # the normal force (r,) [N] and slot 0's normal (r, 3), from the finger into the object
@@ -213,6 +197,14 @@ class ClosedLoop:
         out[sims[changed]] = True
         out[changed_sims] = True
         return out, wait
+
+    def _resting(self, k: int, active: np.ndarray, phase: np.ndarray) -> bool:
+        """Nothing can change this tick: every active row is in the hold (where the commands stand
+        still), none goes back to its plan, no palm is moving. (Phases only go forward, and what
+        the update would still note, a touch, is read before the hold only.)"""
+        if not (phase[active] == HOLD).all() or self.resuming[active].any():
+            return False
+        return not ((self.recentre_at >= 0) & (k - self.recentre_at <= RECENTRE_TICKS)).any()
 
     def _resume(self, r: np.ndarray, found: np.ndarray, planned: np.ndarray) -> np.ndarray:
         """After a re-centring, rows ``r`` go towards their plan's target until touching or there;
@@ -235,24 +227,11 @@ class ClosedLoop:
         whose target moved."""
         _, axes = frames(sims, fingers)
         push = np.einsum("rik,ri->rk", axes, normal)  # the normal in the plane
-        want = self.rows.force[r] * self.grip_scale[sims]  # [N]
-        err = want - force  # [N] short of it: push further in
-        err[np.abs(err) < FORCE_DEADBAND * want] = 0.0  # close enough: no new IK
+        err = self.rows.force[r] - force  # [N] short of the plan: push further in
+        err[np.abs(err) < FORCE_DEADBAND * self.rows.force[r]] = 0.0  # close enough: no new IK
         step = np.clip(FORCE_GAIN * err, -STEP_MAX, STEP_MAX)
         self.offset[r] = np.clip(self.offset[r] + step[:, None] * push, -OFFSET_MAX, OFFSET_MAX)
         return step != 0.0
-
-    def _follow_load(self, sims: np.ndarray, fingers: np.ndarray, sensors: ContactSensors) -> None:
-        """Raise the grip of the grasps whose touching fingers (rows ``sims``, ``fingers``) carry a
-        tangential load near the friction's limit: GRIP_SAFETY × Σ|f_t| / μ is the total normal
-        force that carries it with the margin; its ratio to the sensed total scales every finger's
-        planned force of that grasp (never down, at most GRIP_SCALE_MAX)."""
-        normal = np.zeros(len(self.grip_scale))
-        need = np.zeros(len(self.grip_scale))
-        np.add.at(normal, sims, sensors.normal_force(sims, fingers))
-        np.add.at(need, sims, GRIP_SAFETY * sensors.tangential_force(sims, fingers) / np.maximum(self.friction[sims], 1e-6))
-        ratio = np.where(normal > 0, need / np.maximum(normal, 1e-9), 0.0)  # > 1: short of the margin
-        self.grip_scale = np.clip(np.maximum(self.grip_scale, ratio * self.grip_scale), 1.0, GRIP_SCALE_MAX)
 
     def _seek(self, r: np.ndarray, sims: np.ndarray, fingers: np.ndarray, planned: np.ndarray, frames: Frames,
               tips: Tips) -> np.ndarray:

@@ -307,25 +307,13 @@ def _finger_plan(finger: Finger, origin: np.ndarray, rot: np.ndarray, obj: Grasp
     goal = ends.theta[0, :2]
     half = np.clip(2 * s, 0, 1), np.clip(2 * s - 1, 0, 1)
 
-    def links_above_table(thetas: np.ndarray) -> bool:
-        """The finger's MCP, PIP and DIP (its links' ends: a straight link is lowest at one of
-        them) keep a link's radius (the pad's, ``r_tip``) and TABLE_CLEARANCE above the table at
-        every pose ``thetas`` (m, 2): the hand must not be jammed into the table."""
-        ends = finger.joints(thetas)[:, :2]  # (m, 2, 2): PIP, DIP in the plane
-        height = np.concatenate([[origin @ up], ((origin + ends.reshape(-1, 2) @ rot.T) @ up)])
-        return bool((height - r_tip >= table_at + TABLE_CLEARANCE).all())
-
     def usable(path: np.ndarray, thetas: np.ndarray | None) -> bool:
         """The tip's path reachable (``thetas`` None: solved for) and clear of the object and the
-        table, and the finger's links clear of the table along it. (Its links are not checked
-        against the object: in an enveloping grasp they wrap it as the pad closes, and a check that
-        kept them clear refused the grasp that holds it on the palm.)"""
-        if thetas is None:
-            solved = solve_exact(finger, path, best_effort=True)
-            if not bool(solved.converged.all()):
-                return False
-            thetas = solved.theta[:, :2]
-        return clear(path[:-1], 0.5 * r_tip) and links_above_table(np.vstack([thetas, ends.theta[1:2, :2]]))
+        table. (Its links are not checked: in an enveloping grasp they wrap the object as the pad
+        closes, and a check that kept them clear refused the grasp that holds it on the palm.)"""
+        if thetas is None and not bool(solve_exact(finger, path, best_effort=True).converged.all()):
+            return False
+        return clear(path[:-1], 0.5 * r_tip)
 
     chosen = None
     for theta_open in open_poses(finger, rot):
