@@ -1,0 +1,162 @@
+"""Mesh objects: the shape a user brings keeps its shape in the physics (a mug's inside open, a
+ring's hole a hole), a bad file is refused in one line, a minimal scenario runs with every other
+table defaulted, and the summary says what was chosen."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pytest
+import trimesh
+
+from handsim.errors import ScenarioError
+from handsim.objects.body import GraspObject
+from handsim.objects.scene import insert_object
+from handsim.objects.shapes.mesh import MeshShape
+from handsim.runner import run_scenario
+
+ROOT = Path(__file__).resolve().parents[1]
+OBJECTS = ROOT / "models" / "objects"
+BALL = 0.005  # [m] radius of the ball dropped into the mug and through the ring
+
+
+def _drop_ball(shape: MeshShape, above: str) -> tuple[float, float]:
+    """The object resting on a floor, a ball dropped from 3 cm over ``above``: "rim" (the
+    centroid of the top 2 mm of its surface: a mug's opening) or "centre" (its footprint's
+    centre: a ring's hole); returns the ball's resting height and the object's top [m]."""
+    spec = mujoco.MjSpec()
+    spec.compiler.degree = False
+    spec.option.timestep = 0.002
+    spec.worldbody.add_geom(type=mujoco.mjtGeom.mjGEOM_PLANE, size=[1, 1, 0.1], contype=1, conaffinity=3)
+    obj = GraspObject(shape, 0.3, 0.8, (0.0, 0.0))
+    insert_object(spec, obj)
+    model = spec.compile()
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    visual = model.geom("object_visual").id
+    mesh = model.geom_dataid[visual]
+    start, count = model.mesh_vertadr[mesh], model.mesh_vertnum[mesh]
+    verts = model.mesh_vert[start:start + count] @ data.geom_xmat[visual].reshape(3, 3).T + data.geom_xpos[visual]
+    top = float(verts[:, 2].max())
+    xy = verts[verts[:, 2] >= top - 0.002, :2].mean(axis=0) if above == "rim" else obj.centre[:2]
+    spec2 = spec.copy() if hasattr(spec, "copy") else spec
+    ball = spec2.worldbody.add_body(name="ball", pos=[float(xy[0]), float(xy[1]), top + 0.03])
+    ball.add_freejoint()
+    ball.add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[BALL, 0, 0], mass=0.005, contype=1, conaffinity=3)
+    model = spec2.compile()
+    data = mujoco.MjData(model)
+    while data.time < 1.5:
+        mujoco.mj_step(model, data)
+    return float(data.body("ball").xpos[2]), top
+
+
+@pytest.mark.parametrize("name, above", [("mug", "rim"), ("ring", "centre")])
+def test_a_concave_object_keeps_its_inside_open_where_its_hull_would_fill_it(name: str, above: str) -> None:
+    """MuJoCo collides a mesh as its hull: the mug's inside and the ring's hole would be filled and
+    the ball would rest on top (checked: the same mesh collided as its hull holds it above its
+    top). Decomposed into convex pieces, the ball falls into the mug, below its rim, and through
+    the ring onto the floor (within 1 mm of its own radius)."""
+    shape = MeshShape.from_file(OBJECTS / f"{name}.stl")
+    assert shape.collision[1].endswith("convex pieces (cached)") or "convex pieces" in shape.collision[1]
+    height, top = _drop_ball(shape, above)
+    if name == "mug":
+        assert height < top - 0.02, f"the ball rests {1e3 * (top - height):.1f} mm below the rim"
+    else:
+        assert height == pytest.approx(BALL, abs=0.001), "through the hole, on the floor"
+    hull = MeshShape.from_file(OBJECTS / f"{name}.stl", hull_tolerance=1.0)  # collided as its hull
+    assert hull.collision[1] == "convex hull"
+    on_hull, _ = _drop_ball(hull, above)
+    assert on_hull >= top, "the hull fills it: the check can fail"
+
+
+def test_a_convex_object_is_collided_as_its_hull_and_a_concave_one_as_pieces_cached_beside_it() -> None:
+    can, mug = MeshShape.from_file(OBJECTS / "can.stl"), MeshShape.from_file(OBJECTS / "mug.stl")
+    assert can.collision[1] == "convex hull" and len(can.collision[0]) == 1
+    pieces, where, gap = mug.collision
+    assert 2 <= len(pieces) <= mug.max_pieces and "cached" in where and gap > mug.hull_tolerance
+    # the pieces cover the mug's volume without filling it: their volumes sum near the mug's,
+    # far below its hull's (tolerance: CoACD's concavity threshold, 0.05 of the size, lets each
+    # piece stand a little proud of the surface)
+    volume = sum(trimesh.Trimesh(v, f).convex_hull.volume for v, f in pieces)
+    surface = mug.build_mesh()
+    assert surface.volume * 0.9 <= volume <= surface.volume * 1.6 < surface.convex_hull.volume
+
+
+def _bad(tmp_path: Path, name: str, content: bytes | None) -> Path:
+    path = tmp_path / name
+    if content is not None:
+        path.write_bytes(content)
+    return path
+
+
+@pytest.mark.parametrize("case, expect", [
+    ("missing.stl", "does not exist"),
+    ("dir", "is a directory"),
+    ("notes.txt", "is not a mesh format"),
+    ("empty.stl", "holds no triangles"),
+    ("open.stl", "is not a closed surface"),
+    ("millimetres.stl", "is it in millimetres? (scale = 0.001)"),
+    ("tiny.stl", "smaller than a hand grasps"),
+])
+def test_a_bad_mesh_file_is_refused_naming_what_is_wrong_and_what_is_allowed(tmp_path: Path, case: str, expect: str) -> None:
+    if case == "dir":
+        path = tmp_path / "dir.stl"
+        path.mkdir()
+    elif case == "missing.stl":
+        path = tmp_path / case
+    elif case == "notes.txt":
+        path = _bad(tmp_path, case, b"not a mesh")
+    elif case == "empty.stl":
+        path = _bad(tmp_path, case, b"")
+    elif case == "open.stl":  # a tube: a cylinder with its ends gone (holes of 32 edges, too large to fill)
+        tube = trimesh.creation.cylinder(radius=0.02, height=0.06, sections=32)
+        side = np.abs(tube.face_normals[:, 2]) < 0.5
+        path = _bad(tmp_path, case, trimesh.Trimesh(tube.vertices, tube.faces[side]).export(file_type="stl"))
+    elif case == "millimetres.stl":
+        path = _bad(tmp_path, case, trimesh.creation.box((50.0, 50.0, 50.0)).export(file_type="stl"))
+    else:
+        path = _bad(tmp_path, case, trimesh.creation.box((0.002, 0.002, 0.002)).export(file_type="stl"))
+    with pytest.raises(ScenarioError) as err:
+        MeshShape.from_file(path)
+    assert expect in str(err.value) and "\n" not in str(err.value)
+
+
+def test_a_scale_that_is_not_positive_is_refused() -> None:
+    with pytest.raises(ScenarioError, match="scale must be > 0"):
+        MeshShape.from_file(OBJECTS / "can.stl", scale=0.0)
+
+
+def test_a_missing_mesh_ends_a_run_in_one_line_and_exit_2(tmp_path: Path) -> None:
+    path = tmp_path / "gone.toml"
+    path.write_text(f'[scenario]\nkind = "grasp"\nmodel = "{ROOT / "models/hand/scene_grasp.xml"}"\n'
+                    '[object]\nshape = "mesh"\nmesh = "gone.stl"\nmass = 0.1\n')
+    res = subprocess.run([sys.executable, "-m", "handsim", "run", str(path), "--out", str(tmp_path / "out")],
+                         capture_output=True, text=True)
+    lines = res.stderr.strip().splitlines()
+    assert res.returncode == 2 and len(lines) == 1 and "gone.stl" in lines[0] and "does not exist" in lines[0], res.stderr
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_minimal_mesh_scenario_runs_and_its_summary_says_what_was_chosen(tmp_path: Path) -> None:
+    """[scenario] with kind and model, [object] with shape, mesh and mass: every other key
+    defaulted. The 0.5 l bottle (6.5 cm across, 20.5 cm tall, standing, 0.53 kg full) is taken
+    from the side by the whole hand; the summary reports its geometry, its collision (concave at
+    its neck: CoACD's pieces, cached beside the mesh) and the grasp the planner chose, the grip
+    from its load; the verdict comes with its reasons (with the default μ 1 the grip from the load
+    is lighter than with the library's μ 0.6: docs/objects.md)."""
+    path = tmp_path / "bottle.toml"
+    path.write_text(f'[scenario]\nkind = "grasp"\nmodel = "{ROOT / "models/hand/scene_grasp.xml"}"\n'
+                    f'[object]\nshape = "mesh"\nmesh = "{OBJECTS / "bottle.stl"}"\nmass = 0.53\n')
+    s = run_scenario(path, tmp_path / "out", show_progress=False).summary
+    obj, grasp = s["object"], s["grasp"]
+    assert obj["collision_pieces"] >= 2 and "cached" in obj["collision"]
+    np.testing.assert_allclose(sorted(obj["extents_m"]), [0.065, 0.065, 0.205], atol=0.002)
+    assert grasp["approach"] == "side" and grasp["chosen"] and grasp["type"] == "side wrap"
+    # the grip from the load: the weight, the 1 g push and the lift's peak acceleration, 1.5 times
+    # over by friction
+    assert grasp["grip_from_load"] and grasp["load_n"] == pytest.approx(0.53 * (9.81 * 2 + 10 * 0.12 / (3**0.5)), rel=1e-3)
+    assert s["ok"] == (not s["reasons"])
