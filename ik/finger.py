@@ -143,6 +143,10 @@ class Finger:
         """(..., 2) (θ1, θ2) [rad] -> (..., 2) fingertip (x_f, y_f) [m] under the coupling."""
         return kinematics.coupled_forward(self.lengths, self.coupling, theta12)
 
+    def joints(self, theta12: npt.ArrayLike) -> np.ndarray:
+        """(..., 2) (θ1, θ2) [rad] -> (..., 3, 2) the PIP, DIP and fingertip (x_f, y_f) [m]."""
+        return kinematics.coupled_joints(self.lengths, self.coupling, theta12)
+
     def jacobian(self, theta12: npt.ArrayLike) -> np.ndarray:
         """(..., 2) (θ1, θ2) [rad] -> (..., 2, 2) d(x_f, y_f)/d(θ1, θ2) [m/rad]."""
         return kinematics.coupled_jacobian(self.lengths, self.coupling, theta12)

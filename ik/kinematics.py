@@ -12,6 +12,7 @@ import numpy.typing as npt
 __all__ = [
     "forward",
     "coupled_forward",
+    "coupled_joints",
     "coupled_jacobian",
     "coupled_forward_and_jacobian",
     "link_angle_jacobian",
@@ -67,6 +68,13 @@ def coupled_forward(lengths: npt.ArrayLike, coupling: npt.ArrayLike, theta12: np
     x = l[..., 0] * np.cos(a1) + l[..., 1] * np.cos(a12) + l[..., 2] * np.cos(a123)
     y = l[..., 0] * np.sin(a1) + l[..., 1] * np.sin(a12) + l[..., 2] * np.sin(a123)
     return np.stack([x, y], axis=-1)
+
+
+def coupled_joints(lengths: npt.ArrayLike, coupling: npt.ArrayLike, theta12: npt.ArrayLike) -> np.ndarray:
+    """The PIP, the DIP and the fingertip (x, y) with θ3 = λ·θ2: (..., 3, 2) [m] (the MCP is at 0)."""
+    l, lam, a1, a12, a123 = _coupled_angles(lengths, coupling, theta12)
+    steps = [np.stack([l[..., k] * np.cos(a), l[..., k] * np.sin(a)], axis=-1) for k, a in enumerate((a1, a12, a123))]
+    return np.cumsum(np.stack(steps, axis=-2), axis=-2)
 
 
 def coupled_jacobian(lengths: npt.ArrayLike, coupling: npt.ArrayLike, theta12: npt.ArrayLike) -> np.ndarray:

@@ -20,12 +20,13 @@ def local_ray():
 
 
 def test_ray_engine_gives_the_local_engines_rows(tmp_path: Path, local_ray) -> None:
-    path = sweep_file(tmp_path, '"object.mass" = [0.2, 1.3]\n"object.friction" = [0.0, 1.0]', batch=2, quick=True)
+    path = sweep_file(tmp_path, '"object.mass" = [0.2, 1.3]\n"success.min_lift" = [0.1, 0.2]', batch=2, quick=True)
     local = run_sweep(path, tmp_path / "local", show_progress=False)
     distributed = run_sweep(path, tmp_path / "ray", engine="ray", show_progress=False)
     assert distributed.exit_code == 0 and len(distributed.rows) == 4
     assert rows_of(tmp_path / "ray") == rows_of(tmp_path / "local")  # same verdicts, same metrics to the digit
-    assert [r["ok"] for r in local.rows] == [False, True, False, False]
+    ok = [r["ok"] for r in local.rows]
+    assert ok[0] and not ok[1] and not ok[3], "0.2 kg is held; the palm rises 0.12 m, short of a 0.2 m min_lift"
     assert (tmp_path / "ray" / "success.png").is_file()
 
 

@@ -101,6 +101,7 @@ class FakeSensors:
     def __init__(self, rows: int) -> None:
         self.found = np.zeros(rows, dtype=bool)
         self.force = np.zeros(rows)
+        self.tangential = np.zeros(rows)
         self.normals = np.tile([1.0, 0.0, 0.0], (rows, 1))
         self.points = np.zeros((rows, 3))
         self.palm = False
@@ -111,6 +112,9 @@ class FakeSensors:
     def normal_force(self, sims: np.ndarray, fingers: np.ndarray) -> np.ndarray:
         return self.force[fingers]
 
+    def tangential_force(self, sims: np.ndarray, fingers: np.ndarray) -> np.ndarray:
+        return self.tangential[fingers]
+
     def normal(self, sims: np.ndarray, fingers: np.ndarray) -> np.ndarray:
         return self.normals[fingers]
 
@@ -119,6 +123,11 @@ class FakeSensors:
 
     def palm_touching(self, sims: np.ndarray) -> np.ndarray:
         return np.full(len(sims), self.palm)
+
+
+def _still_tips(sims: np.ndarray, fingers: np.ndarray) -> np.ndarray:
+    """Fingertips that do not move (the shape-keeping of the lift has nothing to correct)."""
+    return np.column_stack([np.full(len(fingers), 0.05), np.zeros(len(fingers)), 0.01 * fingers])
 
 
 def _rows(n: int = 2, force: float = 2.0) -> FingerRows:
@@ -149,7 +158,7 @@ def test_a_finger_touching_in_the_close_stops_at_its_last_target() -> None:
     loop = _loop(rows)
     before, now = np.array([[0.05, 0.0], [0.05, 0.01]]), np.array([[0.051, 0.0], [0.051, 0.01]])
     sensors.found[0] = True
-    changed, wait = loop.update(1, _plan(CLOSE, now, before), sensors, np.array([True]), _frames, lambda s, f: None)
+    changed, wait = loop.update(1, _plan(CLOSE, now, before), sensors, np.array([True]), _frames, _still_tips)
     assert changed[0] and not len(wait)
     np.testing.assert_array_equal(loop.targets(now), [[0.05, 0.0], [0.051, 0.01]])  # "row 0 stopped, row 1 follows the plan"
 
@@ -160,16 +169,36 @@ def test_the_force_regulation_moves_the_target_along_the_sensed_normal_and_rests
     t = np.array([[0.05, 0.0], [0.05, 0.01]])
     sensors.found[:] = True
     sensors.force[:] = [1.0, 1.95]  # 1 N short; within 5 % of the plan
-    changed, _ = loop.update(1, _plan(SQUEEZE, t), sensors, np.array([True]), _frames, lambda s, f: None)
+    changed, _ = loop.update(1, _plan(SQUEEZE, t), sensors, np.array([True]), _frames, _still_tips)
     step = min(FORCE_GAIN * 1.0, STEP_MAX)
     np.testing.assert_allclose(loop.offset, [[step, 0.0], [0.0, 0.0]], atol=1e-15)  # along +x, the sensed normal
     sensors.force[0] = 3.0  # too hard now: back off
-    loop.update(2, _plan(LIFT, t), sensors, np.array([True]), _frames, lambda s, f: None)
+    loop.update(2, _plan(LIFT, t), sensors, np.array([True]), _frames, _still_tips)
     np.testing.assert_allclose(loop.offset[0], [step - min(FORCE_GAIN, STEP_MAX), 0.0], atol=1e-15)
+    sensors.force[0] = 2.05  # within the deadband: in the hold too, the commands stand still
     before = loop.offset.copy()
-    changed, _ = loop.update(3, _plan(HOLD, t), sensors, np.array([True]), _frames, lambda s, f: None)
-    np.testing.assert_array_equal(loop.offset, before)  # "in the hold the commands stand still"
+    changed, _ = loop.update(3, _plan(HOLD, t), sensors, np.array([True]), _frames, _still_tips)
+    np.testing.assert_array_equal(loop.offset, before)
     assert not changed.any()
+
+
+def test_in_the_lift_a_fingertip_dragged_across_the_normal_is_moved_back_and_along_it_is_left_alone() -> None:
+    """From the lift's first tick a touching tip keeps its place relative to the palm across the
+    sensed normal: dragged 2 mm down (z) its target moves up by TANGENT_GAIN of that a tick; pushed
+    1 mm along the normal (x, the force loop's) nothing is corrected."""
+    from handsim.grasp.closed_loop import TANGENT_GAIN
+
+    rows, sensors = _rows(n=1, force=2.0), FakeSensors(1)
+    loop = _loop(rows)
+    t = np.array([[0.05, 0.0]])
+    sensors.found[:] = True
+    sensors.force[:] = 2.0  # at its plan: the force loop leaves it
+    tip = np.array([[0.05, 0.0, 0.0]])
+    loop.update(1, _plan(LIFT, t), sensors, np.array([True]), _frames, lambda s, f: tip)
+    assert not loop.offset.any(), "where the lift found it"
+    tip = np.array([[0.051, 0.0, -0.002]])
+    loop.update(2, _plan(LIFT, t), sensors, np.array([True]), _frames, lambda s, f: tip)
+    np.testing.assert_allclose(loop.offset[0], [0.0, min(TANGENT_GAIN * 0.002, STEP_MAX)], atol=1e-15)
 
 
 def test_a_finger_that_reached_its_squeeze_target_untouched_waits_and_seeks_ahead_of_its_tip() -> None:
@@ -201,7 +230,7 @@ def test_a_first_touch_off_the_perceived_pose_re_centres_the_palm_and_backs_the_
     assert loop.recentre_at[0] == 10 and changed[0]
     np.testing.assert_allclose(loop.stop[0], [0.049 - BACKOFF, 0.0], atol=1e-12)  # "backed off along its pressing direction"
     for k in range(11, 11 + RECENTRE_TICKS):
-        loop.update(k, _plan(CLOSE, t), sensors, np.array([True]), _frames, lambda s, f: None)
+        loop.update(k, _plan(CLOSE, t), sensors, np.array([True]), _frames, _still_tips)
     np.testing.assert_allclose(loop.shift[0], loop.shift_goal[0], atol=1e-12)  # "min-jerk to the goal"
     assert loop.recentred(0) == pytest.approx([0.005, 0.0], abs=5e-4)
 

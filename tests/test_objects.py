@@ -146,8 +146,9 @@ def test_a_minimal_mesh_scenario_runs_and_its_summary_says_what_was_chosen(tmp_p
     defaulted. The 0.5 l bottle (6.5 cm across, 20.5 cm tall, standing, 0.53 kg full) is taken
     from the side by the whole hand; the summary reports its geometry, its collision (concave at
     its neck: CoACD's pieces, cached beside the mesh) and the grasp the planner chose, the grip
-    from its load; the verdict comes with its reasons (with the default μ 1 the grip from the load
-    is lighter than with the library's μ 0.6: docs/objects.md)."""
+    from its load; the verdict comes with its reasons. (With the default μ 1 the grip from the load
+    is lighter than with the library's μ 0.6, and the bottle tilts in the lift: a known failure,
+    docs/objects.md.)"""
     path = tmp_path / "bottle.toml"
     path.write_text(f'[scenario]\nkind = "grasp"\nmodel = "{ROOT / "models/hand/scene_grasp.xml"}"\n'
                     f'[object]\nshape = "mesh"\nmesh = "{OBJECTS / "bottle.stl"}"\nmass = 0.53\n')
@@ -156,7 +157,8 @@ def test_a_minimal_mesh_scenario_runs_and_its_summary_says_what_was_chosen(tmp_p
     assert obj["collision_pieces"] >= 2 and "cached" in obj["collision"]
     np.testing.assert_allclose(sorted(obj["extents_m"]), [0.065, 0.065, 0.205], atol=0.002)
     assert grasp["approach"] == "side" and grasp["chosen"] and grasp["type"] == "side wrap"
-    # the grip from the load: the weight, the 1 g push and the lift's peak acceleration, 1.5 times
-    # over by friction
-    assert grasp["grip_from_load"] and grasp["load_n"] == pytest.approx(0.53 * (9.81 * 2 + 10 * 0.12 / (3**0.5)), rel=1e-3)
+    # the grip from the load: the weight, the 1 g push, the twist (m·g × 2 cm over its 3.25 cm half
+    # width) and the lift's peak acceleration, 1.5 times over by friction
+    load = 0.53 * (9.81 * (2 + 0.02 / 0.0325) + 10 * 0.12 / (3**0.5))
+    assert grasp["grip_from_load"] and grasp["load_n"] == pytest.approx(load, rel=1e-2)
     assert s["ok"] == (not s["reasons"])

@@ -149,7 +149,7 @@ def test_a_diverging_variant_is_a_failed_row_and_the_others_go_on(tmp_path: Path
 
 
 def test_failed_variants_get_recordings(tmp_path: Path) -> None:
-    path = sweep_file(tmp_path, '"object.friction" = [1.0, 0.0]', quick=True)
+    path = sweep_file(tmp_path, '"success.min_lift" = [0.1, 0.2]', quick=True)  # the palm rises 0.12 m
     outcome = run_sweep(path, tmp_path / "out", record="failed", show_progress=False)
     assert [r["ok"] for r in outcome.rows] == [True, False]
     recs = sorted(p.name for p in (tmp_path / "out" / "recordings").iterdir())

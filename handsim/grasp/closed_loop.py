@@ -11,7 +11,9 @@ Every control tick from the close on, for each simulation that runs it (``[grasp
   touching ones backed off by ``BACKOFF`` along their pressing direction; then the fingers go
   back to their plan from the moved palm, ``RESUME_STEP`` a tick;
 - in the squeeze and the lift a touching finger's target moves along the sensed contact normal
-  so that its normal force approaches the planned one (``FORCE_GAIN``);
+  so that its normal force approaches the planned one (``FORCE_GAIN``); in the lift it also
+  keeps its place relative to the palm across the normal, against the servos' yield to the
+  object's weight (``TANGENT_GAIN``);
 - the schedule waits while the palm re-centres or its fingers go back, and at the squeeze's end
   until every finger touches; meanwhile, and in the lift, a finger that reached its squeeze
   target without touching closes further along its planned pressing direction until it touches,
@@ -34,7 +36,8 @@ from handsim.grasp.phases import CLOSE, HOLD, LIFT, PALM_RISE, SQUEEZE, min_jerk
 from handsim.objects.body import GraspObject
 from handsim.physics.sensors import ContactSensors
 
-__all__ = ["ClosedLoop", "Plan", "TickPlan", "FORCE_GAIN", "STEP_MAX", "OFFSET_MAX", "FORCE_DEADBAND", "RECENTRE_TICKS",
+__all__ = ["ClosedLoop", "Plan", "TickPlan", "FORCE_GAIN", "STEP_MAX", "OFFSET_MAX", "FORCE_DEADBAND", "TANGENT_GAIN",
+           "RECENTRE_TICKS",
            "RECENTRE_MAX", "PALM_RISE", "BACKOFF", "SEEK_LEAD", "RESUME_STEP", "RECENTRE_MIN"]
 
 # the force regulation: target motion per newton short of the planned force, per tick [m/N] (the
@@ -42,6 +45,12 @@ __all__ = ["ClosedLoop", "Plan", "TickPlan", "FORCE_GAIN", "STEP_MAX", "OFFSET_M
 # tick and its largest offset from where the finger stopped [m]
 FORCE_GAIN, STEP_MAX, OFFSET_MAX = 4e-4, 5e-4, 0.015
 FORCE_DEADBAND = 0.05  # a force within 5% of the plan is left as it is
+# the fingers keep the grasp's shape as the load arrives: from the lift's first tick, a touching
+# fingertip that the object's weight drags along the surface relative to the palm (a servo yields
+# to the load: the thumb, alone against four fingers, most) has its target moved back across the
+# sensed normal by TANGENT_GAIN of its drift a tick (an integral action; the normal direction is
+# the force loop's), as a person keeps an object level in the hand
+TANGENT_GAIN = 0.2
 # re-centring on the first touch: the palm moves by where the object was sensed over
 # RECENTRE_TICKS, by at most RECENTRE_MAX [m] a side (a palm on the object rising by PALM_RISE [m]
 # meanwhile), the touching fingers backed off by BACKOFF [m] along their pressing directions
@@ -115,6 +124,7 @@ class ClosedLoop:
         self.stopped = np.zeros(r, dtype=bool)  # its target is where it stopped, not the plan's
         self.stop = np.zeros((r, 2))  # where it stopped [m]
         self.offset = np.zeros((r, 2))  # its offset along the sensed normal that holds its force [m]
+        self.held_at = np.full((r, 2), np.nan)  # each tip where the lift found it, in its plane [m]
         self._unchanged, self._nobody = np.zeros(n, dtype=bool), np.zeros(0, dtype=int)  # a tick where nothing changes
 
     @staticmethod
@@ -176,14 +186,20 @@ class ClosedLoop:
             self.stop[r] = plan.before[r]
             self.stopped[r] = True
         changed = new.copy()
-        # in the squeeze and the lift, the planned force along the sensed normal, in the finger's
-        # plane; in the hold the commands stand still (the held object comes to rest)
+        # in the squeeze, the lift and the hold, the planned force (in the lift and the hold scaled
+        # by the sensed load) along the sensed normal, in the finger's plane
+        # in the hold the commands stand still (the held object comes to rest)
         regulate = found & ((phase == SQUEEZE) | (phase == LIFT))
         if regulate.any():
             sm, fg = sims[regulate], fingers[regulate]
             # the normal force (r,) [N] and slot 0's normal (r, 3), from the finger into the object
             changed[regulate] = self._regulate(rows[regulate], sm, fg, sensors.normal_force(sm, fg), sensors.normal(sm, fg),
                                                frames)
+        # (an enveloping grasp lets the object settle onto the palm that carries it)
+        lifting = found & (phase == LIFT) & ~self.palm_on_object[sims]
+        if lifting.any():
+            sm, fg = sims[lifting], fingers[lifting]
+            changed[lifting] |= self._keep_shape(rows[lifting], sm, fg, sensors.normal(sm, fg), frames, tips)
         # the schedule waits while the palm re-centres or its fingers go back, and at the squeeze's
         # end until every finger touches; meanwhile, and in the lift, a finger that reached its
         # squeeze target without touching seeks the object
@@ -232,6 +248,25 @@ class ClosedLoop:
         step = np.clip(FORCE_GAIN * err, -STEP_MAX, STEP_MAX)
         self.offset[r] = np.clip(self.offset[r] + step[:, None] * push, -OFFSET_MAX, OFFSET_MAX)
         return step != 0.0
+
+    def _keep_shape(self, r: np.ndarray, sims: np.ndarray, fingers: np.ndarray, normal: np.ndarray, frames: Frames,
+                    tips: Tips) -> np.ndarray:
+        """Rows ``r`` (touching, in the lift or the hold) move their targets back across the sensed
+        normal by TANGENT_GAIN of their tips' drift, in their planes, from where the lift found
+        them; (r,) whose target moved."""
+        origin, axes = frames(sims, fingers)
+        tip = np.einsum("rij,ri->rj", axes, tips(sims, fingers) - origin)  # in the plane
+        new = np.isnan(self.held_at[r, 0])
+        self.held_at[r[new]] = tip[new]
+        drift = self.held_at[r] - tip
+        push = np.einsum("rik,ri->rk", axes, normal)
+        push /= np.maximum(np.linalg.norm(push, axis=1, keepdims=True), 1e-12)
+        across = drift - np.einsum("rk,rk->r", drift, push)[:, None] * push  # the normal is the force loop's
+        step = np.clip(TANGENT_GAIN * across, -STEP_MAX, STEP_MAX)
+        step[np.linalg.norm(across, axis=1) < 1e-4] = 0.0  # within 0.1 mm: left as it is (no new IK)
+        before = self.offset[r].copy()
+        self.offset[r] = np.clip(before + step, -OFFSET_MAX, OFFSET_MAX)
+        return np.any(self.offset[r] != before, axis=1)
 
     def _seek(self, r: np.ndarray, sims: np.ndarray, fingers: np.ndarray, planned: np.ndarray, frames: Frames,
               tips: Tips) -> np.ndarray:

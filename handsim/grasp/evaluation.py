@@ -1,12 +1,15 @@
 """Does the grasp survive perturbation? The test after the hold, part of a grasp's ``ok``.
 
 In the style of the grasp benchmarks' validation (DexGraspNet's and DexGraspBench's: a held object
-pushed along each axis, the hand's commands frozen): from the same end-of-hold state each time, an
-external force of ``perturbation_g`` × m·g on the object (on top of gravity) along each of +x, −x,
-+y, −y, +z, −z for ``duration`` s. A direction passes when the object stays within
-``max_displacement`` and ``max_rotation`` of its pose relative to the palm throughout, and still
-touches the hand at the end. Beside it, reported but not part of ``ok``: the palm shaken ±``shake``
-m at ``shake_frequency`` Hz along each axis for the same duration.
+pushed along each axis with gravity off, the hand's commands frozen): from the same end-of-hold
+state each time, for ``duration`` s, the object's weight cancelled and a net external force of
+``perturbation_g`` × m·g on it along each of +x, −x, +y, −y, +z, −z; then, gravity cancelled
+again, a torque of ``perturbation_g`` × m·g × ``torque_arm`` about each of +x, +y, +z (the weight
+held 2 cm off the grasp's centre, say). A trial passes when the object stays within
+``max_displacement`` and ``max_rotation`` of its pose relative to the palm throughout, no rigid
+part penetrates it deeper than ``[success] max_penetration``, and it still touches the hand at the
+end. Beside them, reported but not part of ``ok``: the palm shaken ±``shake`` m at
+``shake_frequency`` Hz along each axis for the same duration, under gravity.
 
 All the trials of all the simulations of a batch run together in one ``mujoco.batch.Batch``.
 """
@@ -24,21 +27,23 @@ from handsim.physics.batching import STATE, batch_of, start_from
 from handsim.physics.quat import quat_angle, quat_relative
 from handsim.physics.sensors import contact_addresses
 
-__all__ = ["DIRECTIONS", "SHAKES", "perturb"]
+__all__ = ["DIRECTIONS", "TORQUES", "SHAKES", "perturb"]
 
 DIRECTIONS: dict[str, tuple[float, float, float]] = {
     "+x": (1, 0, 0), "-x": (-1, 0, 0), "+y": (0, 1, 0), "-y": (0, -1, 0), "+z": (0, 0, 1), "-z": (0, 0, -1)}
+TORQUES: dict[str, tuple[float, float, float]] = {"twist_x": (1, 0, 0), "twist_y": (0, 1, 0), "twist_z": (0, 0, 1)}
 SHAKES: dict[str, int] = {"shake_x": 0, "shake_y": 1, "shake_z": 2}
 
 
 def perturb(batch: Any, sims: Sequence[int], threads: int, check: Callable[[], None] | None = None) -> dict[int, dict[str, Any]]:
     """Run the perturbation and shake trials of ``sims`` (simulations of a finished GraspBatch)
-    from their end-of-hold states; returns per simulation {direction: {displacement_m,
-    rotation_rad, contact, pass}, ...} (shakes with no "pass")."""
+    from their end-of-hold states; returns per simulation {trial: {displacement_m, rotation_rad,
+    max_penetration_m, contact, net_force_n or torque_nm, pass}, ...} (shakes with no "pass")."""
     if not sims:
         return {}
     variants = [batch.variants[i] for i in sims]
-    trials = [*DIRECTIONS, *SHAKES]
+    arms = {v.config.evaluation.torque_arm for v in variants}
+    trials = [*DIRECTIONS, *(TORQUES if max(arms) > 0 else {}), *SHAKES]
     models = [v.sim.model for v in variants for _ in trials]
     b = batch_of(models, threads)
     data = mujoco.MjData(variants[0].sim.model)
@@ -56,11 +61,20 @@ def perturb(batch: Any, sims: Sequence[int], threads: int, check: Callable[[], N
     ev = [v.config.evaluation for v in variants]
     per = np.repeat(np.arange(len(sims)), len(trials))  # the simulation of each trial
     kind = np.tile(np.arange(len(trials)), len(sims))
+    weight = np.array([v.obj.mass * g for v in variants])  # [N]
+    push = np.array([e.perturbation_g for e in ev]) * weight
+    arm = np.array([e.torque_arm for e in ev])
+    up = -np.asarray(v0.sim.model.opt.gravity) / max(g, 1e-12)
+    applied = np.zeros((len(models), 6))  # each trial's net external wrench on the object (gravity included)
     for t, name in enumerate(trials):
+        rows = np.flatnonzero(kind == t)
         if name in DIRECTIONS:
-            rows = np.flatnonzero(kind == t)
-            force = np.array([e.perturbation_g * v.obj.mass * g for e, v in zip(ev, variants)])
-            xfrc[rows, ob, :3] += force[:, None] * np.array(DIRECTIONS[name])
+            applied[rows, :3] = push[:, None] * np.array(DIRECTIONS[name])
+        elif name in TORQUES:
+            applied[rows, 3:] = (push * arm)[:, None] * np.array(TORQUES[name])
+        if name not in SHAKES:  # gravity cancelled: the net force is the push
+            xfrc[rows, ob, :3] += weight[:, None] * up
+        xfrc[rows, ob] += applied[rows]
     rel0 = xpos[:, ob] - xpos[:, pb]
     q0 = quat_relative(xquat[:, pb], xquat[:, ob])
     palm0 = mocap[:, 0].copy()
@@ -72,6 +86,8 @@ def perturb(batch: Any, sims: Sequence[int], threads: int, check: Callable[[], N
     n_ticks = max(1, round(max(e.duration for e in ev) / dt))
     disp = np.zeros(len(models))
     rot = np.zeros(len(models))
+    deep = np.zeros(len(models))  # the deepest rigid penetration of each trial [m]
+    sensors = batch.sensors
     bad = np.zeros(len(models), dtype=bool)
     contact_adr = contact_addresses(v0.sim.model, v0.sim.finger_names)
     for k in range(1, n_ticks + 1):
@@ -89,6 +105,7 @@ def perturb(batch: Any, sims: Sequence[int], threads: int, check: Callable[[], N
         bad |= ~ok
         disp = np.where(bad, np.inf, np.maximum(disp, np.linalg.norm(rel - rel0, axis=1)))
         rot = np.where(bad, np.inf, np.maximum(rot, quat_angle(quat_relative(xquat[:, pb], xquat[:, ob]), q0)))
+        deep = np.where(bad, np.inf, np.maximum(deep, sensors.rigid_depth(sens)))
     touching = (sens[:, contact_adr] > 0).any(axis=1) & ~bad
     out: dict[int, dict[str, Any]] = {}
     for j, i in enumerate(sims):
@@ -96,9 +113,15 @@ def perturb(batch: Any, sims: Sequence[int], threads: int, check: Callable[[], N
         res: dict[str, Any] = {}
         for t, name in enumerate(trials):
             r = j * len(trials) + t
-            entry = {"displacement_m": float(disp[r]), "rotation_rad": float(rot[r]), "contact": bool(touching[r])}
+            entry: dict[str, Any] = {"displacement_m": float(disp[r]), "rotation_rad": float(rot[r]),
+                                     "max_penetration_m": float(deep[r]), "contact": bool(touching[r])}
             if name in DIRECTIONS:
-                entry["pass"] = bool(disp[r] <= e.max_displacement and rot[r] <= e.max_rotation and touching[r])
+                entry["net_force_n"] = applied[r, :3].tolist()
+            elif name in TORQUES:
+                entry["torque_nm"] = applied[r, 3:].tolist()
+            if name not in SHAKES:
+                entry["pass"] = bool(disp[r] <= e.max_displacement and rot[r] <= e.max_rotation and touching[r]
+                                     and deep[r] <= variants[j].config.success.max_penetration)
             res[name] = entry
         out[i] = res
     return out

@@ -100,6 +100,10 @@ class GraspMonitor:
         has_lift, lift0, lift1 = first_and_last(lift)
         self.lift_ref = np.where(has_lift[:, None], rel[lift0, cols], np.nan)
         self.lift_end = np.where(has_lift[:, None], rel[lift1, cols], np.nan)
+        # the object's turn relative to the palm over the lift, from the lift's first tick [rad]
+        lift_q = rel_q[lift0, cols]  # (n, 4)
+        lift_turn = quat_angle(rel_q.reshape(-1, 4), np.broadcast_to(lift_q, (t, n, 4)).reshape(-1, 4)).reshape(t, n)
+        self.lift_rotation = np.where(has_lift, np.where(lift, np.nan_to_num(lift_turn), 0.0).max(axis=0), np.nan)
         has_squeeze, _, squeeze1 = first_and_last((self.phase == SQUEEZE) & recorded)
         self.force_squeezed = np.where(has_squeeze[:, None], self.forces[squeeze1, cols], np.nan)  # (n, F + 1)
         self.force_lifted = np.where(has_lift[:, None], self.forces[lift1, cols], np.nan)
@@ -121,8 +125,10 @@ class GraspMonitor:
         if self._sensors is not None:  # each finger's pad's deepest sinking (n, F), the rigid parts' (n,) [m]
             pads, rigid = self._sensors.decode_depths(self.raw)
             self.pad_deepest, self.deepest = pads.max(axis=0), rigid.max(axis=0)
+            self.table_force = np.where(recorded, self._sensors.decode_table(self.raw), 0.0).max(axis=0)  # (n,) [N]
         else:
             self.pad_deepest, self.deepest = np.zeros((n, len(self._lam))), self.deep.max(axis=0)
+            self.table_force = np.zeros(n)
         self.coupling = np.where(np.isnan(self.dip_error), 0.0, self.dip_error).max(axis=0)
         # before the hand first touches it the object should not move
         touched, first_touch, _ = first_and_last(self.touching)
@@ -156,6 +162,8 @@ class GraspMonitor:
             if body not in parts:
                 continue  # the table, say: not the hand
             mujoco.mj_contactForce(model, data, k, f6)
+            if f6[0] <= 0.0:
+                continue  # within the contact margin, pressing nothing: not a contact that holds it
             normal = c.frame[:3] * (1.0 if first else -1.0)  # the frame's normal points from geom1 to geom2
             finger, segment = parts[body]
             out.append({"finger": finger, "link": model.body(body).name, "segment": segment, "force_n": float(f6[0]),
@@ -167,7 +175,9 @@ class GraspMonitor:
         """Simulation i's metrics, its object at height ``obj_z`` [m] at the end, with its
         perturbation trials and its palm's re-centring (x, y) [m] (None: none)."""
         v = self.variants[i]
-        lift_slip = float(np.linalg.norm(self.lift_end[i] - self.lift_ref[i])) if not np.isnan(self.lift_end[i, 0]) else None
+        lifted = not np.isnan(self.lift_end[i, 0])
+        lift_slip = float(np.linalg.norm(self.lift_end[i] - self.lift_ref[i])) if lifted else None
+        lift_turn = float(self.lift_rotation[i]) if lifted else None
         links: dict[str, int] = {}
         for c in self.contacts[i]:
             links[c["link"]] = links.get(c["link"], 0) + 1
@@ -187,6 +197,8 @@ class GraspMonitor:
             # grasp may still hold, and the count says on how many fingers
             fingers_without_contact=sorted(set(v.active) - {c["finger"] for c in self.contacts[i]}),
             slip_during_lift_m=lift_slip,
+            rotation_during_lift_rad=lift_turn,
+            table_force_max_n=float(self.table_force[i]),
             max_penetration_m=float(self.deepest[i]),
             pad_penetration_m={n: float(d) for n, d in zip(v.sim.finger_names, self.pad_deepest[i])},
             coupling_max_error_rad={n: float(e) for n, e in zip(v.sim.finger_names, self.coupling[i])},
@@ -215,6 +227,9 @@ class GraspMonitor:
         if v.durations["hold"] > 0 and slip > succ.max_slip:
             reasons.append(f"object slipped {mm(slip)} mm relative to the palm during the hold "
                            f"(allowed {mm(succ.max_slip)} mm)")
+        if metrics.table_force_max_n > succ.max_table_force:
+            reasons.append(f"the hand pressed on the table with up to {metrics.table_force_max_n:.1f} N "
+                           f"(allowed {succ.max_table_force:g} N, max_table_force)")
         tests = metrics.perturbation or {}
         ev = v.config.evaluation
         for name, r in tests.items():
@@ -224,8 +239,13 @@ class GraspMonitor:
                     why.append(f"moved {mm(r['displacement_m'])} mm (allowed {mm(ev.max_displacement, 0)})")
                 if r["rotation_rad"] > ev.max_rotation:
                     why.append(f"turned {np.degrees(r['rotation_rad']):.1f}° (allowed {np.degrees(ev.max_rotation):.0f}°)")
-                reasons.append(f"perturbation {name}: pushed with {ev.perturbation_g:g} × its weight for {ev.duration:g} s "
-                               f"the object {', '.join(why)} relative to the palm")
+                if r["max_penetration_m"] > succ.max_penetration:
+                    why.append(f"was penetrated {mm(r['max_penetration_m'], 2)} mm by a rigid part "
+                               f"(allowed {mm(succ.max_penetration)} mm)")
+                load = (f"twisted with {ev.perturbation_g:g} × its weight × {mm(ev.torque_arm, 0)} mm" if "torque_nm" in r
+                        else f"pushed with {ev.perturbation_g:g} × its weight (the net force, gravity cancelled)")
+                reasons.append(f"perturbation {name}: {load} for {ev.duration:g} s the object {', '.join(why)} "
+                               "relative to the palm")
         turn = metrics.rotation_during_hold_rad
         if v.durations["hold"] > 0 and turn > succ.max_rotation:
             reasons.append(f"object turned {np.degrees(turn):.1f}° relative to the palm during the hold "
@@ -257,6 +277,9 @@ class GraspMetrics:
         contacts_per_link: those contacts counted by link.
         fingers_without_contact: planned fingers off the object at the end of the hold.
         slip_during_lift_m: its motion relative to the palm over the lift [m] (None: no lift).
+        rotation_during_lift_rad: its largest turn relative to the palm over the lift, from the
+            lift's start [rad] (None: no lift).
+        table_force_max_n: the hand's largest total normal force on the table over the run [N].
         max_penetration_m: the deepest contact with it of a rigid part: a bone (a finger's
             proximal or middle link), the palm or the table [m].
         pad_penetration_m: how deep each finger's pad (a compliant pulp) sank into it [m].
@@ -275,6 +298,8 @@ class GraspMetrics:
     contacts_per_link: dict[str, int]
     fingers_without_contact: list[str]
     slip_during_lift_m: float | None
+    rotation_during_lift_rad: float | None
+    table_force_max_n: float
     max_penetration_m: float
     pad_penetration_m: dict[str, float]
     coupling_max_error_rad: dict[str, float]

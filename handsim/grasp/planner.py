@@ -307,13 +307,26 @@ def _finger_plan(finger: Finger, origin: np.ndarray, rot: np.ndarray, obj: Grasp
     goal = ends.theta[0, :2]
     half = np.clip(2 * s, 0, 1), np.clip(2 * s - 1, 0, 1)
 
+    def links_above_table(thetas: np.ndarray) -> bool:
+        """The finger's MCP, PIP and DIP (its links' ends: a straight link is lowest at one of
+        them) keep a link's radius (the pad's, ``r_tip``) above the table at every pose
+        ``thetas`` (m, 2): a link may graze the table (an enveloping grasp's fingers reach under
+        a lying cylinder), never be jammed into it."""
+        ends = finger.joints(thetas)[:, :2]  # (m, 2, 2): PIP, DIP in the plane
+        height = np.concatenate([[origin @ up], ((origin + ends.reshape(-1, 2) @ rot.T) @ up)])
+        return bool((height - r_tip >= table_at).all())
+
     def usable(path: np.ndarray, thetas: np.ndarray | None) -> bool:
         """The tip's path reachable (``thetas`` None: solved for) and clear of the object and the
-        table. (Its links are not checked: in an enveloping grasp they wrap the object as the pad
-        closes, and a check that kept them clear refused the grasp that holds it on the palm.)"""
-        if thetas is None and not bool(solve_exact(finger, path, best_effort=True).converged.all()):
-            return False
-        return clear(path[:-1], 0.5 * r_tip)
+        table, and the finger's links clear of the table along it. (Its links are not checked
+        against the object: in an enveloping grasp they wrap it as the pad closes, and a check that
+        kept them clear refused the grasp that holds it on the palm.)"""
+        if thetas is None:
+            solved = solve_exact(finger, path, best_effort=True)
+            if not bool(solved.converged.all()):
+                return False
+            thetas = solved.theta[:, :2]
+        return clear(path[:-1], 0.5 * r_tip) and links_above_table(np.vstack([thetas, ends.theta[1:2, :2]]))
 
     chosen = None
     for theta_open in open_poses(finger, rot):
@@ -557,14 +570,19 @@ GRIP_SAFETY = 1.5  # the grip exceeds what friction needs by half: a person's ma
 # steady lift (Westling & Johansson, "Factors influencing the force control during precision grip", Exp. Brain
 # Res. 1984), and the load here is taken without the cage a contact below the equator adds
 GRIP_MIN = 0.5  # [N] the least a finger presses with: ten times the force loop's deadband on it, felt by its sensor
+GRIP_MAX = 5.0  # [N] the most: a firm everyday grip a finger (a fingertip's maximal force is ten times it), and
+# what the pads' pulp carries within its depth here (the shipped pinch presses with 4 N)
 
 
 def grip_for_load(load: float, friction: float, pressing: int) -> float:
     """The normal force each of ``pressing`` fingers presses with so that friction carries
     ``load`` [N] with ``GRIP_SAFETY`` to spare: the opposing side presses back as hard, so the
     contacts' normal forces sum to twice the pressing side's, and friction carries μ times
-    that (the Coulomb bound, with no help from the cage); at least ``GRIP_MIN``."""
-    return max(GRIP_MIN, GRIP_SAFETY * load / (2.0 * friction * max(1, pressing)))
+    that (the Coulomb bound, with no help from the cage); within ``GRIP_MIN`` .. ``GRIP_MAX``
+    (frictionless: ``GRIP_MAX``)."""
+    if not friction > 0:
+        return GRIP_MAX  # friction carries nothing: as firmly as the hand grips (a cage may still hold it)
+    return float(np.clip(GRIP_SAFETY * load / (2.0 * friction * max(1, pressing)), GRIP_MIN, GRIP_MAX))
 
 
 def _pressing(sim: Simulation, fingers: list[str]) -> int:

@@ -97,8 +97,12 @@ class GraspVariant:
         # lift's peak acceleration (a min-jerk rise of h in T peaks at 10 h / (√3 T²))
         ev = cfg.evaluation
         accel = 10 * m.lift_height / (np.sqrt(3) * m.lift**2) if m.lift > 0 else 0.0
+        # and the twist trials' torque, carried by friction at the contacts on either side: a
+        # tangential load of torque / the object's half width across
         push = ev.perturbation_g if ev.perturbation else 0.0
-        self.load = self.obj.mass * (float(np.linalg.norm(model.opt.gravity)) * (1 + push) + accel)  # [N]
+        g_abs = float(np.linalg.norm(model.opt.gravity))
+        twist = push * ev.torque_arm / max(min(self.perceived.footprint), 1e-3)
+        self.load = self.obj.mass * (g_abs * (1 + push + twist) + accel)  # [N]
 
         def plan() -> GraspPlan:
             return plan_chosen(self.sim, self.perceived, self.active if g.fingers else None, g.approach, g.grip_force,

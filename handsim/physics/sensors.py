@@ -14,6 +14,7 @@ from ik.mjcf import chain_joints
 CONTACT_SLOTS = 8  # contacts a contact sensor reports per finger (the largest forces first)
 _FOUND, _FORCE, _DIST, _POS, _NORMAL = 1, 2, 8, 16, 32  # mjtConDataField bits: found, force (3), dist, pos (3), normal (3)
 _SLOT = 10  # floats per contact of a finger's sensor, in MuJoCo's order: found, force (3), pos (3), normal (3)
+_TABLE_SLOT = 4  # floats per contact of the hand's table sensor: found, force (3)
 OFF_FORCE, OFF_POS, OFF_NORMAL = 1, 4, 7  # where each field starts within a slot
 _MINDIST, _MAXFORCE = 1, 2  # contact sensor reductions
 
@@ -47,6 +48,12 @@ def add_contact_sensors(spec: mujoco.MjSpec, fingers: Sequence[str]) -> None:
         spec.add_sensor(name="rigid_table", type=mujoco.mjtSensor.mjSENS_CONTACT, objtype=mujoco.mjtObj.mjOBJ_GEOM,
                         objname=TABLE_GEOM, reftype=body, refname=OBJECT_BODY, intprm=[_FOUND | _DIST, _MINDIST, 1])
     spec.add_sensor(name="any_deepest", type=mujoco.mjtSensor.mjSENS_CONTACT, intprm=[_FOUND | _DIST, _MINDIST, 1])
+    # the hand's (the palm's subtree: the palm and every finger) contacts with the table, their
+    # normal forces: a person does not jam the hand into the table
+    if spec.geom(TABLE_GEOM) is not None:
+        spec.add_sensor(name="table_hand", type=mujoco.mjtSensor.mjSENS_CONTACT, objtype=xbody, objname=palm_name(spec),
+                        reftype=mujoco.mjtObj.mjOBJ_GEOM, refname=TABLE_GEOM,
+                        intprm=[_FOUND | _FORCE, _MAXFORCE, CONTACT_SLOTS])
 
 
 
@@ -95,6 +102,10 @@ class ContactSensors:
         self.pads = np.array([model.sensor(n).adr[0] for n in names if n.startswith("pad_")], dtype=int)  # added in finger order
         self.rigid = np.array([model.sensor(n).adr[0] for n in names if n.startswith("rigid_")], dtype=int)
         self.any_deepest = int(model.sensor("any_deepest").adr[0])
+        # where each slot's normal force of the hand's contacts with the table is (none: no table)
+        table = next((model.sensor(n).adr[0] for n in names if n == "table_hand"), None)
+        self.table_normals = (np.zeros(0, dtype=int) if table is None
+                              else table + 1 + _TABLE_SLOT * np.arange(CONTACT_SLOTS))
         self.sens = np.zeros((0, model.nsensordata))
 
     def bind(self, sensordata: np.ndarray) -> None:
@@ -109,6 +120,13 @@ class ContactSensors:
         """(r,) each row's finger's normal force on the object, over its contacts [N]."""
         slots = self.adr[fingers][:, None] + _SLOT * np.arange(CONTACT_SLOTS)[None, :]
         return self.sens[sims[:, None], slots + OFF_FORCE].sum(axis=1)
+
+    def tangential_force(self, sims: np.ndarray, fingers: np.ndarray) -> np.ndarray:
+        """(r,) each row's finger's tangential (friction) force on the object, summed in magnitude
+        over its contacts [N] (a contact's force is (normal, tangent 1, tangent 2) in its frame)."""
+        slots = self.adr[fingers][:, None] + _SLOT * np.arange(CONTACT_SLOTS)[None, :]
+        t1, t2 = self.sens[sims[:, None], slots + OFF_FORCE + 1], self.sens[sims[:, None], slots + OFF_FORCE + 2]
+        return np.hypot(t1, t2).sum(axis=1)
 
     def normal(self, sims: np.ndarray, fingers: np.ndarray) -> np.ndarray:
         """(r, 3) each row's strongest contact's unit normal, from the finger into the object."""
@@ -137,7 +155,7 @@ class ContactSensors:
         slot, every slot's normal force, and (found, dist) of each pad's and each rigid part's."""
         depths = np.concatenate([self.pads, self.rigid])
         return np.concatenate([[self.object_deepest, self.object_deepest + 1], self.adr, self.slot_normals.ravel(),
-                               np.column_stack([depths, depths + 1]).ravel()])
+                               np.column_stack([depths, depths + 1]).ravel(), self.table_normals])
 
     def decode(self, raw: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """From kept columns (..., C): the object's deepest penetration (...,) [m], whether the
@@ -152,9 +170,22 @@ class ContactSensors:
         """From kept columns (..., C): each finger's pad's penetration into the object (..., F) and
         the deepest of its rigid contacts (bones, palm, table) (...,) [m] (0 where none)."""
         start = 2 + len(self.adr) + self.slot_normals.size
-        pairs = raw[..., start:].reshape(*raw.shape[:-1], -1, 2)  # (..., S, 2): found, dist
+        stop = start + 2 * (len(self.pads) + len(self.rigid))
+        pairs = raw[..., start:stop].reshape(*raw.shape[:-1], -1, 2)  # (..., S, 2): found, dist
         depth = np.where(pairs[..., 0] > 0, -pairs[..., 1], 0.0)
         return depth[..., : len(self.pads)], depth[..., len(self.pads) :].max(axis=-1, initial=0.0)
+
+    def decode_table(self, raw: np.ndarray) -> np.ndarray:
+        """From kept columns (..., C): the hand's total normal force on the table (...,) [N]."""
+        if not len(self.table_normals):
+            return np.zeros(raw.shape[:-1])
+        return raw[..., raw.shape[-1] - len(self.table_normals):].sum(axis=-1)
+
+    def rigid_depth(self, sensordata: np.ndarray) -> np.ndarray:
+        """(s,) from whole sensordata rows (s, nsensordata): the deepest penetration of the object
+        by a rigid part (a bone, the palm, the table) [m] (0 where none touches it)."""
+        found, dist = sensordata[:, self.rigid], sensordata[:, self.rigid + 1]
+        return np.where(found > 0, -dist, 0.0).max(axis=1, initial=0.0)
 
     def object_depth(self, sims: np.ndarray | slice) -> np.ndarray:
         """(s,) the object's deepest contact's penetration [m] (0 where it touches nothing)."""

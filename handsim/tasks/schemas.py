@@ -116,8 +116,8 @@ class GraspTable:
                                        "can place on it, nearest the thumb first)")
     grip_force: float = key("number", 0.0, check=between(0, 50),
                             doc="normal force of each pressing finger [N]; 0: from the load, as a person grips: friction "
-                                "carries the weight, the perturbation test's push and the lift's acceleration 1.5 times over "
-                                "(at least 0.5 N a finger)")
+                                "carries the weight, the perturbation test's push and twist and the lift's acceleration 1.5 "
+                                "times over (0.5 to 5 N a finger)")
     clearance: float = key("number", 0.01, check=between(0, 0.05), doc="pre-contact distance from the surface [m]")
     gap: tuple[float, ...] = key("numbers", [0.003, 0.07], length=2, check=pair,
                                  doc="palm distance from the object, searched from the nearest [m]")
@@ -169,6 +169,9 @@ class GraspSuccessTable:
                                      "fingertip pad may sink as deep as its pulp, from the model) [m]")
     max_rotation: float = key("number", 0.0873, check=positive,
                               doc="object turns relative to the palm during the hold at most (5°) [rad]")
+    max_table_force: float = key("number", 5.0, check=positive,
+                                 doc="the hand's total normal force on the table over the run at most (a hand "
+                                     "resting its weight, about 4 N, on the table, not jammed into it) [N]")
 
 
 @dataclass(frozen=True)
@@ -176,9 +179,13 @@ class EvaluationTable:
     """``[evaluation]``: the perturbation test after the hold (part of ``ok``) and the palm shake
     reported beside it (handsim/grasp/evaluation.py)."""
 
-    perturbation: bool = key("bool", True, doc="push the held object along ±x, ±y, ±z after the hold, part of ok")
+    perturbation: bool = key("bool", True, doc="push the held object along ±x, ±y, ±z and twist it about x, y, z after "
+                                               "the hold, part of ok")
     perturbation_g: float = key("number", 1.0, check=between(0, 10),
-                                doc="the push, in multiples of the object's weight, on top of gravity")
+                                doc="the push, in multiples of the object's weight: the net force on it (gravity is "
+                                    "cancelled during the trials, as DexGraspBench does)")
+    torque_arm: float = key("number", 0.02, check=between(0, 0.2),
+                            doc="the twist trials' torque is perturbation_g × the weight × this arm [m] (0: none)")
     duration: float = key("number", 1.0, check=between(0.01, 10), doc="each push, and the shake, lasts [s]")
     max_displacement: float = key("number", 0.02, check=positive, doc="the object moves relative to the palm at most [m]")
     max_rotation: float = key("number", 0.2618, check=positive, doc="and turns at most (15°) [rad]")
