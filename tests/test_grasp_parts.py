@@ -101,7 +101,6 @@ class FakeSensors:
     def __init__(self, rows: int) -> None:
         self.found = np.zeros(rows, dtype=bool)
         self.force = np.zeros(rows)
-        self.tangential = np.zeros(rows)
         self.normals = np.tile([1.0, 0.0, 0.0], (rows, 1))
         self.points = np.zeros((rows, 3))
         self.palm = False
@@ -111,9 +110,6 @@ class FakeSensors:
 
     def normal_force(self, sims: np.ndarray, fingers: np.ndarray) -> np.ndarray:
         return self.force[fingers]
-
-    def tangential_force(self, sims: np.ndarray, fingers: np.ndarray) -> np.ndarray:
-        return self.tangential[fingers]
 
     def normal(self, sims: np.ndarray, fingers: np.ndarray) -> np.ndarray:
         return self.normals[fingers]

@@ -43,11 +43,10 @@ def _drop_ball(shape: MeshShape, above: str) -> tuple[float, float]:
     verts = model.mesh_vert[start:start + count] @ data.geom_xmat[visual].reshape(3, 3).T + data.geom_xpos[visual]
     top = float(verts[:, 2].max())
     xy = verts[verts[:, 2] >= top - 0.002, :2].mean(axis=0) if above == "rim" else obj.centre[:2]
-    spec2 = spec.copy() if hasattr(spec, "copy") else spec
-    ball = spec2.worldbody.add_body(name="ball", pos=[float(xy[0]), float(xy[1]), top + 0.03])
+    ball = spec.worldbody.add_body(name="ball", pos=[float(xy[0]), float(xy[1]), top + 0.03])
     ball.add_freejoint()
     ball.add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[BALL, 0, 0], mass=0.005, contype=1, conaffinity=3)
-    model = spec2.compile()
+    model = spec.compile()
     data = mujoco.MjData(model)
     while data.time < 1.5:
         mujoco.mj_step(model, data)
@@ -61,7 +60,7 @@ def test_a_concave_object_keeps_its_inside_open_where_its_hull_would_fill_it(nam
     top). Decomposed into convex pieces, the ball falls into the mug, below its rim, and through
     the ring onto the floor (within 1 mm of its own radius)."""
     shape = MeshShape.from_file(OBJECTS / f"{name}.stl")
-    assert shape.collision[1].endswith("convex pieces (cached)") or "convex pieces" in shape.collision[1]
+    assert "convex pieces" in shape.collision[1]
     height, top = _drop_ball(shape, above)
     if name == "mug":
         assert height < top - 0.02, f"the ball rests {1e3 * (top - height):.1f} mm below the rim"

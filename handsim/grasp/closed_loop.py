@@ -37,8 +37,7 @@ from handsim.objects.body import GraspObject
 from handsim.physics.sensors import ContactSensors
 
 __all__ = ["ClosedLoop", "Plan", "TickPlan", "FORCE_GAIN", "STEP_MAX", "OFFSET_MAX", "FORCE_DEADBAND", "TANGENT_GAIN",
-           "RECENTRE_TICKS",
-           "RECENTRE_MAX", "PALM_RISE", "BACKOFF", "SEEK_LEAD", "RESUME_STEP", "RECENTRE_MIN"]
+           "RECENTRE_TICKS", "RECENTRE_MAX", "PALM_RISE", "BACKOFF", "SEEK_LEAD", "RESUME_STEP", "RECENTRE_MIN"]
 
 # the force regulation: target motion per newton short of the planned force, per tick [m/N] (the
 # servo-held fingertip is a spring of ~1 kN/m: a fifth of the error per tick), its largest step per
@@ -186,9 +185,8 @@ class ClosedLoop:
             self.stop[r] = plan.before[r]
             self.stopped[r] = True
         changed = new.copy()
-        # in the squeeze, the lift and the hold, the planned force (in the lift and the hold scaled
-        # by the sensed load) along the sensed normal, in the finger's plane
-        # in the hold the commands stand still (the held object comes to rest)
+        # in the squeeze and the lift, the planned force along the sensed normal, in the finger's
+        # plane; in the hold the commands stand still (the held object comes to rest)
         regulate = found & ((phase == SQUEEZE) | (phase == LIFT))
         if regulate.any():
             sm, fg = sims[regulate], fingers[regulate]
@@ -251,7 +249,7 @@ class ClosedLoop:
 
     def _keep_shape(self, r: np.ndarray, sims: np.ndarray, fingers: np.ndarray, normal: np.ndarray, frames: Frames,
                     tips: Tips) -> np.ndarray:
-        """Rows ``r`` (touching, in the lift or the hold) move their targets back across the sensed
+        """Rows ``r`` (touching, in the lift) move their targets back across the sensed
         normal by TANGENT_GAIN of their tips' drift, in their planes, from where the lift found
         them; (r,) whose target moved."""
         origin, axes = frames(sims, fingers)

@@ -11,6 +11,7 @@ import numpy as np
 
 from handsim.config.scenario import Scenario
 from handsim.errors import ScenarioError
+from handsim.grasp.evaluation import DIRECTIONS, SHAKES, TORQUES
 from handsim.grasp.phases import PHASES, WAIT_MAX, Phase, along, arc_lengths, min_jerk
 from handsim.grasp.planner import GraspPlan, grasp_type, open_pose, plan_chosen
 from handsim.grasp.plans import PlanCache
@@ -20,7 +21,7 @@ from handsim.objects.shapes.mesh import MeshShape
 from handsim.physics.batching import STATE
 from handsim.physics.budget import MASS_RATIO, check_memory, check_steps, check_timestep, mass_range
 from handsim.physics.names import OBJECT_BODY, TABLE_GEOM
-from handsim.physics.sensors import CONTACT_SLOTS, add_contact_sensors
+from handsim.physics.sensors import ContactSensors, add_contact_sensors
 from handsim.physics.simulation import Simulation, load_spec
 from handsim.tasks.schemas import GraspConfig
 from ik.mjcf import finger_names
@@ -109,8 +110,8 @@ class GraspVariant:
                                g.clearance, (g.gap[0], g.gap[1]), g.palm_offset, g.contact_angle_max, str(scenario.path),
                                converge=g.abduction == "converge", load=self.load)
 
-        # The plan depends on the hand, the object's geometry and pose and the grasp table, not on
-        # its mass, friction or the seed: a sweep over those plans once.
+        # The plan depends on the hand, the object's geometry and pose and the grasp table (and, its
+        # grip from the load, on the load and the friction), not on the seed: a sweep plans once.
         key = (str(scenario.model), float(self.sim.timestep), self.perceived.shape, self.perceived.position,
                tuple(g.fingers) or "chosen", g.approach, g.grip_force or (self.load, o.friction), g.clearance,
                tuple(g.gap), g.palm_offset, g.contact_angle_max, g.abduction)
@@ -261,12 +262,14 @@ class GraspVariant:
         tick = self.steps_per_tick * self.sim.timestep
         ticks = sum(max(1, round(d / tick)) if d > 0 else 0 for d in self.durations.values())
         ev = cfg.evaluation
-        trials = 9 * max(1, round(ev.duration / tick)) if ev.perturbation else 0  # six pushes, three shakes
+        kinds = len(DIRECTIONS) + (len(TORQUES) if ev.torque_arm > 0 else 0) + len(SHAKES)  # pushes, twists, shakes
+        trials = kinds * max(1, round(ev.duration / tick)) if ev.perturbation else 0
         check_steps(float(ticks + trials) * self.steps_per_tick, str(source),
                     "the grasp ([motion]'s durations, the perturbation test) at this timestep")
         # per tick: the schedule (palm, phase, targets) and the monitor's raw rows (poses, joints, sensors)
         nf = len(self.sim.finger_names)
-        per_tick = 8 * (3 + 3 + 2 * len(self.active) + 6 + 8 + 3 * nf + 2 + (nf + 1) * (1 + CONTACT_SLOTS) + 2 * (3 * nf + 2))
+        kept = len(ContactSensors(self.sim.model, self.sim.finger_names).record_columns)  # the monitor's sensor columns
+        per_tick = 8 * (3 + 3 + 2 * len(self.active) + 6 + 8 + 3 * nf + kept)
         self.memory_bytes = float(ticks + WAIT_MAX) * per_tick
         check_memory(self.memory_bytes, str(source), "the grasp's schedule and metrics ([motion]'s durations)")
 

@@ -44,13 +44,12 @@ def add_contact_sensors(spec: mujoco.MjSpec, fingers: Sequence[str]) -> None:
                             objtype=body, objname=link, reftype=body, refname=OBJECT_BODY, intprm=[_FOUND | _DIST, _MINDIST, 1])
     spec.add_sensor(name="rigid_palm", type=mujoco.mjtSensor.mjSENS_CONTACT, objtype=body, objname=palm_name(spec),
                     reftype=body, refname=OBJECT_BODY, intprm=[_FOUND | _DIST, _MINDIST, 1])
+    spec.add_sensor(name="any_deepest", type=mujoco.mjtSensor.mjSENS_CONTACT, intprm=[_FOUND | _DIST, _MINDIST, 1])
     if spec.geom(TABLE_GEOM) is not None:
         spec.add_sensor(name="rigid_table", type=mujoco.mjtSensor.mjSENS_CONTACT, objtype=mujoco.mjtObj.mjOBJ_GEOM,
                         objname=TABLE_GEOM, reftype=body, refname=OBJECT_BODY, intprm=[_FOUND | _DIST, _MINDIST, 1])
-    spec.add_sensor(name="any_deepest", type=mujoco.mjtSensor.mjSENS_CONTACT, intprm=[_FOUND | _DIST, _MINDIST, 1])
-    # the hand's (the palm's subtree: the palm and every finger) contacts with the table, their
-    # normal forces: a person does not jam the hand into the table
-    if spec.geom(TABLE_GEOM) is not None:
+        # the hand's (the palm's subtree: the palm and every finger) contacts with the table, their
+        # normal forces: a person does not jam the hand into the table
         spec.add_sensor(name="table_hand", type=mujoco.mjtSensor.mjSENS_CONTACT, objtype=xbody, objname=palm_name(spec),
                         reftype=mujoco.mjtObj.mjOBJ_GEOM, refname=TABLE_GEOM,
                         intprm=[_FOUND | _FORCE, _MAXFORCE, CONTACT_SLOTS])
@@ -120,13 +119,6 @@ class ContactSensors:
         """(r,) each row's finger's normal force on the object, over its contacts [N]."""
         slots = self.adr[fingers][:, None] + _SLOT * np.arange(CONTACT_SLOTS)[None, :]
         return self.sens[sims[:, None], slots + OFF_FORCE].sum(axis=1)
-
-    def tangential_force(self, sims: np.ndarray, fingers: np.ndarray) -> np.ndarray:
-        """(r,) each row's finger's tangential (friction) force on the object, summed in magnitude
-        over its contacts [N] (a contact's force is (normal, tangent 1, tangent 2) in its frame)."""
-        slots = self.adr[fingers][:, None] + _SLOT * np.arange(CONTACT_SLOTS)[None, :]
-        t1, t2 = self.sens[sims[:, None], slots + OFF_FORCE + 1], self.sens[sims[:, None], slots + OFF_FORCE + 2]
-        return np.hypot(t1, t2).sum(axis=1)
 
     def normal(self, sims: np.ndarray, fingers: np.ndarray) -> np.ndarray:
         """(r, 3) each row's strongest contact's unit normal, from the finger into the object."""
