@@ -41,8 +41,9 @@ from handsim.errors import ScenarioError
 from handsim.grasp.approach import Approach, TurnedObject, approaches, floor, to_world
 from handsim.grasp.phases import PALM_RISE
 from handsim.objects.body import GraspObject
+from handsim.objects.shapes import Section
 from handsim.physics.simulation import Simulation
-from ik import Finger, solve_exact
+from ik import Finger, IKResult, solve_exact
 
 __all__ = ["FingerPlan", "GraspPlan", "Refusals", "plan_grasp", "plan_chosen", "finger_sets", "grasp_type", "grip_for_load"]
 
@@ -151,8 +152,9 @@ def plane_joints(sim: Simulation) -> list[_PlaneJoint]:
 def horizontal(rot: np.ndarray) -> np.ndarray:
     """(3,) the horizontal unit vector of a vertical plane with axes ``rot`` (3, 2), pointing
     along the plane's x axis where that has a horizontal part."""
-    n = np.cross(rot[:, 0], rot[:, 1])
-    u = np.cross(n, [0.0, 0.0, 1.0])
+    (a0, b0), (a1, b1), (a2, b2) = rot.tolist()
+    nx, ny = a1 * b2 - a2 * b1, a2 * b0 - a0 * b2  # the plane's normal, x and y (its cross product)
+    u = np.array([ny, -nx, 0.0])  # n × z
     u = u / np.linalg.norm(u)
     return u if u @ rot[:, 0] >= 0 else -u
 
@@ -232,13 +234,34 @@ class Refusals:
 Floor = tuple[np.ndarray, float]  # the table top in the plan frame: x is n·x - c above it (``approach.floor``)
 
 
-def _finger_plan(finger: Finger, origin: np.ndarray, rot: np.ndarray, obj: GraspObject | TurnedObject, phi: float,
-                 force: float, clearance: float, r_tip: float, floor: Floor, kp: np.ndarray,
-                 torque_limit: np.ndarray, why: Refusals | None = None) -> tuple[FingerPlan, float] | None:
-    """One finger's contact, squeeze target and approach path in its vertical plane (origin,
-    axes ``rot``); points on the plane are worked in (s, z), s = p·u along its horizontal u.
-    None where there is none (the reason counted in ``why``)."""
-    why = why if why is not None else Refusals()
+@dataclass(frozen=True)
+class _Contact:
+    """A finger's contact and squeeze in its plane, before its approach path is searched (the
+    cheap checks of ``_finger_contact``, done for every finger of a candidate first)."""
+
+    finger: Finger
+    origin: np.ndarray
+    rot: np.ndarray
+    u: np.ndarray
+    section: Section
+    side: float
+    p: np.ndarray  # (2,) the contact in (s, z) [m]
+    normal_world: np.ndarray  # (3,) its outward normal
+    pre: np.ndarray  # (2,) the pre-contact point in the plane [m]
+    sq: np.ndarray  # (2,) the squeeze target in the plane [m]
+    ends: IKResult  # the exact IK of pre and sq
+    margin: float  # [rad] of the pre and squeeze poses from the joint limits
+    force: float
+    r_tip: float
+    floor: Floor
+
+
+def _finger_contact(finger: Finger, origin: np.ndarray, rot: np.ndarray, obj: GraspObject | TurnedObject, phi: float,
+                    force: float, clearance: float, r_tip: float, floor: Floor, kp: np.ndarray,
+                    torque_limit: np.ndarray, why: Refusals) -> _Contact | None:
+    """The cheap part of a finger's plan: its contact on the object's section, its pre-contact
+    and squeeze targets within reach, torque and clear of the table; None (the reason counted in
+    ``why``) where there is none."""
     u = horizontal(rot)
     section = obj.section(origin, u)
     if section is None:
@@ -286,6 +309,16 @@ def _finger_plan(finger: Finger, origin: np.ndarray, rot: np.ndarray, obj: Grasp
         why.add("reach")
         return None
     margin = min(_margin(finger, ends.theta[0]), _margin(finger, ends.theta[1]))
+    return _Contact(finger, origin, rot, u, section, side, p, normal_world, pre, sq, ends, margin, force, r_tip, floor)
+
+
+def _finger_path(c: _Contact, why: Refusals) -> FingerPlan | None:
+    """The finger's approach path to its contact ``c``: from one of its open poses, the most
+    human-like path clear of the object and the table; None (counted in ``why``) where none is."""
+    finger, origin, rot, u, section, side = c.finger, c.origin, c.rot, c.u, c.section, c.side
+    r_tip, ends, pre = c.r_tip, c.ends, c.pre
+    up, table_at = c.floor
+
     def world_xz(points: np.ndarray) -> np.ndarray:
         w = origin + points @ rot.T
         return np.column_stack([w @ u, w[:, 2]])
@@ -349,9 +382,10 @@ def _finger_plan(finger: Finger, origin: np.ndarray, rot: np.ndarray, obj: Grasp
         why.add("path")
         return None
     kind, path, theta_open = chosen
-    contact_world = world(p[None])[0]
-    return FingerPlan(finger.name, contact_world, normal_world, path, sq, ends.theta[1], kind, float(force),
-                      theta_open), margin
+    s0 = float(origin @ u)
+    contact_world = origin + (c.p[0] - s0) * u + np.array([0.0, 0.0, c.p[1] - origin[2]])
+    return FingerPlan(finger.name, contact_world, c.normal_world, path, c.sq, ends.theta[1], kind, float(c.force),
+                      theta_open)
 
 
 def table_top(sim: Simulation) -> float:
@@ -490,8 +524,8 @@ def plan_grasp(sim: Simulation, obj: GraspObject | TurnedObject, fingers: list[s
             for k in idle:  # an idle finger turns with its nearest converging neighbour, out of its way
                 near = min(aims, key=lambda a: abs(joints[a].origin[1] - joints[k].origin[1]))
                 psi[k] = float(np.clip(psi[near], *joints[k].limits))
-        plans: dict[str, FingerPlan] = {}
-        margin = np.inf
+        # every finger's contact first (cheap), then, if they all have one, their approach paths
+        contacts: dict[str, _Contact] = {}
         pushed = 0.0  # x force of the majority side [N]
         for k, f in order:
             o, r = (origin0[k], rot[k]) if psi is psi0 else joints[k].frame(psi[k])  # psi0's frames computed once
@@ -503,17 +537,23 @@ def plan_grasp(sim: Simulation, obj: GraspObject | TurnedObject, fingers: list[s
                 hit = sec.contact(sides[f], phi) if sec is not None else None
                 nx = abs(hit[1][0]) if hit is not None else 1.0
                 force = pushed / (len(minority) * max(nx, 1e-3))
-            fp = _finger_plan(sim.fingers[k], o, r, obj, phi, force, clearance, r_tips[f], floor,
-                              kp[f], torque_limit[f], why)
-            if fp is None:
+            c = _finger_contact(sim.fingers[k], o, r, obj, phi, force, clearance, r_tips[f], floor,
+                                kp[f], torque_limit[f], why)
+            if c is None:
                 return None
             if sides[f] == majority:
-                pushed += force * abs(fp[0].normal_world[0])
-            plans[f] = dataclasses.replace(fp[0], balancing=sides[f] != majority)
-            margin = min(margin, fp[1])
+                pushed += force * abs(c.normal_world[0])
+            contacts[f] = c
+        margin = min(c.margin for c in contacts.values())
         if margin < MIN_MARGIN:
             why.add("margin")
             return None
+        plans: dict[str, FingerPlan] = {}
+        for f, c in contacts.items():
+            fp = _finger_path(c, why)
+            if fp is None:
+                return None
+            plans[f] = dataclasses.replace(fp, balancing=sides[f] != majority)
         return GraspPlan(palm, float(phi), float(margin), plans, psi)
 
     # The plan kept maximises (φ, -gap, margin) in that order, so search φ from high to low and the

@@ -54,8 +54,15 @@ class MeshSection(Section):
         self.top = float(hi[1])
         self._a = self.segments[:, 0]
         self._d = self.segments[:, 1] - self.segments[:, 0]
+        self._contacts: dict[tuple[float, float], tuple[np.ndarray, np.ndarray] | None] = {}
 
     def contact(self, side: float, phi: float) -> tuple[np.ndarray, np.ndarray] | None:
+        key = (side, phi)  # the planner asks each section the same few contacts at every palm placement
+        if key not in self._contacts:
+            self._contacts[key] = self._contact(side, phi)
+        return self._contacts[key]
+
+    def _contact(self, side: float, phi: float) -> tuple[np.ndarray, np.ndarray] | None:
         h = self.centre[1] - self.half_height * np.sin(phi)  # the contact's height: φ "below the equator"
         a, e = self._a, self._d
         with np.errstate(divide="ignore", invalid="ignore"):
@@ -94,7 +101,18 @@ class MeshSection(Section):
 
     def outside(self, sz: np.ndarray, margin: float) -> np.ndarray:
         """(M,) True where points (M, 2) lie outside the section and at least ``margin`` from it."""
-        p = np.asarray(sz, dtype=float)[:, None, :]  # (M, 1, 2)
+        q = np.asarray(sz, dtype=float)
+        # a point more than ``margin`` beyond the boundary's bounding box (on either axis) is
+        # outside it and farther than ``margin``: only the others are measured against the segments
+        far = ((np.abs(q[:, 0] - self.centre[0]) > self.half_width + margin)
+               | (np.abs(q[:, 1] - self.centre[1]) > self.half_height + margin))
+        result = far.copy()
+        if not far.all():
+            result[~far] = self._outside(q[~far], margin)
+        return result
+
+    def _outside(self, sz: np.ndarray, margin: float) -> np.ndarray:
+        p = sz[:, None, :]  # (M, 1, 2)
         a, e = self._a[None], self._d[None]  # (1, S, 2)
         ee = np.maximum(np.einsum("...i,...i->...", e, e), 1e-30)
         w = np.clip(np.einsum("...i,...i->...", p - a, e) / ee, 0.0, 1.0)
