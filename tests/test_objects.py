@@ -161,3 +161,18 @@ def test_a_minimal_mesh_scenario_runs_and_its_summary_says_what_was_chosen(tmp_p
     load = 0.53 * (9.81 * (2 + 0.02 / 0.0325) + 10 * 0.12 / (3**0.5))
     assert grasp["grip_from_load"] and grasp["load_n"] == pytest.approx(load, rel=1e-2)
     assert s["ok"] == (not s["reasons"])
+
+
+def test_distances_to_a_mesh_equal_the_brute_force_over_every_triangle() -> None:
+    """The pruned point-to-mesh distance (``hull_gap``'s) is the minimum over every triangle:
+    points near, on and far from a concave mesh (the mug), and random triangle soup."""
+    from handsim.objects.geometry import _closest_points, distances
+
+    rng = np.random.default_rng(3)
+    mug = trimesh.load(OBJECTS / "mug.stl")
+    cases = [(np.asarray(mug.triangles), np.concatenate([mug.sample(200, seed=1) + rng.normal(0, s, (200, 3))
+                                                         for s in (0.0, 1e-3, 2e-2)]))]
+    cases.append((rng.uniform(-1, 1, (300, 3, 3)), rng.uniform(-2, 2, (100, 3))))
+    for tris, points in cases:
+        brute = np.linalg.norm(_closest_points(tris[None], points[:, None]) - points[:, None], axis=-1).min(axis=1)
+        np.testing.assert_array_equal(distances(tris, points), brute)

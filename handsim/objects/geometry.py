@@ -172,13 +172,33 @@ def closest_on_triangles(tris: np.ndarray, p: np.ndarray) -> np.ndarray:
     return q[int(np.argmin(np.linalg.norm(q - p, axis=1)))]
 
 
-def distances(tris: np.ndarray, points: np.ndarray, chunk: int = 64) -> np.ndarray:
-    """(P,) the distance of each point (P, 3) from the nearest of the triangles (T, 3, 3) [m]."""
+def distances(tris: np.ndarray, points: np.ndarray, chunk: int = 256) -> np.ndarray:
+    """(P,) the distance of each point (P, 3) from the nearest of the triangles (T, 3, 3) [m].
+
+    Each point is measured against the triangles that may be nearest only: a triangle's distance
+    is at least its bounding sphere's (centroid distance less its farthest vertex), and the
+    nearest vertex bounds the answer from above, so a triangle whose sphere lies beyond that
+    bound (with a nanometre to spare for the rounding of the bounds) cannot hold it."""
+    tris = np.asarray(tris, dtype=float)
+    points = np.asarray(points, dtype=float)
+    centre = tris.mean(axis=1)  # (T, 3)
+    radius = np.linalg.norm(tris - centre[:, None], axis=2).max(axis=1)  # (T,)
+    verts = np.unique(tris.reshape(-1, 3), axis=0)
+
+    def d2(p: np.ndarray, q: np.ndarray) -> np.ndarray:
+        """(c, Q) the squared distances of points p (c, 3) from q (Q, 3), by one matrix product."""
+        return (p * p).sum(axis=1)[:, None] + (q * q).sum(axis=1)[None] - 2.0 * (p @ q.T)
+
     out = np.empty(len(points))
     for i in range(0, len(points), chunk):
-        p = points[i : i + chunk, None, :]  # (c, 1, 3)
-        q = _closest_points(tris[None], p)  # (c, T, 3)
-        out[i : i + chunk] = np.linalg.norm(q - p, axis=-1).min(axis=-1)
+        p = points[i : i + chunk]  # (c, 3)
+        upper = np.sqrt(np.maximum(d2(p, verts).min(axis=1), 0.0))  # (c,) the nearest vertex
+        reach = upper[:, None] + radius[None] + 1e-9  # (c, T) a centroid farther than this: not nearest
+        pi, ti = np.nonzero(d2(p, centre) <= reach * reach)
+        d = np.linalg.norm(_closest_points(tris[ti], p[pi]) - p[pi], axis=-1)  # the candidates' own distances
+        best = np.full(len(p), np.inf)
+        np.minimum.at(best, pi, d)
+        out[i : i + chunk] = best
     return out
 
 
