@@ -510,25 +510,37 @@ def plan_grasp(sim: Simulation, obj: GraspObject | TurnedObject, fingers: list[s
     minority = [f for f in fingers if sides[f] != majority]
     why = Refusals()
 
+    Frames = dict[int, tuple[np.ndarray, np.ndarray]]
+    planes: dict[float, tuple[np.ndarray, Frames]] = {}
+
+    def turned(dx: float, shift: np.ndarray) -> tuple[np.ndarray, Frames]:
+        """The plane angles and frames (origin before ``shift``, axes) of the palm placed ``dx``
+        along x (its height does not turn a plane about the vertical): computed once a ``dx``."""
+        if dx not in planes:
+            psi = psi0
+            if aims:
+                psi = psi0.copy()
+                for k in aims:
+                    psi[k] = joints[k].aim(centre, shift)
+                for k in idle:  # an idle finger turns with its nearest converging neighbour, out of its way
+                    near = min(aims, key=lambda a: abs(joints[a].origin[1] - joints[k].origin[1]))
+                    psi[k] = float(np.clip(psi[near], *joints[k].limits))
+            frames = {k: (origin0[k], rot[k]) if psi is psi0 else joints[k].frame(psi[k]) for k in idx}
+            planes[dx] = psi, frames
+        return planes[dx]
+
     def candidate(dx: float, g: float, phi: float) -> GraspPlan | None:
         palm = np.array([centre[0] + dx, palm_y, top + g + palm_half])
         if palm @ floor[0] < palm_low:  # the palm would sink into the table
             why.add("table")
             return None
         shift = palm - palm0
-        psi = psi0
-        if aims:
-            psi = psi0.copy()
-            for k in aims:
-                psi[k] = joints[k].aim(centre, shift)
-            for k in idle:  # an idle finger turns with its nearest converging neighbour, out of its way
-                near = min(aims, key=lambda a: abs(joints[a].origin[1] - joints[k].origin[1]))
-                psi[k] = float(np.clip(psi[near], *joints[k].limits))
+        psi, frames = turned(dx, shift)
         # every finger's contact first (cheap), then, if they all have one, their approach paths
         contacts: dict[str, _Contact] = {}
         pushed = 0.0  # x force of the majority side [N]
         for k, f in order:
-            o, r = (origin0[k], rot[k]) if psi is psi0 else joints[k].frame(psi[k])  # psi0's frames computed once
+            o, r = frames[k]
             o = o + shift
             if sides[f] == majority:
                 force = grip_force * weights[f]
