@@ -23,7 +23,7 @@ demo: $(BASE)
 	$(VENV)/bin/handsim run scenarios/paper_curve.toml --out runs/paper_curve-$$(date +%Y%m%d-%H%M%S)
 
 test: $(STAMP)
-	$(VENV)/bin/python -m pytest -q -n auto
+	$(VENV)/bin/python -m pytest -q -n auto --dist loadgroup
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check .

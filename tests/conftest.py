@@ -34,3 +34,16 @@ def random_theta12(finger: Finger, n: int, rng: np.random.Generator) -> np.ndarr
     """(n, 2) (θ1, θ2) drawn uniformly inside the coupled limits [rad]."""
     lim = finger.coupled_limits
     return rng.uniform(lim[:, 0], lim[:, 1], size=(n, 2))
+
+
+# Module fixtures that run whole scenarios: every test that uses one runs on the same xdist worker
+# (``--dist loadgroup`` in the Makefile), so that each scenario runs once per session, not once per
+# worker; the other tests spread over the workers as before.
+SHARED_RUNS = ("grasp_run", "tendon_run", "recordings")
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    for item in items:
+        shared = [f for f in SHARED_RUNS if f in getattr(item, "fixturenames", ())]
+        if shared:
+            item.add_marker(pytest.mark.xdist_group(shared[0]))

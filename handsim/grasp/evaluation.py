@@ -9,7 +9,8 @@ held 2 cm off the grasp's centre, say). A trial passes when the object stays wit
 ``max_displacement`` and ``max_rotation`` of its pose relative to the palm throughout, no rigid
 part penetrates it deeper than ``[success] max_penetration``, and it still touches the hand at the
 end. Beside them, reported but not part of ``ok``: the palm shaken ±``shake`` m at
-``shake_frequency`` Hz along each axis for the same duration, under gravity.
+``shake_frequency`` Hz along each axis for the same duration, under gravity (``shake = 0``: no
+shake trials; ``torque_arm = 0``: no twists).
 
 All the trials of all the simulations of a batch run together in one ``mujoco.batch.Batch``.
 """
@@ -43,7 +44,8 @@ def perturb(batch: Any, sims: Sequence[int], threads: int, check: Callable[[], N
         return {}
     variants = [batch.variants[i] for i in sims]
     arms = {v.config.evaluation.torque_arm for v in variants}
-    trials = [*DIRECTIONS, *(TORQUES if max(arms) > 0 else {}), *SHAKES]
+    shakes = {v.config.evaluation.shake for v in variants}
+    trials = [*DIRECTIONS, *(TORQUES if max(arms) > 0 else {}), *(SHAKES if max(shakes) > 0 else {})]
     models = [v.sim.model for v in variants for _ in trials]
     b = batch_of(models, threads)
     data = mujoco.MjData(variants[0].sim.model)

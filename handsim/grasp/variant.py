@@ -262,7 +262,8 @@ class GraspVariant:
         tick = self.steps_per_tick * self.sim.timestep
         ticks = sum(max(1, round(d / tick)) if d > 0 else 0 for d in self.durations.values())
         ev = cfg.evaluation
-        kinds = len(DIRECTIONS) + (len(TORQUES) if ev.torque_arm > 0 else 0) + len(SHAKES)  # pushes, twists, shakes
+        kinds = (len(DIRECTIONS) + (len(TORQUES) if ev.torque_arm > 0 else 0)
+                 + (len(SHAKES) if ev.shake > 0 else 0))  # pushes, twists, shakes
         trials = kinds * max(1, round(ev.duration / tick)) if ev.perturbation else 0
         check_steps(float(ticks + trials) * self.steps_per_tick, str(source),
                     "the grasp ([motion]'s durations, the perturbation test) at this timestep")

@@ -189,7 +189,8 @@ class EvaluationTable:
     duration: float = key("number", 1.0, check=between(0.01, 10), doc="each push, and the shake, lasts [s]")
     max_displacement: float = key("number", 0.02, check=positive, doc="the object moves relative to the palm at most [m]")
     max_rotation: float = key("number", 0.2618, check=positive, doc="and turns at most (15°) [rad]")
-    shake: float = key("number", 0.02, check=between(0, 0.1), doc="palm shake amplitude, along each axis, reported [m]")
+    shake: float = key("number", 0.02, check=between(0, 0.1),
+                       doc="palm shake amplitude, along each axis, reported (0: no shake trials) [m]")
     shake_frequency: float = key("number", 2.0, check=between(0.1, 20), doc="palm shake frequency [Hz]")
 
 
