@@ -4,7 +4,7 @@
 
 For each object of the library (scenarios/objects/): the variant made cold (the mesh loaded and
 checked, its hull's gap measured, its pieces read from their cache, the scene compiled, the grasp
-planned), and again with its plan cached: the difference is the planning. Then its grasp (without
+planned), the planner's part of it timed on its own. Then its grasp (without
 the perturbation test) run once, logging every control tick's inputs, and two bare ``mj_step``
 loops replaying them: in its own scene (collided as it is: the hull, or CoACD's pieces) and in
 the scene of the same object collided as its convex hull. For a convex object the two are the same
@@ -16,6 +16,7 @@ from __future__ import annotations
 import sys
 import tempfile
 import time
+from collections.abc import Callable, Hashable
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -25,12 +26,13 @@ from benchmarks.bench_grasp import replay, start_state  # noqa: E402
 from benchmarks.inputs import InputLog  # noqa: E402
 from handsim.config.scenario import load_scenario, read_toml, scenario_from_tables  # noqa: E402
 from handsim.grasp import GraspTask  # noqa: E402
+from handsim.grasp.planner import GraspPlan  # noqa: E402
 from handsim.grasp.plans import PlanCache  # noqa: E402
 from handsim.grasp.variant import GraspVariant  # noqa: E402
 from handsim.paths import SCENARIOS_DIR  # noqa: E402
 from handsim.runner import run_scenario  # noqa: E402
 
-REPEATS = 3  # bare loops each: the best of 3 (this machine's timings vary by about ±20%)
+REPEATS = 5  # bare loops each, alternated: the best of 5 (this machine's timings vary by about ±20%)
 
 
 def tables(path: Path, **edits: dict) -> tuple[Path, dict]:
@@ -42,16 +44,37 @@ def tables(path: Path, **edits: dict) -> tuple[Path, dict]:
     return p, raw
 
 
-def bare(task: GraspTask, inputs: list) -> float:
-    m, d = task.sim.model, task.sim.data
-    state = start_state(task)
-    return min(replay(m, d, state, inputs, task.variant.steps_per_tick) for _ in range(REPEATS))
+class TimedPlans(PlanCache):
+    """A plan cache that times the planner: ``wall`` [s] spent making the plans it did not hold."""
+
+    wall = 0.0
+
+    def get(self, key: Hashable, make: Callable[[], GraspPlan]) -> GraspPlan:
+        def timed() -> GraspPlan:
+            t0 = time.perf_counter()
+            try:
+                return make()
+            finally:
+                self.wall += time.perf_counter() - t0
+
+        return super().get(key, timed)
+
+
+def bare(tasks: list[GraspTask], inputs: list) -> list[float]:
+    """The best of ``REPEATS`` bare replays of ``inputs`` in each task's scene, alternated (so that
+    the machine's drifts fall on all alike) [s]."""
+    starts = [start_state(t) for t in tasks]
+    walls: list[list[float]] = [[] for _ in tasks]
+    for _ in range(REPEATS):
+        for t, state, w in zip(tasks, starts, walls):
+            w.append(replay(t.sim.model, t.sim.data, state, inputs, t.variant.steps_per_tick))
+    return [min(w) for w in walls]
 
 
 def main() -> None:
     paths = sorted((SCENARIOS_DIR / "objects").glob("*.toml"))
     print("Library objects: planning, and a grasp's bare physics collided as the object is against as its hull;")
-    print(f"bare loops the best of {REPEATS}, in this one run")
+    print(f"bare loops the best of {REPEATS}, alternated, in this one run")
     head = (f"| {'object':<13} | {'collision':<34} | {'cold [s]':>8} | {'plan [s]':>8} | {'sim [s]':>7} | "
             f"{'bare [s]':>8} | {'hull [s]':>8} | {'bare/hull':>9} |")
     print(head)
@@ -60,32 +83,28 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         for path in paths:
             scenario = load_scenario(path)
-            cache = PlanCache()
+            cache = TimedPlans()
             t0 = time.perf_counter()
             variant = GraspVariant(scenario, plans=cache)
             cold = time.perf_counter() - t0
-            t0 = time.perf_counter()
-            GraspVariant(scenario, plans=cache)
-            plan = max(0.0, cold - (time.perf_counter() - t0))
+            plan = cache.wall
             collision = variant.describe()["object"]["collision"]
             p, raw = tables(path, evaluation={"perturbation": False})
             grasp = scenario_from_tables(p, raw)
             log = InputLog()
             out = run_scenario(grasp, Path(tmp) / path.stem, show_progress=False, hooks=[log])
-            own = bare(out.task, log.ticks)
             # the same object collided as its hull: a hull may stand this far from the surface
             p, raw = tables(path, evaluation={"perturbation": False}, success={"max_penetration": 0.1})
-            hull_task = GraspTask(scenario_from_tables(p, raw))
-            hull = bare(hull_task, log.ticks)
+            own, hull = bare([out.task, GraspTask(scenario_from_tables(p, raw))], log.ticks)
             sim = out.summary["timing"]["sim_s"]
             plans.append(plan)
             ratios.append(own / hull)
             print(f"| {path.stem:<13} | {collision:<34.34} | {cold:>8.2f} | {plan:>8.2f} | {sim:>7.2f} | "
                   f"{own:>8.3f} | {hull:>8.3f} | {own / hull:>9.2f} |")
     print("\ncold: the variant made from its scenario (mesh, checks, pieces from their cache, compile, plan);")
-    print("plan: cold less the same with its plan cached. bare: the grasp's inputs replayed in its own scene;")
-    print("hull: the same inputs in the scene of the object collided as its convex hull (the physics differs")
-    print("where the hull fills what the pieces keep open; the cost is what is compared).")
+    print("plan: of that, the planner's (every approach and finger set it tried). bare: the grasp's inputs")
+    print("replayed in its own scene; hull: the same inputs in the scene of the object collided as its convex")
+    print("hull (the physics differs where the hull fills what the pieces keep open; the cost is compared).")
     print("Goals (issue 20): planning a mesh object <= 0.5 s; a decomposed object's physics <= 1.5 x its hull's")
     print(f"  planning: max {max(plans):.2f} s, median {sorted(plans)[len(plans) // 2]:.2f} s")
     print(f"  physics:  max {max(ratios):.2f} x its hull's")

@@ -508,6 +508,9 @@ def plan_grasp(sim: Simulation, obj: GraspObject | TurnedObject, fingers: list[s
                             f"{centre[1] + half_y:.3g} m across the fingers): a larger object, or fewer [grasp] fingers")
     order = sorted(zip(idx, fingers), key=lambda kf: sides[kf[1]] != majority)  # majority first
     minority = [f for f in fingers if sides[f] != majority]
+    majors = [(k, f) for k, f in order if sides[f] == majority]
+    minors = [(k, f) for k, f in order if sides[f] != majority]
+    failing: list[str | None] = [None]  # the finger that refused the last candidate
     why = Refusals()
 
     Frames = dict[int, tuple[np.ndarray, np.ndarray]]
@@ -536,26 +539,35 @@ def plan_grasp(sim: Simulation, obj: GraspObject | TurnedObject, fingers: list[s
             return None
         shift = palm - palm0
         psi, frames = turned(dx, shift)
-        # every finger's contact first (cheap), then, if they all have one, their approach paths
+        # every finger's contact first (cheap), then, if they all have one, their approach paths;
+        # the pressing fingers' contacts (independent of one another) tried from the one that
+        # refused the last candidate: a placement one finger cannot take costs that finger alone
         contacts: dict[str, _Contact] = {}
-        pushed = 0.0  # x force of the majority side [N]
-        for k, f in order:
+        for k, f in sorted(majors, key=lambda kf: kf[1] != failing[0]):
+            o, r = frames[k]
+            c = _finger_contact(sim.fingers[k], o + shift, r, obj, phi, grip_force * weights[f], clearance, r_tips[f],
+                                floor, kp[f], torque_limit[f], why)
+            if c is None:
+                failing[0] = f
+                return None
+            contacts[f] = c
+        pushed = 0.0  # x force of the majority side [N], summed in the fingers' order
+        for _, f in majors:
+            pushed += grip_force * weights[f] * abs(contacts[f].normal_world[0])
+        for k, f in minors:
             o, r = frames[k]
             o = o + shift
-            if sides[f] == majority:
-                force = grip_force * weights[f]
-            else:
-                sec = obj.section(o, horizontal(r))
-                hit = sec.contact(sides[f], phi) if sec is not None else None
-                nx = abs(hit[1][0]) if hit is not None else 1.0
-                force = pushed / (len(minority) * max(nx, 1e-3))
+            sec = obj.section(o, horizontal(r))
+            hit = sec.contact(sides[f], phi) if sec is not None else None
+            nx = abs(hit[1][0]) if hit is not None else 1.0
+            force = pushed / (len(minority) * max(nx, 1e-3))
             c = _finger_contact(sim.fingers[k], o, r, obj, phi, force, clearance, r_tips[f], floor,
                                 kp[f], torque_limit[f], why)
             if c is None:
+                failing[0] = f
                 return None
-            if sides[f] == majority:
-                pushed += force * abs(c.normal_world[0])
             contacts[f] = c
+        contacts = {f: contacts[f] for _, f in order}
         margin = min(c.margin for c in contacts.values())
         if margin < MIN_MARGIN:
             why.add("margin")
