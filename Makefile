@@ -36,6 +36,7 @@ bench: $(STAMP)
 	$(VENV)/bin/python benchmarks/bench_run.py
 	$(VENV)/bin/python benchmarks/bench_grasp.py
 	$(VENV)/bin/python benchmarks/bench_sweep.py
+	$(VENV)/bin/python benchmarks/bench_objects.py
 
 figures: $(STAMP)
 	$(VENV)/bin/pip install --quiet -e '.[docs]'
