@@ -176,3 +176,39 @@ def test_distances_to_a_mesh_equal_the_brute_force_over_every_triangle() -> None
     for tris, points in cases:
         brute = np.linalg.norm(_closest_points(tris[None], points[:, None]) - points[:, None], axis=-1).min(axis=1)
         np.testing.assert_array_equal(distances(tris, points), brute)
+
+
+def test_a_signal_during_a_decomposition_stops_the_run_at_once(tmp_path: Path) -> None:
+    """CoACD decomposes in a child process (seconds to minutes in C++, where Python's handlers would
+    wait): a SIGINT while it works kills it and ends the run with exit 130 and one line, nothing
+    written. The mug, copied without its cached pieces, takes over 10 s to decompose here; the run
+    ends well within 5 s of the signal, and its decomposing child is gone."""
+    import os
+    import signal
+    import time
+
+    (tmp_path / "mug.stl").write_bytes((OBJECTS / "mug.stl").read_bytes())
+    text = (ROOT / "scenarios" / "objects" / "mug.toml").read_text()
+    text = text.replace('mesh = "../../models/objects/mug.stl"', 'mesh = "mug.stl"')
+    (tmp_path / "mug.toml").write_text(text.replace('model = "../../models', f'model = "{ROOT / "models"}'))
+    env = dict(os.environ, HANDSIM_CACHE=str(tmp_path / "cache"))
+    run = subprocess.Popen([sys.executable, "-m", "handsim", "run", str(tmp_path / "mug.toml"), "--out", str(tmp_path / "out")],
+                           env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    children = Path(f"/proc/{run.pid}/task/{run.pid}/children")
+    deadline = time.monotonic() + 300  # the run reaches the decomposition (imports, the mesh's checks) first
+    while run.poll() is None and not children.read_text().split() and time.monotonic() < deadline:
+        time.sleep(0.05)
+    kids = [int(k) for k in children.read_text().split()]
+    assert kids, "the decomposition runs in a child process"
+    sent = time.monotonic()
+    run.send_signal(signal.SIGINT)
+    _, err = run.communicate(timeout=60)
+    took = time.monotonic() - sent
+    assert run.returncode == 130 and err.strip().splitlines() == [
+        "handsim: interrupted by SIGINT before the run started; nothing written"], err
+    assert took < 5.0, f"the run took {took:.1f} s to stop"
+    assert not (tmp_path / "out").exists() and not (tmp_path / "cache" / "coacd").exists()
+    time.sleep(0.5)
+    for k in kids:
+        status = Path(f"/proc/{k}/status")
+        assert not status.exists() or "zombie" in status.read_text(), f"child {k} still runs"

@@ -18,17 +18,22 @@ from __future__ import annotations
 
 import hashlib
 import os
+import signal
+import subprocess
+import sys
+import tempfile
+import threading
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from handsim.errors import ScenarioError
+from handsim.errors import EXIT_INTERRUPTED, Interrupted, ScenarioError
 
 if TYPE_CHECKING:
     import trimesh
 
-__all__ = ["THRESHOLD", "hull_gap", "decompose", "cache_dir", "pieces_key", "write_pieces"]
+__all__ = ["THRESHOLD", "hull_gap", "decompose", "interruptible_coacd", "cache_dir", "pieces_key", "write_pieces"]
 
 THRESHOLD = 0.05  # CoACD's concavity threshold: its default, and the grasp benchmarks' choice
 _VERSION = 1  # of the cached files' layout
@@ -97,6 +102,65 @@ def write_pieces(path: Path, key: str, pieces: list[tuple[np.ndarray, np.ndarray
     os.replace(tmp, path)
 
 
+def _coacd(vertices: np.ndarray, faces: np.ndarray, max_pieces: int) -> list[tuple[np.ndarray, np.ndarray]]:
+    """CoACD's pieces of a mesh (run in a child process: ``interruptible_coacd``)."""
+    import coacd
+
+    coacd.set_log_level("error")
+    parts = coacd.run_coacd(coacd.Mesh(vertices, faces), threshold=THRESHOLD, max_convex_hull=max_pieces, seed=0)
+    return [(np.asarray(v, dtype=float), np.asarray(f, dtype=np.int64)) for v, f in parts]
+
+
+def interruptible_coacd(vertices: np.ndarray, faces: np.ndarray, max_pieces: int) -> list[tuple[np.ndarray, np.ndarray]]:
+    """``_coacd`` in a child process (a fresh interpreter: ``python -m handsim.objects.decompose``,
+    the mesh and the pieces passed through files), waited for in steps of 0.1 s, so that a SIGINT
+    or SIGTERM stops it at once: the child is killed and ``Interrupted`` raised, the signal passed
+    on to the handler that was installed (a run's or a sweep's, which keeps its outputs). CoACD
+    takes seconds to minutes in its C++, where Python's handlers would wait for it. Outside the
+    main thread (no handlers there): in this process.
+
+    Raises:
+        Interrupted: a SIGINT or SIGTERM arrived.
+        RuntimeError: CoACD failed (its last line).
+    """
+    if threading.current_thread() is not threading.main_thread():
+        return _coacd(vertices, faces, max_pieces)
+    got: list[int] = []
+
+    def handler(signum: int, frame: Any) -> None:
+        got.append(signum)
+        before = previous[signal.Signals(signum)]
+        if callable(before):
+            before(signum, frame)
+
+    previous = {s: signal.signal(s, handler) for s in EXIT_INTERRUPTED}
+    try:
+        with tempfile.TemporaryDirectory(prefix="handsim-coacd-") as tmp:
+            np.savez(Path(tmp) / "mesh.npz", vertices=vertices, faces=faces)
+            child = subprocess.Popen([sys.executable, "-m", "handsim.objects.decompose", tmp, str(max_pieces)],
+                                     stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+            try:
+                while True:
+                    if got:
+                        raise Interrupted(got[0])
+                    try:
+                        child.wait(timeout=0.1)
+                        break
+                    except subprocess.TimeoutExpired:
+                        pass
+            finally:
+                if child.poll() is None:
+                    child.kill()
+                    child.wait()
+            err = child.stderr.read() if child.stderr is not None else ""
+            if child.returncode != 0:
+                raise RuntimeError((err.strip().splitlines() or [f"exit {child.returncode}"])[-1])
+            return _read(Path(tmp) / "pieces.npz", "child") or []
+    finally:
+        for s, h in previous.items():
+            signal.signal(s, h)
+
+
 def decompose(mesh: trimesh.Trimesh, max_pieces: int, beside: Path | None = None,
               source: str = "") -> tuple[list[tuple[np.ndarray, np.ndarray]], str]:
     """The convex pieces of ``mesh``: [(vertices (V, 3), faces (F, 3))], at most ``max_pieces``,
@@ -113,16 +177,16 @@ def decompose(mesh: trimesh.Trimesh, max_pieces: int, beside: Path | None = None
             if pieces is not None:
                 return pieces, where
     try:
-        import coacd
+        import coacd  # noqa: F401 - present: the decomposition runs in a child process that imports it
     except ImportError:
         raise ScenarioError(f"{source}: the object is concave and its decomposition needs CoACD: pip install coacd") from None
-    coacd.set_log_level("error")
     try:
-        parts = coacd.run_coacd(coacd.Mesh(np.asarray(mesh.vertices), np.asarray(mesh.faces)), threshold=THRESHOLD,
-                                max_convex_hull=max_pieces, seed=0)
+        pieces = interruptible_coacd(np.asarray(mesh.vertices, dtype=float), np.asarray(mesh.faces, dtype=np.int64),
+                                     max_pieces)
+    except Interrupted:
+        raise
     except Exception as exc:  # CoACD's own errors (a mesh it cannot read)
         raise ScenarioError(f"{source}: CoACD could not decompose the mesh: {exc}") from exc
-    pieces = [(np.asarray(v, dtype=float), np.asarray(f, dtype=np.int64)) for v, f in parts]
     if not pieces:
         raise ScenarioError(f"{source}: CoACD returned no convex pieces for the mesh")
     if len(pieces) > max_pieces:
@@ -130,3 +194,9 @@ def decompose(mesh: trimesh.Trimesh, max_pieces: int, beside: Path | None = None
                             f"[object] max_pieces = {max_pieces}; raise max_pieces or simplify the mesh")
     write_pieces(cache_dir() / "coacd" / f"{key}.npz", key, pieces)
     return pieces, "decomposed"
+
+
+if __name__ == "__main__":  # the child of ``interruptible_coacd``: DIR (mesh.npz in, pieces.npz out), max_pieces
+    with np.load(Path(sys.argv[1]) / "mesh.npz") as _mesh:
+        _pieces = _coacd(_mesh["vertices"], _mesh["faces"], int(sys.argv[2]))
+    write_pieces(Path(sys.argv[1]) / "pieces.npz", "child", _pieces)
