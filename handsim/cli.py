@@ -14,7 +14,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from handsim import __version__
-from handsim.errors import EXIT_INTERRUPTED, HandsimError, Interrupted
+from handsim.errors import EXIT_INTERRUPTED, HandsimError, Interrupted, raising_signals
 from handsim.io import gl
 from handsim.paths import PAPER_FINGER_SCENE
 from ik import Finger, FingerNotFoundError, IKError
@@ -94,21 +94,22 @@ def _ik(args: argparse.Namespace) -> int:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from handsim.config.scenario import load_scenario
-    from handsim.io.output import check_output
+    with raising_signals():  # loading and importing write nothing: a signal stops them at once
+        from handsim.config.scenario import load_scenario
+        from handsim.io.output import check_output
 
-    scenario = load_scenario(args.scenario)  # needs no MuJoCo: says whether the run renders
-    check_output(args.out, args.force)  # a bad --out is refused before anything is imported or planned
-    if args.camera or args.video or scenario.config.recording.camera:
-        gl.select_backend()  # before MuJoCo is imported; RenderingUnavailable: exit 2, one line
-    else:
-        gl.without_rendering()
+        scenario = load_scenario(args.scenario)  # needs no MuJoCo: says whether the run renders
+        check_output(args.out, args.force)  # a bad --out is refused before anything is imported or planned
+        if args.camera or args.video or scenario.config.recording.camera:
+            gl.select_backend()  # before MuJoCo is imported; RenderingUnavailable: exit 2, one line
+        else:
+            gl.without_rendering()
+        from handsim.runner import run_scenario
     live = None
     if args.spawn or args.connect:
         from handsim.io import viewer
 
         live = viewer.spawn_native() if args.spawn else viewer.live_url(args.connect)
-    from handsim.runner import run_scenario
 
     outcome = run_scenario(scenario, args.out, force=args.force, camera=True if args.camera else None, video=args.video,
                            live=live)
@@ -134,8 +135,8 @@ def _run(args: argparse.Namespace) -> int:
 
 
 def _sweep(args: argparse.Namespace) -> int:
-
-    from handsim.sweep.run import PLOT, RESULTS, SWEEP_JSON, run_sweep
+    with raising_signals():  # importing writes nothing: a signal stops it at once
+        from handsim.sweep.run import PLOT, RESULTS, SWEEP_JSON, run_sweep
 
     o = run_sweep(args.sweep, args.out, engine=args.engine, address=args.address, record=args.record, force=args.force,
                   resume=args.resume)

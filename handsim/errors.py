@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import signal
+import threading
 from collections.abc import Iterator
 from contextlib import contextmanager
+from typing import Any
 
 __all__ = ["HandsimError", "ScenarioError", "SimulationError", "OutputError", "OutputExistsError", "Interrupted",
-           "EXIT_INTERRUPTED", "catching_signals"]
+           "EXIT_INTERRUPTED", "catching_signals", "raising_signals"]
 
 #: Exit codes of a run stopped by a signal (the shell's 128 + signal number).
 EXIT_INTERRUPTED = {signal.SIGINT: 130, signal.SIGTERM: 143}
@@ -59,3 +61,32 @@ def catching_signals(flag: list[int]) -> Iterator[None]:
     finally:
         for s, h in previous.items():
             signal.signal(s, h)
+
+
+@contextmanager
+def raising_signals() -> Iterator[None]:
+    """While inside, SIGINT and SIGTERM raise ``Interrupted`` at once, after the handler installed
+    before (``catching_signals``' flag) has seen them: for work that writes nothing and has no safe
+    point to wait for (imports, planning, a mesh's checks, its stable poses). Raised again on
+    leaving if the code inside swallowed it (trimesh's optional imports catch every exception).
+    Outside the main thread, where no handler can be installed: nothing changes."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    got: list[int] = []
+
+    def handler(signum: int, frame: Any) -> None:
+        got.append(signum)
+        before = previous[signal.Signals(signum)]
+        if callable(before) and before is not signal.default_int_handler:
+            before(signum, frame)
+        raise Interrupted(signum)
+
+    previous = {s: signal.signal(s, handler) for s in EXIT_INTERRUPTED}
+    try:
+        yield
+    finally:
+        for s, h in previous.items():
+            signal.signal(s, h)
+    if got:
+        raise Interrupted(got[0])

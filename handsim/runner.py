@@ -22,7 +22,7 @@ import numpy as np
 import rerun as rr
 
 from handsim.config.scenario import Scenario, load_scenario
-from handsim.errors import EXIT_INTERRUPTED, Interrupted, OutputError, SimulationError, catching_signals
+from handsim.errors import EXIT_INTERRUPTED, Interrupted, OutputError, SimulationError, catching_signals, raising_signals
 from handsim.io.meshes import body_meshes
 from handsim.io.output import atomic_replace, atomic_write_json, check_output, clear_outputs, prepare_output
 from handsim.io.progress import Progress
@@ -114,7 +114,8 @@ def _run(path: str | Path | Scenario, out_dir: str | Path, force: bool, camera: 
     setup0 = time.perf_counter()
     scenario = path if isinstance(path, Scenario) else load_scenario(path)
     check_output(out_dir, force)  # before any work; created (and proved writable) once the task is built
-    task = KINDS[scenario.kind].build(scenario)  # compiles the model; a grasp plans here
+    with raising_signals():  # nothing written yet: a signal stops the set-up at once
+        task = KINDS[scenario.kind].build(scenario)  # compiles the model; a grasp plans here
     meshes = body_meshes(task.sim.model)  # the geometry the recording draws, from the compiled model
     setup_s = time.perf_counter() - setup0
     renders = scenario.config.recording.camera if camera is None else camera  # the flag wins; the scenario stays as loaded

@@ -8,7 +8,7 @@ from __future__ import annotations
 from collections.abc import Callable, Iterable, Iterator
 from typing import Any
 
-from handsim.errors import ScenarioError
+from handsim.errors import ScenarioError, raising_signals
 from handsim.physics.budget import check_memory
 from handsim.sweep.rows import make_row
 from handsim.sweep.spec import Sweep
@@ -44,7 +44,8 @@ def plan_window(sweep: Sweep, idx: list[int], plans: Any = None, check: Callable
         check()
         scenario = sweep.scenario(i)
         try:
-            variant = kind.variant(scenario, plans=plans)
+            with raising_signals():  # planning writes nothing: a signal stops it at once
+                variant = kind.variant(scenario, plans=plans)
         except ScenarioError as exc:  # planning refused it: name the variant
             raise ScenarioError(f"{sweep.path}: variant {i} ({sweep.label(i)}) is refused: {exc}") from exc
         out.append((i, sweep.values(i, scenario), variant))
