@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import importlib.abc
 import signal
+import sys
 import threading
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -82,10 +84,21 @@ def raising_signals() -> Iterator[None]:
             before(signum, frame)
         raise Interrupted(signum)
 
+    class _NextImport(importlib.abc.MetaPathFinder):
+        """After a swallowed interrupt, the next import raises it again (the code that swallowed it
+        goes on importing: trimesh's modules after an optional one)."""
+
+        def find_spec(self, *args: Any, **kwargs: Any) -> None:
+            if got:
+                raise Interrupted(got[0])
+
     previous = {s: signal.signal(s, handler) for s in EXIT_INTERRUPTED}
+    finder = _NextImport()
+    sys.meta_path.insert(0, finder)
     try:
         yield
     finally:
+        sys.meta_path.remove(finder)
         for s, h in previous.items():
             signal.signal(s, h)
     if got:

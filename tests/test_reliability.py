@@ -258,3 +258,35 @@ def test_output_is_never_half_written(tmp_path: Path) -> None:
     run_scenario(PAPER, out, show_progress=False)
     assert sorted(p.name for p in out.iterdir()) == ["recording.rrd", "summary.json"]
     assert os.stat(out / "summary.json").st_mode & 0o444 == 0o444
+
+
+def _swallowing_signal() -> None:
+    """A SIGINT arriving in code that swallows every exception (as trimesh's optional imports do)."""
+    try:
+        os.kill(os.getpid(), signal.SIGINT)
+        time.sleep(1.0)  # the handler runs here, at once
+    except BaseException:  # noqa: BLE001 - the swallowing this test is about
+        pass
+
+
+def test_a_signal_swallowed_during_set_up_is_raised_again_at_the_next_import_and_on_leaving() -> None:
+    """``raising_signals`` (a run's and a sweep's set-up): an ``Interrupted`` that the code inside
+    swallowed comes back at its next import, and, with no import after it, when the block ends;
+    the flag of ``catching_signals`` outside sees the signal too."""
+    from handsim.errors import Interrupted, catching_signals, raising_signals
+
+    flag: list[int] = []
+    reached = []
+    with catching_signals(flag):
+        with pytest.raises(Interrupted):
+            with raising_signals():
+                _swallowing_signal()
+                reached.append("after the swallow")
+                import handsim_not_yet_imported  # type: ignore[import-not-found]  # noqa: F401 - any import raises it
+                reached.append("after the import")
+        assert reached == ["after the swallow"] and flag == [signal.SIGINT]
+        with pytest.raises(Interrupted):
+            with raising_signals():
+                _swallowing_signal()
+                reached.append("end of the block")
+        assert reached[-1] == "end of the block" and flag == [signal.SIGINT, signal.SIGINT]
