@@ -1,16 +1,17 @@
 """Each shipped grasp with only its mass changed and the grip left to the controller (``[grasp]
 grip_force`` removed: the grip from the load), at its own mass and at the capacity a human hand
-has for it (issue 21's targets): ``python -m tools.capacity [OUT]`` prints the table in Markdown
-(the README holds the last one).
+has for it, and at its own mass pushed and twisted with twice its weight (``[evaluation]
+perturbation_g = 2``; issue 21's targets): ``python -m tools.capacity [OUT]`` prints the table in
+Markdown (the README holds the last one).
 """
 
 from __future__ import annotations
 
-import re
 import sys
 import tempfile
 from pathlib import Path
 
+from handsim.config.scenario import read_toml, scenario_from_tables
 from handsim.runner import run_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -20,22 +21,28 @@ TARGETS = {"power_grasp_cylinder": 0.5, "envelop_cylinder": 1.0, "box_grasp": 0.
 def main(argv: list[str]) -> int:
     out = Path(argv[0]) if argv else Path(tempfile.mkdtemp(prefix="capacity-"))
     out.mkdir(parents=True, exist_ok=True)
-    print("| grasp | mass [kg] | grip [N/finger] | verdict |")
-    print("|---|---|---|---|")
-    held = 0
+    print("| grasp | mass [kg] | push [× weight] | grip [N/finger] | verdict |")
+    print("|---|---|---|---|---|")
+    held = pushed = 0
     for name, target in TARGETS.items():
-        text = (ROOT / "scenarios" / f"{name}.toml").read_text()
-        text = re.sub(r"(?m)^grip_force\s*=.*$", "", text).replace('model = "../models', f'model = "{ROOT / "models"}')
-        own = float(re.search(r"(?m)^mass\s*=\s*([0-9.]+)", text).group(1))  # type: ignore[union-attr]
-        for mass in (own, target):
-            path = out / f"{name}-{mass:g}.toml"
-            path.write_text(re.sub(r"(?m)^mass\s*=\s*[0-9.]+", f"mass = {mass:g}", text))
-            s = run_scenario(path, out / path.stem, show_progress=False, force=True).summary
+        path, raw = read_toml(ROOT / "scenarios" / f"{name}.toml")
+        own = float(raw["object"]["mass"])
+        for mass, push in ((own, None), (target, None), (own, 2.0)):
+            tables = {k: dict(v) if isinstance(v, dict) else v for k, v in raw.items()}
+            tables["object"]["mass"] = mass
+            tables.get("grasp", {}).pop("grip_force", None)
+            if push is not None:
+                tables.setdefault("evaluation", {})["perturbation_g"] = push
+            g = push if push is not None else tables.get("evaluation", {}).get("perturbation_g", 1.0)
+            run = out / f"{name}-{mass:g}-{g:g}"
+            s = run_scenario(scenario_from_tables(path, tables), run, show_progress=False, force=True).summary
             verdict = "ok" if s["ok"] else "FAILED: " + s["reasons"][0].split(" relative")[0]
             held += bool(s["ok"]) and mass == target
-            print(f"| {name} | {mass:g}{' (its own)' if mass == own else ''} | {s['grasp']['grip_force_n']:.2f} | {verdict} |",
-                  flush=True)
-    print(f"\n{held} of {len(TARGETS)} grasps hold their capacity mass")
+            pushed += bool(s["ok"]) and push is not None
+            print(f"| {name} | {mass:g}{' (its own)' if mass == own else ''} | {g:g} | {s['grasp']['grip_force_n']:.2f} | "
+                  f"{verdict} |", flush=True)
+    print(f"\n{held} of {len(TARGETS)} grasps hold their capacity mass; {pushed} of {len(TARGETS)} at their own mass "
+          "pass the perturbation test at twice its push")
     return 0
 
 
