@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import atexit
+import os
+import shutil
+import tempfile
 from pathlib import Path
 
 import mujoco
@@ -11,6 +15,13 @@ import pytest
 from ik import Finger
 
 ROOT = Path(__file__).resolve().parents[1]
+
+# The tests' decompositions and stable poses are cached apart from the user's (~/.cache/handsim):
+# a test run neither reads what an earlier one left there nor leaves anything behind.
+if "HANDSIM_CACHE" not in os.environ:
+    os.environ["HANDSIM_CACHE"] = tempfile.mkdtemp(prefix="handsim-test-cache-")
+    atexit.register(shutil.rmtree, os.environ["HANDSIM_CACHE"], True)
+
 MODELS = ROOT / "models"
 FINGER_SCENE = MODELS / "finger" / "scene.xml"
 

@@ -212,3 +212,28 @@ def test_a_signal_during_a_decomposition_stops_the_run_at_once(tmp_path: Path) -
     for k in kids:
         status = Path(f"/proc/{k}/status")
         assert not status.exists() or "zombie" in status.read_text(), f"child {k} still runs"
+
+
+def test_a_stable_pose_is_computed_once_and_read_back_the_same(tmp_path: Path, monkeypatch) -> None:
+    """``rest = "stable"``: trimesh's stable poses (seconds on a large hull) are cached on disk,
+    keyed by the mesh: a second shape of the same file rests exactly as the first without
+    computing them; a damaged cache file is computed again."""
+    monkeypatch.setenv("HANDSIM_CACHE", str(tmp_path / "cache"))
+    calls = []
+    compute = trimesh.poses.compute_stable_poses
+
+    def counted(*args, **kwargs):  # noqa: ANN002, ANN003, ANN202 - a counting wrapper
+        calls.append(1)
+        return compute(*args, **kwargs)
+
+    monkeypatch.setattr(trimesh.poses, "compute_stable_poses", counted)
+    block = trimesh.creation.box(extents=(0.03, 0.05, 0.02))
+    block.apply_transform(trimesh.transformations.rotation_matrix(0.4, [1, 0, 0]))  # tipped: it must be turned to rest
+    block.export(tmp_path / "block.stl")
+    first = MeshShape.from_file(tmp_path / "block.stl", rest="stable").rest_transform
+    second = MeshShape.from_file(tmp_path / "block.stl", rest="stable").rest_transform
+    assert len(calls) == 1 and np.array_equal(first, second) and not np.allclose(first[:3, :3], np.eye(3))
+    for cached in (tmp_path / "cache" / "poses").iterdir():
+        cached.write_bytes(b"damaged")
+    third = MeshShape.from_file(tmp_path / "block.stl", rest="stable").rest_transform
+    assert len(calls) == 2 and np.array_equal(first, third)

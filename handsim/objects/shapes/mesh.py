@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import functools
 import hashlib
+import os
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -26,12 +27,49 @@ if TYPE_CHECKING:
     import mujoco
     import trimesh
 
-__all__ = ["MeshShape", "MAX_FACES", "LOADABLE"]
+__all__ = ["MeshShape", "MAX_FACES", "LOADABLE", "stable_pose"]
 
 MAX_FACES = 20_000  # more is simplified to this: a grasp's contacts need no more, and planning stays under a second
 LOADABLE = (".stl", ".obj", ".ply", ".off", ".glb", ".gltf", ".dae", ".3mf")  # what trimesh reads (the first five tested)
 # a mesh smaller than this across (in every direction) or larger (in any) is not an object for a hand [m]
 SMALLEST, LARGEST = 0.005, 0.5
+
+
+def stable_pose(mesh: trimesh.Trimesh) -> tuple[np.ndarray, float] | None:
+    """trimesh's most probable stable pose of ``mesh`` (its 4×4 transform and probability; None:
+    none found), cached on disk beside the decompositions (``decompose.cache_dir()``), keyed by the
+    mesh's vertices and faces and trimesh's version: trimesh takes seconds on a hull of thousands
+    of faces (the egg's 5,888: 5 s), and every variant of a sweep makes its shape anew."""
+    import trimesh
+
+    from handsim.objects.decompose import cache_dir
+
+    h = hashlib.sha256()
+    h.update(np.ascontiguousarray(mesh.vertices, dtype=np.float64).tobytes())
+    h.update(np.ascontiguousarray(mesh.faces, dtype=np.int64).tobytes())
+    h.update(f"compute_stable_poses n_samples=1 trimesh {trimesh.__version__}".encode())
+    key = h.hexdigest()[:32]
+    path = cache_dir() / "poses" / f"{key}.npz"
+    try:
+        with np.load(path) as data:
+            if str(data["key"]) == key:
+                return np.asarray(data["pose"], dtype=float), float(data["probability"])
+    except (OSError, KeyError, ValueError):
+        pass  # not cached, or a damaged file: computed again
+    transforms, probabilities = trimesh.poses.compute_stable_poses(mesh, n_samples=1)
+    if not len(transforms):
+        return None
+    k = int(np.argmax(probabilities))
+    pose, probability = np.asarray(transforms[k], dtype=float), float(probabilities[k])
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_name(f".{path.name}.{os.getpid()}.partial")
+        with tmp.open("wb") as fh:
+            np.savez(fh, key=np.array(key), pose=pose, probability=np.array(probability))
+        os.replace(tmp, path)
+    except OSError:
+        pass  # a cache that cannot be written: computed again next time
+    return pose, probability
 
 
 @dataclass(frozen=True)
@@ -126,11 +164,11 @@ class MeshShape(Shape):
                                 f"least {SMALLEST} m across){hint}")
         pose = np.eye(4)
         if self.rest == "stable":
-            transforms, probabilities = trimesh.poses.compute_stable_poses(mesh, n_samples=1)
-            if len(transforms):
-                pose = np.asarray(transforms[int(np.argmax(probabilities))], dtype=float)
+            stable = stable_pose(mesh)
+            if stable is not None:
+                pose, probability = stable
                 mesh.apply_transform(pose)
-                notes.append(f"rests in its most probable stable pose (p = {float(np.max(probabilities)):.2f})")
+                notes.append(f"rests in its most probable stable pose (p = {probability:.2f})")
         elif self.rest != "file":
             raise ScenarioError(f"[object] rest must be 'file' (as the file stands, +z up) or 'stable' (its most probable "
                                 f"stable pose), got {self.rest!r}")
