@@ -245,7 +245,7 @@ class _Contact:
     u: np.ndarray
     section: Section
     side: float
-    p: np.ndarray  # (2,) the contact in (s, z) [m]
+    contact_world: np.ndarray  # (3,) the contact [m]
     normal_world: np.ndarray  # (3,) its outward normal
     pre: np.ndarray  # (2,) the pre-contact point in the plane [m]
     sq: np.ndarray  # (2,) the squeeze target in the plane [m]
@@ -309,7 +309,8 @@ def _finger_contact(finger: Finger, origin: np.ndarray, rot: np.ndarray, obj: Gr
         why.add("reach")
         return None
     margin = min(_margin(finger, ends.theta[0]), _margin(finger, ends.theta[1]))
-    return _Contact(finger, origin, rot, u, section, side, p, normal_world, pre, sq, ends, margin, force, r_tip, floor)
+    return _Contact(finger, origin, rot, u, section, side, world(p[None])[0], normal_world, pre, sq, ends, margin, force,
+                    r_tip, floor)
 
 
 def _finger_path(c: _Contact, why: Refusals) -> FingerPlan | None:
@@ -382,9 +383,7 @@ def _finger_path(c: _Contact, why: Refusals) -> FingerPlan | None:
         why.add("path")
         return None
     kind, path, theta_open = chosen
-    s0 = float(origin @ u)
-    contact_world = origin + (c.p[0] - s0) * u + np.array([0.0, 0.0, c.p[1] - origin[2]])
-    return FingerPlan(finger.name, contact_world, c.normal_world, path, c.sq, ends.theta[1], kind, float(c.force),
+    return FingerPlan(finger.name, c.contact_world, c.normal_world, path, c.sq, ends.theta[1], kind, float(c.force),
                       theta_open)
 
 
@@ -507,7 +506,6 @@ def plan_grasp(sim: Simulation, obj: GraspObject | TurnedObject, fingers: list[s
                             f"{', '.join(missed)} (at y = {ys} m; the object spans y {centre[1] - half_y:.3g} .. "
                             f"{centre[1] + half_y:.3g} m across the fingers): a larger object, or fewer [grasp] fingers")
     order = sorted(zip(idx, fingers), key=lambda kf: sides[kf[1]] != majority)  # majority first
-    minority = [f for f in fingers if sides[f] != majority]
     majors = [(k, f) for k, f in order if sides[f] == majority]
     minors = [(k, f) for k, f in order if sides[f] != majority]
     failing: list[str | None] = [None]  # the finger that refused the last candidate
@@ -560,7 +558,7 @@ def plan_grasp(sim: Simulation, obj: GraspObject | TurnedObject, fingers: list[s
             sec = obj.section(o, horizontal(r))
             hit = sec.contact(sides[f], phi) if sec is not None else None
             nx = abs(hit[1][0]) if hit is not None else 1.0
-            force = pushed / (len(minority) * max(nx, 1e-3))
+            force = pushed / (len(minors) * max(nx, 1e-3))
             c = _finger_contact(sim.fingers[k], o, r, obj, phi, force, clearance, r_tips[f], floor,
                                 kp[f], torque_limit[f], why)
             if c is None:

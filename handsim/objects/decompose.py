@@ -18,17 +18,15 @@ from __future__ import annotations
 
 import hashlib
 import os
-import signal
 import subprocess
 import sys
 import tempfile
-import threading
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from handsim.errors import EXIT_INTERRUPTED, Interrupted, ScenarioError
+from handsim.errors import Interrupted, ScenarioError, raising_signals
 
 if TYPE_CHECKING:
     import trimesh
@@ -113,52 +111,35 @@ def _coacd(vertices: np.ndarray, faces: np.ndarray, max_pieces: int) -> list[tup
 
 def interruptible_coacd(vertices: np.ndarray, faces: np.ndarray, max_pieces: int) -> list[tuple[np.ndarray, np.ndarray]]:
     """``_coacd`` in a child process (a fresh interpreter: ``python -m handsim.objects.decompose``,
-    the mesh and the pieces passed through files), waited for in steps of 0.1 s, so that a SIGINT
-    or SIGTERM stops it at once: the child is killed and ``Interrupted`` raised, the signal passed
-    on to the handler that was installed (a run's or a sweep's, which keeps its outputs). CoACD
-    takes seconds to minutes in its C++, where Python's handlers would wait for it. Outside the
-    main thread (no handlers there): in this process.
+    the mesh and the pieces passed through files), waited for in steps of 0.1 s under
+    ``raising_signals``, so that a SIGINT or SIGTERM stops it at once: the child is killed and
+    ``Interrupted`` raised. CoACD takes seconds to minutes in its C++, where Python's handlers
+    would wait for it.
 
     Raises:
         Interrupted: a SIGINT or SIGTERM arrived.
         RuntimeError: CoACD failed (its last line).
     """
-    if threading.current_thread() is not threading.main_thread():
-        return _coacd(vertices, faces, max_pieces)
-    got: list[int] = []
-
-    def handler(signum: int, frame: Any) -> None:
-        got.append(signum)
-        before = previous[signal.Signals(signum)]
-        if callable(before):
-            before(signum, frame)
-
-    previous = {s: signal.signal(s, handler) for s in EXIT_INTERRUPTED}
-    try:
-        with tempfile.TemporaryDirectory(prefix="handsim-coacd-") as tmp:
-            np.savez(Path(tmp) / "mesh.npz", vertices=vertices, faces=faces)
-            child = subprocess.Popen([sys.executable, "-m", "handsim.objects.decompose", tmp, str(max_pieces)],
-                                     stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-            try:
+    with tempfile.TemporaryDirectory(prefix="handsim-coacd-") as tmp:
+        np.savez(Path(tmp) / "mesh.npz", vertices=vertices, faces=faces)
+        child = subprocess.Popen([sys.executable, "-m", "handsim.objects.decompose", tmp, str(max_pieces)],
+                                 stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+        try:
+            with raising_signals():
                 while True:
-                    if got:
-                        raise Interrupted(got[0])
                     try:
                         child.wait(timeout=0.1)
                         break
                     except subprocess.TimeoutExpired:
                         pass
-            finally:
-                if child.poll() is None:
-                    child.kill()
-                    child.wait()
-            err = child.stderr.read() if child.stderr is not None else ""
-            if child.returncode != 0:
-                raise RuntimeError((err.strip().splitlines() or [f"exit {child.returncode}"])[-1])
-            return _read(Path(tmp) / "pieces.npz", "child") or []
-    finally:
-        for s, h in previous.items():
-            signal.signal(s, h)
+        finally:
+            if child.poll() is None:
+                child.kill()
+                child.wait()
+        err = child.stderr.read() if child.stderr is not None else ""
+        if child.returncode != 0:
+            raise RuntimeError((err.strip().splitlines() or [f"exit {child.returncode}"])[-1])
+        return _read(Path(tmp) / "pieces.npz", "child") or []
 
 
 def decompose(mesh: trimesh.Trimesh, max_pieces: int, beside: Path | None = None,
