@@ -180,21 +180,45 @@ def test_the_force_regulation_moves_the_target_along_the_sensed_normal_and_rests
 
 def test_in_the_lift_a_fingertip_dragged_across_the_normal_is_moved_back_and_along_it_is_left_alone() -> None:
     """From the lift's first tick a touching tip keeps its place relative to the palm across the
-    sensed normal: dragged 2 mm down (z) its target moves up by TANGENT_GAIN of that a tick; pushed
-    1 mm along the normal (x, the force loop's) nothing is corrected."""
+    sensed normal: dragged 2 mm down (z) its target moves up by TANGENT_GAIN of that a tick. Two
+    opposing fingers squeezing 1 mm further each along their normals (the force loop's) are left
+    alone: the grasp's mean drift is nil."""
     from handsim.grasp.closed_loop import TANGENT_GAIN
 
-    rows, sensors = _rows(n=1, force=2.0), FakeSensors(1)
+    rows, sensors = _rows(n=2, force=2.0), FakeSensors(2)
     loop = _loop(rows)
-    t = np.array([[0.05, 0.0]])
+    t = np.array([[0.05, 0.0], [0.05, 0.01]])
     sensors.found[:] = True
-    sensors.force[:] = 2.0  # at its plan: the force loop leaves it
-    tip = np.array([[0.05, 0.0, 0.0]])
-    loop.update(1, _plan(LIFT, t), sensors, np.array([True]), _frames, lambda s, f: tip)
-    assert not loop.offset.any(), "where the lift found it"
-    tip = np.array([[0.051, 0.0, -0.002]])
-    loop.update(2, _plan(LIFT, t), sensors, np.array([True]), _frames, lambda s, f: tip)
-    np.testing.assert_allclose(loop.offset[0], [0.0, min(TANGENT_GAIN * 0.002, STEP_MAX)], atol=1e-15)
+    sensors.force[:] = 2.0  # at their plan: the force loop leaves them
+    sensors.normals[1] = [-1.0, 0.0, 0.0]  # finger 1 opposes finger 0 across the object
+    tips = np.array([[0.05, 0.0, 0.0], [0.07, 0.0, 0.0]])
+    loop.update(1, _plan(LIFT, t), sensors, np.array([True]), _frames, lambda s, f: tips[f])
+    assert not loop.offset.any(), "where the lift found them"
+    tips = np.array([[0.051, 0.0, -0.002], [0.069, 0.0, -0.002]])  # both squeezed in 1 mm, both dragged 2 mm down
+    loop.update(2, _plan(LIFT, t), sensors, np.array([True]), _frames, lambda s, f: tips[f])
+    up = min(TANGENT_GAIN * 0.002, STEP_MAX)
+    np.testing.assert_allclose(loop.offset, [[0.0, up], [0.0, up]], atol=1e-15)
+
+
+def test_in_the_lift_opposing_fingers_carried_along_their_normals_bring_the_object_back() -> None:
+    """Fingers whose forces no longer balance carry the object along their normals, each still at
+    its force: the grasp's force-weighted mean drift (1 mm along +x for both here) comes back along
+    each normal, TANGENT_GAIN of it a tick, the squeeze between them unchanged."""
+    from handsim.grasp.closed_loop import TANGENT_GAIN
+
+    rows, sensors = _rows(n=2, force=2.0), FakeSensors(2)
+    loop = _loop(rows)
+    t = np.array([[0.05, 0.0], [0.05, 0.01]])
+    sensors.found[:] = True
+    sensors.force[:] = 2.0
+    sensors.normals[1] = [-1.0, 0.0, 0.0]
+    tips = np.array([[0.05, 0.0, 0.0], [0.07, 0.0, 0.0]])
+    loop.update(1, _plan(LIFT, t), sensors, np.array([True]), _frames, lambda s, f: tips[f])
+    tips = tips + [0.001, 0.0, 0.0]  # the pair and the object between them carried 1 mm along +x
+    loop.update(2, _plan(LIFT, t), sensors, np.array([True]), _frames, lambda s, f: tips[f])
+    back = min(TANGENT_GAIN * 0.001, STEP_MAX)
+    np.testing.assert_allclose(loop.offset, [[-back, 0.0], [-back, 0.0]], atol=1e-15)
+    assert loop.offset[0, 0] - loop.offset[1, 0] == 0.0, "a translation: the squeeze is the force loop's"
 
 
 def test_a_finger_that_reached_its_squeeze_target_untouched_waits_and_seeks_ahead_of_its_tip() -> None:

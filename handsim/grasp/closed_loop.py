@@ -12,8 +12,8 @@ Every control tick from the close on, for each simulation that runs it (``[grasp
   back to their plan from the moved palm, ``RESUME_STEP`` a tick;
 - in the squeeze and the lift a touching finger's target moves along the sensed contact normal
   so that its normal force approaches the planned one (``FORCE_GAIN``); in the lift it also
-  keeps its place relative to the palm across the normal, against the servos' yield to the
-  object's weight (``TANGENT_GAIN``);
+  keeps its place relative to the palm across the normal, and the grasp's mean drift along the
+  normals, against the servos' yield to the object's weight (``TANGENT_GAIN``);
 - the schedule waits while the palm re-centres or its fingers go back, and at the squeeze's end
   until every finger touches; meanwhile, and in the lift, a finger that reached its squeeze
   target without touching closes further along its planned pressing direction until it touches,
@@ -260,8 +260,22 @@ class ClosedLoop:
         push = np.einsum("rik,ri->rk", axes, normal)
         push /= np.maximum(np.linalg.norm(push, axis=1, keepdims=True), 1e-12)
         across = drift - np.einsum("rk,rk->r", drift, push)[:, None] * push  # the normal is the force loop's
-        step = np.clip(TANGENT_GAIN * across, -STEP_MAX, STEP_MAX)
-        step[np.linalg.norm(across, axis=1) < 1e-4] = 0.0  # within 0.1 mm: left as it is (no new IK)
+        # Along the normals the force loop sets the squeeze, not where the squeeze sits: fingers
+        # whose planned forces no longer balance (one lost, the object's weight on one side) carry
+        # the object along their normals, each at its force. The grasp's force-weighted mean drift
+        # (a translation of every tip alike keeps the squeeze) comes back along each normal.
+        world = np.einsum("rik,rk->ri", axes, drift)
+        w = self.rows.force[r]
+        group, inv = np.unique(sims, return_inverse=True)
+        mean = np.zeros((len(group), 3))
+        np.add.at(mean, inv, w[:, None] * world)
+        total = np.zeros(len(group))
+        np.add.at(total, inv, w)
+        mean /= np.maximum(total, 1e-12)[:, None]
+        common = np.einsum("rik,ri->rk", axes, mean[inv])
+        correction = across + np.einsum("rk,rk->r", common, push)[:, None] * push
+        step = np.clip(TANGENT_GAIN * correction, -STEP_MAX, STEP_MAX)
+        step[np.linalg.norm(correction, axis=1) < 1e-4] = 0.0  # within 0.1 mm: left as it is (no new IK)
         before = self.offset[r].copy()
         self.offset[r] = np.clip(before + step, -OFFSET_MAX, OFFSET_MAX)
         return np.any(self.offset[r] != before, axis=1)

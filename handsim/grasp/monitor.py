@@ -98,8 +98,10 @@ class GraspMonitor:
         recorded = ~np.isnan(self.obj[..., 0])  # (T, n): the tick ran (not after a divergence)
         lift, hold = (self.phase == LIFT) & recorded, (self.phase == HOLD) & recorded
         has_lift, lift0, lift1 = first_and_last(lift)
-        self.lift_ref = np.where(has_lift[:, None], rel[lift0, cols], np.nan)
-        self.lift_end = np.where(has_lift[:, None], rel[lift1, cols], np.nan)
+        # the object's largest displacement relative to the palm over the lift, from the lift's first tick [m]
+        lift_ref = rel[lift0, cols]  # (n, 3)
+        lift_disp = np.linalg.norm(rel - lift_ref[None], axis=2)  # (T, n)
+        self.lift_slip = np.where(has_lift, np.where(lift, np.nan_to_num(lift_disp), 0.0).max(axis=0), np.nan)
         # the object's turn relative to the palm over the lift, from the lift's first tick [rad]
         lift_q = rel_q[lift0, cols]  # (n, 4)
         lift_turn = quat_angle(rel_q.reshape(-1, 4), np.broadcast_to(lift_q, (t, n, 4)).reshape(-1, 4)).reshape(t, n)
@@ -175,8 +177,8 @@ class GraspMonitor:
         """Simulation i's metrics, its object at height ``obj_z`` [m] at the end, with its
         perturbation trials and its palm's re-centring (x, y) [m] (None: none)."""
         v = self.variants[i]
-        lifted = not np.isnan(self.lift_end[i, 0])
-        lift_slip = float(np.linalg.norm(self.lift_end[i] - self.lift_ref[i])) if lifted else None
+        lifted = not np.isnan(self.lift_slip[i])
+        lift_slip = float(self.lift_slip[i]) if lifted else None
         lift_turn = float(self.lift_rotation[i]) if lifted else None
         links: dict[str, int] = {}
         for c in self.contacts[i]:
@@ -246,6 +248,13 @@ class GraspMonitor:
                         else f"pushed with {ev.perturbation_g:g} × its weight (the net force, gravity cancelled)")
                 reasons.append(f"perturbation {name}: {load} for {ev.duration:g} s the object {', '.join(why)} "
                                "relative to the palm")
+        if metrics.slip_during_lift_m is not None and metrics.slip_during_lift_m > succ.max_lift_slip:
+            reasons.append(f"object slipped up to {mm(metrics.slip_during_lift_m)} mm relative to the palm during the lift "
+                           f"(allowed {mm(succ.max_lift_slip)} mm, max_lift_slip)")
+        if metrics.rotation_during_lift_rad is not None and metrics.rotation_during_lift_rad > succ.max_lift_rotation:
+            reasons.append(f"object turned up to {np.degrees(metrics.rotation_during_lift_rad):.1f}° relative to the palm "
+                           f"during the lift (allowed {np.degrees(succ.max_lift_rotation):.1f}°, max_lift_rotation = "
+                           f"{succ.max_lift_rotation:.4g} rad)")
         turn = metrics.rotation_during_hold_rad
         if v.durations["hold"] > 0 and turn > succ.max_rotation:
             reasons.append(f"object turned {np.degrees(turn):.1f}° relative to the palm during the hold "

@@ -169,6 +169,11 @@ class GraspSuccessTable:
                                      "fingertip pad may sink as deep as its pulp, from the model) [m]")
     max_rotation: float = key("number", 0.0873, check=positive,
                               doc="object turns relative to the palm during the hold at most (5°) [rad]")
+    max_lift_slip: float = key("number", 0.01, check=positive,
+                               doc="object moves relative to the palm during the lift at most: the pads settle under "
+                                   "the load by millimetres, a centimetre is the object sliding through the fingers [m]")
+    max_lift_rotation: float = key("number", 0.1745, check=positive,
+                                   doc="object turns relative to the palm during the lift at most (10°) [rad]")
     max_table_force: float = key("number", 5.0, check=positive,
                                  doc="the hand's total normal force on the table over the run at most (a hand "
                                      "resting its weight, about 4 N, on the table, not jammed into it) [N]")
