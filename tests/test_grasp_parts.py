@@ -221,6 +221,24 @@ def test_in_the_lift_opposing_fingers_carried_along_their_normals_bring_the_obje
     assert loop.offset[0, 0] - loop.offset[1, 0] == 0.0, "a translation: the squeeze is the force loop's"
 
 
+def test_an_enveloping_grasp_lets_a_tip_settle_towards_the_hand_and_brings_back_one_dragged_away() -> None:
+    """With the palm carrying the object, a tip carried towards its knuckle (its plane's origin)
+    is left where it went, and one the weight drags away from the hand is brought back by
+    TANGENT_GAIN of its drift a tick; the grasp's mean drift along the normals is the palm's."""
+    from handsim.grasp.closed_loop import TANGENT_GAIN
+
+    rows, sensors = _rows(n=2, force=2.0), FakeSensors(2)
+    loop = ClosedLoop(rows, [GraspObject(make_shape("sphere", (0.02,)), 0.1, 1.0)], np.array([False]), np.array([True]))
+    t = np.array([[0.05, 0.01], [0.05, 0.01]])
+    sensors.found[:] = True
+    sensors.force[:] = 2.0
+    tips = np.array([[0.05, 0.0, 0.01], [0.05, 0.0, 0.01]])
+    loop.update(1, _plan(LIFT, t), sensors, np.array([True]), _frames, lambda s, f: tips[f])
+    tips = np.array([[0.051, 0.0, 0.008], [0.051, 0.0, 0.012]])  # 0 towards its knuckle, 1 away; both 1 mm along x
+    loop.update(2, _plan(LIFT, t), sensors, np.array([True]), _frames, lambda s, f: tips[f])
+    np.testing.assert_allclose(loop.offset, [[0.0, 0.0], [0.0, -min(TANGENT_GAIN * 0.002, STEP_MAX)]], atol=1e-15)
+
+
 def test_a_finger_that_reached_its_squeeze_target_untouched_waits_and_seeks_ahead_of_its_tip() -> None:
     rows, sensors = _rows(), FakeSensors(2)
     loop = _loop(rows)

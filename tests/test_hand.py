@@ -114,15 +114,10 @@ KNOWN_SWEEP_FAILURES: dict[tuple[str, str], dict[str, str]] = {
     ("pinch_sphere", "pose_errors"): {
         "[0.0, 0.01]": "told the sphere 1 cm off in y, the pinch whose thumb keeps clear of the table loses it in the lift "
                        "(the plan that held it jammed the thumb into the table with 34 N)"},
-    ("envelop_cylinder", "pose_errors"): {
-        "[0.01, 0.0]": "told the cylinder 1 cm off in x, the enveloping grasp rolls it 25° about its axis (and 13 mm) "
-                       "as it settles onto the palm in the lift (max_lift_rotation, max_lift_slip)"},
 }
 # the noise seeds a shipped grasp fails (strict: a fix shows); every other grasp fails at most one
-KNOWN_SEED_FAILURES: dict[str, set[str]] = {
-    # rolled 25-34° about its axis (and 13-17 mm) settling onto the palm in the lift
-    "envelop_cylinder": {"2", "7", "16"},
-}
+KNOWN_SEED_FAILURES: dict[str, set[str]] = {}  # none now (the enveloping cylinder rolled 25-34° in the lift in
+# seeds 2, 7 and 16 before its thumb, dragged away from the palm by the weight, was brought back)
 
 
 def test_each_grasp_lifts_and_holds_its_object(grasp_run) -> None:
@@ -194,12 +189,13 @@ def test_recording_holds_meshes_paths_contacts_and_height(grasp_run) -> None:
 
 
 @pytest.mark.parametrize(("friction", "reason"), [("0.0", "relative to the palm during the hold"),
-                                                  ("0.05", "the object lost contact with the hand")])
+                                                  ("0.05", "the hand lost it")])
 def test_a_frictionless_or_near_frictionless_object_fails_with_its_reason(tmp_path: Path, friction: str,
                                                                          reason: str) -> None:
     """Without friction the fingertips, holding their shape, cage the cylinder off the table, but it
-    slides in the cage through the hold; at μ 0.05 they cage it through the lift and the hold, and
-    the first push takes it out of the hand: not ok, and why."""
+    slides in the cage through the hold; at μ 0.05 it slides out of the fingertips in the lift (it
+    used to be caged through the hold and pushed out by the first trial: the trials on an object
+    the hand no longer touches are not run now): not ok, and why."""
     text = (ROOT / "scenarios" / "power_grasp_cylinder.toml").read_text().replace("friction = 1.0", f"friction = {friction}")
     path = tmp_path / "frictionless.toml"
     path.write_text(text.replace('model = "../models', f'model = "{MODELS}'))
@@ -218,9 +214,8 @@ SWEEPS = {"power_grasp_cylinder": "cylinder", "envelop_cylinder": "envelop", "bo
 def test_every_shipped_grasp_meets_the_robustness_targets(tmp_path: Path, grasp: str, sweep: str) -> None:
     """The grasp issue's targets, from the shipped sweeps the README quotes: ok (perturbation
     included) with each pose error alone (±1 cm in x, in y; ±15° of yaw for cylinder and box),
-    and in at least 19 of 20 seeds of perception noise σ 5 mm, 0.09 rad, but for the known
-    failures (the enveloping cylinder's rolls in the lift, counted since the lift's slip and turn
-    are part of ok: 17 of 20, 6 of 7); and the neural IK
+    and in at least 19 of 20 seeds of perception noise σ 5 mm, 0.09 rad (the known failures
+    strictly as listed); and the neural IK
     converges on every tick of every variant (the closed loop's targets stay within reach)."""
     short = SWEEPS[grasp]
     rows = run_sweep(ROOT / "scenarios" / "sweeps" / f"{short}_{sweep}.toml", tmp_path / "out", show_progress=False).rows
@@ -240,6 +235,28 @@ def test_every_shipped_grasp_meets_the_robustness_targets(tmp_path: Path, grasp:
             assert len(failed_seeds) <= 1, why
     # the closed loop keeps its moved targets within reach: the neural IK converges on every tick
     assert all(r["ik_unconverged"] == 0 for r in rows)
+
+
+def test_an_object_pushed_out_of_the_hand_fails_its_trial_where_it_left_not_metres_away(tmp_path: Path) -> None:
+    """The pinch at μ 0.3 pushed with 10 × its weight (gravity cancelled): along ±y the sphere
+    leaves the hand within the trial's first tenth of a second. Its trial fails there, reported
+    as ``left_hand_s`` with the displacement where it left (a free body under 10 g would be ~49 m
+    away by the trial's end: measured 48.4 m before); a trial that keeps it reports no leaving."""
+    text = (ROOT / "scenarios" / "pinch_sphere.toml").read_text().replace('model = "../models', f'model = "{MODELS}')
+    path = tmp_path / "s.toml"
+    path.write_text(re.sub(r"(?m)^friction = 1.0$", "friction = 0.3", text)
+                    + "\n[evaluation]\nperturbation_g = 10\nshake = 0\ntorque_arm = 0\n")
+    s = run_scenario(path, tmp_path / "run", show_progress=False).summary
+    trials = s["metrics"]["perturbation"]
+    left = {n: t for n, t in trials.items() if t["left_hand_s"] is not None}
+    assert {"+y", "-y"} <= set(left), trials
+    for name, t in left.items():
+        assert not t["pass"] and not t["contact"] and 0.0 < t["left_hand_s"] < 0.5, (name, t)
+        assert 0.02 < t["displacement_m"] < 0.1, (name, t)  # beyond max_displacement, where it left
+        assert any(f"perturbation {name}:" in r and "leaving it after" in r for r in s["reasons"]), s["reasons"]
+    for name, t in trials.items():
+        if t["pass"]:
+            assert name not in left and t["contact"], (name, t)
 
 
 def test_seeded_grasp_runs_are_deterministic(tmp_path: Path) -> None:

@@ -64,12 +64,8 @@ def tendon_run(request, tmp_path_factory) -> dict:
 def test_every_shipped_grasp_holds_with_the_tendon_coupling_and_reports_each_fingers_yield(tendon_run) -> None:
     """ok (the perturbation test included) with the tendon hand, and the deviation from
     DIP = λ PIP reported per finger: under the grip the pressing distal joints yield (more than
-    0.05 rad somewhere; the equality's bound is 5e-3 rad). Known: the enveloping cylinder rolls
-    17° about its axis settling onto the palm in the lift (docs/grasping.md, "Known failures")."""
-    if tendon_run["scenario"] == "envelop_cylinder":
-        assert not tendon_run["ok"] and all("during the lift" in r for r in tendon_run["reasons"]), tendon_run["reasons"]
-    else:
-        assert tendon_run["ok"], tendon_run["reasons"]
+    0.05 rad somewhere; the equality's bound is 5e-3 rad)."""
+    assert tendon_run["ok"], tendon_run["reasons"]
     deviation = tendon_run["metrics"]["coupling_max_error_rad"]
     assert set(deviation) == {"index", "middle", "ring", "little", "thumb"}
     assert max(deviation[f] for f in tendon_run["plan"]["fingers"]) > 0.05

@@ -103,6 +103,49 @@ def test_a_bad_case_is_refused_with_one_line(tmp_path: Path, body: str, message:
     assert code == 2 and len(err) == 1 and message in err[0], err
 
 
+DRAW = ('[draw]\ncount = 6\nseed = 3\n"object.friction" = {uniform = [0.5, 1.0]}\n'
+        '"object.size" = {factor = [0.9, 1.1]}\n"scenario.seed" = {integers = [0, 1000]}\n')
+
+
+def test_random_draws_are_the_same_for_every_case_made_from_the_index_and_within_their_bounds(tmp_path: Path) -> None:
+    """[draw] multiplies the variants by its count; draw d's values come from (seed, d) alone: the
+    same for each [vary] value, the same when the sweep is loaded again, each within its bounds
+    (a factor scales every number of the base's list alike), and every variant validates."""
+    p = tmp_path / "draws.toml"
+    p.write_text(f'[sweep]\nscenario = "{CYLINDER}"\n\n[vary]\n"object.mass" = [0.1, 0.2]\n\n{DRAW}')
+    sweep = load_sweep(p)
+    assert len(sweep) == 12 and sweep.keys == ("object.mass", "object.friction", "object.size", "scenario.seed")
+    values = [sweep.values(i) for i in range(len(sweep))]
+    assert [v[0] for v in values] == [0.1] * 6 + [0.2] * 6
+    assert [v[1:] for v in values[:6]] == [v[1:] for v in values[6:]], "every [vary] value meets the same draws"
+    assert values == [load_sweep(p).values(i) for i in range(len(sweep))]
+    base = [0.03, 0.06]  # the shipped cylinder's size: radius, half-length [m]
+    for _, friction, size, seed in values:
+        assert 0.5 <= friction <= 1.0 and isinstance(seed, int) and 0 <= seed < 1000
+        factor = size[0] / base[0]
+        assert 0.9 <= factor <= 1.1 and size[1] == pytest.approx(factor * base[1], rel=1e-5)
+    assert len({v[1] for v in values}) == 6, "six different draws"
+    assert sweep.scenario(7).config.object.friction == values[7][1] and sweep.scenario(7).seed == values[7][3]
+
+
+@pytest.mark.parametrize(("body", "message"), [
+    ('[draw]\ncount = 0\n"object.friction" = {uniform = [0.5, 1.0]}\n', "[draw] count must be an integer >= 1"),
+    ('[draw]\ncount = 4\n"object.friction" = {normal = [0.5, 1.0]}\n', "{uniform = [low, high]}"),
+    ('[draw]\ncount = 4\n"object.friction" = {uniform = [1.0, 0.5]}\n', "(low <= high)"),
+    ('[draw]\ncount = 4\n"object.yaw" = {factor = [0.9, 1.1]}\n', "the base does not set it"),
+    ('[draw]\ncount = 4\n"object.mass" = {uniform = [-0.1, 0.1]}\n', "[object] mass must be > 0"),
+    ('[draw]\ncount = 4\n"object.mas" = {uniform = [0.1, 0.2]}\n', "did you mean 'object.mass'?"),
+    ('[draw]\ncount = 4\n', "[draw] draws no key"),
+])
+def test_a_bad_draw_is_refused_with_one_line(tmp_path: Path, body: str, message: str, capsys) -> None:
+    p = tmp_path / "bad.toml"
+    p.write_text(f'[sweep]\nscenario = "{CYLINDER}"\n\n{body}')
+    code = main(["sweep", str(p), "--out", str(tmp_path / "out")])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and message in err[0], err
+    assert not (tmp_path / "out").exists()
+
+
 def test_an_existing_sweep_directory_needs_force_or_resume(tmp_path: Path, capsys) -> None:
     (tmp_path / "out").mkdir()
     (tmp_path / "out" / "results.csv").write_text("mine")

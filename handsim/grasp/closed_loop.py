@@ -13,7 +13,8 @@ Every control tick from the close on, for each simulation that runs it (``[grasp
 - in the squeeze and the lift a touching finger's target moves along the sensed contact normal
   so that its normal force approaches the planned one (``FORCE_GAIN``); in the lift it also
   keeps its place relative to the palm across the normal, and the grasp's mean drift along the
-  normals, against the servos' yield to the object's weight (``TANGENT_GAIN``);
+  normals, against the servos' yield to the object's weight (``TANGENT_GAIN``; in an enveloping
+  grasp only what drags a tip away from the hand: its object settles onto the palm);
 - the schedule waits while the palm re-centres or its fingers go back, and at the squeeze's end
   until every finger touches; meanwhile, and in the lift, a finger that reached its squeeze
   target without touching closes further along its planned pressing direction until it touches,
@@ -193,8 +194,7 @@ class ClosedLoop:
             # the normal force (r,) [N] and slot 0's normal (r, 3), from the finger into the object
             changed[regulate] = self._regulate(rows[regulate], sm, fg, sensors.normal_force(sm, fg), sensors.normal(sm, fg),
                                                frames)
-        # (an enveloping grasp lets the object settle onto the palm that carries it)
-        lifting = found & (phase == LIFT) & ~self.palm_on_object[sims]
+        lifting = found & (phase == LIFT)
         if lifting.any():
             sm, fg = sims[lifting], fingers[lifting]
             changed[lifting] |= self._keep_shape(rows[lifting], sm, fg, sensors.normal(sm, fg), frames, tips)
@@ -273,7 +273,17 @@ class ClosedLoop:
         np.add.at(total, inv, w)
         mean /= np.maximum(total, 1e-12)[:, None]
         common = np.einsum("rik,ri->rk", axes, mean[inv])
-        correction = across + np.einsum("rk,rk->r", common, push)[:, None] * push
+        along = np.einsum("rk,rk->r", common, push)[:, None] * push
+        # an enveloping grasp lets the object settle onto the palm that carries it: a tip carried
+        # towards the hand (its plane's origin, the knuckle on the palm) is left there, and the
+        # grasp's mean drift along the normals is the palm's to take; a tip the weight drags away
+        # from the hand is brought back like any other
+        carried = self.palm_on_object[sims]
+        if carried.any():
+            settling = carried & (np.einsum("rk,rk->r", across, tip) > 0.0)  # back = away from the origin
+            across[settling] = 0.0
+            along[carried] = 0.0
+        correction = across + along
         step = np.clip(TANGENT_GAIN * correction, -STEP_MAX, STEP_MAX)
         step[np.linalg.norm(correction, axis=1) < 1e-4] = 0.0  # within 0.1 mm: left as it is (no new IK)
         before = self.offset[r].copy()

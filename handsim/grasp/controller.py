@@ -137,8 +137,10 @@ class GraspBatch:
             h.finish()
         from handsim.grasp.evaluation import perturb
 
+        # (an object the hand no longer touches at the end of the hold has nothing to be pushed out
+        # of: its trials are not run, metrics.perturbation is None, the verdict says why)
         tested = [i for i in range(self.nsim) if i not in self.health.failed
-                  and self.variants[i].config.evaluation.perturbation and sched.length[i] > 0]
+                  and self.variants[i].config.evaluation.perturbation and sched.length[i] > 0 and self.monitor.contacts[i]]
         self.perturbation = perturb(self, tested, self.threads, check)
         return self._outcomes()
 

@@ -8,7 +8,9 @@ again, a torque of ``perturbation_g`` × m·g × ``torque_arm`` about each of +x
 held 2 cm off the grasp's centre, say). A trial passes when the object stays within
 ``max_displacement`` and ``max_rotation`` of its pose relative to the palm throughout, no rigid
 part penetrates it deeper than ``[success] max_penetration``, and it still touches the hand at the
-end. Beside them, reported but not part of ``ok``: the palm shaken ±``shake`` m at
+end. An object that leaves the hand (touching none of it, beyond ``max_displacement``) has failed
+its trial there: its measures stop at that tick, reported as ``left_hand_s`` (a free object under
+the push would be metres away by the trial's end). Beside them, reported but not part of ``ok``: the palm shaken ±``shake`` m at
 ``shake_frequency`` Hz along each axis for the same duration, under gravity (``shake = 0``: no
 shake trials; ``torque_arm = 0``: no twists).
 
@@ -92,6 +94,11 @@ def perturb(batch: Any, sims: Sequence[int], threads: int, check: Callable[[], N
     sensors = batch.sensors
     bad = np.zeros(len(models), dtype=bool)
     contact_adr = contact_addresses(v0.sim.model, v0.sim.finger_names)
+    # a trial whose object has left the hand (touching none of it, beyond max_displacement) has
+    # failed: from then on its object is a free body under the push (gravity cancelled, 1 g of
+    # acceleration: metres in a second), so its measures stop where it left
+    reach = np.array([ev[j].max_displacement for j in per])
+    left = np.full(len(models), -1)  # the tick each trial's object left the hand (-1: never)
     for k in range(1, n_ticks + 1):
         if check is not None:
             check()
@@ -105,9 +112,13 @@ def perturb(batch: Any, sims: Sequence[int], threads: int, check: Callable[[], N
         rel = xpos[:, ob] - xpos[:, pb]
         ok = np.isfinite(rel).all(axis=1)
         bad |= ~ok
-        disp = np.where(bad, np.inf, np.maximum(disp, np.linalg.norm(rel - rel0, axis=1)))
-        rot = np.where(bad, np.inf, np.maximum(rot, quat_angle(quat_relative(xquat[:, pb], xquat[:, ob]), q0)))
-        deep = np.where(bad, np.inf, np.maximum(deep, sensors.rigid_depth(sens)))
+        on = left < 0  # still measured
+        disp = np.where(bad, np.inf, np.where(on, np.maximum(disp, np.linalg.norm(rel - rel0, axis=1)), disp))
+        rot = np.where(bad, np.inf, np.where(on, np.maximum(rot, quat_angle(quat_relative(xquat[:, pb], xquat[:, ob]), q0)),
+                                             rot))
+        deep = np.where(bad, np.inf, np.where(on, np.maximum(deep, sensors.rigid_depth(sens)), deep))
+        gone = on & ~bad & ~(sens[:, contact_adr] > 0).any(axis=1) & (disp > reach)
+        left[gone] = k
     touching = (sens[:, contact_adr] > 0).any(axis=1) & ~bad
     out: dict[int, dict[str, Any]] = {}
     for j, i in enumerate(sims):
@@ -116,7 +127,8 @@ def perturb(batch: Any, sims: Sequence[int], threads: int, check: Callable[[], N
         for t, name in enumerate(trials):
             r = j * len(trials) + t
             entry: dict[str, Any] = {"displacement_m": float(disp[r]), "rotation_rad": float(rot[r]),
-                                     "max_penetration_m": float(deep[r]), "contact": bool(touching[r])}
+                                     "max_penetration_m": float(deep[r]), "contact": bool(touching[r]),
+                                     "left_hand_s": float(left[r] * dt) if left[r] > 0 else None}
             if name in DIRECTIONS:
                 entry["net_force_n"] = applied[r, :3].tolist()
             elif name in TORQUES:

@@ -237,6 +237,8 @@ class GraspMonitor:
         for name, r in tests.items():
             if "pass" in r and not r["pass"]:
                 why = [] if r["contact"] else ["lost contact with the hand"]
+                if r.get("left_hand_s") is not None:
+                    why = [f"lost contact with the hand, leaving it after {r['left_hand_s']:.2f} s"]
                 if r["displacement_m"] > ev.max_displacement:
                     why.append(f"moved {mm(r['displacement_m'])} mm (allowed {mm(ev.max_displacement, 0)})")
                 if r["rotation_rad"] > ev.max_rotation:

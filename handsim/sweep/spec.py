@@ -22,7 +22,19 @@ step, as Python's), or of evenly spaced numbers, ``"object.mass" = {linspace = [
     "perception.yaw_error" = 0.26
 
 make one variant each (times the product of ``[vary]``, if there is one); a key a case leaves
-alone keeps the base's value (and results.csv shows it).
+alone keeps the base's value (and results.csv shows it). Random draws, as well or instead::
+
+    [draw]                                      # count variants, each with its own draw
+    count = 40
+    seed = 0
+    "object.friction" = {uniform = [0.5, 1.0]}  # a number drawn uniformly from [low, high]
+    "object.mass" = {factor = [0.7, 1.5]}       # the base's value (every number of a list) times one
+    "object.size" = {factor = [0.9, 1.1]}       #   uniform factor from [low, high]
+    "scenario.seed" = {integers = [0, 1000000]} # an integer from [low, high)
+
+multiply the variants by ``count``; draw d's values come from a generator seeded by (seed, d)
+alone, so every case and [vary] combination meets the same draws (and a variant is made again
+from its index, never from the draws before it).
 
 Variants are made on demand (``Sweep.scenario(i)``), never all at once: a sweep of a million
 variants costs its batch's memory, not the million's. Loading validates the sweep file, the base
@@ -34,6 +46,7 @@ planned, naming the variant.
 from __future__ import annotations
 
 import copy
+import dataclasses
 import difflib
 import hashlib
 import json
@@ -86,13 +99,30 @@ class Sweep:
     vary: Mapping[str, Sequence[Any]]
     base_raw: Mapping[str, Any]
     fingerprint: str  # of the sweep file and the base scenario: what --resume checks
+    draws: Mapping[str, tuple[str, Any, Any]] = dataclasses.field(default_factory=dict)  # key: (how, low, high)
+    draw_count: int = 1
+    draw_seed: int = 0
 
     @property
     def combos(self) -> int:
         return math.prod(len(v) for v in self.vary.values())
 
     def __len__(self) -> int:
-        return len(self.cases) * self.combos
+        return len(self.cases) * self.combos * self.draw_count
+
+    def drawn(self, d: int) -> dict[str, Any]:
+        """Draw d's values of the [draw] keys (from (seed, d) alone)."""
+        rng = np.random.default_rng([self.draw_seed, d])
+        out: dict[str, Any] = {}
+        for key, (how, low, high) in self.draws.items():
+            if how == "integers":
+                out[key] = int(rng.integers(low, high))
+            elif how == "uniform":
+                out[key] = _round(float(rng.uniform(low, high)))
+            else:  # factor: the base's value times one uniform factor
+                f = float(rng.uniform(low[0], low[1]))
+                out[key] = [_round(f * x) for x in high] if isinstance(high, list) else _round(f * high)
+        return out
 
     @property
     def task_kind(self) -> TaskKind:
@@ -102,11 +132,14 @@ class Sweep:
         """Variant i's values of the keys it sets."""
         if not 0 <= i < len(self):
             raise IndexError(f"variant {i} of a sweep of {len(self)}")
-        case, combo = divmod(i, self.combos)
+        rest, d = divmod(i, self.draw_count)
+        case, combo = divmod(rest, self.combos)
         out = dict(self.cases[case])
         for key, values in reversed(list(self.vary.items())):  # the last key varies fastest, as in itertools.product
             combo, j = divmod(combo, len(values))
             out[key] = values[j]
+        if self.draws:
+            out.update(self.drawn(d))
         return {k: out[k] for k in self.keys if k in out}
 
     def label(self, i: int) -> str:
@@ -142,8 +175,8 @@ def load_sweep(path: str | Path) -> Sweep:
     """
     p, raw = read_toml(path)
     for table in raw:
-        if table not in ("sweep", "vary", "case"):
-            raise ScenarioError(f"{p}: unknown table [{table}] (a sweep has [sweep], [vary] and [[case]])")
+        if table not in ("sweep", "vary", "case", "draw"):
+            raise ScenarioError(f"{p}: unknown table [{table}] (a sweep has [sweep], [vary], [[case]] and [draw])")
     head = validate(str(p), {"sweep": raw.get("sweep", {})}, _SCHEMA)["sweep"]
     if head["batch"] < 1:
         raise ScenarioError(f"{p}: [sweep] batch must be >= 1, got {head['batch']}")
@@ -163,9 +196,9 @@ def load_sweep(path: str | Path) -> Sweep:
     if not isinstance(vary, dict) or not listed:
         raise ScenarioError(f"{p}: [vary] is a table of dotted keys, each a list of values, and each [[case]] a "
                             'table of dotted keys and one value each, e.g. [[case]] "perception.yaw_error" = 0.26')
-    if not vary and cases is None:
+    if not vary and cases is None and "draw" not in raw:
         raise ScenarioError(f"{p}: missing the [vary] table: dotted keys of the base scenario, each a list of values, "
-                            'e.g. "object.mass" = [0.1, 0.2] (or [[case]] tables, one variant each)')
+                            'e.g. "object.mass" = [0.1, 0.2] (or [[case]] tables, one variant each, or [draw])')
     cases = cases or [{}]  # no cases: the product of [vary] alone
     case_keys = list(dict.fromkeys(k for c in cases for k in c))
     for key in case_keys:
@@ -191,9 +224,68 @@ def load_sweep(path: str | Path) -> Sweep:
                 _validate_edit(p, base_path, base_raw, {key: value}, f"[vary] {key!r}")
             else:
                 coerce(f"{p}: [vary] {key!r} ({key} = {show(value)}): [{table}] {name}", field, value)
+    draws, count, seed = _draws(p, raw.get("draw"), base_raw, kind.schema)
+    for key in draws:
+        if key in case_keys or key in vary:
+            raise ScenarioError(f"{p}: [draw] {key!r} is also set by [vary] or a [[case]]; set it in one place")
+    for key, (how, low, high) in draws.items():  # the ends of each draw, against the base
+        ends = ([low, high - 1] if how == "integers" else [low, high] if how == "uniform"
+                else [[f * x for x in high] if isinstance(high, list) else f * high for f in low])
+        for value in ends:
+            _validate_edit(p, base_path, base_raw, {key: value}, f"[draw] {key!r}")
     digest = hashlib.sha256(p.read_bytes() + b"\0" + base.read_bytes()).hexdigest()[:16]
-    return Sweep(p, base_path, head["batch"], head["threads"], first.kind, (*case_keys, *vary),
-                 tuple(dict(c) for c in cases), vary, base_raw, digest)
+    return Sweep(p, base_path, head["batch"], head["threads"], first.kind, (*case_keys, *vary, *draws),
+                 tuple(dict(c) for c in cases), vary, base_raw, digest, draws, count, seed)
+
+
+def _round(x: float) -> float:
+    """A drawn number to 6 significant digits (results.csv and the labels stay readable)."""
+    return float(f"{x:.6g}")
+
+
+def _draws(p: Path, table: Any, base_raw: Mapping[str, Any],
+           schema: Mapping[str, Mapping[str, Any]]) -> tuple[dict[str, tuple[str, Any, Any]], int, int]:
+    """[draw]'s keys as (how, low, high) (a factor's: ((low, high), the base's value)), its count and seed."""
+    if table is None:
+        return {}, 1, 0
+    usage = ('[draw] has count (>= 1), seed and dotted keys, each {uniform = [low, high]}, {factor = [low, high]} '
+             'or {integers = [low, high]}, e.g. "object.friction" = {uniform = [0.5, 1.0]}')
+    if not isinstance(table, dict):
+        raise ScenarioError(f"{p}: {usage}")
+    count, seed = table.get("count"), table.get("seed", 0)
+    if not (isinstance(count, int) and not isinstance(count, bool) and count >= 1):
+        raise ScenarioError(f"{p}: [draw] count must be an integer >= 1, got {count!r}; {usage}")
+    if not (isinstance(seed, int) and not isinstance(seed, bool) and seed >= 0):
+        raise ScenarioError(f"{p}: [draw] seed must be an integer >= 0, got {seed!r}")
+    out: dict[str, tuple[str, Any, Any]] = {}
+    for key, spec in table.items():
+        if key in ("count", "seed"):
+            continue
+        _check_key(p, "[draw]", key, schema)
+        how = next(iter(spec), None) if isinstance(spec, dict) and len(spec) == 1 else None
+        args: Any = spec.get(how) if how else None
+        numbers = (isinstance(args, list) and len(args) == 2
+                   and all(isinstance(a, int | float) and not isinstance(a, bool) for a in args))
+        if how not in ("uniform", "factor", "integers") or not numbers or not args[0] <= args[1]:
+            raise ScenarioError(f"{p}: [draw] {key!r} = {spec!r}: {usage} (low <= high)")
+        if how == "integers":
+            if not all(isinstance(a, int) for a in args) or args[0] >= args[1]:
+                raise ScenarioError(f"{p}: [draw] {key!r}: integers = [low, high) takes integers, low < high, got {args}")
+            out[key] = (how, args[0], args[1])
+        elif how == "uniform":
+            out[key] = (how, float(args[0]), float(args[1]))
+        else:
+            t, _, name = key.partition(".")
+            base = base_raw.get(t, {}).get(name)
+            plain = isinstance(base, int | float) and not isinstance(base, bool)
+            listed = isinstance(base, list) and base and all(isinstance(x, int | float) and not isinstance(x, bool) for x in base)
+            if not (plain or listed):
+                raise ScenarioError(f"{p}: [draw] {key!r}: a factor multiplies the base scenario's own value, a number "
+                                    f"or a list of numbers; the base {'does not set it' if base is None else f'sets {base!r}'}")
+            out[key] = (how, (float(args[0]), float(args[1])), base)
+    if not out:
+        raise ScenarioError(f"{p}: [draw] draws no key; {usage}")
+    return out, count, seed
 
 
 def _values(p: Path, key: str, v: Any) -> Sequence[Any]:
