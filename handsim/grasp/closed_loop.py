@@ -249,9 +249,10 @@ class ClosedLoop:
 
     def _keep_shape(self, r: np.ndarray, sims: np.ndarray, fingers: np.ndarray, normal: np.ndarray, frames: Frames,
                     tips: Tips) -> np.ndarray:
-        """Rows ``r`` (touching, in the lift) move their targets back across the sensed
-        normal by TANGENT_GAIN of their tips' drift, in their planes, from where the lift found
-        them; (r,) whose target moved."""
+        """Rows ``r`` (touching, in the lift) move their targets back by TANGENT_GAIN of their
+        tips' drift from where the lift found them, in their planes: across the sensed normal each
+        its own, along it the grasp's force-weighted mean (an enveloping grasp: see below);
+        (r,) whose target moved."""
         origin, axes = frames(sims, fingers)
         tip = np.einsum("rij,ri->rj", axes, tips(sims, fingers) - origin)  # in the plane
         new = np.isnan(self.held_at[r, 0])
