@@ -94,13 +94,22 @@ def test_listed_cases_are_variants_each_and_a_key_a_case_leaves_alone_keeps_the_
     ('[[case]]\n"object.mas" = 0.1\n', "[[case]] unknown key 'object.mas'; did you mean 'object.mass'?"),
     ('[[case]]\n"object.mass" = 0.1\n\n[vary]\n"object.mass" = [0.2]\n', "is also set by a [[case]]"),
     ('[[case]]\n', "each [[case]] a table of dotted keys and one value each"),
+    ('[draw]\ncount = 0\n"object.friction" = {uniform = [0.5, 1.0]}\n', "[draw] count must be an integer >= 1"),
+    ('[draw]\ncount = 4\n"object.friction" = {normal = [0.5, 1.0]}\n', "{uniform = [low, high]}"),
+    ('[draw]\ncount = 4\n"object.friction" = {uniform = [1.0, 0.5]}\n', "(low <= high)"),
+    ('[draw]\ncount = 4\n"object.yaw" = {factor = [0.9, 1.1]}\n', "the base does not set it"),
+    ('[draw]\ncount = 4\n"object.mass" = {uniform = [-0.1, 0.1]}\n', "[object] mass must be > 0"),
+    ('[draw]\ncount = 4\n"object.mas" = {uniform = [0.1, 0.2]}\n', "did you mean 'object.mass'?"),
+    ('[draw]\ncount = 4\n', "[draw] draws no key"),
 ])
-def test_a_bad_case_is_refused_with_one_line(tmp_path: Path, body: str, message: str, capsys) -> None:
+def test_a_bad_case_or_draw_is_refused_with_one_line_and_nothing_written(tmp_path: Path, body: str, message: str,
+                                                                         capsys) -> None:
     p = tmp_path / "bad.toml"
     p.write_text(f'[sweep]\nscenario = "{CYLINDER}"\n\n{body}')
     code = main(["sweep", str(p), "--out", str(tmp_path / "out")])
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2 and len(err) == 1 and message in err[0], err
+    assert not (tmp_path / "out").exists()
 
 
 DRAW = ('[draw]\ncount = 6\nseed = 3\n"object.friction" = {uniform = [0.5, 1.0]}\n'
@@ -128,22 +137,6 @@ def test_random_draws_are_the_same_for_every_case_made_from_the_index_and_within
     assert sweep.scenario(7).config.object.friction == values[7][1] and sweep.scenario(7).seed == values[7][3]
 
 
-@pytest.mark.parametrize(("body", "message"), [
-    ('[draw]\ncount = 0\n"object.friction" = {uniform = [0.5, 1.0]}\n', "[draw] count must be an integer >= 1"),
-    ('[draw]\ncount = 4\n"object.friction" = {normal = [0.5, 1.0]}\n', "{uniform = [low, high]}"),
-    ('[draw]\ncount = 4\n"object.friction" = {uniform = [1.0, 0.5]}\n', "(low <= high)"),
-    ('[draw]\ncount = 4\n"object.yaw" = {factor = [0.9, 1.1]}\n', "the base does not set it"),
-    ('[draw]\ncount = 4\n"object.mass" = {uniform = [-0.1, 0.1]}\n', "[object] mass must be > 0"),
-    ('[draw]\ncount = 4\n"object.mas" = {uniform = [0.1, 0.2]}\n', "did you mean 'object.mass'?"),
-    ('[draw]\ncount = 4\n', "[draw] draws no key"),
-])
-def test_a_bad_draw_is_refused_with_one_line(tmp_path: Path, body: str, message: str, capsys) -> None:
-    p = tmp_path / "bad.toml"
-    p.write_text(f'[sweep]\nscenario = "{CYLINDER}"\n\n{body}')
-    code = main(["sweep", str(p), "--out", str(tmp_path / "out")])
-    err = capsys.readouterr().err.strip().splitlines()
-    assert code == 2 and len(err) == 1 and message in err[0], err
-    assert not (tmp_path / "out").exists()
 
 
 def test_an_existing_sweep_directory_needs_force_or_resume(tmp_path: Path, capsys) -> None:
