@@ -31,7 +31,8 @@ from handsim.errors import Interrupted, ScenarioError, raising_signals
 if TYPE_CHECKING:
     import trimesh
 
-__all__ = ["THRESHOLD", "hull_gap", "decompose", "interruptible_coacd", "cache_dir", "pieces_key", "write_pieces"]
+__all__ = ["THRESHOLD", "hull_gap", "decompose", "interruptible_coacd", "cache_dir", "mesh_key", "pieces_key",
+           "write_npz", "write_pieces"]
 
 THRESHOLD = 0.05  # CoACD's concavity threshold: its default, and the grasp benchmarks' choice
 _VERSION = 1  # of the cached files' layout
@@ -67,13 +68,19 @@ def hull_gap(mesh: trimesh.Trimesh, samples: int = 512) -> float:
     return float(distances(np.asarray(mesh.triangles), np.concatenate(points)).max())
 
 
-def pieces_key(mesh: trimesh.Trimesh, max_pieces: int) -> str:
-    """The cache key of a decomposition: the mesh's vertices and faces and CoACD's parameters."""
+def mesh_key(mesh: trimesh.Trimesh, params: str) -> str:
+    """A cache key of what is computed from a mesh: its vertices and faces and the computation's
+    parameters (``params``)."""
     h = hashlib.sha256()
     h.update(np.ascontiguousarray(mesh.vertices, dtype=np.float64).tobytes())
     h.update(np.ascontiguousarray(mesh.faces, dtype=np.int64).tobytes())
-    h.update(f"coacd threshold={THRESHOLD} max_convex_hull={max_pieces} seed=0 v{_VERSION}".encode())
+    h.update(params.encode())
     return h.hexdigest()[:32]
+
+
+def pieces_key(mesh: trimesh.Trimesh, max_pieces: int) -> str:
+    """The cache key of a decomposition: the mesh's vertices and faces and CoACD's parameters."""
+    return mesh_key(mesh, f"coacd threshold={THRESHOLD} max_convex_hull={max_pieces} seed=0 v{_VERSION}")
 
 
 def _read(path: Path, key: str) -> list[tuple[np.ndarray, np.ndarray]] | None:
@@ -89,15 +96,20 @@ def _read(path: Path, key: str) -> list[tuple[np.ndarray, np.ndarray]] | None:
         return None  # a damaged cache file: decompose again
 
 
-def write_pieces(path: Path, key: str, pieces: list[tuple[np.ndarray, np.ndarray]]) -> None:
+def write_npz(path: Path, arrays: dict[str, np.ndarray]) -> None:
+    """``arrays`` to ``path`` (.npz) atomically: a reader sees the old file or the whole new one."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    arrays = {"key": np.array(key), "n": np.array(len(pieces))}
-    for i, (v, f) in enumerate(pieces):
-        arrays[f"v{i}"], arrays[f"f{i}"] = v, f
     tmp = path.with_name(f".{path.name}.{os.getpid()}.partial")
     with tmp.open("wb") as fh:
         np.savez_compressed(fh, **arrays)  # type: ignore[arg-type]
     os.replace(tmp, path)
+
+
+def write_pieces(path: Path, key: str, pieces: list[tuple[np.ndarray, np.ndarray]]) -> None:
+    arrays = {"key": np.array(key), "n": np.array(len(pieces))}
+    for i, (v, f) in enumerate(pieces):
+        arrays[f"v{i}"], arrays[f"f{i}"] = v, f
+    write_npz(path, arrays)
 
 
 def _coacd(vertices: np.ndarray, faces: np.ndarray, max_pieces: int) -> list[tuple[np.ndarray, np.ndarray]]:

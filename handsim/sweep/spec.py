@@ -63,7 +63,7 @@ from handsim.config.schema import Field, coerce, validate
 from handsim.errors import ScenarioError
 from handsim.tasks import KINDS, TaskKind
 
-__all__ = ["Sweep", "load_sweep"]
+__all__ = ["Sweep", "Draw", "load_sweep"]
 
 WHOLE = ("scenario.model", "scenario.kind")  # keys a scenario checks beyond their declaration (the model's file)
 _SCHEMA = {"sweep": {
@@ -76,6 +76,32 @@ _SCHEMA = {"sweep": {
 def show(v: Any) -> str:
     """A value as a sweep's labels and results.csv write it."""
     return json.dumps(v) if not isinstance(v, str) else repr(v)
+
+
+@dataclass(frozen=True)
+class Draw:
+    """One [draw] key: ``how`` ("uniform", "integers" or "factor") over [low, high] (integers: high
+    excluded); a factor multiplies ``base``, the base scenario's value (a number or a list)."""
+
+    how: str
+    low: float
+    high: float
+    base: Any = None
+
+    def _scaled(self, f: float) -> Any:
+        return [_round(f * x) for x in self.base] if isinstance(self.base, list) else _round(f * self.base)
+
+    def sample(self, rng: np.random.Generator) -> Any:
+        if self.how == "integers":
+            return int(rng.integers(int(self.low), int(self.high)))
+        value = float(rng.uniform(self.low, self.high))
+        return _round(value) if self.how == "uniform" else self._scaled(value)
+
+    def ends(self) -> list[Any]:
+        """The extreme values it can draw (validated against the base when the sweep is loaded)."""
+        if self.how == "integers":
+            return [int(self.low), int(self.high) - 1]
+        return [self.low, self.high] if self.how == "uniform" else [self._scaled(self.low), self._scaled(self.high)]
 
 
 @dataclass(frozen=True)
@@ -99,7 +125,7 @@ class Sweep:
     vary: Mapping[str, Sequence[Any]]
     base_raw: Mapping[str, Any]
     fingerprint: str  # of the sweep file and the base scenario: what --resume checks
-    draws: Mapping[str, tuple[str, Any, Any]] = dataclasses.field(default_factory=dict)  # key: (how, low, high)
+    draws: Mapping[str, Draw] = dataclasses.field(default_factory=dict)
     draw_count: int = 1
     draw_seed: int = 0
 
@@ -113,16 +139,7 @@ class Sweep:
     def drawn(self, d: int) -> dict[str, Any]:
         """Draw d's values of the [draw] keys (from (seed, d) alone)."""
         rng = np.random.default_rng([self.draw_seed, d])
-        out: dict[str, Any] = {}
-        for key, (how, low, high) in self.draws.items():
-            if how == "integers":
-                out[key] = int(rng.integers(low, high))
-            elif how == "uniform":
-                out[key] = _round(float(rng.uniform(low, high)))
-            else:  # factor: the base's value times one uniform factor
-                f = float(rng.uniform(low[0], low[1]))
-                out[key] = [_round(f * x) for x in high] if isinstance(high, list) else _round(f * high)
-        return out
+        return {key: draw.sample(rng) for key, draw in self.draws.items()}
 
     @property
     def task_kind(self) -> TaskKind:
@@ -228,10 +245,8 @@ def load_sweep(path: str | Path) -> Sweep:
     for key in draws:
         if key in case_keys or key in vary:
             raise ScenarioError(f"{p}: [draw] {key!r} is also set by [vary] or a [[case]]; set it in one place")
-    for key, (how, low, high) in draws.items():  # the ends of each draw, against the base
-        ends = ([low, high - 1] if how == "integers" else [low, high] if how == "uniform"
-                else [[f * x for x in high] if isinstance(high, list) else f * high for f in low])
-        for value in ends:
+    for key, draw in draws.items():  # the ends of each draw, against the base
+        for value in draw.ends():
             _validate_edit(p, base_path, base_raw, {key: value}, f"[draw] {key!r}")
     digest = hashlib.sha256(p.read_bytes() + b"\0" + base.read_bytes()).hexdigest()[:16]
     return Sweep(p, base_path, head["batch"], head["threads"], first.kind, (*case_keys, *vary, *draws),
@@ -244,8 +259,8 @@ def _round(x: float) -> float:
 
 
 def _draws(p: Path, table: Any, base_raw: Mapping[str, Any],
-           schema: Mapping[str, Mapping[str, Any]]) -> tuple[dict[str, tuple[str, Any, Any]], int, int]:
-    """[draw]'s keys as (how, low, high) (a factor's: ((low, high), the base's value)), its count and seed."""
+           schema: Mapping[str, Mapping[str, Any]]) -> tuple[dict[str, Draw], int, int]:
+    """[draw]'s keys, its count and its seed."""
     if table is None:
         return {}, 1, 0
     usage = ('[draw] has count (>= 1), seed and dotted keys, each {uniform = [low, high]}, {factor = [low, high]} '
@@ -257,7 +272,7 @@ def _draws(p: Path, table: Any, base_raw: Mapping[str, Any],
         raise ScenarioError(f"{p}: [draw] count must be an integer >= 1, got {count!r}; {usage}")
     if not (isinstance(seed, int) and not isinstance(seed, bool) and seed >= 0):
         raise ScenarioError(f"{p}: [draw] seed must be an integer >= 0, got {seed!r}")
-    out: dict[str, tuple[str, Any, Any]] = {}
+    out: dict[str, Draw] = {}
     for key, spec in table.items():
         if key in ("count", "seed"):
             continue
@@ -271,9 +286,9 @@ def _draws(p: Path, table: Any, base_raw: Mapping[str, Any],
         if how == "integers":
             if not all(isinstance(a, int) for a in args) or args[0] >= args[1]:
                 raise ScenarioError(f"{p}: [draw] {key!r}: integers = [low, high) takes integers, low < high, got {args}")
-            out[key] = (how, args[0], args[1])
+            out[key] = Draw(how, args[0], args[1])
         elif how == "uniform":
-            out[key] = (how, float(args[0]), float(args[1]))
+            out[key] = Draw(how, float(args[0]), float(args[1]))
         else:
             t, _, name = key.partition(".")
             base = base_raw.get(t, {}).get(name)
@@ -282,7 +297,7 @@ def _draws(p: Path, table: Any, base_raw: Mapping[str, Any],
             if not (plain or listed):
                 raise ScenarioError(f"{p}: [draw] {key!r}: a factor multiplies the base scenario's own value, a number "
                                     f"or a list of numbers; the base {'does not set it' if base is None else f'sets {base!r}'}")
-            out[key] = (how, (float(args[0]), float(args[1])), base)
+            out[key] = Draw(how, float(args[0]), float(args[1]), base)
     if not out:
         raise ScenarioError(f"{p}: [draw] draws no key; {usage}")
     return out, count, seed

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import functools
 import hashlib
-import os
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -42,13 +41,9 @@ def stable_pose(mesh: trimesh.Trimesh) -> tuple[np.ndarray, float] | None:
     of faces (the egg's 5,888: 5 s), and every variant of a sweep makes its shape anew."""
     import trimesh
 
-    from handsim.objects.decompose import cache_dir
+    from handsim.objects.decompose import cache_dir, mesh_key, write_npz
 
-    h = hashlib.sha256()
-    h.update(np.ascontiguousarray(mesh.vertices, dtype=np.float64).tobytes())
-    h.update(np.ascontiguousarray(mesh.faces, dtype=np.int64).tobytes())
-    h.update(f"compute_stable_poses n_samples=1 trimesh {trimesh.__version__}".encode())
-    key = h.hexdigest()[:32]
+    key = mesh_key(mesh, f"compute_stable_poses n_samples=1 trimesh {trimesh.__version__}")
     path = cache_dir() / "poses" / f"{key}.npz"
     try:
         with np.load(path) as data:
@@ -62,11 +57,7 @@ def stable_pose(mesh: trimesh.Trimesh) -> tuple[np.ndarray, float] | None:
     k = int(np.argmax(probabilities))
     pose, probability = np.asarray(transforms[k], dtype=float), float(probabilities[k])
     try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_name(f".{path.name}.{os.getpid()}.partial")
-        with tmp.open("wb") as fh:
-            np.savez(fh, key=np.array(key), pose=pose, probability=np.array(probability))
-        os.replace(tmp, path)
+        write_npz(path, {"key": np.array(key), "pose": pose, "probability": np.array(probability)})
     except OSError:
         pass  # a cache that cannot be written: computed again next time
     return pose, probability
