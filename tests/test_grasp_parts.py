@@ -103,6 +103,7 @@ class FakeSensors:
         self.force = np.zeros(rows)
         self.normals = np.tile([1.0, 0.0, 0.0], (rows, 1))
         self.points = np.zeros((rows, 3))
+        self.table = np.zeros(rows)
         self.palm = False
 
     def touching(self, sims: np.ndarray, fingers: np.ndarray) -> np.ndarray:
@@ -116,6 +117,9 @@ class FakeSensors:
 
     def point(self, sims: np.ndarray, fingers: np.ndarray) -> np.ndarray:
         return self.points[fingers]
+
+    def table_force(self, sims: np.ndarray, fingers: np.ndarray) -> np.ndarray:
+        return self.table[fingers]
 
     def palm_touching(self, sims: np.ndarray) -> np.ndarray:
         return np.full(len(sims), self.palm)

@@ -5,7 +5,8 @@ Every control tick from the close on, for each simulation that runs it (``[grasp
 
 - a finger that touches during the close stops where it is;
 - the first touch re-centres the palm on the object sensed where the planner was not told: the
-  sensed contact point and normal give the object's horizontal offset from its perceived pose
+  touch is read for a reaction time (``reaction`` ticks), and its mean felt point and direction
+  give the object's horizontal offset from its perceived pose
   (``GraspObject.offset_from_contact``); the palm moves by it (min-jerk over ``RECENTRE_TICKS``,
   a palm on the object rising ``PALM_RISE`` and back), every finger waiting where it is and the
   touching ones backed off by ``BACKOFF`` along their pressing direction; then the fingers go
@@ -15,13 +16,18 @@ Every control tick from the close on, for each simulation that runs it (``[grasp
   keeps its place relative to the palm across the normal, and the grasp's mean drift along the
   normals, against the servos' yield to the object's weight (``TANGENT_GAIN``; in an enveloping
   grasp only what drags a tip away from the hand: its object settles onto the palm);
+- a finger that feels the table is lifted off it: its target moves up (in its plane) by
+  ``FORCE_GAIN`` per newton it presses the table with, as the force loop moves a finger short of
+  its force (the table's planned force is none);
 - the schedule waits while the palm re-centres or its fingers go back, and at the squeeze's end
   until every finger touches; meanwhile, and in the lift, a finger that reached its squeeze
   target without touching closes further along its planned pressing direction until it touches,
   its target ``SEEK_LEAD`` ahead of its tip.
 
-Every moved target is kept within its finger's reach (``FingerRows.reach``): beyond it the neural
-IK, whose θ2 = u2² has no gradient at 0, jumps instead of converging.
+It reads contacts only as the hand feels them (``handsim/grasp/touch.py``: thresholded, noisy,
+unlabelled), never the object's pose. Every moved target is kept within its finger's reach
+(``FingerRows.reach``): beyond it the neural IK, whose θ2 = u2² has no gradient at 0, jumps
+instead of converging.
 """
 
 from __future__ import annotations
@@ -35,7 +41,6 @@ import numpy as np
 from handsim.grasp.fingers import FingerRows
 from handsim.grasp.phases import CLOSE, HOLD, LIFT, PALM_RISE, SQUEEZE, min_jerk
 from handsim.objects.body import GraspObject
-from handsim.physics.sensors import ContactSensors
 
 __all__ = ["ClosedLoop", "Plan", "TickPlan", "FORCE_GAIN", "STEP_MAX", "OFFSET_MAX", "FORCE_DEADBAND", "TANGENT_GAIN",
            "RECENTRE_TICKS", "RECENTRE_MAX", "PALM_RISE", "BACKOFF", "SEEK_LEAD", "RESUME_STEP", "RECENTRE_MIN"]
@@ -58,6 +63,25 @@ RECENTRE_TICKS, RECENTRE_MAX, BACKOFF = 15, 0.02, 0.004
 SEEK_LEAD = 0.003  # [m] how far ahead of its tip a finger seeking the object has its target
 RESUME_STEP = 2.5e-4  # [m] a tick: how fast the fingers go back to their plan after a re-centring
 RECENTRE_MIN = 0.002  # [m] an object sensed nearer than this to where it was perceived is left alone
+
+class Felt(Protocol):
+    """What the closed loop reads of the contacts (``Touch``: as the hand feels them), per
+    (simulation, finger) row: whether it feels the object (r,), its normal force on it (r,) [N],
+    its strongest contact's direction into the object (r, 3) and point (r, 3) [m], its normal
+    force on the table (r,) [N]; and whether each simulation's palm feels the object."""
+
+    def touching(self, sims: np.ndarray, fingers: np.ndarray) -> np.ndarray: ...
+
+    def normal_force(self, sims: np.ndarray, fingers: np.ndarray) -> np.ndarray: ...
+
+    def normal(self, sims: np.ndarray, fingers: np.ndarray) -> np.ndarray: ...
+
+    def point(self, sims: np.ndarray, fingers: np.ndarray) -> np.ndarray: ...
+
+    def table_force(self, sims: np.ndarray, fingers: np.ndarray) -> np.ndarray: ...
+
+    def palm_touching(self, sims: np.ndarray) -> np.ndarray: ...
+
 
 Frames = Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]
 Tips = Callable[[np.ndarray, np.ndarray], np.ndarray]
@@ -100,6 +124,8 @@ class ClosedLoop:
         recentre: (n,) whether each simulation re-centres its palm (``[grasp] recentre``).
         palm_on_object: (n,) its palm was planned within ``PALM_RISE`` of the object (it rises
             while it re-centres: else it drags the object along).
+        reaction: (n,) ticks each simulation reads its first touch for before it re-centres (1:
+            at once; ``[sensing] reaction_time``).
 
     Attributes:
         shift: (n, 3) the palm's shift from its schedule [m].
@@ -109,7 +135,7 @@ class ClosedLoop:
     """
 
     def __init__(self, rows: FingerRows, perceived: Sequence[GraspObject], recentre: np.ndarray,
-                 palm_on_object: np.ndarray) -> None:
+                 palm_on_object: np.ndarray, reaction: np.ndarray | None = None) -> None:
         self.rows = rows
         self.perceived = list(perceived)
         self.recentre_on = np.asarray(recentre, dtype=bool) & self._sim_closed(rows, len(perceived))
@@ -119,6 +145,11 @@ class ClosedLoop:
         self.shift = np.zeros((n, 3))
         self.recentre_at = np.full(n, -1)
         self.shift_goal = np.zeros((n, 3))
+        self.reaction = np.ones(n, dtype=int) if reaction is None else np.maximum(1, np.asarray(reaction, dtype=int))
+        self.reading_from = np.full(n, -1)  # the tick each simulation's first touch was first felt (-1: not yet)
+        self.read_row = np.zeros(n, dtype=int)  # the row it is read from
+        self.read_sum = np.zeros((n, 6))  # the felt points and directions summed over the reads
+        self.reads = np.zeros(n, dtype=int)
         self.touched = np.zeros(r, dtype=bool)  # has touched since the close began
         self.resuming = np.zeros(r, dtype=bool)  # going back to its plan after a re-centring
         self.stopped = np.zeros(r, dtype=bool)  # its target is where it stopped, not the plan's
@@ -151,13 +182,13 @@ class ClosedLoop:
         return t
 
     # -- one tick ---------------------------------------------------------------------------------
-    def update(self, k: int, plan: Plan, sensors: ContactSensors, live: np.ndarray, frames: Frames,
+    def update(self, k: int, plan: Plan, sensors: Felt, live: np.ndarray, frames: Frames,
                tips: Tips) -> tuple[np.ndarray, np.ndarray]:
         """Tick k: read the contacts, move the targets, decide who waits.
 
         Args:
             plan: the schedule at this tick.
-            sensors: the contact sensors, bound to the batch's state after the last step.
+            sensors: the contacts as the hand feels them after the last step.
             live: (n,) the simulations still running.
             frames: (sims, fingers) -> the plane frames of those rows now: origins (r, 3), axes (r, 3, 2).
             tips: (sims, fingers) -> those rows' fingertips in the world now (r, 3).
@@ -198,12 +229,18 @@ class ClosedLoop:
         if lifting.any():
             sm, fg = sims[lifting], fingers[lifting]
             changed[lifting] |= self._keep_shape(rows[lifting], sm, fg, sensors.normal(sm, fg), frames, tips)
+        on_table = sensors.table_force(sims, fingers)
+        pressing = (on_table > 0.0) & (phase <= LIFT)
+        if pressing.any():
+            changed[pressing] |= self._off_table(rows[pressing], sims[pressing], fingers[pressing], on_table[pressing],
+                                                 frames)
         # the schedule waits while the palm re-centres or its fingers go back, and at the squeeze's
         # end until every finger touches; meanwhile, and in the lift, a finger that reached its
         # squeeze target without touching seeks the object
         squeezed = (phase == SQUEEZE) & plan.ends[sims]
         busy = (ramping | self.resuming[rows]) & (phase <= SQUEEZE)
-        wait = np.unique(sims[busy | (squeezed & ~found)])
+        reading = (self.reading_from[sims] >= 0) & (self.recentre_at[sims] == -1)  # its first touch read: all wait
+        wait = np.unique(sims[busy | reading | (squeezed & ~found)])
         seek = ~self.touched[rows] & ((phase == LIFT) | squeezed) & ~ramping
         if seek.any():
             changed[seek] = self._seek(rows[seek], sims[seek], fingers[seek], plan.targets, frames, tips)
@@ -291,6 +328,20 @@ class ClosedLoop:
         self.offset[r] = np.clip(before + step, -OFFSET_MAX, OFFSET_MAX)
         return np.any(self.offset[r] != before, axis=1)
 
+    def _off_table(self, r: np.ndarray, sims: np.ndarray, fingers: np.ndarray, force: np.ndarray,
+                   frames: Frames) -> np.ndarray:
+        """Rows ``r``, feeling the table with ``force`` (r,) [N], move their targets up in their
+        planes by ``FORCE_GAIN`` a newton (at most ``STEP_MAX`` a tick); (r,) whose target moved
+        (a plane with no upward direction in it cannot lift the finger)."""
+        _, axes = frames(sims, fingers)
+        up = axes[:, 2, :]  # the world's +z in each plane (r, 2)
+        size = np.linalg.norm(up, axis=1)
+        can = size > 0.1
+        step = np.minimum(FORCE_GAIN * force, STEP_MAX) * can
+        before = self.offset[r].copy()
+        self.offset[r] = np.clip(before + step[:, None] * up / np.maximum(size, 1e-12)[:, None], -OFFSET_MAX, OFFSET_MAX)
+        return np.any(self.offset[r] != before, axis=1)
+
     def _seek(self, r: np.ndarray, sims: np.ndarray, fingers: np.ndarray, planned: np.ndarray, frames: Frames,
               tips: Tips) -> np.ndarray:
         """Rows ``r`` close further along their planned pressing direction, their target
@@ -307,7 +358,7 @@ class ClosedLoop:
         return np.any(self.offset[r] != before, axis=1)
 
     def _recentre(self, k: int, rows: np.ndarray, sims: np.ndarray, fingers: np.ndarray, found: np.ndarray,
-                  plan: Plan, sensors: ContactSensors) -> np.ndarray:
+                  plan: Plan, sensors: Felt) -> np.ndarray:
         """Re-centre the palm on an object sensed where the planner was not told (the module
         docstring); returns the simulations whose finger targets changed."""
         out: list[int] = []
@@ -315,12 +366,36 @@ class ClosedLoop:
             return np.array(out, dtype=int)
         phase = plan.phase[sims]
         closing = (phase == CLOSE) | (phase == SQUEEZE)
-        first = found & self.recentre_on[sims] & (self.recentre_at[sims] == -1) & closing
-        if first.any():
+        first = found & self.recentre_on[sims] & (self.recentre_at[sims] == -1) & (self.reading_from[sims] == -1) & closing
+        if first.any():  # each simulation's first touching row is read from now, for its reaction time
             idx = np.flatnonzero(first)
             new_sims, at = np.unique(sims[idx], return_index=True)
-            sel = idx[at]  # each simulation's first touching row
-            pos, normal = sensors.point(sims[sel], fingers[sel]), sensors.normal(sims[sel], fingers[sel])
+            self.reading_from[new_sims] = k
+            self.read_row[new_sims] = rows[idx[at]]
+            self.read_sum[new_sims] = 0.0
+            self.reads[new_sims] = 0
+        reading = np.flatnonzero((self.reading_from >= 0) & (self.recentre_at == -1))
+        if len(reading):
+            where = np.full(len(self.rows), -1)
+            where[rows] = np.arange(len(rows))
+            j = where[self.read_row[reading]]
+            ok = j >= 0
+            ok[ok] = found[j[ok]]  # its row still feels the object: one more read
+            j, s_ok = j[ok], reading[ok]
+            self.read_sum[s_ok, :3] += sensors.point(sims[j], fingers[j])
+            self.read_sum[s_ok, 3:] += sensors.normal(sims[j], fingers[j])
+            self.reads[s_ok] += 1
+            due = reading[(k - self.reading_from[reading] + 1 >= self.reaction[reading]) & (self.reads[reading] > 0)]
+            late = (plan.phase[due] != CLOSE) & (plan.phase[due] != SQUEEZE)
+            self.recentre_at[due[late]] = -2  # read to the squeeze's end: too late to move the palm
+            due = due[~late]
+        else:
+            due = reading
+        if len(due):
+            new_sims = due
+            pos = self.read_sum[due, :3] / self.reads[due, None]
+            normal = self.read_sum[due, 3:] / np.maximum(np.linalg.norm(self.read_sum[due, 3:], axis=1, keepdims=True),
+                                                         1e-12)
             goal = np.array([self.perceived[int(i)].offset_from_contact(p, nrm)
                              for i, p, nrm in zip(new_sims, pos, normal)]).reshape(-1, 3)
             far = np.linalg.norm(goal, axis=1) >= RECENTRE_MIN

@@ -24,8 +24,10 @@ from handsim.grasp.fingers import FingerRows
 from handsim.grasp.health import Health
 from handsim.grasp.monitor import GraspMonitor, GraspOutcome
 from handsim.grasp.phases import CLOSE, HOLD, PHASES
+from handsim.grasp.planner import table_top
 from handsim.grasp.schedule import Schedule
 from handsim.grasp.state import BatchState
+from handsim.grasp.touch import Sensing, Touch, sensing_key
 from handsim.grasp.variant import GraspVariant
 from handsim.physics.batching import batch_of, start_from
 from handsim.physics.sensors import ContactSensors
@@ -81,6 +83,7 @@ class GraspBatch:
         self.budget = min(v0.config.motion.ik_iterations, ik.max_iterations)  # learning iterations per tick
         self.schedule = Schedule(variants, rows.sim)
         self.sensors = ContactSensors(v0.sim.model, v0.sim.finger_names)
+        self.touch = Touch(self.sensors, _sensing(variants))
         self.health = Health(np.array([v.sim.max_penetration for v in variants]), self.timestep, self.steps_per_tick)
         self.alive = np.ones(n, dtype=bool)
         self.tick = 0  # the control tick in progress
@@ -114,7 +117,8 @@ class GraspBatch:
             self.tick = k
             moving = sched.moving_now() & live
             if loop.any and k > 0:
-                changed, wait = loop.update(k, plan, self.sensors, live, self._frames, self._tips)
+                self.touch.feel(k)
+                changed, wait = loop.update(k, plan, self.touch, live, self._frames, self._tips)
                 sched.hold(wait)
                 moving |= changed
             if live.all():
@@ -152,7 +156,9 @@ class GraspBatch:
         self.schedule.start()
         self.loop = ClosedLoop(self.rows, [v.perceived for v in self.variants],
                                np.array([v.config.grasp.recentre for v in self.variants]),
-                               np.array([v.config.grasp.gap[1] <= PALM_RISE for v in self.variants]))
+                               np.array([v.config.grasp.gap[1] <= PALM_RISE for v in self.variants]),
+                               np.array([max(1, round(v.config.sensing.reaction_time * v.config.motion.control_rate))
+                                         for v in self.variants]))
         self.health.start(st.time)
         self.alive[:] = True
         self.phases: list[list[dict[str, Any]]] = [[] for _ in range(self.nsim)]
@@ -281,3 +287,16 @@ class GraspBatch:
         self.batch.get_data(i, data)
         mujoco.mj_forward(self.variants[i].sim.model, data)
         return data
+
+
+def _sensing(variants: Sequence[GraspVariant]) -> Sensing:
+    """Each variant's ``[sensing]``, its noise key from its seed, and the table it knows of: a felt
+    point within three standard deviations of its position noise and the penetration bound of the
+    table's top may be the table's."""
+    cfg = [v.config.sensing for v in variants]
+    pos = np.array([c.position_noise for c in cfg])
+    return Sensing(threshold=np.array([c.threshold for c in cfg]), force_noise=np.array([c.force_noise for c in cfg]),
+                   position_noise=pos, normal_noise=np.array([c.normal_noise for c in cfg]),
+                   keys=np.array([sensing_key(v.scenario.seed) for v in variants], dtype=np.uint64),
+                   table_top=np.array([table_top(v.sim) for v in variants]),
+                   table_band=3.0 * pos + np.array([v.config.success.max_penetration for v in variants]))

@@ -387,6 +387,15 @@ def _finger_path(c: _Contact, why: Refusals) -> FingerPlan | None:
                       theta_open)
 
 
+def cage(plan: GraspPlan) -> float:
+    """How much of the plan's grip presses the object towards the palm (its planned forces'
+    weighted mean of the inward normals' component along the palm's normal, in the plan frame,
+    where the palm faces down): sin φ on a round section, 0 on faces along the approach."""
+    force = np.array([fp.force for fp in plan.fingers.values()])
+    towards = np.array([-fp.normal_world[2] for fp in plan.fingers.values()])
+    return float((force * towards).sum() / max(force.sum(), 1e-12))
+
+
 def table_top(sim: Simulation) -> float:
     """The height of the scene's table top [m] (-inf: no table)."""
     table = sim.hand.table_geom
@@ -583,16 +592,39 @@ def plan_grasp(sim: Simulation, obj: GraspObject | TurnedObject, fingers: list[s
     # contacts above the equator (an object too thin for a pad to reach below it, a marker on the
     # table): a pinch there presses the object down by F sin|φ| and friction must lift it, so
     # |φ| stays within half the friction cone's angle, atan(μ) / 2.
+    # Where going below the equator turns no normal towards the palm (flat faces along the
+    # approach: a box's sides), it cages nothing and only brings the fingers' links over the
+    # object's edge (a box 4% taller was planned 19 mm below its middle, and the little finger's
+    # middle link, caught on the top edge, dropped it): there the contacts nearest the equator
+    # are kept instead.
     above = -0.5 * float(np.arctan(obj.friction))
-    for phi in [*np.linspace(0.0, phi_max, PHI_STEPS)[::-1], *np.linspace(0.0, above, 3)[1:]]:
-        for g in np.linspace(gap[0], gap[1], max(5, int(np.ceil((gap[1] - gap[0]) / GAP_STEP)) + 1)):
+    gaps = np.linspace(gap[0], gap[1], max(5, int(np.ceil((gap[1] - gap[0]) / GAP_STEP)) + 1))
+
+    def at(phi: float) -> GraspPlan | None:
+        """The plan at contact angle ``phi``: the smallest palm gap with a feasible offset, its
+        offset the one of the largest margin."""
+        for g in gaps:
             best: GraspPlan | None = None
             for dx in np.linspace(-palm_offset, palm_offset, 13):
-                plan = candidate(float(dx), float(g), float(phi))
+                plan = candidate(float(dx), float(g), phi)
                 if plan is not None and (best is None or plan.margin > best.margin):
                     best = plan
             if best is not None:
                 return best
+        return None
+
+    below = np.linspace(0.0, phi_max, PHI_STEPS)
+    for phi in [*below[::-1], *np.linspace(0.0, above, 3)[1:]]:
+        best = at(float(phi))
+        if best is None:
+            continue
+        if phi <= 0.0 or cage(best) >= 0.5 * np.sin(phi):
+            return best
+        for lower in below[below < phi]:  # no cage: the contacts nearest the equator
+            plan = at(float(lower))
+            if plan is not None:
+                return plan
+        return best
     raise ScenarioError(f"{source}: [object] {shape} of size [{dims}] m: no palm placement lets "
                         f"{', '.join(fingers)} grasp it: {_refusal(why, grip_force)}")
 

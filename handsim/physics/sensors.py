@@ -13,7 +13,7 @@ from ik.mjcf import chain_joints
 
 CONTACT_SLOTS = 8  # contacts a contact sensor reports per finger (the largest forces first)
 _FOUND, _FORCE, _DIST, _POS, _NORMAL = 1, 2, 8, 16, 32  # mjtConDataField bits: found, force (3), dist, pos (3), normal (3)
-_SLOT = 10  # floats per contact of a finger's sensor, in MuJoCo's order: found, force (3), pos (3), normal (3)
+SLOT = _SLOT = 10  # floats per contact of a finger's sensor, in MuJoCo's order: found, force (3), pos (3), normal (3)
 _TABLE_SLOT = 4  # floats per contact of the hand's table sensor: found, force (3)
 OFF_FORCE, OFF_POS, OFF_NORMAL = 1, 4, 7  # where each field starts within a slot
 _MINDIST, _MAXFORCE = 1, 2  # contact sensor reductions
@@ -48,6 +48,15 @@ def add_contact_sensors(spec: mujoco.MjSpec, fingers: Sequence[str]) -> None:
     if spec.geom(TABLE_GEOM) is not None:
         spec.add_sensor(name="rigid_table", type=mujoco.mjtSensor.mjSENS_CONTACT, objtype=mujoco.mjtObj.mjOBJ_GEOM,
                         objname=TABLE_GEOM, reftype=body, refname=OBJECT_BODY, intprm=[_FOUND | _DIST, _MINDIST, 1])
+        # what each finger and the palm feel of the table (the controller's touch, handsim/grasp/touch.py,
+        # reads these beside the object's, unlabelled)
+        geom = mujoco.mjtObj.mjOBJ_GEOM
+        for f in fingers:
+            spec.add_sensor(name=f"table_{f}", type=mujoco.mjtSensor.mjSENS_CONTACT, objtype=xbody,
+                            objname=finger_root(spec, f), reftype=geom, refname=TABLE_GEOM,
+                            intprm=[_FOUND | _FORCE | _POS | _NORMAL, _MAXFORCE, CONTACT_SLOTS])
+        spec.add_sensor(name="table_palm", type=mujoco.mjtSensor.mjSENS_CONTACT, objtype=body, objname=palm_name(spec),
+                        reftype=geom, refname=TABLE_GEOM, intprm=[_FOUND | _FORCE | _POS | _NORMAL, _MAXFORCE, CONTACT_SLOTS])
         # the hand's (the palm's subtree: the palm and every finger) contacts with the table, their
         # normal forces: a person does not jam the hand into the table
         spec.add_sensor(name="table_hand", type=mujoco.mjtSensor.mjSENS_CONTACT, objtype=xbody, objname=palm_name(spec),
@@ -76,9 +85,13 @@ def finger_root(spec: mujoco.MjSpec, finger: str) -> str:
     return parent.name if parent is not None and parent.joints else body.name
 
 
-def contact_addresses(model: mujoco.MjModel, fingers: Sequence[str]) -> np.ndarray:
-    """(F + 1,) where each finger's contact sensor, then the palm's, starts in ``sensordata``."""
-    return np.array([model.sensor(f"contact_{f}").adr[0] for f in [*fingers, "palm"]])
+def contact_addresses(model: mujoco.MjModel, fingers: Sequence[str], against: str = "contact") -> np.ndarray:
+    """(F + 1,) where each finger's contact sensor, then the palm's, starts in ``sensordata``:
+    ``against`` "contact" the object's, "table" the table's (empty: the scene has no table)."""
+    names = [f"{against}_{f}" for f in [*fingers, "palm"]]
+    if against == "table" and mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SENSOR, names[0]) < 0:
+        return np.zeros(0, dtype=int)
+    return np.array([model.sensor(n).adr[0] for n in names])
 
 
 class ContactSensors:
@@ -93,6 +106,7 @@ class ContactSensors:
 
     def __init__(self, model: mujoco.MjModel, fingers: Sequence[str]) -> None:
         self.adr = contact_addresses(model, fingers)  # (F + 1,) each finger's first slot, then the palm's
+        self.table_adr = contact_addresses(model, fingers, "table")  # the same of their contacts with the table
         # (F + 1, K) where each slot's normal force is
         self.slot_normals = self.adr[:, None] + OFF_FORCE + _SLOT * np.arange(CONTACT_SLOTS)[None, :]
         self.object_deepest = int(model.sensor("object_deepest").adr[0])

@@ -212,6 +212,32 @@ class PerceptionTable:
 
 
 @dataclass(frozen=True)
+class SensingTable:
+    """``[sensing]``: what the hand's closed loop feels of its contacts (handsim/grasp/touch.py),
+    a human fingertip's by default; the noise drawn from the scenario's seed, afresh each control
+    tick. The verdict reads the physics, not this."""
+
+    threshold: float = key("number", 0.001, check=between(0, 1),
+                           doc="a contact is felt from this normal force [N] (a fingertip feels under 1 mN: "
+                               "Johansson & Vallbo 1979)")
+    force_noise: float = key("number", 0.07, check=between(0, 1),
+                             doc="the felt force's relative standard deviation (the fingers' force JND, 5–10%: "
+                                 "Pang, Tan & Durlach 1991)")
+    position_noise: float = key("number", 0.001, check=between(0, 0.02),
+                                doc="the felt contact point's standard deviation along each axis [m] (a fingertip "
+                                    "localises a touch to about a millimetre: Weinstein 1968)")
+    normal_noise: float = key("number", 0.12, check=between(0, 1),
+                              doc="the felt contact direction's standard deviation about each axis across it [rad] "
+                                  "(7°: the finger pad's force-direction threshold, Panarese & Edin 2011)")
+    reaction_time: float = key("number", 0.0, check=between(0, 0.5),
+                               doc="on its first touch the hand waits this long, reading it, before the palm "
+                                   "re-centres on its mean felt point and direction [s] (0: at once, from the touch's "
+                                   "first tick; a person's grip responds 60–80 ms after a touch, Johansson & Westling "
+                                   "1987, but waiting 70 ms the pinch lost 2 of 20 noise seeds: the touching finger "
+                                   "rolls the 50 g sphere meanwhile)")
+
+
+@dataclass(frozen=True)
 class GraspConfig:
     """A ``grasp`` scenario: the hand descends onto an object, grasps, lifts and holds it."""
 
@@ -224,6 +250,7 @@ class GraspConfig:
     success: GraspSuccessTable
     evaluation: EvaluationTable
     perception: PerceptionTable
+    sensing: SensingTable
 
 
 FINGER_PATH: Schema = schema_of(FingerPathConfig)

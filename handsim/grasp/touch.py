@@ -1,0 +1,161 @@
+"""What the hand feels: the closed loop's only view of contacts.
+
+Each finger and the palm feel what they touch outside the hand, the object and the table alike,
+as a skin does: a contact is felt when its normal force reaches a threshold, and its force, point
+and direction are felt with noise (``[sensing]``, a human fingertip's by default). The felt
+contacts come without a label: what lies on the table's top plane and presses down on it is the
+table (the hand knows where the table is, as it knows where its own fingers are), the rest the
+object. The hand's touches of itself are not among them (a hand tells a touch of its own skin, felt
+twice, from the world's).
+
+The noise is drawn from the scenario's seed, the control tick and the contact's slot alone (a
+counter-based generator, ``normals``): a simulation feels the same in a batch of any size as on
+its own, and no draw depends on what another simulation felt.
+
+Nothing here reads the object's pose: only the hand's contact sensors (``ContactSensors``'s
+addresses of each part's contacts with the object and with the table).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from handsim.physics.sensors import CONTACT_SLOTS, OFF_FORCE, OFF_NORMAL, OFF_POS, SLOT, ContactSensors
+
+__all__ = ["Sensing", "Touch", "normals", "TABLE_PRESS_COS"]
+
+TABLE_PRESS_COS = np.cos(np.pi / 4)  # a felt contact pressing down within 45° of the vertical, on the table's top, is the table's
+
+_M1, _M2, _GOLD = np.uint64(0xBF58476D1CE4E5B9), np.uint64(0x94D049BB133111EB), np.uint64(0x9E3779B97F4A7C15)
+_TICK = np.uint64(0xD1B54A32D192ED03)
+
+
+def _mix(z: np.ndarray) -> np.ndarray:
+    """SplitMix64's finaliser (Steele, Lea & Flood 2014), elementwise on uint64."""
+    z = z + _GOLD
+    z = (z ^ (z >> np.uint64(30))) * _M1
+    z = (z ^ (z >> np.uint64(27))) * _M2
+    return z ^ (z >> np.uint64(31))
+
+
+def normals(keys: np.ndarray, tick: int, m: int) -> np.ndarray:
+    """(n, m) standard normal draws for simulations with ``keys`` (n,) uint64 at control tick
+    ``tick``: a function of (key, tick, index) alone (SplitMix64 counters, Box–Muller pairs)."""
+    half = (m + 1) // 2
+    ctr = keys[:, None] ^ (np.full(1, tick, dtype=np.uint64) * _TICK + np.arange(half, dtype=np.uint64)[None, :] * _GOLD)
+    a = _mix(ctr)
+    b = _mix(a)
+    u1 = ((a >> np.uint64(11)).astype(np.float64) + 0.5) * 2.0**-53
+    u2 = (b >> np.uint64(11)).astype(np.float64) * 2.0**-53
+    r = np.sqrt(-2.0 * np.log(u1))
+    out = np.stack([r * np.cos(2 * np.pi * u2), r * np.sin(2 * np.pi * u2)], axis=2).reshape(len(keys), 2 * half)
+    return out[:, :m]
+
+
+def sensing_key(seed: int) -> np.uint64:
+    """A simulation's noise key from its scenario's seed (its own stream: the IK's and the
+    perception's use the seed otherwise)."""
+    with np.errstate(over="ignore"):
+        return np.uint64(_mix(np.array([np.uint64(seed & 0xFFFFFFFFFFFFFFFF) ^ np.uint64(0x5E45)]))[0])
+
+
+@dataclass(frozen=True)
+class Sensing:
+    """How each simulation of a batch feels (``[sensing]``): (n,) arrays.
+
+    Attributes:
+        threshold: the normal force a contact is felt from [N].
+        force_noise: the felt force's relative standard deviation.
+        position_noise: the felt point's standard deviation along each axis [m].
+        normal_noise: the felt direction's standard deviation along each axis across it [rad].
+        keys: the noise keys (``sensing_key`` of each scenario's seed).
+        table_top: the table top's height [m] (-inf: no table).
+        table_band: a felt point within this of the table top may be the table's [m].
+    """
+
+    threshold: np.ndarray
+    force_noise: np.ndarray
+    position_noise: np.ndarray
+    normal_noise: np.ndarray
+    keys: np.ndarray
+    table_top: np.ndarray
+    table_band: np.ndarray
+
+
+class Touch:
+    """The felt contacts of a batch's simulations, read anew each tick (``feel``) for every
+    simulation and part (the fingers, then the palm), asked per (simulation, finger) row as the
+    closed loop asks them.
+
+    Args:
+        sensors: the contact sensors (their addresses in ``sensordata``), bound to the batch.
+        sensing: each simulation's sensing.
+    """
+
+    def __init__(self, sensors: ContactSensors, sensing: Sensing) -> None:
+        self.sensors, self.sensing = sensors, sensing
+        slots = SLOT * np.arange(CONTACT_SLOTS)
+        starts = np.concatenate([sensors.adr[:, None] + slots[None, :],
+                                 sensors.table_adr[:, None] + slots[None, :]], axis=1) if len(sensors.table_adr) else (
+            sensors.adr[:, None] + slots[None, :])
+        self.columns = starts[:, :, None] + np.arange(SLOT)[None, None, :]  # (P, S, SLOT) what is read, per part and slot
+        n, p, s = len(sensing.keys), *starts.shape
+        self.force = np.zeros((n, p))  # felt normal force on the object, per part [N]
+        self.found = np.zeros((n, p), dtype=bool)
+        self.points = np.zeros((n, p, 3))  # the strongest felt object contact's point [m] and direction
+        self.normals = np.tile([0.0, 0.0, -1.0], (n, p, 1))
+        self.table = np.zeros((n, p))  # felt normal force on the table, per part [N]
+        self._shape = (p, s)
+
+    def feel(self, tick: int, sims: np.ndarray | None = None) -> None:
+        """Read every part's contacts of simulations ``sims`` (None: all) after the last step."""
+        idx = slice(None) if sims is None else sims
+        raw = self.sensors.sens[idx][:, self.columns]  # (n, P, S, SLOT)
+        cfg = self.sensing
+        keys = cfg.keys[idx]
+        p, s = self._shape
+        noise = normals(keys, tick, p * s * 7).reshape(-1, p, s, 7)
+        sel = (lambda a: a[idx][:, None, None])  # noqa: E731  (n,) -> (n, 1, 1)
+        force = raw[..., OFF_FORCE] * np.maximum(0.0, 1.0 + sel(cfg.force_noise) * noise[..., 0])
+        felt = (raw[..., 0] > 0) & (force >= sel(cfg.threshold))
+        point = raw[..., OFF_POS:OFF_POS + 3] + sel(cfg.position_noise)[..., None] * noise[..., 1:4]
+        normal = raw[..., OFF_NORMAL:OFF_NORMAL + 3] + sel(cfg.normal_noise)[..., None] * noise[..., 4:7]
+        normal /= np.maximum(np.linalg.norm(normal, axis=-1, keepdims=True), 1e-12)
+        # the table: on its top plane, pressing down on it
+        table = (felt & (np.abs(point[..., 2] - sel(cfg.table_top)) <= sel(cfg.table_band))
+                 & (normal[..., 2] <= -TABLE_PRESS_COS))
+        obj = felt & ~table
+        f_obj = np.where(obj, force, 0.0)
+        self.force[idx] = f_obj.sum(axis=2)
+        self.found[idx] = obj.any(axis=2)
+        self.table[idx] = np.where(table, force, 0.0).sum(axis=2)
+        best = np.argmax(f_obj, axis=2)[..., None, None]  # (n, P, 1, 1) the strongest felt object contact
+        self.points[idx] = np.take_along_axis(point, best, axis=2)[:, :, 0]
+        self.normals[idx] = np.take_along_axis(normal, best, axis=2)[:, :, 0]
+
+    # -- as the closed loop asks --------------------------------------------------------------------
+    def touching(self, sims: np.ndarray, fingers: np.ndarray) -> np.ndarray:
+        """(r,) whether each row's finger feels the object."""
+        return self.found[sims, fingers]
+
+    def normal_force(self, sims: np.ndarray, fingers: np.ndarray) -> np.ndarray:
+        """(r,) each row's felt normal force on the object [N]."""
+        return self.force[sims, fingers]
+
+    def normal(self, sims: np.ndarray, fingers: np.ndarray) -> np.ndarray:
+        """(r, 3) each row's strongest felt contact's direction, from the finger into the object."""
+        return self.normals[sims, fingers]
+
+    def point(self, sims: np.ndarray, fingers: np.ndarray) -> np.ndarray:
+        """(r, 3) each row's strongest felt contact's point [m]."""
+        return self.points[sims, fingers]
+
+    def table_force(self, sims: np.ndarray, fingers: np.ndarray) -> np.ndarray:
+        """(r,) each row's felt normal force on the table [N]."""
+        return self.table[sims, fingers]
+
+    def palm_touching(self, sims: np.ndarray) -> np.ndarray:
+        """(s,) whether each simulation's palm feels the object."""
+        return self.found[sims, -1]
