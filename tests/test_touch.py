@@ -168,3 +168,24 @@ def test_the_controller_never_reads_the_objects_pose(tmp_path: Path, monkeypatch
     assert out[0].metrics.recentred_m is not None  # the touch moved the palm
     assert json.dumps(out[0].metrics.to_dict(), sort_keys=True) == json.dumps(out[1].metrics.to_dict(), sort_keys=True)
     assert out[0].ok == out[1].ok and out[0].reasons == out[1].reasons
+
+
+@pytest.mark.parametrize(("line", "message"), [
+    ("force_noise = -0.1", "[sensing] force_noise must be in [0, 1]"),
+    ("normal_noise = 2.0", "[sensing] normal_noise must be in [0, 1]"),
+    ("threshold = \"light\"", "[sensing] threshold must be a number"),
+    ("position_noise = nan", "[sensing] position_noise must be a finite number"),
+    ("latency = 0.07", "unknown key [sensing] 'latency' (allowed: threshold, force_noise"),
+])
+def test_a_bad_sensing_key_exits_2_with_one_line_and_writes_nothing(tmp_path: Path, capsys: pytest.CaptureFixture[str],
+                                                                    line: str, message: str) -> None:
+    from handsim.cli import main
+
+    text = (ROOT / "scenarios" / "pinch_sphere.toml").read_text().replace('model = "../models', f'model = "{MODELS}')
+    path = tmp_path / "bad.toml"
+    path.write_text(text + f"\n[sensing]\n{line}\n")
+    out = tmp_path / "out"
+    code = main(["run", str(path), "--out", str(out)])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and message in err[0], err
+    assert not out.exists()
