@@ -86,9 +86,10 @@ def test_the_felt_force_point_and_direction_carry_the_noise_asked_for() -> None:
     force, point, normal = [], [], []
     for k in range(4000):
         t.feel(k)
-        force.append(t.force[0, 0])
-        point.append(t.points[0, 0].copy())
-        normal.append(t.normals[0, 0].copy())
+        f_k, _, _, p_k, n_k = t.felt()
+        force.append(f_k[0, 0])
+        point.append(p_k[0, 0].copy())
+        normal.append(n_k[0, 0].copy())
     f, p, n = np.array(force), np.array(point), np.array(normal)
     # 4,000 ticks: each standard deviation within 5% (its standard error is 1.1%), each mean within 5 of its errors
     assert np.std(f) / 2.0 == pytest.approx(0.07, rel=0.05) and abs(f.mean() - 2.0) < 5 * 0.14 / np.sqrt(4000)
@@ -97,6 +98,58 @@ def test_the_felt_force_point_and_direction_carry_the_noise_asked_for() -> None:
     np.testing.assert_allclose(np.linalg.norm(n, axis=1), 1.0, atol=1e-12)
     # across the normal each axis tilts by about σ (the small-angle tilt of a normalised n + σ·z)
     np.testing.assert_allclose(np.arctan2(n[:, 1:], n[:, :1]).std(axis=0), 0.12, rtol=0.05)
+
+
+def _feel_dense(t: Touch, tick: int) -> tuple[np.ndarray, ...]:
+    """What ``Touch.feel`` computes, written over every slot (the specification: feel computes only
+    the slots holding a contact)."""
+    raw = t.sensors.sens[:, t.columns]
+    cfg, (p, s) = t.sensing, t._shape
+    noise = normals(cfg.keys, tick, p * s * 7).reshape(-1, p, s, 7)
+    sel = (lambda a: a[:, None, None])  # noqa: E731
+    force = raw[..., 1] * np.maximum(0.0, 1.0 + sel(cfg.force_noise) * noise[..., 0])
+    felt = (raw[..., 0] > 0) & (force >= sel(cfg.threshold))
+    point = raw[..., 4:7] + sel(cfg.position_noise)[..., None] * noise[..., 1:4]
+    normal = raw[..., 7:10] + sel(cfg.normal_noise)[..., None] * noise[..., 4:7]
+    normal /= np.maximum(np.linalg.norm(normal, axis=-1, keepdims=True), 1e-12)
+    table = felt & (np.abs(point[..., 2] - sel(cfg.table_top)) <= sel(cfg.table_band)) & (normal[..., 2] <= -np.cos(np.pi / 4))
+    obj = felt & ~table
+    f_obj = np.where(obj, force, 0.0)
+    best = np.argmax(f_obj, axis=2)[..., None, None]
+    return (f_obj.sum(axis=2), obj.any(axis=2), np.where(table, force, 0.0).sum(axis=2),
+            np.take_along_axis(point, best, axis=2)[:, :, 0], np.take_along_axis(normal, best, axis=2)[:, :, 0])
+
+
+def test_feeling_only_the_slots_that_hold_a_contact_is_feeling_them_all() -> None:
+    """On random readings of three simulations (contacts in some slots, on and off the table's
+    plane, forces at and under the threshold), every felt quantity equals the computation over
+    every slot, to the last bit but the sums' order (1e-15)."""
+    rng = np.random.default_rng(4)
+    parts, block = 3, CONTACT_SLOTS * SLOT
+    sens = SimpleNamespace(adr=np.arange(parts) * block, table_adr=parts * block + np.arange(parts) * block,
+                           sens=np.zeros((3, 2 * parts * block)))
+    one = lambda v: np.full(3, v)  # noqa: E731
+    t = Touch(sens, Sensing(threshold=one(0.01), force_noise=one(0.07), position_noise=one(0.001),  # type: ignore[arg-type]
+                            normal_noise=one(0.12), keys=np.array([sensing_key(k) for k in (0, 5, 9)], dtype=np.uint64),
+                            table_top=one(0.0), table_band=one(0.005)))
+    for tick in range(30):
+        sens.sens[:] = 0.0
+        for i, a in enumerate(np.concatenate([sens.adr, sens.table_adr])):
+            for k in range(CONTACT_SLOTS):
+                if rng.random() < 0.3:
+                    on_table = i >= parts and rng.random() < 0.7
+                    pos = [rng.uniform(-0.05, 0.05), rng.uniform(-0.05, 0.05), 0.001 if on_table else rng.uniform(0.0, 0.05)]
+                    nrm = [0.0, 0.0, -1.0] if on_table else list(rng.normal(size=3))
+                    sens.sens[:, a + k * SLOT: a + (k + 1) * SLOT] = [1.0, rng.choice([0.005, 0.02, 1.5]), 0, 0, *pos, *nrm]
+        t.feel(tick)
+        force, found, table, point, normal = _feel_dense(t, tick)
+        f_s, found_s, table_s, point_s, normal_s = t.felt()
+        np.testing.assert_allclose(f_s, force, rtol=0, atol=1e-15)
+        np.testing.assert_array_equal(found_s, found)
+        np.testing.assert_allclose(table_s, table, rtol=0, atol=1e-15)
+        np.testing.assert_array_equal(point_s[found], point[found])
+        np.testing.assert_array_equal(normal_s[found], normal[found])
+    assert found.any() and (table > 0).any() and not found.all()  # each kind met
 
 
 def test_a_finger_pressing_the_table_is_lifted_off_it_in_proportion() -> None:

@@ -40,18 +40,23 @@ def _mix(z: np.ndarray) -> np.ndarray:
     return z ^ (z >> np.uint64(31))
 
 
-def normals(keys: np.ndarray, tick: int, m: int) -> np.ndarray:
-    """(n, m) standard normal draws for simulations with ``keys`` (n,) uint64 at control tick
-    ``tick``: a function of (key, tick, index) alone (SplitMix64 counters, Box–Muller pairs)."""
-    half = (m + 1) // 2
-    ctr = keys[:, None] ^ (np.full(1, tick, dtype=np.uint64) * _TICK + np.arange(half, dtype=np.uint64)[None, :] * _GOLD)
+def draws(keys: np.ndarray, tick: int, index: np.ndarray) -> np.ndarray:
+    """Standard normal draws number ``index`` (r, m) of the simulations with ``keys`` (r,) uint64
+    at control tick ``tick``: a function of (key, tick, index) alone (SplitMix64 counters; draws
+    2j and 2j + 1 are one Box–Muller pair's)."""
+    pair = (np.asarray(index) // 2).astype(np.uint64)
+    ctr = keys[:, None] ^ (np.full(1, tick, dtype=np.uint64) * _TICK + pair * _GOLD)
     a = _mix(ctr)
     b = _mix(a)
     u1 = ((a >> np.uint64(11)).astype(np.float64) + 0.5) * 2.0**-53
     u2 = (b >> np.uint64(11)).astype(np.float64) * 2.0**-53
-    r = np.sqrt(-2.0 * np.log(u1))
-    out = np.stack([r * np.cos(2 * np.pi * u2), r * np.sin(2 * np.pi * u2)], axis=2).reshape(len(keys), 2 * half)
-    return out[:, :m]
+    r, angle = np.sqrt(-2.0 * np.log(u1)), 2 * np.pi * u2
+    return np.where(np.asarray(index) % 2 == 0, r * np.cos(angle), r * np.sin(angle))
+
+
+def normals(keys: np.ndarray, tick: int, m: int) -> np.ndarray:
+    """(n, m) the first ``m`` draws of each simulation at ``tick`` (``draws``)."""
+    return draws(keys, tick, np.broadcast_to(np.arange(m), (len(keys), m)))
 
 
 def sensing_key(seed: int) -> np.uint64:
@@ -108,54 +113,85 @@ class Touch:
         self.normals = np.tile([0.0, 0.0, -1.0], (n, p, 1))
         self.table = np.zeros((n, p))  # felt normal force on the table, per part [N]
         self._shape = (p, s)
+        self._tick, self._read = 0, True  # nothing felt before the first tick
 
-    def feel(self, tick: int, sims: np.ndarray | None = None) -> None:
-        """Read every part's contacts of simulations ``sims`` (None: all) after the last step."""
-        idx = slice(None) if sims is None else sims
-        raw = self.sensors.sens[idx][:, self.columns]  # (n, P, S, SLOT)
-        cfg = self.sensing
-        keys = cfg.keys[idx]
-        p, s = self._shape
-        noise = normals(keys, tick, p * s * 7).reshape(-1, p, s, 7)
-        sel = (lambda a: a[idx][:, None, None])  # noqa: E731  (n,) -> (n, 1, 1)
-        force = raw[..., OFF_FORCE] * np.maximum(0.0, 1.0 + sel(cfg.force_noise) * noise[..., 0])
-        felt = (raw[..., 0] > 0) & (force >= sel(cfg.threshold))
-        point = raw[..., OFF_POS:OFF_POS + 3] + sel(cfg.position_noise)[..., None] * noise[..., 1:4]
-        normal = raw[..., OFF_NORMAL:OFF_NORMAL + 3] + sel(cfg.normal_noise)[..., None] * noise[..., 4:7]
-        normal /= np.maximum(np.linalg.norm(normal, axis=-1, keepdims=True), 1e-12)
+    def feel(self, tick: int) -> None:
+        """The contacts after the last step are tick ``tick``'s: read when first asked for (a tick
+        whose closed loop rests, the hold, the descent, reads nothing)."""
+        self._tick, self._read = tick, False
+
+    def _feel(self) -> None:
+        """Read every simulation's and part's contacts. Only the slots holding a contact are drawn
+        for and computed (slot k of part p draws numbers 7 (p S + k) to 7 (p S + k) + 6 of its
+        simulation's tick: force, point, direction)."""
+        if self._read:
+            return
+        self._read, tick = True, self._tick
+        raw = self.sensors.sens[:, self.columns]  # (n, P, S, SLOT)
+        n, (p, s) = raw.shape[0], self._shape
+        self.force[:] = 0.0
+        self.found[:] = False
+        self.table[:] = 0.0
+        sim, part, slot = np.nonzero(raw[..., 0] > 0)
+        if not len(sim):
+            return
+        c, cfg = raw[sim, part, slot], self.sensing  # (K, SLOT) the contacts
+        z = draws(cfg.keys[sim], tick, 7 * (part * s + slot)[:, None] + np.arange(7))  # (K, 7)
+        force = c[:, OFF_FORCE] * np.maximum(0.0, 1.0 + cfg.force_noise[sim] * z[:, 0])
+        felt = force >= cfg.threshold[sim]
+        point = c[:, OFF_POS:OFF_POS + 3] + cfg.position_noise[sim, None] * z[:, 1:4]
+        normal = c[:, OFF_NORMAL:OFF_NORMAL + 3] + cfg.normal_noise[sim, None] * z[:, 4:7]
+        normal /= np.maximum(np.linalg.norm(normal, axis=1, keepdims=True), 1e-12)
         # the table: on its top plane, pressing down on it
-        table = (felt & (np.abs(point[..., 2] - sel(cfg.table_top)) <= sel(cfg.table_band))
-                 & (normal[..., 2] <= -TABLE_PRESS_COS))
+        table = felt & (np.abs(point[:, 2] - cfg.table_top[sim]) <= cfg.table_band[sim]) & (normal[:, 2] <= -TABLE_PRESS_COS)
         obj = felt & ~table
-        f_obj = np.where(obj, force, 0.0)
-        self.force[idx] = f_obj.sum(axis=2)
-        self.found[idx] = obj.any(axis=2)
-        self.table[idx] = np.where(table, force, 0.0).sum(axis=2)
-        best = np.argmax(f_obj, axis=2)[..., None, None]  # (n, P, 1, 1) the strongest felt object contact
-        self.points[idx] = np.take_along_axis(point, best, axis=2)[:, :, 0]
-        self.normals[idx] = np.take_along_axis(normal, best, axis=2)[:, :, 0]
+        group = sim * p + part  # (simulation, part), flat
+        self.table.ravel()[:] = np.bincount(group[table], weights=force[table], minlength=n * p)
+        if not obj.any():
+            return
+        g, f = group[obj], force[obj]
+        self.force.ravel()[:] = np.bincount(g, weights=f, minlength=n * p)
+        self.found.ravel()[g] = True
+        order = np.lexsort((-f, g))  # by group, the strongest first (ties: the lower slot, as MuJoCo sorts them)
+        first, at = np.unique(g[order], return_index=True)
+        best = np.flatnonzero(obj)[order[at]]
+        self.points.reshape(-1, 3)[first] = point[best]
+        self.normals.reshape(-1, 3)[first] = normal[best]
+
+    def felt(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """This tick's whole reading, (n, P) per simulation and part: the normal force on the
+        object [N], whether it is felt, the normal force on the table [N], and the strongest
+        object contact's point (n, P, 3) [m] and direction (n, P, 3) (where felt)."""
+        self._feel()
+        return self.force, self.found, self.table, self.points, self.normals
 
     # -- as the closed loop asks --------------------------------------------------------------------
     def touching(self, sims: np.ndarray, fingers: np.ndarray) -> np.ndarray:
         """(r,) whether each row's finger feels the object."""
+        self._feel()
         return self.found[sims, fingers]
 
     def normal_force(self, sims: np.ndarray, fingers: np.ndarray) -> np.ndarray:
         """(r,) each row's felt normal force on the object [N]."""
+        self._feel()
         return self.force[sims, fingers]
 
     def normal(self, sims: np.ndarray, fingers: np.ndarray) -> np.ndarray:
         """(r, 3) each row's strongest felt contact's direction, from the finger into the object."""
+        self._feel()
         return self.normals[sims, fingers]
 
     def point(self, sims: np.ndarray, fingers: np.ndarray) -> np.ndarray:
         """(r, 3) each row's strongest felt contact's point [m]."""
+        self._feel()
         return self.points[sims, fingers]
 
     def table_force(self, sims: np.ndarray, fingers: np.ndarray) -> np.ndarray:
         """(r,) each row's felt normal force on the table [N]."""
+        self._feel()
         return self.table[sims, fingers]
 
     def palm_touching(self, sims: np.ndarray) -> np.ndarray:
         """(s,) whether each simulation's palm feels the object."""
+        self._feel()
         return self.found[sims, -1]
