@@ -92,10 +92,14 @@ def raising_signals() -> Iterator[None]:
             if got:
                 raise Interrupted(got[0])
 
-    previous = {s: signal.signal(s, handler) for s in EXIT_INTERRUPTED}
+    # the handlers before, read before any is replaced: a signal arriving while they are
+    # replaced finds them all (it used to find ``previous`` unassigned: a NameError, not Interrupted)
+    previous = {s: signal.getsignal(s) for s in EXIT_INTERRUPTED}
     finder = _NextImport()
     sys.meta_path.insert(0, finder)
     try:
+        for s in EXIT_INTERRUPTED:
+            signal.signal(s, handler)
         yield
     finally:
         sys.meta_path.remove(finder)

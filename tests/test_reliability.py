@@ -290,3 +290,32 @@ def test_a_signal_swallowed_during_set_up_is_raised_again_at_the_next_import_and
                 _swallowing_signal()
                 reached.append("end of the block")
         assert reached[-1] == "end of the block" and flag == [signal.SIGINT, signal.SIGINT]
+
+
+def test_a_signal_arriving_while_the_handlers_are_installed_raises_interrupted(monkeypatch) -> None:
+    """A SIGINT delivered the moment ``raising_signals`` has installed its first handler (the
+    decomposition's test sent one then: its child had just started) is an ``Interrupted``, and the
+    handler that was there before (``catching_signals``' flag) sees it; it used to find the
+    handlers' table unassigned, a NameError that the run reported as a failed decomposition."""
+    from handsim.errors import Interrupted, catching_signals, raising_signals
+
+    install = signal.signal
+    delivered: list[int] = []
+
+    def installing(signum, handler):  # type: ignore[no-untyped-def]
+        before = install(signum, handler)
+        if signum == signal.SIGINT and callable(handler) and not delivered:
+            delivered.append(signum)
+            handler(signum, None)  # the signal arrives now
+        return before
+
+    flag: list[int] = []
+    with catching_signals(flag):
+        monkeypatch.setattr(signal, "signal", installing)
+        with pytest.raises(Interrupted):
+            with raising_signals():
+                pass
+        monkeypatch.setattr(signal, "signal", install)
+        # raising_signals' handler is gone with it: catching_signals' is back, it records, it does not raise
+        signal.getsignal(signal.SIGINT)(signal.SIGINT, None)  # type: ignore[operator]
+    assert delivered == [signal.SIGINT] and flag == [signal.SIGINT, signal.SIGINT]

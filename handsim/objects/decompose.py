@@ -134,10 +134,11 @@ def interruptible_coacd(vertices: np.ndarray, faces: np.ndarray, max_pieces: int
     """
     with tempfile.TemporaryDirectory(prefix="handsim-coacd-") as tmp:
         np.savez(Path(tmp) / "mesh.npz", vertices=vertices, faces=faces)
-        child = subprocess.Popen([sys.executable, "-m", "handsim.objects.decompose", tmp, str(max_pieces)],
-                                 stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+        child: subprocess.Popen[str] | None = None
         try:
-            with raising_signals():
+            with raising_signals():  # the child starts under it: a signal once it runs stops it
+                child = subprocess.Popen([sys.executable, "-m", "handsim.objects.decompose", tmp, str(max_pieces)],
+                                         stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
                 while True:
                     try:
                         child.wait(timeout=0.1)
@@ -145,7 +146,7 @@ def interruptible_coacd(vertices: np.ndarray, faces: np.ndarray, max_pieces: int
                     except subprocess.TimeoutExpired:
                         pass
         finally:
-            if child.poll() is None:
+            if child is not None and child.poll() is None:
                 child.kill()
                 child.wait()
         err = child.stderr.read() if child.stderr is not None else ""
