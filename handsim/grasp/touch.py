@@ -9,7 +9,7 @@ object. The hand's touches of itself are not among them (a hand tells a touch of
 twice, from the world's).
 
 The noise is drawn from the scenario's seed, the control tick and the contact's slot alone (a
-counter-based generator, ``normals``): a simulation feels the same in a batch of any size as on
+counter-based generator, ``draws``): a simulation feels the same in a batch of any size as on
 its own, and no draw depends on what another simulation felt.
 
 Nothing here reads the object's pose: only the hand's contact sensors (``ContactSensors``'s
@@ -24,7 +24,7 @@ import numpy as np
 
 from handsim.physics.sensors import CONTACT_SLOTS, OFF_FORCE, OFF_NORMAL, OFF_POS, SLOT, ContactSensors
 
-__all__ = ["Sensing", "Touch", "normals", "TABLE_PRESS_COS"]
+__all__ = ["Sensing", "Touch", "draws", "normals", "sensing_key", "TABLE_PRESS_COS"]
 
 TABLE_PRESS_COS = np.cos(np.pi / 4)  # a felt contact pressing down within 45° of the vertical, on the table's top, is the table's
 
