@@ -26,12 +26,7 @@ def add_contact_sensors(spec: mujoco.MjSpec, fingers: Sequence[str]) -> None:
     with the object; the object's deepest contact; and the deepest contact of all. The palm is the
     body welded to a mocap target (``palm_name``)."""
     xbody, body = mujoco.mjtObj.mjOBJ_XBODY, mujoco.mjtObj.mjOBJ_BODY
-    for f in fingers:
-        spec.add_sensor(name=f"contact_{f}", type=mujoco.mjtSensor.mjSENS_CONTACT, objtype=xbody,
-                        objname=finger_root(spec, f), reftype=body, refname=OBJECT_BODY,
-                        intprm=[_FOUND | _FORCE | _POS | _NORMAL, _MAXFORCE, CONTACT_SLOTS])
-    spec.add_sensor(name="contact_palm", type=mujoco.mjtSensor.mjSENS_CONTACT, objtype=body, objname=palm_name(spec),
-                    reftype=body, refname=OBJECT_BODY, intprm=[_FOUND | _FORCE | _POS | _NORMAL, _MAXFORCE, CONTACT_SLOTS])
+    _part_sensors(spec, fingers, "contact", body, OBJECT_BODY)
     spec.add_sensor(name="object_deepest", type=mujoco.mjtSensor.mjSENS_CONTACT, objtype=body, objname=OBJECT_BODY,
                     intprm=[_FOUND | _DIST, _MINDIST, 1])
     # the object's deepest contact with each finger's pad (its distal link: a compliant pulp), and
@@ -50,19 +45,24 @@ def add_contact_sensors(spec: mujoco.MjSpec, fingers: Sequence[str]) -> None:
                         objname=TABLE_GEOM, reftype=body, refname=OBJECT_BODY, intprm=[_FOUND | _DIST, _MINDIST, 1])
         # what each finger and the palm feel of the table (the controller's touch, handsim/grasp/touch.py,
         # reads these beside the object's, unlabelled)
-        geom = mujoco.mjtObj.mjOBJ_GEOM
-        for f in fingers:
-            spec.add_sensor(name=f"table_{f}", type=mujoco.mjtSensor.mjSENS_CONTACT, objtype=xbody,
-                            objname=finger_root(spec, f), reftype=geom, refname=TABLE_GEOM,
-                            intprm=[_FOUND | _FORCE | _POS | _NORMAL, _MAXFORCE, CONTACT_SLOTS])
-        spec.add_sensor(name="table_palm", type=mujoco.mjtSensor.mjSENS_CONTACT, objtype=body, objname=palm_name(spec),
-                        reftype=geom, refname=TABLE_GEOM, intprm=[_FOUND | _FORCE | _POS | _NORMAL, _MAXFORCE, CONTACT_SLOTS])
+        _part_sensors(spec, fingers, "table", mujoco.mjtObj.mjOBJ_GEOM, TABLE_GEOM)
         # the hand's (the palm's subtree: the palm and every finger) contacts with the table, their
         # normal forces: a person does not jam the hand into the table
         spec.add_sensor(name="table_hand", type=mujoco.mjtSensor.mjSENS_CONTACT, objtype=xbody, objname=palm_name(spec),
                         reftype=mujoco.mjtObj.mjOBJ_GEOM, refname=TABLE_GEOM,
                         intprm=[_FOUND | _FORCE, _MAXFORCE, CONTACT_SLOTS])
 
+
+
+def _part_sensors(spec: mujoco.MjSpec, fingers: Sequence[str], against: str, reftype: mujoco.mjtObj, refname: str) -> None:
+    """``{against}_{part}`` for each finger (the subtree of its first moving body) and the palm:
+    up to ``CONTACT_SLOTS`` of its contacts with ``refname`` (the strongest first), each found,
+    force, point and normal (``contact_addresses`` finds them)."""
+    parts = [(f, mujoco.mjtObj.mjOBJ_XBODY, finger_root(spec, f)) for f in fingers]
+    parts.append(("palm", mujoco.mjtObj.mjOBJ_BODY, palm_name(spec)))
+    for part, objtype, objname in parts:
+        spec.add_sensor(name=f"{against}_{part}", type=mujoco.mjtSensor.mjSENS_CONTACT, objtype=objtype, objname=objname,
+                        reftype=reftype, refname=refname, intprm=[_FOUND | _FORCE | _POS | _NORMAL, _MAXFORCE, CONTACT_SLOTS])
 
 
 def palm_name(spec: mujoco.MjSpec) -> str:
