@@ -140,6 +140,42 @@ def test_a_missing_mesh_ends_a_run_in_one_line_and_exit_2(tmp_path: Path) -> Non
     assert not (tmp_path / "out").exists()
 
 
+def _dome(path: Path, radius: float, height: float) -> None:
+    """A spherical cap ``height`` tall cut from a sphere of ``radius`` [m], lying on its base."""
+    c = radius - height  # the cut's height above the sphere's centre
+    ball = trimesh.creation.icosphere(subdivisions=4, radius=radius)
+    a = np.linspace(0, 2 * np.pi, 96, endpoint=False)
+    rim = np.column_stack([np.sqrt(radius**2 - c**2) * np.cos(a), np.sqrt(radius**2 - c**2) * np.sin(a), np.full_like(a, c)])
+    dome = trimesh.convex.convex_hull(np.vstack([ball.vertices[ball.vertices[:, 2] > c], rim]))
+    dome.apply_translation([0.0, 0.0, -c])
+    dome.export(path)
+
+
+def test_a_dome_the_grip_would_squeeze_out_of_the_hand_is_refused_naming_friction(tmp_path: Path) -> None:
+    """A low dome (a cap 2 cm tall of a sphere of 4 cm: 6.9 cm across) slopes at 30° or more
+    wherever a fingertip reaches it clear of the table, beyond half the friction cone at μ 0.6
+    (15.5°), the margin the planner keeps above an equator: a grasp there presses it out of the
+    hand, so it is refused before the run, one line naming the slope's bound and μ (a 6.9 cm
+    ball, the same width, is planned: the refusal is the slope's, not the size's)."""
+    _dome(tmp_path / "dome.stl", 0.04, 0.02)
+    path = tmp_path / "dome.toml"
+    path.write_text(f'[scenario]\nkind = "grasp"\nmodel = "{ROOT / "models/hand/scene_grasp.xml"}"\n'
+                    '[object]\nshape = "mesh"\nmesh = "dome.stl"\nmass = 0.1\nfriction = 0.6\n')
+    res = subprocess.run([sys.executable, "-m", "handsim", "run", str(path), "--out", str(tmp_path / "out")],
+                         capture_output=True, text=True)
+    lines = res.stderr.strip().splitlines()
+    assert res.returncode == 2 and len(lines) == 1, res.stderr
+    assert "squeeze it out of the hand" in lines[0] and "mu 0.6" in lines[0] and "6.9 x 6.9 x 2.0 cm" in lines[0], lines
+    assert not (tmp_path / "out").exists()
+    ball = tmp_path / "ball.stl"
+    trimesh.creation.icosphere(subdivisions=4, radius=0.0346).apply_translation([0, 0, 0.0346]).export(ball)
+    path.write_text(path.read_text().replace("dome.stl", "ball.stl"))
+    from handsim.config.scenario import load_scenario
+    from handsim.grasp.variant import GraspVariant
+
+    assert GraspVariant(load_scenario(path)).plan.fingers  # planned
+
+
 def test_a_minimal_mesh_scenario_runs_and_its_summary_says_what_was_chosen(tmp_path: Path) -> None:
     """[scenario] with kind and model, [object] with shape, mesh and mass: every other key
     defaulted. The 0.5 l bottle (6.5 cm across, 20.5 cm tall, standing, 0.53 kg full) is taken

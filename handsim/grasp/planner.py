@@ -402,13 +402,17 @@ def table_top(sim: Simulation) -> float:
     return float(sim.data.geom_xpos[table][2] + sim.model.geom_size[table][2]) if table >= 0 else -np.inf
 
 
-def _refusal(why: Refusals, grip_force: float) -> str:
+def _refusal(why: Refusals, grip_force: float, friction: float) -> str:
     """What stopped every candidate, in words, with what to change."""
     reason = why.main()
     if reason == "torque":
         f = min(why.strongest, key=lambda k: why.strongest[k] / max(why.asked[k], 1e-12))
         return (f"the servos' torque limits let {f} press at most {why.strongest[f]:.1f} N where it would touch, less than "
                 f"the {why.asked[f]:.1f} N planned ([grasp] grip_force = {grip_force:g} N): lower grip_force")
+    if "squeeze" in why.counts:  # a plan the geometry allowed, refused by friction: the most telling reason
+        return (f"where the fingertips reach it clear of the table its surface slopes towards the palm by more than "
+                f"half the friction cone (atan(mu) / 2 = {np.degrees(0.5 * np.arctan(friction)):.0f} deg at mu "
+                f"{friction:g}): the grip would squeeze it out of the hand")
     if reason == "table":
         return f"its contacts lie too low: a fingertip would come within {TABLE_CLEARANCE * 1e3:.0f} mm of the table"
     if reason == "path":
@@ -471,8 +475,10 @@ def plan_grasp(sim: Simulation, obj: GraspObject | TurnedObject, fingers: list[s
     torque_limit = {f: hand.torque_limits[k] for k, f in zip(idx, fingers)}
     centre = obj.centre
     top = centre[2] + obj.half_height
-    dims = ", ".join(f"{v:g}" for v in obj.size)
     shape = obj.shape.name
+    # what the refusals call it: a primitive by its size, a mesh by its extents
+    what = (f"{shape} of size [{', '.join(f'{v:g}' for v in obj.size)}] m" if obj.size else
+            f"{shape} of extents {' x '.join(f'{100 * v:.1f}' for v in obj.shape.extents)} cm")
     # Every active finger's plane upright (a thumb opposed); a finger's abduction stays at 0, an
     # idle thumb lies in the palm's plane.
     psi0 = np.zeros(len(joints))
@@ -511,7 +517,7 @@ def plan_grasp(sim: Simulation, obj: GraspObject | TurnedObject, fingers: list[s
     if missed:
         ys = ", ".join(f"{origin0[sim.finger_names.index(f), 1] + palm_y - palm0[1]:.3g}" for f in missed)
         half_y = obj.footprint[1]
-        raise MissedPlanes(f"{source}: [object] {shape} of size [{dims}] m is missed by the plane of finger(s) "
+        raise MissedPlanes(f"{source}: [object] {what} is missed by the plane of finger(s) "
                             f"{', '.join(missed)} (at y = {ys} m; the object spans y {centre[1] - half_y:.3g} .. "
                             f"{centre[1] + half_y:.3g} m across the fingers): a larger object, or fewer [grasp] fingers")
     order = sorted(zip(idx, fingers), key=lambda kf: sides[kf[1]] != majority)  # majority first
@@ -597,7 +603,12 @@ def plan_grasp(sim: Simulation, obj: GraspObject | TurnedObject, fingers: list[s
     # object's edge (a box 4% taller was planned 19 mm below its middle, and the little finger's
     # middle link, caught on the top edge, dropped it): there the contacts nearest the equator
     # are kept instead.
+    # The same bound holds for any outline, on the normals themselves: a plan whose grip presses
+    # the object away from the palm (``cage`` below -sin of half the friction cone's angle: a low
+    # dome's slope where the pads can reach it clear of the table, a mouse's back) would squeeze
+    # it out of the hand, and is refused.
     above = -0.5 * float(np.arctan(obj.friction))
+    squeeze_max = float(np.sin(-above))
     gaps = np.linspace(gap[0], gap[1], max(5, int(np.ceil((gap[1] - gap[0]) / GAP_STEP)) + 1))
 
     def at(phi: float) -> GraspPlan | None:
@@ -616,6 +627,9 @@ def plan_grasp(sim: Simulation, obj: GraspObject | TurnedObject, fingers: list[s
     below = np.linspace(0.0, phi_max, PHI_STEPS)
     for phi in [*below[::-1], *np.linspace(0.0, above, 3)[1:]]:
         best = at(float(phi))
+        if best is not None and cage(best) < -squeeze_max:
+            why.add("squeeze")  # its grip would press it out of the hand (a low dome's slope)
+            best = None
         if best is None:
             continue
         if phi <= 0.0 or cage(best) >= 0.5 * np.sin(phi):
@@ -625,13 +639,19 @@ def plan_grasp(sim: Simulation, obj: GraspObject | TurnedObject, fingers: list[s
             if plan is not None:
                 return plan
         return best
-    raise ScenarioError(f"{source}: [object] {shape} of size [{dims}] m: no palm placement lets "
-                        f"{', '.join(fingers)} grasp it: {_refusal(why, grip_force)}")
+    error = SqueezedOut if "squeeze" in why.counts else ScenarioError
+    raise error(f"{source}: [object] {what}: no palm placement lets "
+                        f"{', '.join(fingers)} grasp it: {_refusal(why, grip_force, obj.friction)}")
 
 
 
 class MissedPlanes(ScenarioError):
     """A finger's plane does not cut the object: the least informative refusal."""
+
+
+class SqueezedOut(ScenarioError):
+    """A placement the geometry allows whose grip would press the object out of the hand: the
+    most informative refusal (the object's slope against its friction, not the hand's reach)."""
 
 
 def finger_sets(sim: Simulation) -> list[list[str]]:
@@ -695,8 +715,9 @@ def plan_chosen(sim: Simulation, obj: GraspObject, fingers: list[str] | None, ap
     "auto"), best first, with ``fingers`` or, None, with each of ``finger_sets`` in turn, the
     first the planner can place (every finger's plane cuts the object and reaches its contact
     within its range and torque), turned into the world. ``grip_force`` None or 0: each set's
-    from ``load`` [N] (``grip_for_load``). Refused with the first approach's and
-    the first set's reason when none can.
+    from ``load`` [N] (``grip_for_load``). Refused, when none can, with the first placement
+    refused by friction alone (``SqueezedOut``), else the first approach's and the first set's
+    reason.
 
     Raises:
         ScenarioError: no approach and no finger set grasps it.
@@ -705,6 +726,7 @@ def plan_chosen(sim: Simulation, obj: GraspObject, fingers: list[str] | None, ap
     grips = {tuple(fs): grip_force if grip_force else grip_for_load(load, obj.friction, _pressing(sim, fs)) for fs in sets}
     first: ScenarioError | None = None  # the first refusal of a set whose planes all cut the object
     missed: ScenarioError | None = None
+    squeezed: ScenarioError | None = None  # the first refused by friction alone, said before the others
     tried = []
     for a in approaches(obj, approach):
         view = obj if a.name == "top" and a.yaw == 0 else TurnedObject(obj, a.rotation)
@@ -716,9 +738,11 @@ def plan_chosen(sim: Simulation, obj: GraspObject, fingers: list[str] | None, ap
                                            converge, floor=fl), a, obj.centre)
             except MissedPlanes as exc:
                 missed = missed or exc
+            except SqueezedOut as exc:
+                squeezed = squeezed or exc
             except ScenarioError as exc:
                 first = first or exc
-    first = first or missed
+    first = squeezed or first or missed
     assert first is not None
     also = "" if fingers else ", nor with fewer fingers (the thumb and every run of side-by-side fingers)"
     raise ScenarioError(f"{first} (approached {tried[0]}{also}; also tried: {', '.join(tried[1:]) or 'nothing else'})")

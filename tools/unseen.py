@@ -1,0 +1,180 @@
+"""Objects nobody here tuned for: everyday things the library does not hold, built at run time
+into a temporary directory (never shipped as scenarios, so that no rule is fitted to them), each
+run in a minimal scenario (the mesh, its mass and friction; every other key defaulted, the
+perturbation test included): ``python -m tools.unseen [OUT]`` prints their table in Markdown
+(docs/objects.md holds the last one).
+
+The set was written down, with its sizes, masses and frictions, before any of them was run; the
+first run found one rule missing (the dome, whose grip pressed it out of the hand, is refused
+now, naming why) and nothing was changed for the others.
+"""
+
+from __future__ import annotations
+
+import sys
+import tempfile
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import trimesh
+
+from handsim.errors import ScenarioError
+from tools.objects import revolve
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def pear() -> trimesh.Trimesh:
+    """A pear standing: 6.2 cm across, 9 cm tall, narrowing to its neck."""
+    t = np.linspace(0, np.pi, 48)
+    z = 0.045 * (1 - np.cos(t))
+    r = 0.033 * np.sin(t) * (1 - 0.45 * np.clip((z - 0.03) / 0.06, 0, 1))
+    return revolve([(0.0, 0.0)] + [(float(a), float(b)) for a, b in zip(r[1:-1], z[1:-1])] + [(0.0, float(z[-1]))])
+
+
+def lemon() -> trimesh.Trimesh:
+    """A lemon lying: an ellipsoid 7.6 × 5.6 × 5.6 cm."""
+    m = trimesh.creation.icosphere(subdivisions=4, radius=1.0)
+    m.apply_scale([0.038, 0.028, 0.028])
+    return m.apply_translation([0, 0, 0.028])
+
+
+def soap() -> trimesh.Trimesh:
+    """A bar of soap lying flat: 9 × 6 × 2.8 cm, its edges bevelled."""
+    pts = [trimesh.creation.box(extents=e).vertices for e in ([0.09, 0.054, 0.022], [0.084, 0.06, 0.022],
+                                                              [0.084, 0.054, 0.028])]
+    return trimesh.convex.convex_hull(np.concatenate(pts)).apply_translation([0, 0, 0.014])
+
+
+def cube() -> trimesh.Trimesh:
+    """A puzzle cube: 5.7 cm, sharp-edged."""
+    return trimesh.creation.box(extents=[0.057] * 3).apply_translation([0, 0, 0.0285])
+
+
+def yogurt() -> trimesh.Trimesh:
+    """A yogurt pot standing, lidded: 5.2 cm across at its base, 7.4 cm at its rim, 9 cm tall."""
+    return revolve([(0, 0), (0.026, 0), (0.035, 0.085), (0.037, 0.087), (0.037, 0.09), (0, 0.09)])
+
+
+def golf_ball() -> trimesh.Trimesh:
+    """A golf ball: 4.27 cm across (the rules' least)."""
+    return trimesh.creation.icosphere(subdivisions=4, radius=0.0214).apply_translation([0, 0, 0.0214])
+
+
+def pill_bottle() -> trimesh.Trimesh:
+    """A pill bottle standing: 4 cm across, its cap 4.2 cm, 7.5 cm tall."""
+    return revolve([(0, 0), (0.018, 0), (0.02, 0.002), (0.02, 0.06), (0.021, 0.062), (0.021, 0.075), (0, 0.075)])
+
+
+def duck() -> trimesh.Trimesh:
+    """A bath duck: an ellipsoid body 7 × 5.4 × 4.8 cm and a 3.2 cm head (it rests in its stable pose)."""
+    body = trimesh.creation.icosphere(subdivisions=3, radius=1.0)
+    body.apply_scale([0.035, 0.027, 0.024])
+    body.apply_translation([0, 0, 0.024])
+    head = trimesh.creation.icosphere(subdivisions=3, radius=0.016).apply_translation([0.022, 0, 0.052])
+    return body.union(head)
+
+
+def donut() -> trimesh.Trimesh:
+    """A doughnut lying: 9 cm across, 3 cm thick, its hole 3 cm."""
+    m = trimesh.creation.torus(major_radius=0.03, minor_radius=0.015, major_sections=48, minor_sections=20)
+    return m.apply_translation([0, 0, 0.015])
+
+
+def salt_shaker() -> trimesh.Trimesh:
+    """A salt shaker standing: a hexagonal prism 4.4 cm across its corners, 9 cm tall."""
+    return trimesh.creation.cylinder(radius=0.022, height=0.09, sections=6).apply_translation([0, 0, 0.045])
+
+
+def dome() -> trimesh.Trimesh:
+    """A low dome (a computer mouse's back, no sides): 11 × 6.2 × 3.5 cm, its slope 30° or more
+    wherever a pad can reach it clear of the table."""
+    m = trimesh.creation.icosphere(subdivisions=4, radius=1.0)
+    m.apply_scale([0.055, 0.031, 0.07])
+    v = m.vertices.copy()
+    v[:, 2] = np.maximum(v[:, 2] - 0.035, 0.0)
+    return trimesh.convex.convex_hull(v)
+
+
+def orange() -> trimesh.Trimesh:
+    """An orange: 7.6 cm across."""
+    return trimesh.creation.icosphere(subdivisions=4, radius=0.038).apply_translation([0, 0, 0.038])
+
+
+def tumbler() -> trimesh.Trimesh:
+    """A thick plastic tumbler standing, open: 6 cm across at its base, 8 cm at its rim, 9.5 cm tall."""
+    return revolve([(0, 0), (0.03, 0), (0.04, 0.095), (0.037, 0.095), (0.0275, 0.006), (0, 0.006)])
+
+
+def jam_jar() -> trimesh.Trimesh:
+    """A jam jar standing: 8 cm across, 11 cm tall, its lid 7.2 cm."""
+    return revolve([(0, 0), (0.038, 0), (0.04, 0.003), (0.04, 0.09), (0.036, 0.095), (0.036, 0.11), (0, 0.11)])
+
+
+@dataclass(frozen=True)
+class Unseen:
+    name: str
+    build: Callable[[], trimesh.Trimesh]
+    mass: float  # [kg]
+    friction: float  # skin against its surface
+    rest: str = "file"
+
+
+#: written down before any was run
+OBJECTS = [
+    Unseen("pear", pear, 0.18, 0.7), Unseen("lemon", lemon, 0.10, 0.7), Unseen("soap", soap, 0.12, 0.4),
+    Unseen("cube", cube, 0.10, 0.6), Unseen("yogurt", yogurt, 0.15, 0.5), Unseen("golf_ball", golf_ball, 0.046, 0.6),
+    Unseen("pill_bottle", pill_bottle, 0.05, 0.5), Unseen("duck", duck, 0.06, 0.8, rest="stable"),
+    Unseen("donut", donut, 0.07, 0.9), Unseen("salt_shaker", salt_shaker, 0.10, 0.5), Unseen("dome", dome, 0.10, 0.6),
+    Unseen("orange", orange, 0.20, 0.8), Unseen("tumbler", tumbler, 0.15, 0.6),
+    Unseen("jam_jar", jam_jar, 0.45, 0.5),
+]
+
+
+def main(argv: list[str]) -> int:
+    from handsim.runner import run_scenario
+
+    out = Path(argv[0]) if argv else Path(tempfile.mkdtemp(prefix="unseen-"))
+    out.mkdir(parents=True, exist_ok=True)
+    head = ("object", "extents [cm]", "mass [g]", "μ", "approach", "grasp", "fingers", "lift slip [mm]", "lift turn [°]",
+            "verdict")
+    rows = []
+    for obj in OBJECTS:
+        mesh = obj.build()
+        mesh.export(out / f"{obj.name}.stl")
+        rest = f'rest = "{obj.rest}"\n' if obj.rest != "file" else ""
+        path = out / f"{obj.name}.toml"
+        path.write_text(f'[scenario]\nkind = "grasp"\nmodel = "{ROOT / "models" / "hand" / "scene_grasp.xml"}"\n\n'
+                        f'[object]\nshape = "mesh"\nmesh = "{obj.name}.stl"\nmass = {obj.mass}\nfriction = {obj.friction}\n'
+                        f"{rest}")
+        ext = " × ".join(f"{100 * e:.1f}" for e in sorted(mesh.extents, reverse=True))
+        try:
+            s = run_scenario(path, out / obj.name, show_progress=False, force=True).summary
+        except ScenarioError as exc:  # refused before the run, with its reason
+            reason = str(exc).split(" grasp it: ")[-1].split(" (approached")[0]
+            rows.append((obj.name, ext, f"{1e3 * obj.mass:.0f}", f"{obj.friction:g}", "—", "—", "—", "—", "—",
+                         f"refused: {reason}"))
+            print(f"{obj.name}: refused", file=sys.stderr, flush=True)
+            continue
+        g, m = s.get("grasp", {}), s.get("metrics") or {}
+        turn = m.get("rotation_during_lift_rad")
+        rows.append((obj.name, ext, f"{1e3 * obj.mass:.0f}", f"{obj.friction:g}", g.get("approach", "—"),
+                     g.get("type", "—"), ", ".join(g.get("fingers", [])), f"{1e3 * (m.get('slip_during_lift_m') or 0):.1f}",
+                     f"{np.degrees(turn):.1f}" if turn is not None else "—",
+                     "ok" if s["ok"] else "FAILED: " + s["reasons"][0].split(" (")[0]))
+        print(f"{obj.name}: {rows[-1][-1]}", file=sys.stderr, flush=True)
+    print("| " + " | ".join(head) + " |")
+    print("|" + "---|" * len(head))
+    for r in rows:
+        print("| " + " | ".join(r) + " |")
+    ok = sum(r[-1] == "ok" for r in rows)
+    refused = sum(r[-1].startswith("refused") for r in rows)
+    print(f"\n{ok} of {len(rows)} ok, {refused} refused before the run with the reason, "
+          f"{len(rows) - ok - refused} failed with the reason")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main(sys.argv[1:]))
