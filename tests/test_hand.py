@@ -114,9 +114,8 @@ KNOWN_SWEEP_FAILURES: dict[tuple[str, str], dict[str, str]] = {
     ("pinch_sphere", "pose_errors"): {
         "[0.0, 0.01]": "told the sphere 1 cm off in y, the pinch whose thumb keeps clear of the table loses it in the lift "
                        "(the plan that held it jammed the thumb into the table with 34 N)",
-        "[0.0, -0.01]": "told the sphere 1 cm off in -y, with the hand's touch noise (a human's) the pinch turns 10-14° "
-                        "in the lift or loses the sphere (seed 0: its first touch felt 2.6 mm off along x and the palm "
-                        "re-centred there); noise-free it holds"},
+        # (told 1 cm off in -y it turned 10-14° in the lift with its fixed 4 N grip; from the load it holds)
+    },
 }
 # the noise seeds a shipped grasp fails (strict: a fix shows); every other grasp fails at most one
 KNOWN_SEED_FAILURES: dict[str, set[str]] = {}  # none now (the enveloping cylinder rolled 25-34° in the lift in
