@@ -110,13 +110,9 @@ def grasp_run(request, tmp_path_factory) -> dict:
 # a fix shows as an unexpected pass and the entry is removed.
 KNOWN_FAILURES: dict[str, str] = {}  # none now (the box turned 13° in the lift before the tips held their shape)
 # the pose errors a shipped grasp fails, by its position error (docs/grasping.md, "Known failures")
-KNOWN_SWEEP_FAILURES: dict[tuple[str, str], dict[str, str]] = {
-    ("pinch_sphere", "pose_errors"): {
-        "[0.0, 0.01]": "told the sphere 1 cm off in y, the pinch whose thumb keeps clear of the table loses it in the lift "
-                       "(the plan that held it jammed the thumb into the table with 34 N)",
-        # (told 1 cm off in -y it turned 10-14° in the lift with its fixed 4 N grip; from the load it holds)
-    },
-}
+KNOWN_SWEEP_FAILURES: dict[tuple[str, str], dict[str, str]] = {}  # none now (the pinch told the sphere 1 cm off
+# in y lost it in the lift, and in -y turned it 10-14°, with its fixed 4 N grip closed over 1.2 s; from the load,
+# closed over 0.8 s as the other grasps, it holds both)
 # the noise seeds a shipped grasp fails (strict: a fix shows); every other grasp fails at most one
 KNOWN_SEED_FAILURES: dict[str, set[str]] = {}  # none now (the enveloping cylinder rolled 25-34° in the lift in
 # seeds 2, 7 and 16 before its thumb, dragged away from the palm by the weight, was brought back)
