@@ -667,9 +667,9 @@ def test_abduction_turns_the_tripods_fingers_through_the_sphere_and_that_stiffen
     3 cm sphere, `abduction = "converge"`) the index and middle planes are turned towards the
     sphere's centre (to their ±20° limits here), and the grasp is ok. With the planes parallel the
     fingers press further out of their planes (the contact normals' out-of-plane components are
-    larger); pushed with gravity cancelled the converging one gives way no more; at μ 0.4, its grip
-    from the load, the converging grasp still holds (its fixed 1.5 N for μ 1 slid 11 mm and turned 23°
-    in the lift) (tripod_abduction.toml: the comparison over sizes and frictions)."""
+    larger); pushed with gravity cancelled the converging one gives way no more; at μ 0.4 (its grip
+    from the load, as at μ 1) the converging grasp still holds (tripod_abduction.toml: the comparison
+    over sizes and frictions)."""
     s = grasp_run["summary"]
     assert s["ok"], s["reasons"]
     sim = grasp_run["task"].sim
@@ -680,9 +680,7 @@ def test_abduction_turns_the_tripods_fingers_through_the_sphere_and_that_stiffen
     def run(name: str, abduction: str, friction: str = "1.0") -> tuple[dict, dict[str, float], float]:
         path = tmp_path / f"{name}.toml"
         changed = text.replace('abduction = "converge"', f'abduction = "{abduction}"')
-        if friction != "1.0":  # the shipped fixed grip is for μ 1; at another μ the grip from the load
-            changed = re.sub(r"(?m)^grip_force = .*$", "", changed.replace("friction = 1.0", f"friction = {friction}"))
-        path.write_text(changed)
+        path.write_text(changed.replace("friction = 1.0", f"friction = {friction}"))
         outcome = run_scenario(path, tmp_path / name, show_progress=False)
         summary, task = outcome.summary, outcome.task
         return summary, _out_of_plane(task.sim, summary), _worst_push(summary)
