@@ -13,7 +13,9 @@ import numpy as np
 import pytest
 import trimesh
 
+from handsim.config.scenario import load_scenario
 from handsim.errors import ScenarioError
+from handsim.grasp.variant import GraspVariant
 from handsim.objects.body import GraspObject
 from handsim.objects.scene import insert_object
 from handsim.objects.shapes.mesh import MeshShape
@@ -129,14 +131,23 @@ def test_a_scale_that_is_not_positive_is_refused() -> None:
         MeshShape.from_file(OBJECTS / "can.stl", scale=0.0)
 
 
-def test_a_missing_mesh_ends_a_run_in_one_line_and_exit_2(tmp_path: Path) -> None:
-    path = tmp_path / "gone.toml"
+def _minimal(path: Path, mesh: str, mass: float, extra: str = "") -> Path:
+    """A minimal mesh scenario at ``path``: kind, model, and the object's shape, mesh and mass."""
     path.write_text(f'[scenario]\nkind = "grasp"\nmodel = "{ROOT / "models/hand/scene_grasp.xml"}"\n'
-                    '[object]\nshape = "mesh"\nmesh = "gone.stl"\nmass = 0.1\n')
-    res = subprocess.run([sys.executable, "-m", "handsim", "run", str(path), "--out", str(tmp_path / "out")],
+                    f'[object]\nshape = "mesh"\nmesh = "{mesh}"\nmass = {mass}\n{extra}')
+    return path
+
+
+def _run_cli(path: Path, out: Path) -> tuple[int, list[str]]:
+    """``handsim run path --out out`` in a process of its own: its exit code and stderr's lines."""
+    res = subprocess.run([sys.executable, "-m", "handsim", "run", str(path), "--out", str(out)],
                          capture_output=True, text=True)
-    lines = res.stderr.strip().splitlines()
-    assert res.returncode == 2 and len(lines) == 1 and "gone.stl" in lines[0] and "does not exist" in lines[0], res.stderr
+    return res.returncode, res.stderr.strip().splitlines()
+
+
+def test_a_missing_mesh_ends_a_run_in_one_line_and_exit_2(tmp_path: Path) -> None:
+    code, lines = _run_cli(_minimal(tmp_path / "gone.toml", "gone.stl", 0.1), tmp_path / "out")
+    assert code == 2 and len(lines) == 1 and "gone.stl" in lines[0] and "does not exist" in lines[0], lines
     assert not (tmp_path / "out").exists()
 
 
@@ -158,22 +169,13 @@ def test_a_dome_the_grip_would_squeeze_out_of_the_hand_is_refused_naming_frictio
     hand, so it is refused before the run, one line naming the slope's bound and μ (a 6.9 cm
     ball, the same width, is planned: the refusal is the slope's, not the size's)."""
     _dome(tmp_path / "dome.stl", 0.04, 0.02)
-    path = tmp_path / "dome.toml"
-    path.write_text(f'[scenario]\nkind = "grasp"\nmodel = "{ROOT / "models/hand/scene_grasp.xml"}"\n'
-                    '[object]\nshape = "mesh"\nmesh = "dome.stl"\nmass = 0.1\nfriction = 0.6\n')
-    res = subprocess.run([sys.executable, "-m", "handsim", "run", str(path), "--out", str(tmp_path / "out")],
-                         capture_output=True, text=True)
-    lines = res.stderr.strip().splitlines()
-    assert res.returncode == 2 and len(lines) == 1, res.stderr
+    code, lines = _run_cli(_minimal(tmp_path / "dome.toml", "dome.stl", 0.1, "friction = 0.6\n"), tmp_path / "out")
+    assert code == 2 and len(lines) == 1, lines
     assert "squeeze it out of the hand" in lines[0] and "mu 0.6" in lines[0] and "6.9 x 6.9 x 2.0 cm" in lines[0], lines
     assert not (tmp_path / "out").exists()
-    ball = tmp_path / "ball.stl"
-    trimesh.creation.icosphere(subdivisions=4, radius=0.0346).apply_translation([0, 0, 0.0346]).export(ball)
-    path.write_text(path.read_text().replace("dome.stl", "ball.stl"))
-    from handsim.config.scenario import load_scenario
-    from handsim.grasp.variant import GraspVariant
-
-    assert GraspVariant(load_scenario(path)).plan.fingers  # planned
+    trimesh.creation.icosphere(subdivisions=4, radius=0.0346).apply_translation([0, 0, 0.0346]).export(tmp_path / "ball.stl")
+    ball = _minimal(tmp_path / "ball.toml", "ball.stl", 0.1, "friction = 0.6\n")
+    assert GraspVariant(load_scenario(ball)).plan.fingers  # planned
 
 
 def test_a_minimal_mesh_scenario_runs_and_its_summary_says_what_was_chosen(tmp_path: Path) -> None:
@@ -184,9 +186,7 @@ def test_a_minimal_mesh_scenario_runs_and_its_summary_says_what_was_chosen(tmp_p
     from its load; the verdict comes with its reasons. (With the default μ 1 the grip from the load
     is lighter than with the library's μ 0.6, and the bottle tilts in the lift: a known failure,
     docs/objects.md.)"""
-    path = tmp_path / "bottle.toml"
-    path.write_text(f'[scenario]\nkind = "grasp"\nmodel = "{ROOT / "models/hand/scene_grasp.xml"}"\n'
-                    f'[object]\nshape = "mesh"\nmesh = "{OBJECTS / "bottle.stl"}"\nmass = 0.53\n')
+    path = _minimal(tmp_path / "bottle.toml", str(OBJECTS / "bottle.stl"), 0.53)
     s = run_scenario(path, tmp_path / "out", show_progress=False).summary
     obj, grasp = s["object"], s["grasp"]
     assert obj["collision_pieces"] >= 2 and "cached" in obj["collision"]

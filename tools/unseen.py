@@ -13,15 +13,13 @@ from __future__ import annotations
 
 import sys
 import tempfile
-from collections.abc import Callable
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import trimesh
 
 from handsim.errors import ScenarioError
-from tools.objects import revolve
+from tools.objects import LibraryObject, revolve
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -113,23 +111,15 @@ def jam_jar() -> trimesh.Trimesh:
     return revolve([(0, 0), (0.038, 0), (0.04, 0.003), (0.04, 0.09), (0.036, 0.095), (0.036, 0.11), (0, 0.11)])
 
 
-@dataclass(frozen=True)
-class Unseen:
-    name: str
-    build: Callable[[], trimesh.Trimesh]
-    mass: float  # [kg]
-    friction: float  # skin against its surface
-    rest: str = "file"
-
-
 #: written down before any was run
 OBJECTS = [
-    Unseen("pear", pear, 0.18, 0.7), Unseen("lemon", lemon, 0.10, 0.7), Unseen("soap", soap, 0.12, 0.4),
-    Unseen("cube", cube, 0.10, 0.6), Unseen("yogurt", yogurt, 0.15, 0.5), Unseen("golf_ball", golf_ball, 0.046, 0.6),
-    Unseen("pill_bottle", pill_bottle, 0.05, 0.5), Unseen("duck", duck, 0.06, 0.8, rest="stable"),
-    Unseen("donut", donut, 0.07, 0.9), Unseen("salt_shaker", salt_shaker, 0.10, 0.5), Unseen("dome", dome, 0.10, 0.6),
-    Unseen("orange", orange, 0.20, 0.8), Unseen("tumbler", tumbler, 0.15, 0.6),
-    Unseen("jam_jar", jam_jar, 0.45, 0.5),
+    LibraryObject("pear", pear, 0.18, 0.7), LibraryObject("lemon", lemon, 0.10, 0.7),
+    LibraryObject("soap", soap, 0.12, 0.4), LibraryObject("cube", cube, 0.10, 0.6),
+    LibraryObject("yogurt", yogurt, 0.15, 0.5), LibraryObject("golf_ball", golf_ball, 0.046, 0.6),
+    LibraryObject("pill_bottle", pill_bottle, 0.05, 0.5), LibraryObject("duck", duck, 0.06, 0.8, rest="stable"),
+    LibraryObject("donut", donut, 0.07, 0.9), LibraryObject("salt_shaker", salt_shaker, 0.10, 0.5),
+    LibraryObject("dome", dome, 0.10, 0.6), LibraryObject("orange", orange, 0.20, 0.8),
+    LibraryObject("tumbler", tumbler, 0.15, 0.6), LibraryObject("jam_jar", jam_jar, 0.45, 0.5),
 ]
 
 

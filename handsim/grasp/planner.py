@@ -627,12 +627,13 @@ def plan_grasp(sim: Simulation, obj: GraspObject | TurnedObject, fingers: list[s
     below = np.linspace(0.0, phi_max, PHI_STEPS)
     for phi in [*below[::-1], *np.linspace(0.0, above, 3)[1:]]:
         best = at(float(phi))
-        if best is not None and cage(best) < -squeeze_max:
-            why.add("squeeze")  # its grip would press it out of the hand (a low dome's slope)
-            best = None
         if best is None:
             continue
-        if phi <= 0.0 or cage(best) >= 0.5 * np.sin(phi):
+        caged = cage(best)
+        if caged < -squeeze_max:
+            why.add("squeeze")  # its grip would press it out of the hand (a low dome's slope)
+            continue
+        if phi <= 0.0 or caged >= 0.5 * np.sin(phi):
             return best
         for lower in below[below < phi]:  # no cage: the contacts nearest the equator
             plan = at(float(lower))
@@ -641,7 +642,7 @@ def plan_grasp(sim: Simulation, obj: GraspObject | TurnedObject, fingers: list[s
         return best
     error = SqueezedOut if "squeeze" in why.counts else ScenarioError
     raise error(f"{source}: [object] {what}: no palm placement lets "
-                        f"{', '.join(fingers)} grasp it: {_refusal(why, grip_force, obj.friction)}")
+                f"{', '.join(fingers)} grasp it: {_refusal(why, grip_force, obj.friction)}")
 
 
 
