@@ -18,6 +18,7 @@ from handsim.grasp.closed_loop import (
     TickPlan,
 )
 from handsim.grasp.fingers import FingerRows
+from handsim.grasp.grip import GRIP_SAFETY, LoadCoupling
 from handsim.grasp.health import Health
 from handsim.grasp.phases import CLOSE, HOLD, LIFT, PHASES, SQUEEZE
 from handsim.grasp.plans import PlanCache
@@ -105,6 +106,7 @@ class FakeSensors:
         self.points = np.zeros((rows, 3))
         self.table = np.zeros(rows)
         self.palm = False
+        self.net = np.zeros(3)  # the hand's net force on the object [N]
 
     def touching(self, sims: np.ndarray, fingers: np.ndarray) -> np.ndarray:
         return self.found[fingers]
@@ -123,6 +125,9 @@ class FakeSensors:
 
     def palm_touching(self, sims: np.ndarray) -> np.ndarray:
         return np.full(len(sims), self.palm)
+
+    def net_force(self, sims: np.ndarray) -> np.ndarray:
+        return np.tile(self.net, (len(sims), 1))
 
 
 def _still_tips(sims: np.ndarray, fingers: np.ndarray) -> np.ndarray:
@@ -144,9 +149,10 @@ def _frames(sims: np.ndarray, fingers: np.ndarray) -> tuple[np.ndarray, np.ndarr
     return np.zeros((len(fingers), 3)), rot
 
 
-def _loop(rows: FingerRows, recentre: bool = False, obj: GraspObject | None = None) -> ClosedLoop:
+def _loop(rows: FingerRows, recentre: bool = False, obj: GraspObject | None = None,
+          coupling: LoadCoupling | None = None) -> ClosedLoop:
     obj = obj or GraspObject(make_shape("sphere", (0.02,)), 0.1, 1.0)
-    return ClosedLoop(rows, [obj], np.array([recentre]), np.array([False]))
+    return ClosedLoop(rows, [obj], np.array([recentre]), np.array([False]), coupling=coupling)
 
 
 def _plan(phase: int, targets: np.ndarray, before: np.ndarray | None = None, ends: bool = False) -> TickPlan:
@@ -326,3 +332,70 @@ def test_the_plan_cache_keeps_the_most_recently_used_plans_up_to_its_size() -> N
     assert made == ["a", "b", "c", "b"] and len(cache) == 2 and cache.hits == 1
     with pytest.raises(ValueError):
         PlanCache(size=0)
+
+
+# -- the grip and its load ----------------------------------------------------------------------
+def _coupling(planned: list[float], friction: float = 1.0, margin: float = 2.0, scale_max: float = 3.0,
+              alpha: float = 1.0) -> LoadCoupling:
+    """One simulation's coupling over rows pressing with ``planned`` [N]."""
+    return LoadCoupling(np.zeros(len(planned), dtype=int), np.array(planned), np.array([friction]), np.array([margin]),
+                        np.array([scale_max]), np.array([alpha]), 0.05)
+
+
+def test_the_grip_stands_while_the_felt_load_is_what_the_plan_was_sized_for_and_rises_with_a_heavier_one() -> None:
+    """Rows planned at 1 + 1 N (μ 1) carry 2 N of load by friction; with a margin of 2 for pushes
+    not yet felt and GRIP_SAFETY to spare, the plan expects to feel 2 / (2 × 1.5) = 0.67 N. Felt
+    at that (or under it, or 4 % over: the force loop's dead band is 5 %) the grip stands; felt
+    at twice it, the grip doubles: every row's force scaled alike, their balance kept."""
+    c = _coupling([1.0, 1.0])
+    expected = 2.0 / (2.0 * GRIP_SAFETY)
+    sims = np.array([0])
+    for load in (0.3, expected, 1.04 * expected):
+        assert not len(c.feel(sims, np.array([[0.0, 0.0, load]])))
+        assert c.scale[0] == 1.0
+    assert c.feel(sims, np.array([[0.0, 0.3 * expected, -2.0 * expected * np.sqrt(1 - 0.09 / 4)]])).tolist() == [0]
+    assert c.scale[0] == pytest.approx(2.0, rel=1e-12)  # the net force's size, whatever its direction
+    np.testing.assert_allclose(c.force(np.array([0, 1])), [2.0, 2.0], rtol=1e-12)
+
+
+def test_the_grip_never_falls_stops_at_the_hands_strength_and_friction_carries_nothing_without_friction() -> None:
+    c = _coupling([1.0, 1.0], scale_max=1.5)
+    sims = np.array([0])
+    c.feel(sims, np.array([[0.0, 0.0, 10.0]]))
+    assert c.scale[0] == 1.5, "at most scale_max"
+    c.feel(sims, np.array([[0.0, 0.0, 0.1]]))
+    assert c.scale[0] == 1.5, "a lighter load later: the grip stays"
+    c0 = _coupling([1.0, 1.0], friction=0.0)
+    assert not len(c0.feel(sims, np.array([[0.0, 0.0, 10.0]]))) and c0.scale[0] == 1.0
+
+
+def test_the_felt_load_is_filtered_through_the_grips_reflex_lag() -> None:
+    """With a filter gain of 0.25 a tick, a load stepping from the plan's to twice it reaches
+    the grip by 1 - 0.75^k of the step after k ticks (a one-tick blip of noise moves it a quarter),
+    the grip within the 5 % dead band under what it asks for."""
+    c = _coupling([1.0, 1.0], alpha=0.25)
+    expected = 2.0 / (2.0 * GRIP_SAFETY)
+    sims = np.array([0])
+    c.feel(sims, np.array([[0.0, 0.0, expected]]))
+    for k in range(1, 6):
+        c.feel(sims, np.array([[0.0, 0.0, 2.0 * expected]]))
+        assert c.load[0] == pytest.approx(expected * (2.0 - 0.75**k), rel=1e-12)
+        need = 2.0 - 0.75**k  # the scale the filtered load asks for: the grip follows it within the dead band
+        assert need / 1.05 <= c.scale[0] <= need
+
+
+def test_in_the_hold_a_grip_the_load_raised_is_regulated_and_one_it_did_not_stands_still() -> None:
+    rows, sensors = _rows(force=1.0), FakeSensors(2)
+    t = np.array([[0.05, 0.0], [0.05, 0.01]])
+    sensors.found[:] = True
+    sensors.force[:] = 1.0  # at the plan
+    still = _loop(rows, coupling=_coupling([1.0, 1.0]))
+    sensors.net[:] = [0.0, 0.0, 0.5]  # under what the plan expects
+    changed, _ = still.update(1, _plan(HOLD, t), sensors, np.array([True]), _frames, _still_tips)
+    assert not changed.any() and not still.offset.any()
+    raised = _loop(rows, coupling=_coupling([1.0, 1.0]))
+    sensors.net[:] = [0.0, 0.0, 4.0 / (2.0 * GRIP_SAFETY)]  # twice it: the grip doubles, each finger 1 N short
+    changed, _ = raised.update(1, _plan(HOLD, t), sensors, np.array([True]), _frames, _still_tips)
+    assert changed[0] and raised.coupling is not None and raised.coupling.scale[0] == pytest.approx(2.0)
+    step = min(FORCE_GAIN * 1.0, STEP_MAX)
+    np.testing.assert_allclose(raised.offset, [[step, 0.0], [step, 0.0]], atol=1e-15)  # both press further in

@@ -490,6 +490,42 @@ def test_the_closed_loop_squeezes_each_finger_to_its_planned_force(grasp_run) ->
         assert sensed["end_of_hold"][f] == pytest.approx(value, rel=0.02), "the sensor and the contact list agree"
 
 
+def test_the_hand_feels_the_held_objects_weight_as_its_load(grasp_run) -> None:
+    """At the end of the hold the load the hand feels (the net force of its contacts on the
+    object, each felt with a human fingertip's 7 % noise and filtered over the grip's 70 ms
+    reflex lag) is the object's weight within 10 %: the grip's internal forces cancel in it."""
+    s = grasp_run["summary"]
+    weight = s["object"]["mass_kg"] * 9.81
+    assert s["metrics"]["felt_load_n"] == pytest.approx(weight, rel=0.10)
+    assert s["metrics"]["grip_scale"] >= 1.0
+
+
+def test_a_grip_planned_for_half_the_weight_rises_with_the_felt_load_and_holds(tmp_path: Path) -> None:
+    """The pinch's planner told its sphere weighs half what it does (``[perception] mass_error =
+    -0.5``) plans half the grip. With the grip coupled to the felt load (the default) the grip
+    rises in the lift, as a person's does lifting an object heavier than it looked, each finger
+    regulated to its raised force, and the sphere survives the perturbation test; without it
+    (``load_coupling = false``) the grip stays as planned and a trial fails."""
+    text = (ROOT / "scenarios" / "pinch_sphere.toml").read_text().replace('model = "../models', f'model = "{MODELS}')
+    runs = {}
+    for coupled in (True, False):
+        path = tmp_path / f"told_half_{coupled}.toml"
+        path.write_text(text.replace("[grasp]", f"[grasp]\nload_coupling = {str(coupled).lower()}", 1)
+                        + "\n[perception]\nmass_error = -0.5\n")
+        runs[coupled] = run_scenario(path, tmp_path / f"out_{coupled}", show_progress=False).summary
+    off = runs[False]
+    assert off["metrics"]["grip_scale"] == 1.0 and not off["ok"]
+    assert any(r.startswith("perturbation") for r in off["reasons"]), off["reasons"]
+    on = runs[True]
+    assert on["ok"], on["reasons"]
+    scale = on["metrics"]["grip_scale"]
+    assert scale >= 1.5, "felt twice the weight told: the grip rose towards twice the plan's"
+    held = on["metrics"]["normal_force_n"]["end_of_hold"]
+    for f, plan in on["plan"]["fingers"].items():
+        # regulated to the raised grip: within the loop's 15 % of the lift's test above
+        assert held[f] == pytest.approx(plan["planned_force_N"] * scale, rel=0.15), (f, held[f], plan, scale)
+
+
 def test_the_planner_is_told_the_perceived_pose_and_the_physics_keeps_the_true_one(tmp_path: Path) -> None:
     from handsim.grasp import GraspVariant
 

@@ -45,9 +45,10 @@ def _sensors(parts: int = 2) -> SimpleNamespace:
     return SimpleNamespace(adr=adr, table_adr=table, sens=np.zeros((1, 2 * parts * block)))
 
 
-def _slot(sens: SimpleNamespace, start: int, k: int, force: float, pos: list[float], normal: list[float]) -> None:
+def _slot(sens: SimpleNamespace, start: int, k: int, force: float, pos: list[float], normal: list[float],
+          friction: tuple[float, float] = (0.0, 0.0), tangent: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> None:
     a = start + k * SLOT
-    sens.sens[0, a:a + SLOT] = [1.0, force, 0.0, 0.0, *pos, *normal]
+    sens.sens[0, a:a + SLOT] = [1.0, force, *friction, *pos, *normal, *tangent]
 
 
 def _sensing(**noise: float) -> Sensing:
@@ -77,6 +78,27 @@ def test_a_touch_is_felt_from_its_threshold_and_the_table_from_where_it_lies_not
     s.sens[0, s.adr[0] + 1] = 0.0009  # the object's contact now under the threshold
     t.feel(2)
     assert not t.touching(sims[:1], parts[:1])[0] and t.normal_force(sims[:1], parts[:1])[0] == 0.0
+
+
+def test_the_felt_net_force_is_the_contacts_force_vectors_summed_over_the_hand() -> None:
+    """A contact's force comes in its own frame (along the normal, the tangent and their cross
+    product): two fingers squeezing along ±x with 2 N, friction carrying 0.3 N up at each and
+    0.1 N along n × t at one, put (0, -0.1, 0.6) N on the object; the squeeze cancels. The table
+    is not the object's (not in the sum). ``ContactSensors`` sums the same vectors unfelt."""
+    from handsim.physics.sensors import ContactSensors
+
+    s = _sensors()
+    _slot(s, s.adr[0], 0, 2.0, [0.02, 0.0, 0.02], [1.0, 0.0, 0.0], (0.3, 0.1), (0.0, 0.0, 1.0))  # n × t = -y
+    _slot(s, s.adr[1], 0, 2.0, [-0.02, 0.0, 0.02], [-1.0, 0.0, 0.0], (0.3, 0.0), (0.0, 0.0, 1.0))
+    _slot(s, s.table_adr[0], 0, 1.5, [0.05, 0.0, 0.0005], [0.0, 0.0, -1.0], (0.5, 0.5), (1.0, 0.0, 0.0))
+    t = Touch(s, _sensing())  # type: ignore[arg-type]
+    t.feel(1)
+    np.testing.assert_allclose(t.net_force(np.array([0])), [[0.0, -0.1, 0.6]], atol=1e-15)
+    np.testing.assert_allclose(ContactSensors.net_force(s, np.array([0])), [[0.0, -0.1, 0.6]], atol=1e-15)  # type: ignore[arg-type]
+    noisy = Touch(s, _sensing(force=0.07))  # type: ignore[arg-type]
+    noisy.feel(1)
+    f = noisy.net_force(np.array([0]))[0]
+    assert f[0] != 0.0 and abs(f[0]) < 0.5, "each contact's force felt with its own noise: the squeeze no longer cancels exactly"
 
 
 def test_the_felt_force_point_and_direction_carry_the_noise_asked_for() -> None:
@@ -140,7 +162,8 @@ def test_feeling_only_the_slots_that_hold_a_contact_is_feeling_them_all() -> Non
                     on_table = i >= parts and rng.random() < 0.7
                     pos = [rng.uniform(-0.05, 0.05), rng.uniform(-0.05, 0.05), 0.001 if on_table else rng.uniform(0.0, 0.05)]
                     nrm = [0.0, 0.0, -1.0] if on_table else list(rng.normal(size=3))
-                    sens.sens[:, a + k * SLOT: a + (k + 1) * SLOT] = [1.0, rng.choice([0.005, 0.02, 1.5]), 0, 0, *pos, *nrm]
+                    force = rng.choice([0.005, 0.02, 1.5])
+                    sens.sens[:, a + k * SLOT: a + (k + 1) * SLOT] = [1.0, force, 0, 0, *pos, *nrm, 0, 0, 0]
         t.feel(tick)
         force, found, table, point, normal = _feel_dense(t, tick)
         f_s, found_s, table_s, point_s, normal_s = t.felt()

@@ -16,6 +16,10 @@ Every control tick from the close on, for each simulation that runs it (``[grasp
   keeps its place relative to the palm across the normal, and the grasp's mean drift along the
   normals, against the servos' yield to the object's weight (``TANGENT_GAIN``; in an enveloping
   grasp only what drags a tip away from the hand: its object settles onto the palm);
+- in the lift and the hold the grip follows the load (``handsim/grasp/grip.py``): a felt load
+  (the net force of the hand's contacts on the object) beyond the one the plan was sized for
+  raises the whole grip, the planned forces scaled alike; in the hold, where the commands
+  otherwise stand still, a grip so raised is regulated as in the lift;
 - a finger that feels the table is lifted off it: its target moves up (in its plane) by
   ``FORCE_GAIN`` per newton it presses the table with, as the force loop moves a finger short of
   its force (the table's planned force is none);
@@ -39,6 +43,7 @@ from typing import Protocol
 import numpy as np
 
 from handsim.grasp.fingers import FingerRows
+from handsim.grasp.grip import LoadCoupling
 from handsim.grasp.phases import CLOSE, HOLD, LIFT, PALM_RISE, SQUEEZE, min_jerk
 from handsim.objects.body import GraspObject
 
@@ -68,11 +73,13 @@ class Felt(Protocol):
     """What the closed loop reads of the contacts (``Touch``: as the hand feels them), per
     (simulation, finger) row: whether it feels the object (r,), its normal force on it (r,) [N],
     its strongest contact's direction into the object (r, 3) and point (r, 3) [m], its normal
-    force on the table (r,) [N]; and whether each simulation's palm feels the object."""
+    force on the table (r,) [N]; per simulation, whether its palm feels the object and the net
+    force its hand's contacts put on it (s, 3) [N]."""
 
     def touching(self, sims: np.ndarray, fingers: np.ndarray) -> np.ndarray: ...
 
     def normal_force(self, sims: np.ndarray, fingers: np.ndarray) -> np.ndarray: ...
+
 
     def normal(self, sims: np.ndarray, fingers: np.ndarray) -> np.ndarray: ...
 
@@ -81,6 +88,8 @@ class Felt(Protocol):
     def table_force(self, sims: np.ndarray, fingers: np.ndarray) -> np.ndarray: ...
 
     def palm_touching(self, sims: np.ndarray) -> np.ndarray: ...
+
+    def net_force(self, sims: np.ndarray) -> np.ndarray: ...
 
 
 Frames = Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]
@@ -126,6 +135,8 @@ class ClosedLoop:
             while it re-centres: else it drags the object along).
         reaction: (n,) ticks each simulation reads its first touch for before it re-centres (1:
             at once; ``[sensing] reaction_time``).
+        coupling: the grip's coupling to the felt load over the same rows (None: each finger's
+            planned force throughout).
 
     Attributes:
         shift: (n, 3) the palm's shift from its schedule [m].
@@ -135,8 +146,10 @@ class ClosedLoop:
     """
 
     def __init__(self, rows: FingerRows, perceived: Sequence[GraspObject], recentre: np.ndarray,
-                 palm_on_object: np.ndarray, reaction: np.ndarray | None = None) -> None:
+                 palm_on_object: np.ndarray, reaction: np.ndarray | None = None,
+                 coupling: LoadCoupling | None = None) -> None:
         self.rows = rows
+        self.coupling = coupling
         self.perceived = list(perceived)
         self.recentre_on = np.asarray(recentre, dtype=bool) & self._sim_closed(rows, len(perceived))
         self.palm_on_object = np.asarray(palm_on_object, dtype=bool)
@@ -220,6 +233,12 @@ class ClosedLoop:
         # in the squeeze and the lift, the planned force along the sensed normal, in the finger's
         # plane; in the hold the commands stand still (the held object comes to rest)
         regulate = found & ((phase == SQUEEZE) | (phase == LIFT))
+        if self.coupling is not None:
+            loaded = found & ((phase == LIFT) | (phase == HOLD))
+            if loaded.any():
+                held = np.unique(sims[loaded])
+                self.coupling.feel(held, sensors.net_force(held))
+                regulate |= loaded & (self.coupling.scale[sims] > 1.0)  # a raised grip is held in the hold too
         if regulate.any():
             sm, fg = sims[regulate], fingers[regulate]
             # the normal force (r,) [N] and slot 0's normal (r, 3), from the finger into the object
@@ -253,8 +272,8 @@ class ClosedLoop:
         """Nothing can change this tick: every active row is in the hold (where the commands stand
         still), none goes back to its plan, no palm is moving. (Phases only go forward, and what
         the update would still note, a touch, is read before the hold only.)"""
-        if not (phase[active] == HOLD).all() or self.resuming[active].any():
-            return False
+        if self.coupling is not None or not (phase[active] == HOLD).all() or self.resuming[active].any():
+            return False  # (the grip's coupling to the load feels the hold too)
         return not ((self.recentre_at >= 0) & (k - self.recentre_at <= RECENTRE_TICKS)).any()
 
     def _resume(self, r: np.ndarray, found: np.ndarray, planned: np.ndarray) -> np.ndarray:
@@ -278,8 +297,9 @@ class ClosedLoop:
         whose target moved."""
         _, axes = frames(sims, fingers)
         push = np.einsum("rik,ri->rk", axes, normal)  # the normal in the plane
-        err = self.rows.force[r] - force  # [N] short of the plan: push further in
-        err[np.abs(err) < FORCE_DEADBAND * self.rows.force[r]] = 0.0  # close enough: no new IK
+        goal = self.rows.force[r] if self.coupling is None else self.coupling.force(r)
+        err = goal - force  # [N] short of the plan: push further in
+        err[np.abs(err) < FORCE_DEADBAND * goal] = 0.0  # close enough: no new IK
         step = np.clip(FORCE_GAIN * err, -STEP_MAX, STEP_MAX)
         self.offset[r] = np.clip(self.offset[r] + step[:, None] * push, -OFFSET_MAX, OFFSET_MAX)
         return step != 0.0
@@ -427,6 +447,13 @@ class ClosedLoop:
                 self.touched[r] = False
                 out.extend(done.tolist())
         return np.array(sorted(set(out)), dtype=int)
+
+    def grip(self, i: int) -> tuple[float, float | None]:
+        """Simulation i's grip scale and its felt load [N] (None: never felt; ``LoadCoupling``)."""
+        if self.coupling is None:
+            return 1.0, None
+        load = float(self.coupling.load[i])
+        return float(self.coupling.scale[i]), (None if np.isnan(load) else load)
 
     def recentred(self, i: int) -> list[float] | None:
         """Simulation i's re-centring of the palm (x, y) [m], None where it did not move."""

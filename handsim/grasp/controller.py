@@ -19,8 +19,9 @@ import mujoco
 import mujoco.batch
 import numpy as np
 
-from handsim.grasp.closed_loop import PALM_RISE, ClosedLoop
+from handsim.grasp.closed_loop import FORCE_DEADBAND, PALM_RISE, ClosedLoop
 from handsim.grasp.fingers import FingerRows
+from handsim.grasp.grip import GRIP_MAX, LOAD_LAG, LoadCoupling
 from handsim.grasp.health import Health
 from handsim.grasp.monitor import GraspMonitor, GraspOutcome
 from handsim.grasp.phases import CLOSE, HOLD, PHASES
@@ -158,7 +159,7 @@ class GraspBatch:
                                np.array([v.config.grasp.recentre for v in self.variants]),
                                np.array([v.config.grasp.gap[1] <= PALM_RISE for v in self.variants]),
                                np.array([max(1, round(v.config.sensing.reaction_time * v.config.motion.control_rate))
-                                         for v in self.variants]))
+                                         for v in self.variants]), self._coupling())
         self.health.start(st.time)
         self.alive[:] = True
         self.phases: list[list[dict[str, Any]]] = [[] for _ in range(self.nsim)]
@@ -168,6 +169,21 @@ class GraspBatch:
         self._phase_done = self.schedule.phase_now.copy()
         for h in hooks:
             h.start(self)
+
+    def _coupling(self) -> LoadCoupling:
+        """The grip's coupling to the felt load over the batch's rows: each simulation's grip may
+        rise until its strongest pressing finger presses with ``GRIP_MAX`` (``[grasp]
+        load_coupling = false``: not at all), from the load its plan was sized for over the one
+        it expects to feel (``GraspVariant.load`` over ``expected_load``)."""
+        top = np.ones(self.nsim)
+        for i, v in enumerate(self.variants):
+            pressing = [fp.force for fp in v.plan.fingers.values() if not fp.balancing]
+            if v.config.grasp.load_coupling and pressing:
+                top[i] = GRIP_MAX / max(max(pressing), 1e-9)
+        tick = np.array([1.0 / v.config.motion.control_rate for v in self.variants])
+        margin = np.array([v.load / max(v.expected_load, 1e-12) for v in self.variants])
+        return LoadCoupling(self.rows.sim, self.rows.force, np.array([v.perceived.friction for v in self.variants]), margin,
+                            top, tick / (tick + LOAD_LAG), FORCE_DEADBAND)
 
     def _frames(self, sims: np.ndarray, fingers: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The plane frames of rows (simulation, finger) now: origins (r, 3), world-from-plane (r, 3, 2)."""
@@ -273,7 +289,7 @@ class GraspBatch:
         failed = self.health.failed
         for i, v in enumerate(self.variants):
             metrics = self.monitor.metrics(i, float(self.state.xpos[i, v.object_body, 2]), self.perturbation.get(i),
-                                           self.loop.recentred(i))
+                                           self.loop.recentred(i), self.loop.grip(i))
             reasons = [failed[i]] if i in failed else self.monitor.verdict(i, metrics)
             out.append(GraspOutcome(not reasons, reasons, metrics, self.phases[i], float(self.state.time[i]),
                                     failed=i in failed))

@@ -173,9 +173,10 @@ class GraspMonitor:
         self.contacts[i] = out
 
     def metrics(self, i: int, obj_z: float, perturbation: dict[str, Any] | None = None,
-                recentred: list[float] | None = None) -> GraspMetrics:
+                recentred: list[float] | None = None, grip: tuple[float, float | None] = (1.0, None)) -> GraspMetrics:
         """Simulation i's metrics, its object at height ``obj_z`` [m] at the end, with its
-        perturbation trials and its palm's re-centring (x, y) [m] (None: none)."""
+        perturbation trials, its palm's re-centring (x, y) [m] (None: none) and its grip's scale
+        and felt load [N] at the end (``LoadCoupling``; None: never felt)."""
         v = self.variants[i]
         lifted = not np.isnan(self.lift_slip[i])
         lift_slip = float(self.lift_slip[i]) if lifted else None
@@ -207,6 +208,8 @@ class GraspMonitor:
             ik_unconverged=int(self.unconverged[i]),
             perturbation=perturbation,
             recentred_m=recentred,
+            grip_scale=float(grip[0]),
+            felt_load_n=grip[1],
         )
 
     def verdict(self, i: int, metrics: GraspMetrics) -> list[str]:
@@ -298,6 +301,9 @@ class GraspMetrics:
         ik_unconverged: control ticks on which an IK row did not converge.
         perturbation: the perturbation trials after the hold (None: not run).
         recentred_m: the palm's re-centring (x, y) [m] (None: it did not move).
+        grip_scale: how much the felt load raised the planned grip by the end of the hold (1: not
+            at all; ``handsim/grasp/grip.py``).
+        felt_load_n: the load the hand felt at the end of the hold, filtered [N] (None: never felt).
     """
 
     lift_m: float
@@ -317,6 +323,8 @@ class GraspMetrics:
     ik_unconverged: int
     perturbation: dict[str, dict[str, Any]] | None
     recentred_m: list[float] | None
+    grip_scale: float
+    felt_load_n: float | None
 
     def to_dict(self) -> dict[str, Any]:
         return dataclasses.asdict(self)

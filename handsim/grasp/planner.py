@@ -39,13 +39,14 @@ import numpy as np
 from handsim.curves import paper_curve
 from handsim.errors import ScenarioError
 from handsim.grasp.approach import Approach, TurnedObject, approaches, floor, to_world
+from handsim.grasp.grip import grip_for_load
 from handsim.grasp.phases import PALM_RISE
 from handsim.objects.body import GraspObject
 from handsim.objects.shapes import Section
 from handsim.physics.simulation import Simulation
 from ik import Finger, IKResult, solve_exact
 
-__all__ = ["FingerPlan", "GraspPlan", "Refusals", "plan_grasp", "plan_chosen", "finger_sets", "grasp_type", "grip_for_load"]
+__all__ = ["FingerPlan", "GraspPlan", "Refusals", "plan_grasp", "plan_chosen", "finger_sets", "grasp_type"]
 
 PATH_POINTS = 25  # points of each approach path
 MIN_MARGIN = 0.05  # [rad] every target keeps this far from its joint limits
@@ -679,25 +680,6 @@ def finger_sets(sim: Simulation) -> list[list[str]]:
             sets.append((-n, float(np.mean([abs(origin[k][1] - thumb_y) for k in run])), run))
     sets.sort(key=lambda t: (t[0], t[1]))
     return [[sim.finger_names[k] for k in sorted(run + opposers)] for _, _, run in sets]
-
-
-GRIP_SAFETY = 1.5  # the grip exceeds what friction needs by half: a person's margin is 10-40 % above slip in a
-# steady lift (Westling & Johansson, "Factors influencing the force control during precision grip", Exp. Brain
-# Res. 1984), and the load here is taken without the cage a contact below the equator adds
-GRIP_MIN = 0.5  # [N] the least a finger presses with: ten times the force loop's deadband on it, felt by its sensor
-GRIP_MAX = 5.0  # [N] the most: a firm everyday grip a finger (a fingertip's maximal force is ten times it), and
-# what the pads' pulp carries within its depth here (the shipped pinch presses with 4 N)
-
-
-def grip_for_load(load: float, friction: float, pressing: int) -> float:
-    """The normal force each of ``pressing`` fingers presses with so that friction carries
-    ``load`` [N] with ``GRIP_SAFETY`` to spare: the opposing side presses back as hard, so the
-    contacts' normal forces sum to twice the pressing side's, and friction carries μ times
-    that (the Coulomb bound, with no help from the cage); within ``GRIP_MIN`` .. ``GRIP_MAX``
-    (frictionless: ``GRIP_MAX``)."""
-    if not friction > 0:
-        return GRIP_MAX  # friction carries nothing: as firmly as the hand grips (a cage may still hold it)
-    return float(np.clip(GRIP_SAFETY * load / (2.0 * friction * max(1, pressing)), GRIP_MIN, GRIP_MAX))
 
 
 def _pressing(sim: Simulation, fingers: list[str]) -> int:

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from handsim.physics.sensors import CONTACT_SLOTS, OFF_FORCE, OFF_NORMAL, OFF_POS, SLOT, ContactSensors
+from handsim.physics.sensors import CONTACT_SLOTS, OFF_FORCE, OFF_NORMAL, OFF_POS, OFF_TANGENT, SLOT, ContactSensors
 
 __all__ = ["Sensing", "Touch", "draws", "normals", "sensing_key", "TABLE_PRESS_COS"]
 
@@ -108,6 +108,7 @@ class Touch:
         self.columns = starts[:, :, None] + np.arange(SLOT)[None, None, :]  # (P, S, SLOT) what is read, per part and slot
         n, p, s = len(sensing.keys), *starts.shape
         self.force = np.zeros((n, p))  # felt normal force on the object, per part [N]
+        self.net = np.zeros((n, 3))  # the felt net force of the hand's contacts on the object [N]
         self.found = np.zeros((n, p), dtype=bool)
         self.points = np.zeros((n, p, 3))  # the strongest felt object contact's point [m] and direction
         self.normals = np.tile([0.0, 0.0, -1.0], (n, p, 1))
@@ -130,6 +131,7 @@ class Touch:
         raw = self.sensors.sens[:, self.columns]  # (n, P, S, SLOT)
         n, (p, s) = raw.shape[0], self._shape
         self.force[:] = 0.0
+        self.net[:] = 0.0
         self.found[:] = False
         self.table[:] = 0.0
         sim, part, slot = np.nonzero(raw[..., 0] > 0)
@@ -137,7 +139,8 @@ class Touch:
             return
         c, cfg = raw[sim, part, slot], self.sensing  # (K, SLOT) the contacts
         z = draws(cfg.keys[sim], tick, 7 * (part * s + slot)[:, None] + np.arange(7))  # (K, 7)
-        force = c[:, OFF_FORCE] * np.maximum(0.0, 1.0 + cfg.force_noise[sim] * z[:, 0])
+        gain = np.maximum(0.0, 1.0 + cfg.force_noise[sim] * z[:, 0])  # the skin feels a contact's force as a whole
+        force = c[:, OFF_FORCE] * gain
         felt = force >= cfg.threshold[sim]
         point = c[:, OFF_POS:OFF_POS + 3] + cfg.position_noise[sim, None] * z[:, 1:4]
         normal = c[:, OFF_NORMAL:OFF_NORMAL + 3] + cfg.normal_noise[sim, None] * z[:, 4:7]
@@ -151,6 +154,13 @@ class Touch:
             return
         g, f = group[obj], force[obj]
         self.force.ravel()[:] = np.bincount(g, weights=f, minlength=n * p)
+        # each contact's force as a vector (normal and friction: the skin feels its direction, Birznieks
+        # et al. 2001), summed over the hand: the grip's internal forces cancel, the load remains
+        n_c, t_c = c[obj, OFF_NORMAL:OFF_NORMAL + 3], c[obj, OFF_TANGENT:OFF_TANGENT + 3]
+        vec = (c[obj, OFF_FORCE, None] * n_c + c[obj, OFF_FORCE + 1, None] * t_c
+               + c[obj, OFF_FORCE + 2, None] * np.cross(n_c, t_c)) * gain[obj, None]
+        for axis in range(3):
+            self.net[:, axis] = np.bincount(sim[obj], weights=vec[:, axis], minlength=n)
         self.found.ravel()[g] = True
         order = np.lexsort((-f, g))  # by group, the strongest first (ties: the lower slot, as MuJoCo sorts them)
         first, at = np.unique(g[order], return_index=True)
@@ -175,6 +185,12 @@ class Touch:
         """(r,) each row's felt normal force on the object [N]."""
         self._feel()
         return self.force[sims, fingers]
+
+    def net_force(self, sims: np.ndarray) -> np.ndarray:
+        """(s, 3) the felt net force of each simulation's hand on the object, its contacts' felt
+        force vectors summed [N]: the load its grip carries (Johansson & Westling's load force)."""
+        self._feel()
+        return self.net[sims]
 
     def normal(self, sims: np.ndarray, fingers: np.ndarray) -> np.ndarray:
         """(r, 3) each row's strongest felt contact's direction, from the finger into the object."""

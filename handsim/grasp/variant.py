@@ -29,7 +29,8 @@ from ik.mjcf import finger_names
 
 def perceive(obj: GraspObject, p: Any, seed: int) -> tuple[GraspObject, tuple[float, float, float]]:
     """The object as the planner is told it, and the error (dx [m], dy [m], dyaw [rad]): the
-    scenario's fixed errors plus Gaussian noise drawn from its seed (its own stream)."""
+    scenario's fixed errors plus Gaussian noise drawn from its seed (its own stream); its mass
+    told with ``mass_error``."""
     dx, dy = p.position_error
     dyaw = p.yaw_error
     sxy, syaw = p.noise
@@ -37,7 +38,8 @@ def perceive(obj: GraspObject, p: Any, seed: int) -> tuple[GraspObject, tuple[fl
         rng = np.random.default_rng((seed, 0x9E3779B9))
         nx, ny, nyaw = rng.normal(0.0, 1.0, 3)
         dx, dy, dyaw = dx + sxy * nx, dy + sxy * ny, dyaw + syaw * nyaw
-    told = dataclasses.replace(obj, position=(obj.position[0] + dx, obj.position[1] + dy))
+    told = dataclasses.replace(obj, position=(obj.position[0] + dx, obj.position[1] + dy),
+                               mass=obj.mass * (1.0 + p.mass_error))
     return told, (float(dx), float(dy), float(dyaw))
 
 
@@ -103,7 +105,9 @@ class GraspVariant:
         push = ev.perturbation_g if ev.perturbation else 0.0
         g_abs = float(np.linalg.norm(model.opt.gravity))
         twist = push * ev.torque_arm / max(min(self.perceived.footprint), 1e-3)
-        self.load = self.obj.mass * (g_abs * (1 + push + twist) + accel)  # [N]
+        told = self.perceived.mass  # the planner's: [perception] mass_error
+        self.load = told * (g_abs * (1 + push + twist) + accel)  # [N]
+        self.expected_load = told * (g_abs + accel)  # [N] what the lift itself brings: the weight, the acceleration
 
         def plan() -> GraspPlan:
             return plan_chosen(self.sim, self.perceived, self.active if g.fingers else None, g.approach, g.grip_force,

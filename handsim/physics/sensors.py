@@ -12,10 +12,13 @@ from handsim.physics.names import OBJECT_BODY, TABLE_GEOM
 from ik.mjcf import chain_joints
 
 CONTACT_SLOTS = 8  # contacts a contact sensor reports per finger (the largest forces first)
-_FOUND, _FORCE, _DIST, _POS, _NORMAL = 1, 2, 8, 16, 32  # mjtConDataField bits: found, force (3), dist, pos (3), normal (3)
-SLOT = _SLOT = 10  # floats per contact of a finger's sensor, in MuJoCo's order: found, force (3), pos (3), normal (3)
+# mjtConDataField bits: found, force (3), dist, pos (3), normal (3), tangent (3)
+_FOUND, _FORCE, _DIST, _POS, _NORMAL, _TANGENT = 1, 2, 8, 16, 32, 64
+# floats per contact of a finger's sensor, in MuJoCo's order: found, force (3: in the contact's frame, along its
+# normal, its tangent and their cross product), pos (3), normal (3), tangent (3)
+SLOT = _SLOT = 13
 _TABLE_SLOT = 4  # floats per contact of the hand's table sensor: found, force (3)
-OFF_FORCE, OFF_POS, OFF_NORMAL = 1, 4, 7  # where each field starts within a slot
+OFF_FORCE, OFF_POS, OFF_NORMAL, OFF_TANGENT = 1, 4, 7, 10  # where each field starts within a slot
 _MINDIST, _MAXFORCE = 1, 2  # contact sensor reductions
 
 
@@ -57,12 +60,13 @@ def add_contact_sensors(spec: mujoco.MjSpec, fingers: Sequence[str]) -> None:
 def _part_sensors(spec: mujoco.MjSpec, fingers: Sequence[str], against: str, reftype: mujoco.mjtObj, refname: str) -> None:
     """``{against}_{part}`` for each finger (the subtree of its first moving body) and the palm:
     up to ``CONTACT_SLOTS`` of its contacts with ``refname`` (the strongest first), each found,
-    force, point and normal (``contact_addresses`` finds them)."""
+    force, point, normal and tangent (``contact_addresses`` finds them)."""
     parts = [(f, mujoco.mjtObj.mjOBJ_XBODY, finger_root(spec, f)) for f in fingers]
     parts.append(("palm", mujoco.mjtObj.mjOBJ_BODY, palm_name(spec)))
     for part, objtype, objname in parts:
+        fields = _FOUND | _FORCE | _POS | _NORMAL | _TANGENT
         spec.add_sensor(name=f"{against}_{part}", type=mujoco.mjtSensor.mjSENS_CONTACT, objtype=objtype, objname=objname,
-                        reftype=reftype, refname=refname, intprm=[_FOUND | _FORCE | _POS | _NORMAL, _MAXFORCE, CONTACT_SLOTS])
+                        reftype=reftype, refname=refname, intprm=[fields, _MAXFORCE, CONTACT_SLOTS])
 
 
 def palm_name(spec: mujoco.MjSpec) -> str:
@@ -133,6 +137,16 @@ class ContactSensors:
         """(r,) each row's finger's normal force on the object, over its contacts [N]."""
         slots = self.adr[fingers][:, None] + _SLOT * np.arange(CONTACT_SLOTS)[None, :]
         return self.sens[sims[:, None], slots + OFF_FORCE].sum(axis=1)
+
+    def net_force(self, sims: np.ndarray) -> np.ndarray:
+        """(s, 3) the net force of each simulation's hand (its fingers and palm) on the object, over
+        their contacts [N] (a contact's force is in its own frame: along its normal, its tangent and
+        their cross product)."""
+        slots = (self.adr[:, None] + _SLOT * np.arange(CONTACT_SLOTS)[None, :]).ravel()
+        c = self.sens[np.asarray(sims)[:, None, None], slots[None, :, None] + np.arange(_SLOT)[None, None, :]]
+        n, t = c[..., OFF_NORMAL:OFF_NORMAL + 3], c[..., OFF_TANGENT:OFF_TANGENT + 3]
+        f = c[..., OFF_FORCE, None] * n + c[..., OFF_FORCE + 1, None] * t + c[..., OFF_FORCE + 2, None] * np.cross(n, t)
+        return np.asarray((f * (c[..., :1] > 0)).sum(axis=1))
 
     def normal(self, sims: np.ndarray, fingers: np.ndarray) -> np.ndarray:
         """(r, 3) each row's strongest contact's unit normal, from the finger into the object."""

@@ -135,6 +135,11 @@ class GraspTable:
                             "(taller than its narrower footprint is wide), else from above first")
     recentre: bool = key("bool", True, doc="closed loop: the first touch re-centres the palm on the object sensed "
                                             "off its perceived pose")
+    load_coupling: bool = key("bool", True,
+                              doc="closed loop: in the lift and the hold the grip rises with the load each finger "
+                                  "feels (the net force of its contacts on the object) where it exceeds what the plan "
+                                  "was sized for, as a person's does: every finger's force scaled alike, a pressing "
+                                  "finger at most 5 N (false: the planned forces throughout)")
     loop: str = key("string", "closed", check=one_of("open", "closed"),
                     doc="open: follow the plan; closed: stop each finger where it touches, then, in the squeeze and "
                         "lift, reach its planned normal force by moving its target along the sensed contact normal")
@@ -201,7 +206,7 @@ class EvaluationTable:
 
 @dataclass(frozen=True)
 class PerceptionTable:
-    """``[perception]``: what the planner is told of the object's pose. The physics has the true pose
+    """``[perception]``: what the planner is told of the object's pose and mass. The physics has the true ones
     (``[object] position``, axes aligned); the planner is told it shifted by ``position_error`` and
     turned by ``yaw_error``, plus noise drawn from the scenario's seed."""
 
@@ -209,6 +214,9 @@ class PerceptionTable:
     yaw_error: float = key("number", 0.0, check=between(-3.1416, 3.1416), doc="yaw told to the planner [rad]")
     noise: tuple[float, ...] = key("numbers", [0.0, 0.0], length=2, check=all_nonnegative,
                                    doc="(σ_xy [m], σ_yaw [rad]) of Gaussian errors added, from the seed")
+    mass_error: float = key("number", 0.0, check=between(-0.9, 9.0),
+                            doc="relative error of the mass told to the planner, which sizes the grip from it "
+                                "(-0.5: told half the mass; the physics keeps the true one)")
 
 
 @dataclass(frozen=True)
