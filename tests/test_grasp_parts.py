@@ -345,16 +345,19 @@ def _coupling(planned: list[float], friction: float = 1.0, margin: float = 2.0, 
 def test_the_grip_stands_while_the_felt_load_is_what_the_plan_was_sized_for_and_rises_with_a_heavier_one() -> None:
     """Rows planned at 1 + 1 N (μ 1) carry 2 N of load by friction; with a margin of 2 for pushes
     not yet felt and GRIP_SAFETY to spare, the plan expects to feel 2 / (2 × 1.5) = 0.67 N. Felt
-    at that (or under it, or 4 % over: the force loop's dead band is 5 %) the grip stands; felt
-    at twice it, the grip doubles: every row's force scaled alike, their balance kept."""
+    at that (or under it, or 4 % over: the force loop's dead band is 5 %), or pressing the object
+    down, the grip stands; felt lifting twice it, the grip doubles: every row's force scaled
+    alike, their balance kept."""
     c = _coupling([1.0, 1.0])
     expected = 2.0 / (2.0 * GRIP_SAFETY)
     sims = np.array([0])
     for load in (0.3, expected, 1.04 * expected):
         assert not len(c.feel(sims, np.array([[0.0, 0.0, load]])))
         assert c.scale[0] == 1.0
-    assert c.feel(sims, np.array([[0.0, 0.3 * expected, -2.0 * expected * np.sqrt(1 - 0.09 / 4)]])).tolist() == [0]
-    assert c.scale[0] == pytest.approx(2.0, rel=1e-12)  # the net force's size, whatever its direction
+    # pressed down (into the table) or sideways: the table's load, not the grip's
+    assert not len(c.feel(sims, np.array([[3.0, 1.0, -5.0]]))) and c.scale[0] == 1.0
+    assert c.feel(sims, np.array([[0.3, 0.0, 2.0 * expected]])).tolist() == [0]
+    assert c.scale[0] == pytest.approx(2.0, rel=1e-12)  # the upward part: what lifts it
     np.testing.assert_allclose(c.force(np.array([0, 1])), [2.0, 2.0], rtol=1e-12)
 
 

@@ -467,12 +467,13 @@ def test_the_closed_loop_squeezes_each_finger_to_its_planned_force(grasp_run) ->
     s = grasp_run["summary"]
     sensed = s["metrics"]["normal_force_n"]
     short = []
+    scale = s["metrics"]["grip_scale"]  # the felt load may have raised the grip (tested below)
     for f, plan in s["plan"]["fingers"].items():
         if plan["balancing"] or f not in sensed["last_0.3_s_of_lift_mean"]:
             continue
         mean = sensed["last_0.3_s_of_lift_mean"][f]
-        if mean != pytest.approx(plan["planned_force_N"], rel=0.15, abs=0.1):
-            short.append((f, mean, plan["planned_force_N"]))
+        if mean != pytest.approx(plan["planned_force_N"] * scale, rel=0.15, abs=0.1):
+            short.append((f, mean, plan["planned_force_N"] * scale))
     if grasp_run["name"] == "box_grasp" and short:  # known: docs/grasping.md, "Known failures"
         # (the lift's shape-keeping holds the box in place, 2 mm of slip instead of 11: its five
         # flat contacts cannot all keep their planned forces as well; measured 26% and 0.18 N off
@@ -491,9 +492,10 @@ def test_the_closed_loop_squeezes_each_finger_to_its_planned_force(grasp_run) ->
 
 
 def test_the_hand_feels_the_held_objects_weight_as_its_load(grasp_run) -> None:
-    """At the end of the hold the load the hand feels (the net force of its contacts on the
-    object, each felt with a human fingertip's 7 % noise and filtered over the grip's 70 ms
-    reflex lag) is the object's weight within 10 %: the grip's internal forces cancel in it."""
+    """At the end of the hold the load the hand feels (the upward part of the net force of its
+    contacts on the object, each felt with a human fingertip's 7 % noise and filtered over the
+    grip's 70 ms reflex lag) is the object's weight within 10 %: the grip's internal forces cancel
+    in it."""
     s = grasp_run["summary"]
     weight = s["object"]["mass_kg"] * 9.81
     assert s["metrics"]["felt_load_n"] == pytest.approx(weight, rel=0.10)

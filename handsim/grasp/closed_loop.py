@@ -16,10 +16,10 @@ Every control tick from the close on, for each simulation that runs it (``[grasp
   keeps its place relative to the palm across the normal, and the grasp's mean drift along the
   normals, against the servos' yield to the object's weight (``TANGENT_GAIN``; in an enveloping
   grasp only what drags a tip away from the hand: its object settles onto the palm);
-- in the lift and the hold the grip follows the load (``handsim/grasp/grip.py``): a felt load
-  (the net force of the hand's contacts on the object) beyond the one the plan was sized for
-  raises the whole grip, the planned forces scaled alike; in the hold, where the commands
-  otherwise stand still, a grip so raised is regulated as in the lift;
+- in the lift and the hold the grip follows the load (``handsim/grasp/grip.py``): a felt lifting load
+  (the upward part of the net force of the hand's contacts on the object) beyond the load the plan
+  was sized for raises the whole grip, the planned forces scaled alike; in the hold, where the
+  commands otherwise stand still, a grip so raised is regulated as in the lift;
 - a finger that feels the table is lifted off it: its target moves up (in its plane) by
   ``FORCE_GAIN`` per newton it presses the table with, as the force loop moves a finger short of
   its force (the table's planned force is none);

@@ -6,9 +6,10 @@ Two parts, the same rule:
 - planned (``grip_for_load``): before the touch, from what the object is expected to weigh and the
   load the run will put on it (its weight, the lift's acceleration, the perturbation test's push
   and twist), each finger's normal force such that friction carries it ``GRIP_SAFETY`` times over;
-- felt (``LoadCoupling``): in the lift and the hold, the load the hand feels (the net force of its
-  contacts on the object) raises the whole grip when it exceeds the load the plan was sized for,
-  as a person's grip rises within 0.1 s of lifting an object heavier than it looked: every finger's
+- felt (``LoadCoupling``): in the lift and the hold, the load the hand feels (the upward part of
+  the net force of its contacts on the object: what lifts it) raises the whole grip when it
+  exceeds the load the plan was sized for, as a person's grip rises within 0.1 s of lifting an
+  object heavier than it looked: every finger's
   planned force scaled alike, so that their balance stands, until friction carries the felt load
   ``GRIP_SAFETY`` times over with the plan's margin for pushes, never beyond the hand's firm grip
   (``GRIP_MAX`` a pressing finger). The felt load is read through a lag of ``LOAD_LAG`` (the grip's
@@ -20,6 +21,8 @@ also carries the grip's internal forces (fingers pressing where the surface is n
 push), and those scale with the grip: the cylinder wrap's ring finger rides at 0.87–0.93 μ whatever
 the grip's scale (measured: a rule raising the grip on a finger's ratio drove every finger to
 ``GRIP_MAX`` and lost the cylinder), so that ratio cannot tell an incipient slip from a firm grip.
+Nor the net force's size: at the lift's start the palm of the box told 1 cm off its pose still
+pressed it into the table with 90 N (45 N sideways), which the table, not the grip, carried.
 
 References: R. S. Johansson, G. Westling, "Roles of glabrous skin receptors and sensorimotor memory
 in automatic control of precision grip when lifting rougher or more slippery objects", Exp. Brain
@@ -60,10 +63,10 @@ class LoadCoupling:
     """The felt part of the rule over a batch's IK rows: each simulation's grip scale (n,), 1 at
     the plan, raised when the load the hand feels exceeds the one its plan was sized for.
 
-    The load is the net force the hand's contacts put on the object (``Touch.net_force``: each
-    contact's felt force vector, normal and friction, summed over the fingers and the palm), in
-    which a grip's internal forces cancel: what remains carries the object's weight and
-    acceleration. The plan's forces carry ``planned_load`` with ``GRIP_SAFETY`` to spare when the
+    The load is the upward part of the net force the hand's contacts put on the object
+    (``Touch.net_force``: each contact's felt force vector, normal and friction, summed over the
+    fingers and the palm), in which a grip's internal forces cancel: what remains lifts the
+    object's weight and accelerates it. The plan's forces carry ``planned_load`` with ``GRIP_SAFETY`` to spare when the
     object weighs what the planner was told; a felt load of ``expected`` [N] is that load without
     the margin the plan added for pushes not yet felt (``margin`` = planned load / expected). The
     grip scale the felt load L asks for is then ``GRIP_SAFETY × margin × L / (μ × Σ planned normal
@@ -95,9 +98,11 @@ class LoadCoupling:
 
     def feel(self, sims: np.ndarray, net: np.ndarray) -> np.ndarray:
         """Simulations ``sims`` (holding their object) feel the net force ``net`` (s, 3) [N] of the
-        hand on it; returns those whose grip rose. With no friction nothing rises: friction carries
-        none of the load."""
-        felt = np.linalg.norm(net, axis=1)
+        hand on it; returns those whose grip rose. The load is its upward part (the world's +z, against
+        gravity): what the grip lifts, as Johansson & Westling measure the load force; a hand pressing
+        the object down or sideways while it still rests on the table loads the table, not the grip.
+        With no friction nothing rises: friction carries none of the load."""
+        felt = np.maximum(net[:, 2], 0.0)
         old = self.load[sims]
         self.load[sims] = np.where(np.isnan(old), felt, old + self.alpha[sims] * (felt - old))
         ok = self.carried[sims] > 0

@@ -137,7 +137,7 @@ class GraspTable:
                                             "off its perceived pose")
     load_coupling: bool = key("bool", True,
                               doc="closed loop: in the lift and the hold the grip rises with the load each finger "
-                                  "feels (the net force of its contacts on the object) where it exceeds what the plan "
+                                  "feels (the upward part of the net force of its contacts on the object) beyond what the plan "
                                   "was sized for, as a person's does: every finger's force scaled alike, a pressing "
                                   "finger at most 5 N (false: the planned forces throughout)")
     loop: str = key("string", "closed", check=one_of("open", "closed"),
