@@ -107,6 +107,7 @@ class FakeSensors:
         self.table = np.zeros(rows)
         self.palm = False
         self.net = np.zeros(3)  # the hand's net force on the object [N]
+        self.palm_pressing = 0.0  # the palm's normal force on it [N]
 
     def touching(self, sims: np.ndarray, fingers: np.ndarray) -> np.ndarray:
         return self.found[fingers]
@@ -128,6 +129,9 @@ class FakeSensors:
 
     def net_force(self, sims: np.ndarray) -> np.ndarray:
         return np.tile(self.net, (len(sims), 1))
+
+    def palm_force(self, sims: np.ndarray) -> np.ndarray:
+        return np.full(len(sims), self.palm_pressing)
 
 
 def _still_tips(sims: np.ndarray, fingers: np.ndarray) -> np.ndarray:
@@ -402,3 +406,22 @@ def test_in_the_hold_a_grip_the_load_raised_is_regulated_and_one_it_did_not_stan
     assert changed[0] and raised.coupling is not None and raised.coupling.scale[0] == pytest.approx(2.0)
     step = min(FORCE_GAIN * 1.0, STEP_MAX)
     np.testing.assert_allclose(raised.offset, [[step, 0.0], [step, 0.0]], atol=1e-15)  # both press further in
+
+
+def test_a_palm_planned_clear_of_the_object_rises_off_it_before_the_lift_and_one_planned_on_it_stays() -> None:
+    """A fingertip grasp's palm feeling the object with 2 N in the squeeze rises by FORCE_GAIN a
+    newton a tick (at most STEP_MAX), as a finger rises off the table; in the lift it stays (the
+    object hangs from the fingers and may lean on it). An enveloping grasp's palm, planned on the
+    object, presses on it by design: it stays."""
+    rows, sensors = _rows(), FakeSensors(2)
+    t = np.array([[0.05, 0.0], [0.05, 0.01]])
+    sensors.palm, sensors.palm_pressing = True, 2.0
+    loop = _loop(rows)
+    loop.update(1, _plan(SQUEEZE, t), sensors, np.array([True]), _frames, _still_tips)
+    step = min(FORCE_GAIN * 2.0, STEP_MAX)
+    np.testing.assert_allclose(loop.palm_offset[0], [0.0, 0.0, step], atol=1e-15)
+    loop.update(2, _plan(LIFT, t), sensors, np.array([True]), _frames, _still_tips)
+    np.testing.assert_allclose(loop.palm_offset[0], [0.0, 0.0, step], atol=1e-15)
+    on = ClosedLoop(rows, [GraspObject(make_shape("sphere", (0.02,)), 0.1, 1.0)], np.array([False]), np.array([True]))
+    on.update(1, _plan(SQUEEZE, t), sensors, np.array([True]), _frames, _still_tips)
+    assert not on.palm_offset.any()

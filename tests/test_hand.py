@@ -528,6 +528,20 @@ def test_a_grip_planned_for_half_the_weight_rises_with_the_felt_load_and_holds(t
         assert held[f] == pytest.approx(plan["planned_force_N"] * scale, rel=0.15), (f, held[f], plan, scale)
 
 
+def test_a_palm_re_centred_onto_the_box_rises_off_it_instead_of_crushing_it_into_the_table(tmp_path: Path) -> None:
+    """The box told 1 cm off in -x: its palm, re-centred by the sensed offset onto the box's top
+    edge, pressed it into the table with 80 N through the close and the squeeze. The palm, planned
+    clear of the object, now rises off it: at the end of the squeeze it presses with under 1 N,
+    and the box is held. What the hand pressed the object into the table with is reported."""
+    text = (ROOT / "scenarios" / "box_grasp.toml").read_text().replace('model = "../models', f'model = "{MODELS}')
+    path = tmp_path / "box_off.toml"
+    path.write_text(text + "\n[perception]\nposition_error = [-0.01, 0.0]\n")
+    s = run_scenario(path, tmp_path / "box", show_progress=False).summary
+    assert s["ok"], s["reasons"]
+    assert s["metrics"]["normal_force_n"]["end_of_squeeze"].get("palm", 0.0) < 1.0
+    assert 0.0 <= s["metrics"]["object_pressed_max_n"] < 80.0
+
+
 def test_the_planner_is_told_the_perceived_pose_and_the_physics_keeps_the_true_one(tmp_path: Path) -> None:
     from handsim.grasp import GraspVariant
 

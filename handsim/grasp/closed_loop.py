@@ -20,6 +20,11 @@ Every control tick from the close on, for each simulation that runs it (``[grasp
   (the upward part of the net force of the hand's contacts on the object) beyond the load the plan
   was sized for raises the whole grip, the planned forces scaled alike; in the hold, where the
   commands otherwise stand still, a grip so raised is regulated as in the lift;
+- a palm that feels the object from the descent to the squeeze's end, in a grasp that does not
+  put the palm on it (a fingertip grasp: its palm planned clear of the object), rises off it by
+  ``FORCE_GAIN`` per newton it presses with, as a finger rises off the table: a person does not
+  crush what the fingers are about to hold (the box told 1 cm off its pose, its palm re-centred
+  onto the box's top edge, pressed it into the table with 80 N through the close and the squeeze);
 - a finger that feels the table is lifted off it: its target moves up (in its plane) by
   ``FORCE_GAIN`` per newton it presses the table with, as the force loop moves a finger short of
   its force (the table's planned force is none);
@@ -44,7 +49,7 @@ import numpy as np
 
 from handsim.grasp.fingers import FingerRows
 from handsim.grasp.grip import LoadCoupling
-from handsim.grasp.phases import CLOSE, HOLD, LIFT, PALM_RISE, SQUEEZE, min_jerk
+from handsim.grasp.phases import CLOSE, DESCEND, HOLD, LIFT, PALM_RISE, SQUEEZE, min_jerk
 from handsim.objects.body import GraspObject
 
 __all__ = ["ClosedLoop", "Plan", "TickPlan", "FORCE_GAIN", "STEP_MAX", "OFFSET_MAX", "FORCE_DEADBAND", "TANGENT_GAIN",
@@ -73,8 +78,8 @@ class Felt(Protocol):
     """What the closed loop reads of the contacts (``Touch``: as the hand feels them), per
     (simulation, finger) row: whether it feels the object (r,), its normal force on it (r,) [N],
     its strongest contact's direction into the object (r, 3) and point (r, 3) [m], its normal
-    force on the table (r,) [N]; per simulation, whether its palm feels the object and the net
-    force its hand's contacts put on it (s, 3) [N]."""
+    force on the table (r,) [N]; per simulation, whether its palm feels the object, its normal
+    force on it (s,) [N] and the net force its hand's contacts put on it (s, 3) [N]."""
 
     def touching(self, sims: np.ndarray, fingers: np.ndarray) -> np.ndarray: ...
 
@@ -88,6 +93,8 @@ class Felt(Protocol):
     def table_force(self, sims: np.ndarray, fingers: np.ndarray) -> np.ndarray: ...
 
     def palm_touching(self, sims: np.ndarray) -> np.ndarray: ...
+
+    def palm_force(self, sims: np.ndarray) -> np.ndarray: ...
 
     def net_force(self, sims: np.ndarray) -> np.ndarray: ...
 
@@ -139,7 +146,8 @@ class ClosedLoop:
             planned force throughout).
 
     Attributes:
-        shift: (n, 3) the palm's shift from its schedule [m].
+        shift: (n, 3) the palm's shift from its schedule by the re-centring [m].
+        palm_up: (n,) how far the palm rose off an object it pressed before the lift [m].
         recentre_at: (n,) the tick each simulation's re-centring began (-1: not yet; -2: sensed
             where planned, never).
         shift_goal: (n, 3) where each re-centring takes the palm [m].
@@ -156,6 +164,8 @@ class ClosedLoop:
         self.any = bool(rows.closed.any())
         n, r = len(perceived), len(rows)
         self.shift = np.zeros((n, 3))
+        self.palm_up = np.zeros(n)
+        self.closed_sims = self._sim_closed(rows, n)
         self.recentre_at = np.full(n, -1)
         self.shift_goal = np.zeros((n, 3))
         self.reaction = np.ones(n, dtype=int) if reaction is None else np.maximum(1, np.asarray(reaction, dtype=int))
@@ -175,6 +185,14 @@ class ClosedLoop:
     def _sim_closed(rows: FingerRows, n: int) -> np.ndarray:
         out = np.zeros(n, dtype=bool)
         out[rows.sim[rows.closed]] = True
+        return out
+
+    @property
+    def palm_offset(self) -> np.ndarray:
+        """(n, 3) the palm's offset from its schedule: the re-centring's shift and its rise off an
+        object it pressed [m]."""
+        out = self.shift.copy()
+        out[:, 2] += self.palm_up
         return out
 
     # -- the targets ------------------------------------------------------------------------------
@@ -209,6 +227,7 @@ class ClosedLoop:
         Returns:
             (n,) the simulations whose targets changed, and the simulations whose schedule waits.
         """
+        self._palm_off(plan, sensors, live)
         phase_r = plan.phase[self.rows.sim]
         active = self.rows.closed & live[self.rows.sim] & (phase_r >= CLOSE)
         if not active.any() or self._resting(k, active, phase_r):
@@ -267,6 +286,18 @@ class ClosedLoop:
         out[sims[changed]] = True
         out[changed_sims] = True
         return out, wait
+
+    def _palm_off(self, plan: Plan, sensors: Felt, live: np.ndarray) -> None:
+        """A palm planned clear of the object that feels it, from the descent to the squeeze's end,
+        rises by ``FORCE_GAIN`` a newton (at most ``STEP_MAX`` a tick)."""
+        sims = np.flatnonzero(self.closed_sims & live & ~self.palm_on_object & (plan.phase >= DESCEND)
+                              & (plan.phase <= SQUEEZE))
+        if not len(sims):
+            return
+        force = sensors.palm_force(sims)
+        pressing = force > 0.0
+        if pressing.any():
+            self.palm_up[sims[pressing]] += np.minimum(FORCE_GAIN * force[pressing], STEP_MAX)
 
     def _resting(self, k: int, active: np.ndarray, phase: np.ndarray) -> bool:
         """Nothing can change this tick: every active row is in the hold (where the commands stand

@@ -123,10 +123,10 @@ class GraspBatch:
                 sched.hold(wait)
                 moving |= changed
             if live.all():
-                st.mocap_pos[:, 0] = sched.palm_now() + loop.shift
+                st.mocap_pos[:, 0] = sched.palm_now() + loop.palm_offset
             else:
                 idx = np.flatnonzero(live)
-                st.mocap_pos[idx, 0] = sched.palm_now()[idx] + loop.shift[idx]
+                st.mocap_pos[idx, 0] = sched.palm_now()[idx] + loop.palm_offset[idx]
             self._command(moving, timing)
             for h in hooks:
                 h.before_step(k)

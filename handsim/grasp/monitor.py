@@ -128,9 +128,14 @@ class GraspMonitor:
             pads, rigid = self._sensors.decode_depths(self.raw)
             self.pad_deepest, self.deepest = pads.max(axis=0), rigid.max(axis=0)
             self.table_force = np.where(recorded, self._sensors.decode_table(self.raw), 0.0).max(axis=0)  # (n,) [N]
+            # the object pressed into the table beyond its weight while the hand touches it [N]
+            weight = np.array([v.obj.mass for v in self.variants]) * float(np.linalg.norm(self.variants[0].sim.model.opt.gravity))
+            beyond = self._sensors.decode_object_table(self.raw) - weight[None, :]
+            self.pressed = np.where(recorded & self.touching, beyond, 0.0).max(axis=0, initial=0.0)
         else:
             self.pad_deepest, self.deepest = np.zeros((n, len(self._lam))), self.deep.max(axis=0)
             self.table_force = np.zeros(n)
+            self.pressed = np.zeros(n)
         self.coupling = np.where(np.isnan(self.dip_error), 0.0, self.dip_error).max(axis=0)
         # before the hand first touches it the object should not move
         touched, first_touch, _ = first_and_last(self.touching)
@@ -202,6 +207,7 @@ class GraspMonitor:
             slip_during_lift_m=lift_slip,
             rotation_during_lift_rad=lift_turn,
             table_force_max_n=float(self.table_force[i]),
+            object_pressed_max_n=float(self.pressed[i]),
             max_penetration_m=float(self.deepest[i]),
             pad_penetration_m={n: float(d) for n, d in zip(v.sim.finger_names, self.pad_deepest[i])},
             coupling_max_error_rad={n: float(e) for n, e in zip(v.sim.finger_names, self.coupling[i])},
@@ -294,6 +300,10 @@ class GraspMetrics:
         rotation_during_lift_rad: its largest turn relative to the palm over the lift, from the
             lift's start [rad] (None: no lift).
         table_force_max_n: the hand's largest total normal force on the table over the run [N].
+        object_pressed_max_n: the most the hand pressed the object into the table, beyond its
+            weight, while touching it (its contacts' normal force on the table less its weight) [N];
+            reported, not part of ``ok`` (fingers closing on an object told 1 cm off press it with
+            7-9 N: what a person does too; how much an object bears is its own).
         max_penetration_m: the deepest contact with it of a rigid part: a bone (a finger's
             proximal or middle link), the palm or the table [m].
         pad_penetration_m: how deep each finger's pad (a compliant pulp) sank into it [m].
@@ -317,6 +327,7 @@ class GraspMetrics:
     slip_during_lift_m: float | None
     rotation_during_lift_rad: float | None
     table_force_max_n: float
+    object_pressed_max_n: float
     max_penetration_m: float
     pad_penetration_m: dict[str, float]
     coupling_max_error_rad: dict[str, float]

@@ -72,3 +72,4 @@ PHASE_INDEX = {p.name: k for k, p in enumerate(PHASES)}
 WAIT_MAX = 50  # ticks the closed loop may hold a simulation's schedule, in all (0.5 s at 100 Hz)
 CLOSE = PHASE_INDEX["close"]  # the first phase whose ticks run the IK
 SQUEEZE, LIFT, HOLD = PHASE_INDEX["squeeze"], PHASE_INDEX["lift"], PHASE_INDEX["hold"]
+DESCEND = PHASE_INDEX["descend"]

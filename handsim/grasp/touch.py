@@ -211,3 +211,8 @@ class Touch:
         """(s,) whether each simulation's palm feels the object."""
         self._feel()
         return self.found[sims, -1]
+
+    def palm_force(self, sims: np.ndarray) -> np.ndarray:
+        """(s,) each simulation's palm's felt normal force on the object [N]."""
+        self._feel()
+        return self.force[sims, -1]

@@ -54,6 +54,11 @@ def add_contact_sensors(spec: mujoco.MjSpec, fingers: Sequence[str]) -> None:
         spec.add_sensor(name="table_hand", type=mujoco.mjtSensor.mjSENS_CONTACT, objtype=xbody, objname=palm_name(spec),
                         reftype=mujoco.mjtObj.mjOBJ_GEOM, refname=TABLE_GEOM,
                         intprm=[_FOUND | _FORCE, _MAXFORCE, CONTACT_SLOTS])
+        # the object's contacts with the table, their normal forces: beyond its weight, the hand
+        # presses it into the table (a person does not crush what the fingers are about to hold)
+        spec.add_sensor(name="table_object", type=mujoco.mjtSensor.mjSENS_CONTACT, objtype=body, objname=OBJECT_BODY,
+                        reftype=mujoco.mjtObj.mjOBJ_GEOM, refname=TABLE_GEOM,
+                        intprm=[_FOUND | _FORCE, _MAXFORCE, CONTACT_SLOTS])
 
 
 
@@ -123,6 +128,10 @@ class ContactSensors:
         table = next((model.sensor(n).adr[0] for n in names if n == "table_hand"), None)
         self.table_normals = (np.zeros(0, dtype=int) if table is None
                               else table + 1 + _TABLE_SLOT * np.arange(CONTACT_SLOTS))
+        # where each slot's normal force of the object's contacts with the table is (none: no table)
+        on_table = next((model.sensor(n).adr[0] for n in names if n == "table_object"), None)
+        self.object_table_normals = (np.zeros(0, dtype=int) if on_table is None
+                                     else on_table + 1 + _TABLE_SLOT * np.arange(CONTACT_SLOTS))
         self.sens = np.zeros((0, model.nsensordata))
 
     def bind(self, sensordata: np.ndarray) -> None:
@@ -172,10 +181,12 @@ class ContactSensors:
     def record_columns(self) -> np.ndarray:
         """The sensordata columns a monitor keeps each tick (``decode`` and ``decode_depths`` read
         them back): the object's deepest contact (found, dist), each finger's and the palm's first
-        slot, every slot's normal force, and (found, dist) of each pad's and each rigid part's."""
+        slot, every slot's normal force, and (found, dist) of each pad's and each rigid part's, then
+        the normal forces of the hand's and of the object's contacts with the table."""
         depths = np.concatenate([self.pads, self.rigid])
         return np.concatenate([[self.object_deepest, self.object_deepest + 1], self.adr, self.slot_normals.ravel(),
-                               np.column_stack([depths, depths + 1]).ravel(), self.table_normals])
+                               np.column_stack([depths, depths + 1]).ravel(), self.table_normals,
+                               self.object_table_normals])
 
     def decode(self, raw: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """From kept columns (..., C): the object's deepest penetration (...,) [m], whether the
@@ -199,7 +210,14 @@ class ContactSensors:
         """From kept columns (..., C): the hand's total normal force on the table (...,) [N]."""
         if not len(self.table_normals):
             return np.zeros(raw.shape[:-1])
-        return raw[..., raw.shape[-1] - len(self.table_normals):].sum(axis=-1)
+        stop = raw.shape[-1] - len(self.object_table_normals)
+        return raw[..., stop - len(self.table_normals):stop].sum(axis=-1)
+
+    def decode_object_table(self, raw: np.ndarray) -> np.ndarray:
+        """From kept columns (..., C): the object's total normal force on the table (...,) [N]."""
+        if not len(self.object_table_normals):
+            return np.zeros(raw.shape[:-1])
+        return raw[..., raw.shape[-1] - len(self.object_table_normals):].sum(axis=-1)
 
     def rigid_depth(self, sensordata: np.ndarray) -> np.ndarray:
         """(s,) from whole sensordata rows (s, nsensordata): the deepest penetration of the object
