@@ -230,7 +230,10 @@ class ClosedLoop:
         self._palm_off(plan, sensors, live)
         phase_r = plan.phase[self.rows.sim]
         active = self.rows.closed & live[self.rows.sim] & (phase_r >= CLOSE)
-        if not active.any() or self._resting(k, active, phase_r):
+        if not active.any():
+            return self._unchanged, self._nobody
+        raised = self._feel_load(active, phase_r, sensors)
+        if self._resting(k, active, phase_r) and not raised:
             return self._unchanged, self._nobody
         rows = np.flatnonzero(active)
         sims, fingers = self.rows.sim[rows], self.rows.finger[rows]
@@ -252,12 +255,8 @@ class ClosedLoop:
         # in the squeeze and the lift, the planned force along the sensed normal, in the finger's
         # plane; in the hold the commands stand still (the held object comes to rest)
         regulate = found & ((phase == SQUEEZE) | (phase == LIFT))
-        if self.coupling is not None:
-            loaded = found & ((phase == LIFT) | (phase == HOLD))
-            if loaded.any():
-                held = np.unique(sims[loaded])
-                self.coupling.feel(held, sensors.net_force(held))
-                regulate |= loaded & (self.coupling.scale[sims] > 1.0)  # a raised grip is held in the hold too
+        if self.coupling is not None:  # a grip the felt load raised is held in the hold too
+            regulate |= found & ((phase == LIFT) | (phase == HOLD)) & (self.coupling.scale[sims] > 1.0)
         if regulate.any():
             sm, fg = sims[regulate], fingers[regulate]
             # the normal force (r,) [N] and slot 0's normal (r, 3), from the finger into the object
@@ -287,6 +286,21 @@ class ClosedLoop:
         out[changed_sims] = True
         return out, wait
 
+    def _feel_load(self, active: np.ndarray, phase: np.ndarray, sensors: Felt) -> bool:
+        """The simulations whose active rows touch in the lift or the hold feel their load
+        (``LoadCoupling.feel``); whether any of them holds a grip the load raised."""
+        if self.coupling is None:
+            return False
+        rows = np.flatnonzero(active & (phase >= LIFT))
+        if not len(rows):
+            return False
+        found = sensors.touching(self.rows.sim[rows], self.rows.finger[rows])
+        if not found.any():
+            return False
+        held = np.unique(self.rows.sim[rows[found]])
+        self.coupling.feel(held, sensors.net_force(held))
+        return bool((self.coupling.scale[held] > 1.0).any())
+
     def _palm_off(self, plan: Plan, sensors: Felt, live: np.ndarray) -> None:
         """A palm planned clear of the object that feels it, from the descent to the squeeze's end,
         rises by ``FORCE_GAIN`` a newton (at most ``STEP_MAX`` a tick)."""
@@ -303,8 +317,8 @@ class ClosedLoop:
         """Nothing can change this tick: every active row is in the hold (where the commands stand
         still), none goes back to its plan, no palm is moving. (Phases only go forward, and what
         the update would still note, a touch, is read before the hold only.)"""
-        if self.coupling is not None or not (phase[active] == HOLD).all() or self.resuming[active].any():
-            return False  # (the grip's coupling to the load feels the hold too)
+        if not (phase[active] == HOLD).all() or self.resuming[active].any():
+            return False
         return not ((self.recentre_at >= 0) & (k - self.recentre_at <= RECENTRE_TICKS)).any()
 
     def _resume(self, r: np.ndarray, found: np.ndarray, planned: np.ndarray) -> np.ndarray:

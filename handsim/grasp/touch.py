@@ -106,9 +106,13 @@ class Touch:
                                  sensors.table_adr[:, None] + slots[None, :]], axis=1) if len(sensors.table_adr) else (
             sensors.adr[:, None] + slots[None, :])
         self.columns = starts[:, :, None] + np.arange(SLOT)[None, None, :]  # (P, S, SLOT) what is read, per part and slot
+        self._palm = len(sensors.adr) - 1  # the palm's part (after the fingers)
         n, p, s = len(sensing.keys), *starts.shape
         self.force = np.zeros((n, p))  # felt normal force on the object, per part [N]
         self.net = np.zeros((n, 3))  # the felt net force of the hand's contacts on the object [N]
+        self._held: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None  # the felt object contacts, gains, sims
+        self._reading, self._net_reading = 0, -1  # readings so far; the one self.net is of
+        self._strongest: tuple[np.ndarray, ...] | None = None  # the felt object contacts, until their best are placed
         self.found = np.zeros((n, p), dtype=bool)
         self.points = np.zeros((n, p, 3))  # the strongest felt object contact's point [m] and direction
         self.normals = np.tile([0.0, 0.0, -1.0], (n, p, 1))
@@ -128,16 +132,17 @@ class Touch:
         if self._read:
             return
         self._read, tick = True, self._tick
-        raw = self.sensors.sens[:, self.columns]  # (n, P, S, SLOT)
-        n, (p, s) = raw.shape[0], self._shape
+        self._reading += 1
+        sens = self.sensors.sens
+        n, (p, s) = sens.shape[0], self._shape
         self.force[:] = 0.0
-        self.net[:] = 0.0
         self.found[:] = False
         self.table[:] = 0.0
-        sim, part, slot = np.nonzero(raw[..., 0] > 0)
+        self._held = self._strongest = None
+        sim, part, slot = np.nonzero(sens[:, self.columns[..., 0]] > 0)  # (n, P, S) each slot's found flag
         if not len(sim):
             return
-        c, cfg = raw[sim, part, slot], self.sensing  # (K, SLOT) the contacts
+        c, cfg = sens[sim[:, None], self.columns[part, slot]], self.sensing  # (K, SLOT) the contacts
         z = draws(cfg.keys[sim], tick, 7 * (part * s + slot)[:, None] + np.arange(7))  # (K, 7)
         gain = np.maximum(0.0, 1.0 + cfg.force_noise[sim] * z[:, 0])  # the skin feels a contact's force as a whole
         force = c[:, OFF_FORCE] * gain
@@ -154,14 +159,18 @@ class Touch:
             return
         g, f = group[obj], force[obj]
         self.force.ravel()[:] = np.bincount(g, weights=f, minlength=n * p)
-        # each contact's force as a vector (normal and friction: the skin feels its direction, Birznieks
-        # et al. 2001), summed over the hand: the grip's internal forces cancel, the load remains
-        n_c, t_c = c[obj, OFF_NORMAL:OFF_NORMAL + 3], c[obj, OFF_TANGENT:OFF_TANGENT + 3]
-        vec = (c[obj, OFF_FORCE, None] * n_c + c[obj, OFF_FORCE + 1, None] * t_c
-               + c[obj, OFF_FORCE + 2, None] * np.cross(n_c, t_c)) * gain[obj, None]
-        for axis in range(3):
-            self.net[:, axis] = np.bincount(sim[obj], weights=vec[:, axis], minlength=n)
+        self._held = (c[obj], gain[obj], sim[obj])  # for the net force, when asked
         self.found.ravel()[g] = True
+        self._strongest = (g, f, obj, point, normal)  # for the strongest contacts' points and directions, when asked
+
+    def _place_strongest(self) -> None:
+        """Each part's strongest felt object contact's point and direction (``points``, ``normals``),
+        from this tick's reading, once asked for (a tick that reads only forces skips it)."""
+        self._feel()
+        if self._strongest is None:
+            return
+        g, f, obj, point, normal = self._strongest
+        self._strongest = None
         order = np.lexsort((-f, g))  # by group, the strongest first (ties: the lower slot, as MuJoCo sorts them)
         first, at = np.unique(g[order], return_index=True)
         best = np.flatnonzero(obj)[order[at]]
@@ -172,7 +181,7 @@ class Touch:
         """This tick's whole reading, (n, P) per simulation and part: the normal force on the
         object [N], whether it is felt, the normal force on the table [N], and the strongest
         object contact's point (n, P, 3) [m] and direction (n, P, 3) (where felt)."""
-        self._feel()
+        self._place_strongest()
         return self.force, self.found, self.table, self.points, self.normals
 
     # -- as the closed loop asks --------------------------------------------------------------------
@@ -190,16 +199,29 @@ class Touch:
         """(s, 3) the felt net force of each simulation's hand on the object, its contacts' felt
         force vectors summed [N]: the load its grip carries (Johansson & Westling's load force)."""
         self._feel()
+        if self._net_reading != self._reading:
+            self._net_reading = self._reading
+            self.net[:] = 0.0
+            if self._held is not None:
+                # each contact's force as a vector (normal and friction: the skin feels its direction,
+                # Birznieks et al. 2001), summed over the hand: the grip's internal forces cancel
+                c, gain, sim = self._held
+                n_c, t_c = c[:, OFF_NORMAL:OFF_NORMAL + 3], c[:, OFF_TANGENT:OFF_TANGENT + 3]
+                b_c = n_c[:, [1, 2, 0]] * t_c[:, [2, 0, 1]] - n_c[:, [2, 0, 1]] * t_c[:, [1, 2, 0]]  # n × t
+                vec = (c[:, OFF_FORCE, None] * n_c + c[:, OFF_FORCE + 1, None] * t_c
+                       + c[:, OFF_FORCE + 2, None] * b_c) * gain[:, None]
+                for axis in range(3):
+                    self.net[:, axis] = np.bincount(sim, weights=vec[:, axis], minlength=len(self.net))
         return self.net[sims]
 
     def normal(self, sims: np.ndarray, fingers: np.ndarray) -> np.ndarray:
         """(r, 3) each row's strongest felt contact's direction, from the finger into the object."""
-        self._feel()
+        self._place_strongest()
         return self.normals[sims, fingers]
 
     def point(self, sims: np.ndarray, fingers: np.ndarray) -> np.ndarray:
         """(r, 3) each row's strongest felt contact's point [m]."""
-        self._feel()
+        self._place_strongest()
         return self.points[sims, fingers]
 
     def table_force(self, sims: np.ndarray, fingers: np.ndarray) -> np.ndarray:
@@ -213,6 +235,9 @@ class Touch:
         return self.found[sims, -1]
 
     def palm_force(self, sims: np.ndarray) -> np.ndarray:
-        """(s,) each simulation's palm's felt normal force on the object [N]."""
+        """(s,) each simulation's palm's felt normal force on the object [N] (a palm none of whose
+        sensor's slots holds a contact feels nothing: the tick's reading is skipped)."""
+        if not self._read and not (self.sensors.sens[sims[:, None], self.columns[self._palm, :, 0]] > 0).any():
+            return np.zeros(len(sims))
         self._feel()
         return self.force[sims, -1]
