@@ -563,6 +563,9 @@ def test_the_planner_is_told_the_perceived_pose_and_the_physics_keeps_the_true_o
     a, b = variant("noise = [0.005, 0.09]\n"), variant("noise = [0.005, 0.09]\n")
     assert a.perception_error == b.perception_error != (0.0, 0.0, 0.0)  # drawn from the seed: reproducible
     assert all(abs(e) < 5 * s for e, s in zip(a.perception_error, (0.005, 0.005, 0.09)))
+    light = variant("mass_error = -0.5\n")  # told half the mass: the planner's grip from it, the physics' the true one
+    assert light.perceived.mass == pytest.approx(0.5 * exact.obj.mass) and light.load == pytest.approx(0.5 * exact.load)
+    assert light.sim.model.body("object").mass[0] == pytest.approx(exact.obj.mass)
 
 
 def test_the_hands_geoms_collide_with_each_other_and_closing_fully_interpenetrates_nowhere() -> None:
