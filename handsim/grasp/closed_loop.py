@@ -20,8 +20,9 @@ Every control tick from the close on, for each simulation that runs it (``[grasp
   (the upward part of the net force of the hand's contacts on the object) beyond the load the plan
   was sized for raises the whole grip, the planned forces scaled alike; in the hold, where the
   commands otherwise stand still, a grip so raised is regulated as in the lift;
-- a palm that feels the object from the descent to the squeeze's end, in a grasp that does not
-  put the palm on it (a fingertip grasp: its palm planned clear of the object), rises off it by
+- a palm facing down that feels the object from the descent to the squeeze's end, in a grasp
+  that does not put the palm on it (a fingertip grasp from above: its palm planned clear of the
+  object; from the side, rising would slide the palm along the object, not off it), rises off it by
   ``FORCE_GAIN`` per newton it presses with, as a finger rises off the table: a person does not
   crush what the fingers are about to hold (the box told 1 cm off its pose, its palm re-centred
   onto the box's top edge, pressed it into the table with 80 N through the close and the squeeze);
@@ -144,6 +145,8 @@ class ClosedLoop:
             at once; ``[sensing] reaction_time``).
         coupling: the grip's coupling to the felt load over the same rows (None: each finger's
             planned force throughout).
+        palm_off: (n,) whether each simulation's palm rises off an object it feels before the lift
+            (a palm facing down, planned clear of the object; None: every palm not on the object).
 
     Attributes:
         shift: (n, 3) the palm's shift from its schedule by the re-centring [m].
@@ -155,12 +158,13 @@ class ClosedLoop:
 
     def __init__(self, rows: FingerRows, perceived: Sequence[GraspObject], recentre: np.ndarray,
                  palm_on_object: np.ndarray, reaction: np.ndarray | None = None,
-                 coupling: LoadCoupling | None = None) -> None:
+                 coupling: LoadCoupling | None = None, palm_off: np.ndarray | None = None) -> None:
         self.rows = rows
         self.coupling = coupling
         self.perceived = list(perceived)
         self.recentre_on = np.asarray(recentre, dtype=bool) & self._sim_closed(rows, len(perceived))
         self.palm_on_object = np.asarray(palm_on_object, dtype=bool)
+        self.palm_off = ~self.palm_on_object if palm_off is None else np.asarray(palm_off, dtype=bool)
         self.any = bool(rows.closed.any())
         n, r = len(perceived), len(rows)
         self.shift = np.zeros((n, 3))
@@ -302,9 +306,9 @@ class ClosedLoop:
         return bool((self.coupling.scale[held] > 1.0).any())
 
     def _palm_off(self, plan: Plan, sensors: Felt, live: np.ndarray) -> None:
-        """A palm planned clear of the object that feels it, from the descent to the squeeze's end,
-        rises by ``FORCE_GAIN`` a newton (at most ``STEP_MAX`` a tick)."""
-        sims = np.flatnonzero(self.closed_sims & live & ~self.palm_on_object & (plan.phase >= DESCEND)
+        """A palm facing down, planned clear of the object (``palm_off``), that feels it from the
+        descent to the squeeze's end rises by ``FORCE_GAIN`` a newton (at most ``STEP_MAX`` a tick)."""
+        sims = np.flatnonzero(self.closed_sims & live & self.palm_off & (plan.phase >= DESCEND)
                               & (plan.phase <= SQUEEZE))
         if not len(sims):
             return

@@ -159,7 +159,9 @@ class GraspBatch:
                                np.array([v.config.grasp.recentre for v in self.variants]),
                                np.array([v.config.grasp.gap[1] <= PALM_RISE for v in self.variants]),
                                np.array([max(1, round(v.config.sensing.reaction_time * v.config.motion.control_rate))
-                                         for v in self.variants]), self._coupling())
+                                         for v in self.variants]), self._coupling(),
+                               np.array([v.config.grasp.gap[1] > PALM_RISE and v.plan.approach.name == "top"
+                                         for v in self.variants]))
         self.health.start(st.time)
         self.alive[:] = True
         self.phases: list[list[dict[str, Any]]] = [[] for _ in range(self.nsim)]
