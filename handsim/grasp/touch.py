@@ -107,7 +107,7 @@ class Touch:
             sensors.adr[:, None] + slots[None, :])
         self.columns = starts[:, :, None] + np.arange(SLOT)[None, None, :]  # (P, S, SLOT) what is read, per part and slot
         self._palm = len(sensors.adr) - 1  # the palm's part (after the fingers)
-        n, p, s = len(sensing.keys), *starts.shape
+        n, p, s = len(sensing.keys), int(starts.shape[0]), int(starts.shape[1])
         self.force = np.zeros((n, p))  # felt normal force on the object, per part [N]
         self.net = np.zeros((n, 3))  # the felt net force of the hand's contacts on the object [N]
         self._held: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None  # the felt object contacts, gains, sims
