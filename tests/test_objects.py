@@ -178,6 +178,43 @@ def test_a_dome_the_grip_would_squeeze_out_of_the_hand_is_refused_naming_frictio
     assert GraspVariant(load_scenario(ball)).plan.fingers  # planned
 
 
+def _twist_ratio(plan, obj) -> float:  # type: ignore[no-untyped-def]
+    """The planned normal forces' twist about the palm's normal over what friction resists (each
+    contact's μ F at its lever about the axis through the centre of mass)."""
+    axis = np.asarray(plan.approach.describe()["palm_faces"], dtype=float)
+    twist = resists = 0.0
+    for fp in plan.fingers.values():
+        r = np.asarray(fp.contact_world) - np.asarray(obj.com)
+        twist += float(np.cross(r, -fp.force * np.asarray(fp.normal_world)) @ axis)
+        resists += obj.friction * fp.force * float(np.linalg.norm(np.cross(r, axis)))
+    return abs(twist) / resists
+
+
+def test_a_grip_whose_thumb_lies_beyond_its_pressing_fingers_is_refused_for_the_twist_on_a_bar(tmp_path: Path) -> None:
+    """A bar lying across the fingers (a marker: 1.9 cm across, 13.5 cm long): the middle, ring
+    and little fingers press on one side and the thumb, beyond the middle finger, on the other, so
+    no share of their forces puts the thumb's push on the line of theirs; their grip twists the
+    bar about the vertical (planned that way it turned 67° in the lift and fell). The planner
+    refuses it before the run, one line naming the twist; the index, middle and thumb, the thumb
+    between them, are planned, their twist within the friction the load leaves (a third of it
+    with the grip 1.5 times the load's need)."""
+    bar = trimesh.creation.cylinder(radius=0.0095, height=0.135, sections=48)
+    bar.apply_transform(trimesh.transformations.rotation_matrix(np.pi / 2, [0, 1, 0]))
+    bar.apply_translation([0, 0, 0.0095])
+    bar.export(tmp_path / "bar.stl")
+    beyond = _minimal(tmp_path / "beyond.toml", "bar.stl", 0.016,
+                      'friction = 0.5\n[grasp]\napproach = "top"\nfingers = ["middle", "ring", "little", "thumb"]\n')
+    code, lines = _run_cli(beyond, tmp_path / "out")
+    assert code == 2 and len(lines) == 1, lines
+    assert "twist it about the palm's normal" in lines[0] and "mu 0.5" in lines[0], lines
+    assert not (tmp_path / "out").exists()
+    among = _minimal(tmp_path / "among.toml", "bar.stl", 0.016,
+                     'friction = 0.5\n[grasp]\nfingers = ["index", "middle", "thumb"]\n')
+    v = GraspVariant(load_scenario(among))
+    assert sorted(v.plan.fingers) == ["index", "middle", "thumb"]
+    assert _twist_ratio(v.plan, v.perceived) <= 1 - 1 / 1.5
+
+
 def test_a_minimal_mesh_scenario_runs_and_its_summary_says_what_was_chosen(tmp_path: Path) -> None:
     """[scenario] with kind and model, [object] with shape, mesh and mass: every other key
     defaulted. The 0.5 l bottle (6.5 cm across, 20.5 cm tall, standing, 0.53 kg full) is taken

@@ -164,11 +164,13 @@ def wooden_block() -> trimesh.Trimesh:
 
 def marker() -> trimesh.Trimesh:
     """A whiteboard marker lying on the table: 1.9 cm across, 13.5 cm long, capped."""
-    s = np.linspace(0, 0.135, 60)
+    ends = 0.003  # the radius of its rounded ends
+    s = np.unique(np.concatenate([np.linspace(0, 0.135, 60), np.linspace(0, ends, 7), 0.135 - np.linspace(0, ends, 7)]))
     radii = np.full_like(s, 0.0095)
     radii[s > 0.118] = 0.0082  # its tail
-    ends = 0.003
-    radii = np.minimum(radii, np.sqrt(np.clip(ends**2 - (ends - np.minimum(s, 0.135 - s)) ** 2, 0, None)) + 0.0095 - ends)
+    d = np.minimum(s, 0.135 - s)  # from the nearer end
+    rounded = radii - ends + np.sqrt(np.clip(ends**2 - (ends - d) ** 2, 0, None))
+    radii = np.where(d < ends, rounded, radii)  # rounded within ``ends`` of each end, full elsewhere
     path = np.column_stack([s - 0.0675, np.zeros_like(s), np.zeros_like(s)])
     mesh = tube(path, radii)
     mesh.apply_translation([0, 0, -mesh.bounds[0, 2]])

@@ -39,7 +39,7 @@ import numpy as np
 from handsim.curves import paper_curve
 from handsim.errors import ScenarioError
 from handsim.grasp.approach import Approach, TurnedObject, approaches, floor, to_world
-from handsim.grasp.grip import grip_for_load
+from handsim.grasp.grip import GRIP_SAFETY, grip_for_load
 from handsim.grasp.phases import PALM_RISE
 from handsim.objects.body import GraspObject
 from handsim.objects.shapes import Section
@@ -414,6 +414,10 @@ def _refusal(why: Refusals, grip_force: float, friction: float) -> str:
         return (f"where the fingertips reach it clear of the table its surface slopes towards the palm by more than "
                 f"half the friction cone (atan(mu) / 2 = {np.degrees(0.5 * np.arctan(friction)):.0f} deg at mu "
                 f"{friction:g}): the grip would squeeze it out of the hand")
+    if "twist" in why.counts:  # the same: a placement refused by friction, not by reach
+        return ("where its fingers reach it, their grip would twist it about the palm's normal by more than friction "
+                f"can hold beside the load (the thumb's plane beyond the pressing fingers', mu {friction:g}): "
+                "other [grasp] fingers, or a grip on its middle")
     if reason == "table":
         return f"its contacts lie too low: a fingertip would come within {TABLE_CLEARANCE * 1e3:.0f} mm of the table"
     if reason == "path":
@@ -546,6 +550,24 @@ def plan_grasp(sim: Simulation, obj: GraspObject | TurnedObject, fingers: list[s
             planes[dx] = psi, frames
         return planes[dx]
 
+    # The planned normal forces' twist about the palm's normal (the plan frame's z, about the
+    # object's centre of mass): the torque weights cancel it where the opposing fingers' planes
+    # lie among the pressing fingers' (``_torque_weights``); where they cannot (the thumb beyond
+    # the middle, ring and little fingers across a marker), friction must. The grip is sized to
+    # carry the load with ``1 / GRIP_SAFETY`` of friction's reach; what is left, each contact's
+    # tangential friction at its lever about that axis, bounds the twist it resists. The palm's
+    # own push (along its normal) has no moment about that axis, so the bound holds for grasps
+    # that bear on the palm too.
+    spare = 1.0 - 1.0 / GRIP_SAFETY
+
+    def twisted(contacts: dict[str, _Contact]) -> bool:
+        r = np.array([c.contact_world for c in contacts.values()]) - obj.com  # (n, 3) [m]
+        n = np.array([c.normal_world for c in contacts.values()])
+        f = np.array([c.force for c in contacts.values()])
+        twist = float(f @ (n[:, 1] * r[:, 0] - n[:, 0] * r[:, 1]))  # sum of (r x (-f n)) . z [N m]
+        resists = obj.friction * float(f @ np.hypot(r[:, 0], r[:, 1]))
+        return abs(twist) > spare * resists
+
     def candidate(dx: float, g: float, phi: float) -> GraspPlan | None:
         palm = np.array([centre[0] + dx, palm_y, top + g + palm_half])
         if palm @ floor[0] < palm_low:  # the palm would sink into the table
@@ -582,6 +604,9 @@ def plan_grasp(sim: Simulation, obj: GraspObject | TurnedObject, fingers: list[s
                 return None
             contacts[f] = c
         contacts = {f: contacts[f] for _, f in order}
+        if twisted(contacts):
+            why.add("twist")
+            return None
         margin = min(c.margin for c in contacts.values())
         if margin < MIN_MARGIN:
             why.add("margin")
@@ -641,7 +666,7 @@ def plan_grasp(sim: Simulation, obj: GraspObject | TurnedObject, fingers: list[s
             if plan is not None:
                 return plan
         return best
-    error = SqueezedOut if "squeeze" in why.counts else ScenarioError
+    error = SqueezedOut if "squeeze" in why.counts or "twist" in why.counts else ScenarioError
     raise error(f"{source}: [object] {what}: no palm placement lets "
                 f"{', '.join(fingers)} grasp it: {_refusal(why, grip_force, obj.friction)}")
 
@@ -652,8 +677,9 @@ class MissedPlanes(ScenarioError):
 
 
 class SqueezedOut(ScenarioError):
-    """A placement the geometry allows whose grip would press the object out of the hand: the
-    most informative refusal (the object's slope against its friction, not the hand's reach)."""
+    """A placement the geometry allows whose grip would press the object out of the hand or twist
+    it there: the most informative refusal (the object's slope, or the fingers' lever about the
+    palm's normal, against its friction, not the hand's reach)."""
 
 
 def finger_sets(sim: Simulation) -> list[list[str]]:
@@ -699,7 +725,7 @@ def plan_chosen(sim: Simulation, obj: GraspObject, fingers: list[str] | None, ap
     first the planner can place (every finger's plane cuts the object and reaches its contact
     within its range and torque), turned into the world. ``grip_force`` None or 0: each set's
     from ``load`` [N] (``grip_for_load``). Refused, when none can, with the first placement
-    refused by friction alone (``SqueezedOut``), else the first approach's and the first set's
+    refused by friction alone (``SqueezedOut``: squeezed out or twisted), else the first approach's and the first set's
     reason.
 
     Raises:
