@@ -552,13 +552,18 @@ def plan_grasp(sim: Simulation, obj: GraspObject | TurnedObject, fingers: list[s
 
     # The planned normal forces' twist about the palm's normal (the plan frame's z, about the
     # object's centre of mass): the torque weights cancel it where the opposing fingers' planes
-    # lie among the pressing fingers' (``_torque_weights``); where they cannot (the thumb beyond
-    # the middle, ring and little fingers across a marker), friction must. The grip is sized to
-    # carry the load with ``1 / GRIP_SAFETY`` of friction's reach; what is left, each contact's
-    # tangential friction at its lever about that axis, bounds the twist it resists. The palm's
-    # own push (along its normal) has no moment about that axis, so the bound holds for grasps
-    # that bear on the palm too.
+    # lie among the pressing fingers' (``_torque_weights``); where they cannot, the opposing plane
+    # beyond them all (the thumb beyond the middle, ring and little fingers across a marker), no
+    # share of the pushes does, and friction must hold what their levers leave (normals that
+    # converge on the centre, a ball's, leave little). The grip is sized to carry the load with
+    # ``1 / GRIP_SAFETY`` of friction's reach; what is left, each contact's tangential friction at
+    # its lever about that axis, bounds the twist it resists. The palm's own push (along its
+    # normal) has no moment about that axis, so the bound holds for grasps that bear on the palm
+    # too.
     spare = 1.0 - 1.0 / GRIP_SAFETY
+    y_major = [origin0[k][1] for k, _ in majors]
+    y_minor = float(np.mean([origin0[k][1] for k, _ in minors])) if minors else 0.0
+    beyond = len(majors) >= 2 and bool(minors) and not min(y_major) <= y_minor <= max(y_major)
 
     def twisted(contacts: dict[str, _Contact]) -> bool:
         r = np.array([c.contact_world for c in contacts.values()]) - obj.com  # (n, 3) [m]
@@ -604,7 +609,7 @@ def plan_grasp(sim: Simulation, obj: GraspObject | TurnedObject, fingers: list[s
                 return None
             contacts[f] = c
         contacts = {f: contacts[f] for _, f in order}
-        if twisted(contacts):
+        if beyond and twisted(contacts):
             why.add("twist")
             return None
         margin = min(c.margin for c in contacts.values())
