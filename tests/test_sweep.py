@@ -97,7 +97,7 @@ def test_listed_cases_are_variants_each_and_a_key_a_case_leaves_alone_keeps_the_
     ('[draw]\ncount = 0\n"object.friction" = {uniform = [0.5, 1.0]}\n', "[draw] count must be an integer >= 1"),
     ('[draw]\ncount = 4\n"object.friction" = {normal = [0.5, 1.0]}\n', "{uniform = [low, high]}"),
     ('[draw]\ncount = 4\n"object.friction" = {uniform = [1.0, 0.5]}\n', "(low <= high)"),
-    ('[draw]\ncount = 4\n"object.yaw" = {factor = [0.9, 1.1]}\n', "the base does not set it"),
+    ('[draw]\ncount = 4\n"object.yaw" = {factor = [0.9, 1.1]}\n', "the base does not set it, nor does every case"),
     ('[draw]\ncount = 4\n"object.mass" = {uniform = [-0.1, 0.1]}\n', "[object] mass must be > 0"),
     ('[draw]\ncount = 4\n"object.mas" = {uniform = [0.1, 0.2]}\n', "did you mean 'object.mass'?"),
     ('[draw]\ncount = 4\n', "[draw] draws no key"),
@@ -110,6 +110,23 @@ def test_a_bad_case_or_draw_is_refused_with_one_line_and_nothing_written(tmp_pat
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2 and len(err) == 1 and message in err[0], err
     assert not (tmp_path / "out").exists()
+
+
+
+def test_a_factor_draw_multiplies_each_cases_own_value_by_the_same_factor(tmp_path: Path) -> None:
+    """Cases of different masses under ``"object.mass" = {factor = [...]}``: each variant's mass is
+    its own case's times draw d's factor, the same factor for every case (a sweep over a library of
+    objects varies each one's mass about its own); a key no case sets keeps the base's value."""
+    p = tmp_path / "cases.toml"
+    p.write_text(f'[sweep]\nscenario = "{CYLINDER}"\n\n[[case]]\n"object.mass" = 0.1\n\n[[case]]\n"object.mass" = 0.4\n\n'
+                 '[draw]\ncount = 3\nseed = 5\n"object.mass" = {factor = [0.7, 1.5]}\n')
+    sweep = load_sweep(p)
+    masses = [sweep.values(i)[0] for i in range(len(sweep))]
+    first, second = masses[:3], masses[3:]
+    factors = [m / 0.1 for m in first]
+    assert all(0.7 <= f <= 1.5 for f in factors) and len(set(factors)) == 3
+    assert second == pytest.approx([0.4 * f for f in factors], rel=1e-5), "each case's own mass, the same factors"
+    assert sweep.scenario(4).config.object.mass == second[1]
 
 
 DRAW = ('[draw]\ncount = 6\nseed = 3\n"object.friction" = {uniform = [0.5, 1.0]}\n'

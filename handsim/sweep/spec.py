@@ -28,8 +28,9 @@ alone keeps the base's value (and results.csv shows it). Random draws, as well o
     count = 40
     seed = 0
     "object.friction" = {uniform = [0.5, 1.0]}  # a number drawn uniformly from [low, high]
-    "object.mass" = {factor = [0.7, 1.5]}       # the base's value (every number of a list) times one
-    "object.size" = {factor = [0.9, 1.1]}       #   uniform factor from [low, high]
+    "object.mass" = {factor = [0.7, 1.5]}       # the variant's own value (its case's or [vary]'s, else
+    "object.size" = {factor = [0.9, 1.1]}       #   the base's; every number of a list) times one uniform
+                                                #   factor from [low, high]
     "scenario.seed" = {integers = [0, 1000000]} # an integer from [low, high)
 
 multiply the variants by ``count``; draw d's values come from a generator seeded by (seed, d)
@@ -81,27 +82,31 @@ def show(v: Any) -> str:
 @dataclass(frozen=True)
 class Draw:
     """One [draw] key: ``how`` ("uniform", "integers" or "factor") over [low, high] (integers: high
-    excluded); a factor multiplies ``base``, the base scenario's value (a number or a list)."""
+    excluded); a factor multiplies the variant's own value (a number or a list): its case's or
+    [vary]'s where one sets the key, else ``base``, the base scenario's (None: it sets none)."""
 
     how: str
     low: float
     high: float
     base: Any = None
 
-    def _scaled(self, f: float) -> Any:
-        return [_round(f * x) for x in self.base] if isinstance(self.base, list) else _round(f * self.base)
+    @staticmethod
+    def scaled(f: float, own: Any) -> Any:
+        """``own`` (a number or a list of numbers) times the factor ``f``, every number alike."""
+        return [_round(f * x) for x in own] if isinstance(own, list) else _round(f * own)
 
     def sample(self, rng: np.random.Generator) -> Any:
+        """A drawn value (a factor draw: the factor, which ``Sweep.edit`` applies to the variant's value)."""
         if self.how == "integers":
             return int(rng.integers(int(self.low), int(self.high)))
         value = float(rng.uniform(self.low, self.high))
-        return _round(value) if self.how == "uniform" else self._scaled(value)
+        return _round(value) if self.how == "uniform" else value
 
-    def ends(self) -> list[Any]:
-        """The extreme values it can draw (validated against the base when the sweep is loaded)."""
+    def ends(self, own: Any = None) -> list[Any]:
+        """The extreme values it can draw (a factor's: of ``own``), validated when the sweep is loaded."""
         if self.how == "integers":
             return [int(self.low), int(self.high) - 1]
-        return [self.low, self.high] if self.how == "uniform" else [self._scaled(self.low), self._scaled(self.high)]
+        return [self.low, self.high] if self.how == "uniform" else [self.scaled(self.low, own), self.scaled(self.high, own)]
 
 
 @dataclass(frozen=True)
@@ -156,7 +161,9 @@ class Sweep:
             combo, j = divmod(combo, len(values))
             out[key] = values[j]
         if self.draws:
-            out.update(self.drawn(d))
+            for key, value in self.drawn(d).items():
+                draw = self.draws[key]
+                out[key] = draw.scaled(value, out.get(key, draw.base)) if draw.how == "factor" else value
         return {k: out[k] for k in self.keys if k in out}
 
     def label(self, i: int) -> str:
@@ -242,12 +249,30 @@ def load_sweep(path: str | Path) -> Sweep:
             else:
                 coerce(f"{p}: [vary] {key!r} ({key} = {show(value)}): [{table}] {name}", field, value)
     draws, count, seed = _draws(p, raw.get("draw"), base_raw, kind.schema)
-    for key in draws:
-        if key in case_keys or key in vary:
+    for key, draw in draws.items():
+        if draw.how != "factor" and (key in case_keys or key in vary):
             raise ScenarioError(f"{p}: [draw] {key!r} is also set by [vary] or a [[case]]; set it in one place")
-    for key, draw in draws.items():  # the ends of each draw, against the base
-        for value in draw.ends():
-            _validate_edit(p, base_path, base_raw, {key: value}, f"[draw] {key!r}")
+    for key, draw in draws.items():  # the ends of each draw, against the base (a factor's: of every value it scales)
+        owns = [None]
+        if draw.how == "factor":
+            if key in vary:
+                owns = list(vary[key])
+            else:
+                owns = [c[key] if key in c else draw.base for c in cases]
+            if any(o is None for o in owns):
+                raise ScenarioError(f"{p}: [draw] {key!r}: a factor multiplies the variant's own value (its case's, "
+                                    "[vary]'s or the base scenario's), a number or a list of numbers; the base does not "
+                                    "set it, nor does every case")
+            for own in owns:
+                number = isinstance(own, int | float) and not isinstance(own, bool)
+                numbers = isinstance(own, list) and own and all(isinstance(x, int | float) and not isinstance(x, bool)
+                                                                 for x in own)
+                if not (number or numbers):
+                    raise ScenarioError(f"{p}: [draw] {key!r}: a factor multiplies a number or a list of numbers; "
+                                        f"it would multiply {own!r}")
+        for own in owns:
+            for value in draw.ends(own):
+                _validate_edit(p, base_path, base_raw, {key: value}, f"[draw] {key!r}")
     digest = hashlib.sha256(p.read_bytes() + b"\0" + base.read_bytes()).hexdigest()[:16]
     return Sweep(p, base_path, head["batch"], head["threads"], first.kind, (*case_keys, *vary, *draws),
                  tuple(dict(c) for c in cases), vary, base_raw, digest, draws, count, seed)
@@ -294,9 +319,9 @@ def _draws(p: Path, table: Any, base_raw: Mapping[str, Any],
             base = base_raw.get(t, {}).get(name)
             plain = isinstance(base, int | float) and not isinstance(base, bool)
             listed = isinstance(base, list) and base and all(isinstance(x, int | float) and not isinstance(x, bool) for x in base)
-            if not (plain or listed):
-                raise ScenarioError(f"{p}: [draw] {key!r}: a factor multiplies the base scenario's own value, a number "
-                                    f"or a list of numbers; the base {'does not set it' if base is None else f'sets {base!r}'}")
+            if base is not None and not (plain or listed):
+                raise ScenarioError(f"{p}: [draw] {key!r}: a factor multiplies the variant's own value, a number or a "
+                                    f"list of numbers; the base sets {base!r}")
             out[key] = Draw(how, float(args[0]), float(args[1]), base)
     if not out:
         raise ScenarioError(f"{p}: [draw] draws no key; {usage}")
