@@ -215,6 +215,26 @@ def test_a_grip_whose_thumb_lies_beyond_its_pressing_fingers_is_refused_for_the_
     assert _twist_ratio(v.plan, v.perceived) <= 1 - 1 / 1.5
 
 
+def test_an_object_balanced_on_a_rounded_end_is_refused_where_a_nudge_topples_it(tmp_path: Path) -> None:
+    """An egg-shaped ellipsoid (4 × 4 × 8 cm) standing on its end: symmetric, it stands unnudged,
+    but its end curves with a radius of 1 cm under a centre of mass 4 cm up, so tilted by 1° it
+    topples. Refused in one line naming the toppling and the hint (rest = "stable"), nothing
+    written; lying in its stable pose it is planned, and a ball (neutral: it rolls a facet and
+    stays as high) passes the same check."""
+    egg = trimesh.creation.icosphere(subdivisions=4, radius=1.0)
+    egg.apply_scale([0.02, 0.02, 0.04])
+    egg.apply_translation([0.0, 0.0, 0.04])
+    egg.export(tmp_path / "egg.stl")
+    code, lines = _run_cli(_minimal(tmp_path / "standing.toml", "egg.stl", 0.06, "friction = 0.8\n"), tmp_path / "out")
+    assert code == 2 and len(lines) == 1, lines
+    assert "stands balanced" in lines[0] and "toppling" in lines[0] and 'rest = "stable"' in lines[0], lines
+    assert not (tmp_path / "out").exists()
+    lying = _minimal(tmp_path / "lying.toml", "egg.stl", 0.06, 'friction = 0.8\nrest = "stable"\n')
+    assert GraspVariant(load_scenario(lying)).plan.fingers
+    trimesh.creation.icosphere(subdivisions=4, radius=0.03).apply_translation([0, 0, 0.03]).export(tmp_path / "ball.stl")
+    assert GraspVariant(load_scenario(_minimal(tmp_path / "ball.toml", "ball.stl", 0.06, "friction = 0.8\n"))).plan.fingers
+
+
 def test_a_minimal_mesh_scenario_runs_and_its_summary_says_what_was_chosen(tmp_path: Path) -> None:
     """[scenario] with kind and model, [object] with shape, mesh and mass: every other key
     defaulted. The 0.5 l bottle (6.5 cm across, 20.5 cm tall, standing, 0.53 kg full) is taken

@@ -2,7 +2,9 @@
 into a temporary directory (never shipped as scenarios, so that no rule is fitted to them), each
 run in a minimal scenario (the mesh, its mass and friction; every other key defaulted, the
 perturbation test included): ``python -m tools.unseen [OUT]`` prints their table in Markdown
-(docs/objects.md holds the last one).
+(docs/objects.md holds the last one); ``python -m tools.unseen --conditions [OUT]`` runs each
+under issue 21's unseen conditions at once, three draws (as scenarios/sweeps/objects_unseen.toml
+draws the library: the same draws), and prints how many each holds.
 
 The set was written down, with its sizes, masses and frictions, before any of them was run; the
 first run found one rule missing (the dome, whose grip pressed it out of the hand, is refused
@@ -123,9 +125,73 @@ OBJECTS = [
 ]
 
 
+def reason(exc: ScenarioError) -> str:
+    """A refusal's reason without the scenario's path: the planner's after "grasp it:", a check's
+    after "[object]"."""
+    text = str(exc)
+    if " grasp it: " in text:
+        return text.split(" grasp it: ")[-1].split(" (approached")[0]
+    return text.split("[object] ", 1)[-1]
+
+
+#: issue 21's unseen conditions, drawn as scenarios/sweeps/objects_unseen.toml draws them (the same
+#: generator, seed and order: draw d of each object meets the same values as the library's draw d)
+DRAWS, DRAW_SEED = 3, 21
+
+
+def conditions(d: int) -> dict[str, float | int]:
+    """Draw d: the scenario's seed, μ 0.5-1, the size ±10% (the mesh's scale) and a mass factor 0.7-1.5."""
+    rng = np.random.default_rng([DRAW_SEED, d])
+    seed = int(rng.integers(0, 1000000))
+    friction, scale = (float(f"{rng.uniform(lo, hi):.6g}") for lo, hi in ((0.5, 1.0), (0.9, 1.1)))
+    factor = float(rng.uniform(0.7, 1.5))  # unrounded: the mass it multiplies is rounded, as the sweep's
+    return {"seed": seed, "friction": friction, "scale": scale, "factor": factor}
+
+
+def under_conditions(out: Path) -> int:
+    """Each object in ``DRAWS`` draws of issue 21's unseen conditions at once (the planner told the
+    pose with noise σ 7 mm and 0.15 rad, μ, size and mass drawn; the shakes, never part of ok,
+    skipped): a table of how many each holds, and the first reason of each failure."""
+    from handsim.runner import run_scenario
+
+    print("| object | ok of draws | failures (draw: first reason) |")
+    print("|---|---|---|")
+    total = held = 0
+    for obj in OBJECTS:
+        obj.build().export(out / f"{obj.name}.stl")
+        rest = f'rest = "{obj.rest}"\n' if obj.rest != "file" else ""
+        ok, why = 0, []
+        for d in range(DRAWS):
+            c = conditions(d)
+            path = out / f"{obj.name}-{d}.toml"
+            mass = float(f"{obj.mass * c['factor']:.6g}")
+            model = ROOT / "models" / "hand" / "scene_grasp.xml"
+            path.write_text(f'[scenario]\nkind = "grasp"\nmodel = "{model}"\nseed = {c["seed"]}\n\n'
+                            f'[object]\nshape = "mesh"\nmesh = "{obj.name}.stl"\nmass = {mass}\n'
+                            f'friction = {c["friction"]}\nscale = {c["scale"]}\n{rest}\n'
+                            '[perception]\nnoise = [0.007, 0.15]\n\n[evaluation]\nshake = 0.0\n')
+            try:
+                s = run_scenario(path, out / f"{obj.name}-{d}", show_progress=False, force=True).summary
+            except ScenarioError as exc:
+                why.append(f"{d}: refused, {reason(exc)}")
+                continue
+            if s["ok"]:
+                ok += 1
+            else:
+                why.append(f"{d}: {s['reasons'][0].split(' (')[0]}")
+        total, held = total + DRAWS, held + ok
+        print(f"| {obj.name} | {ok} of {DRAWS} | {'; '.join(why)} |", flush=True)
+    print(f"\n{held} of {total} ok")
+    return 0
+
+
 def main(argv: list[str]) -> int:
     from handsim.runner import run_scenario
 
+    if argv and argv[0] == "--conditions":
+        out = Path(argv[1]) if len(argv) > 1 else Path(tempfile.mkdtemp(prefix="unseen-"))
+        out.mkdir(parents=True, exist_ok=True)
+        return under_conditions(out)
     out = Path(argv[0]) if argv else Path(tempfile.mkdtemp(prefix="unseen-"))
     out.mkdir(parents=True, exist_ok=True)
     head = ("object", "extents [cm]", "mass [g]", "μ", "approach", "grasp", "fingers", "lift slip [mm]", "lift turn [°]",
@@ -143,9 +209,9 @@ def main(argv: list[str]) -> int:
         try:
             s = run_scenario(path, out / obj.name, show_progress=False, force=True).summary
         except ScenarioError as exc:  # refused before the run, with its reason
-            reason = str(exc).split(" grasp it: ")[-1].split(" (approached")[0]
+            why = reason(exc)
             rows.append((obj.name, ext, f"{1e3 * obj.mass:.0f}", f"{obj.friction:g}", "—", "—", "—", "—", "—",
-                         f"refused: {reason}"))
+                         f"refused: {why}"))
             print(f"{obj.name}: refused", file=sys.stderr, flush=True)
             continue
         g, m = s.get("grasp", {}), s.get("metrics") or {}

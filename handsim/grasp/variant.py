@@ -49,6 +49,13 @@ def perceive(obj: GraspObject, p: Any, seed: int) -> tuple[GraspObject, tuple[fl
 # and stops; pieces chattering on the table rock at up to 2 mm/s and 0.1 rad/s, measured on the
 # banana, without going anywhere; an apple balanced on a bump was past 0.06 m/s in 0.5 s).
 REST_CHECK_S = 0.5  # [s]
+# Then it is left alone again, nudged: tilted by REST_NUDGE about a horizontal diagonal, its lowest
+# point kept on the table. A rest is an equilibrium a nudge does not undo (a table is level to about
+# a degree, and the hand's approach is never without a touch): a box or a bottle on its base comes
+# back, a ball or a lying cylinder rolls a facet and stays as high; an object balanced on a rounded
+# point (a pear whose base curves tighter than its centre of mass stands high, symmetric enough to
+# stand unnudged) topples, its centre of mass falling more than REST_MOVE.
+REST_NUDGE = 0.0175  # [rad], 1°
 REST_MOVE, REST_TURN = 0.002, 0.0873  # [m], [rad]
 REST_SPEED, REST_SPIN = 0.01, 0.5  # [m/s], [rad/s] at the end
 
@@ -318,6 +325,45 @@ class GraspVariant:
             raise ScenarioError(f"{self.scenario.path}: [object] mesh {o.mesh!r} does not rest on the table {how}: left "
                                 f"alone it moved {moved * 1e3:.1f} mm and turned {np.degrees(turned):.1f}° in "
                                 f"{REST_CHECK_S:g} s (rolling or toppling){hint}")
+        self.reset_to_start()
+        z0 = float(d.xipos[body][2])
+        self._nudge()
+        for _ in range(max(1, round(REST_CHECK_S / model.opt.timestep))):
+            mujoco.mj_step(model, d)
+        fell = z0 - float(d.xipos[body][2])
+        if fell > REST_MOVE:
+            o = self.config.object
+            how = ("as the file stands (+z up)" if o.rest == "file" else "in the stable pose trimesh found")
+            hint = '; use rest = "stable"' if o.rest == "file" else ""
+            raise ScenarioError(f"{self.scenario.path}: [object] mesh {o.mesh!r} stands balanced, not at rest, on the table "
+                                f"{how}: nudged by {np.degrees(REST_NUDGE):.0f}° its centre of mass fell {fell * 1e3:.1f} mm "
+                                f"in {REST_CHECK_S:g} s (toppling){hint}")
+
+    def _nudge(self) -> None:
+        """Tilt the resting object by ``REST_NUDGE`` about the horizontal diagonal through its
+        centre of mass, raised so that it presses the table no deeper than it rested (``_check_rests``)."""
+        model, d = self.sim.model, self.sim.data
+        jnt = model.body_jntadr[self.object_body]
+        adr = model.jnt_qposadr[jnt]
+        half = 0.5 * REST_NUDGE
+        turn = np.array([np.cos(half), np.sin(half) / np.sqrt(2.0), np.sin(half) / np.sqrt(2.0), 0.0])
+        quat = np.empty(4)
+        mujoco.mju_mulQuat(quat, turn, d.qpos[adr + 3 : adr + 7].copy())
+        before = self._deepest_on_table()
+        d.qpos[adr + 3 : adr + 7] = quat
+        mujoco.mj_forward(model, d)
+        d.qpos[adr + 2] += max(0.0, before - self._deepest_on_table())
+        mujoco.mj_forward(model, d)
+
+    def _deepest_on_table(self) -> float:
+        """The object's deepest contact distance with the table now (0: none) [m]."""
+        model, d = self.sim.model, self.sim.data
+        table = self.sim.hand.table_geom
+        deepest = 0.0
+        for c in d.contact[: d.ncon]:
+            if table in (c.geom1, c.geom2) and self.object_body in (model.geom_bodyid[c.geom1], model.geom_bodyid[c.geom2]):
+                deepest = min(deepest, float(c.dist))
+        return deepest
 
     # -- the summary --------------------------------------------------------------------------
     def describe(self) -> dict[str, Any]:
