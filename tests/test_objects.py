@@ -87,6 +87,20 @@ def test_a_convex_object_is_collided_as_its_hull_and_a_concave_one_as_pieces_cac
     assert surface.volume * 0.9 <= volume <= surface.volume * 1.6 < surface.convex_hull.volume
 
 
+@pytest.mark.parametrize("scenario", sorted(p.name for p in (ROOT / "scenarios" / "objects").glob("*.toml")
+                                             if (OBJECTS / f"{p.stem}.stl.pieces.npz").exists()))
+def test_a_shipped_concave_object_reads_its_pieces_from_beside_its_mesh_on_a_fresh_machine(
+        scenario: str, tmp_path: Path, monkeypatch) -> None:
+    """With no user cache (a fresh machine), each library object that is decomposed finds its
+    pieces beside its mesh: their key is its mesh as posed (``rest``), so a pose computed otherwise
+    (trimesh 5.2 posed the screwdriver otherwise than the version its pieces were made with) would
+    send it to CoACD at run time, tens of seconds and perhaps other pieces."""
+    monkeypatch.setenv("HANDSIM_CACHE", str(tmp_path / "cache"))
+    o = load_scenario(ROOT / "scenarios" / "objects" / scenario).config.object
+    shape = MeshShape.from_file((ROOT / "scenarios" / "objects" / o.mesh).resolve(), rest=o.rest)
+    assert shape.collision[1].endswith("(cached beside the mesh)"), shape.collision[1]
+
+
 def _bad(tmp_path: Path, name: str, content: bytes | None) -> Path:
     path = tmp_path / name
     if content is not None:
