@@ -112,11 +112,10 @@ def test_a_bad_case_or_draw_is_refused_with_one_line_and_nothing_written(tmp_pat
     assert not (tmp_path / "out").exists()
 
 
-
 def test_a_factor_draw_multiplies_each_cases_own_value_by_the_same_factor(tmp_path: Path) -> None:
     """Cases of different masses under ``"object.mass" = {factor = [...]}``: each variant's mass is
     its own case's times draw d's factor, the same factor for every case (a sweep over a library of
-    objects varies each one's mass about its own); a key no case sets keeps the base's value."""
+    objects varies each one's mass about its own)."""
     p = tmp_path / "cases.toml"
     p.write_text(f'[sweep]\nscenario = "{CYLINDER}"\n\n[[case]]\n"object.mass" = 0.1\n\n[[case]]\n"object.mass" = 0.4\n\n'
                  '[draw]\ncount = 3\nseed = 5\n"object.mass" = {factor = [0.7, 1.5]}\n')

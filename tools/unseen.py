@@ -3,8 +3,8 @@ into a temporary directory (never shipped as scenarios, so that no rule is fitte
 run in a minimal scenario (the mesh, its mass and friction; every other key defaulted, the
 perturbation test included): ``python -m tools.unseen [OUT]`` prints their table in Markdown
 (docs/objects.md holds the last one); ``python -m tools.unseen --conditions [OUT]`` runs each
-under issue 21's unseen conditions at once, three draws (as scenarios/sweeps/objects_unseen.toml
-draws the library: the same draws), and prints how many each holds.
+under issue 21's unseen conditions at once, the draws scenarios/sweeps/objects_unseen.toml gives
+the library (read from it), and prints how many each holds.
 
 The set was written down, with its sizes, masses and frictions, before any of them was run; the
 first run found one rule missing (the dome, whose grip pressed it out of the hand, is refused
@@ -134,44 +134,41 @@ def reason(exc: ScenarioError) -> str:
     return text.split("[object] ", 1)[-1]
 
 
-#: issue 21's unseen conditions, drawn as scenarios/sweeps/objects_unseen.toml draws them (the same
-#: generator, seed and order: draw d of each object meets the same values as the library's draw d)
-DRAWS, DRAW_SEED = 3, 21
-
-
-def conditions(d: int) -> dict[str, float | int]:
-    """Draw d: the scenario's seed, μ 0.5-1, the size ±10% (the mesh's scale) and a mass factor 0.7-1.5."""
-    rng = np.random.default_rng([DRAW_SEED, d])
-    seed = int(rng.integers(0, 1000000))
-    friction, scale = (float(f"{rng.uniform(lo, hi):.6g}") for lo, hi in ((0.5, 1.0), (0.9, 1.1)))
-    factor = float(rng.uniform(0.7, 1.5))  # unrounded: the mass it multiplies is rounded, as the sweep's
-    return {"seed": seed, "friction": friction, "scale": scale, "factor": factor}
+#: the library's sweep under issue 21's unseen conditions: its [vary] and [draw] are the conditions,
+#: draw d of each unseen object the values the library's draw d meets
+CONDITIONS = ROOT / "scenarios" / "sweeps" / "objects_unseen.toml"
 
 
 def under_conditions(out: Path) -> int:
-    """Each object in ``DRAWS`` draws of issue 21's unseen conditions at once (the planner told the
-    pose with noise σ 7 mm and 0.15 rad, μ, size and mass drawn; the shakes, never part of ok,
-    skipped): a table of how many each holds, and the first reason of each failure."""
+    """Each object under the conditions of ``CONDITIONS`` (the planner told the pose with noise,
+    μ, size and mass drawn, the shakes skipped), as many draws as it has: a table of how many each
+    holds, and the first reason of each failure."""
+    from handsim.config.scenario import scenario_from_tables
     from handsim.runner import run_scenario
+    from handsim.sweep.spec import load_sweep
 
+    sweep = load_sweep(CONDITIONS)
     print("| object | ok of draws | failures (draw: first reason) |")
     print("|---|---|---|")
     total = held = 0
     for obj in OBJECTS:
         obj.build().export(out / f"{obj.name}.stl")
-        rest = f'rest = "{obj.rest}"\n' if obj.rest != "file" else ""
         ok, why = 0, []
-        for d in range(DRAWS):
-            c = conditions(d)
-            path = out / f"{obj.name}-{d}.toml"
-            mass = float(f"{obj.mass * c['factor']:.6g}")
-            model = ROOT / "models" / "hand" / "scene_grasp.xml"
-            path.write_text(f'[scenario]\nkind = "grasp"\nmodel = "{model}"\nseed = {c["seed"]}\n\n'
-                            f'[object]\nshape = "mesh"\nmesh = "{obj.name}.stl"\nmass = {mass}\n'
-                            f'friction = {c["friction"]}\nscale = {c["scale"]}\n{rest}\n'
-                            '[perception]\nnoise = [0.007, 0.15]\n\n[evaluation]\nshake = 0.0\n')
+        for d in range(sweep.draw_count):
+            edits = {key: values[0] for key, values in sweep.vary.items()}
+            edits["object.mass"] = obj.mass  # each its own, as a case of the sweep
+            for key, value in sweep.drawn(d).items():
+                draw = sweep.draws[key]
+                edits[key] = draw.scaled(value, edits.get(key, draw.base)) if draw.how == "factor" else value
+            tables: dict = {"scenario": {"kind": "grasp", "model": str(ROOT / "models" / "hand" / "scene_grasp.xml")},
+                            "object": {"shape": "mesh", "mesh": f"{obj.name}.stl", "friction": obj.friction,
+                                       "rest": obj.rest}}
+            for key, value in edits.items():
+                table, _, name = key.partition(".")
+                tables.setdefault(table, {})[name] = value
             try:
-                s = run_scenario(path, out / f"{obj.name}-{d}", show_progress=False, force=True).summary
+                scenario = scenario_from_tables(out / f"{obj.name}-{d}.toml", tables)
+                s = run_scenario(scenario, out / f"{obj.name}-{d}", show_progress=False, force=True).summary
             except ScenarioError as exc:
                 why.append(f"{d}: refused, {reason(exc)}")
                 continue
@@ -179,8 +176,8 @@ def under_conditions(out: Path) -> int:
                 ok += 1
             else:
                 why.append(f"{d}: {s['reasons'][0].split(' (')[0]}")
-        total, held = total + DRAWS, held + ok
-        print(f"| {obj.name} | {ok} of {DRAWS} | {'; '.join(why)} |", flush=True)
+        total, held = total + sweep.draw_count, held + ok
+        print(f"| {obj.name} | {ok} of {sweep.draw_count} | {'; '.join(why)} |", flush=True)
     print(f"\n{held} of {total} ok")
     return 0
 

@@ -311,33 +311,38 @@ class GraspVariant:
         model, d = self.sim.model, self.sim.data
         body = self.object_body
         p0, q0 = d.xpos[body].copy(), d.xquat[body].copy()
-        for _ in range(max(1, round(REST_CHECK_S / model.opt.timestep))):
-            mujoco.mj_step(model, d)
+        self._leave_alone()
         moved = float(np.linalg.norm(d.xpos[body] - p0))
         turned = float(2 * np.arccos(np.clip(abs(float(np.dot(d.xquat[body], q0))), 0.0, 1.0)))
         vel = np.empty(6)
         mujoco.mj_objectVelocity(model, d, mujoco.mjtObj.mjOBJ_BODY, body, vel, 0)
         still = np.linalg.norm(vel[3:]) <= REST_SPEED and np.linalg.norm(vel[:3]) <= REST_SPIN
         if moved > REST_MOVE or turned > REST_TURN or not still:
-            o = self.config.object
-            how = ("as the file stands (+z up)" if o.rest == "file" else "in the stable pose trimesh found")
-            hint = '; use rest = "stable"' if o.rest == "file" else ""
-            raise ScenarioError(f"{self.scenario.path}: [object] mesh {o.mesh!r} does not rest on the table {how}: left "
-                                f"alone it moved {moved * 1e3:.1f} mm and turned {np.degrees(turned):.1f}° in "
-                                f"{REST_CHECK_S:g} s (rolling or toppling){hint}")
+            self._refuse_rest("does not rest on the table {how}: left alone it moved "
+                              f"{moved * 1e3:.1f} mm and turned {np.degrees(turned):.1f}° in {REST_CHECK_S:g} s "
+                              "(rolling or toppling)")
         self.reset_to_start()
         z0 = float(d.xipos[body][2])
         self._nudge()
-        for _ in range(max(1, round(REST_CHECK_S / model.opt.timestep))):
-            mujoco.mj_step(model, d)
+        self._leave_alone()
         fell = z0 - float(d.xipos[body][2])
         if fell > REST_MOVE:
-            o = self.config.object
-            how = ("as the file stands (+z up)" if o.rest == "file" else "in the stable pose trimesh found")
-            hint = '; use rest = "stable"' if o.rest == "file" else ""
-            raise ScenarioError(f"{self.scenario.path}: [object] mesh {o.mesh!r} stands balanced, not at rest, on the table "
-                                f"{how}: nudged by {np.degrees(REST_NUDGE):.0f}° its centre of mass fell {fell * 1e3:.1f} mm "
-                                f"in {REST_CHECK_S:g} s (toppling){hint}")
+            self._refuse_rest("stands balanced, not at rest, on the table {how}: nudged by "
+                              f"{np.degrees(REST_NUDGE):.0f}° its centre of mass fell {fell * 1e3:.1f} mm in "
+                              f"{REST_CHECK_S:g} s (toppling)")
+
+    def _leave_alone(self) -> None:
+        """Step the scene ``REST_CHECK_S`` with nothing commanded anew (``_check_rests``)."""
+        model, d = self.sim.model, self.sim.data
+        for _ in range(max(1, round(REST_CHECK_S / model.opt.timestep))):
+            mujoco.mj_step(model, d)
+
+    def _refuse_rest(self, what: str) -> None:
+        """Raise the rest check's refusal: ``what`` the mesh did, ``{how}`` in it its resting pose."""
+        o = self.config.object
+        how = "as the file stands (+z up)" if o.rest == "file" else "in the stable pose trimesh found"
+        hint = '; use rest = "stable"' if o.rest == "file" else ""
+        raise ScenarioError(f"{self.scenario.path}: [object] mesh {o.mesh!r} {what.format(how=how)}{hint}")
 
     def _nudge(self) -> None:
         """Tilt the resting object by ``REST_NUDGE`` about the horizontal diagonal through its

@@ -264,10 +264,7 @@ def load_sweep(path: str | Path) -> Sweep:
                                     "[vary]'s or the base scenario's), a number or a list of numbers; the base does not "
                                     "set it, nor does every case")
             for own in owns:
-                number = isinstance(own, int | float) and not isinstance(own, bool)
-                numbers = isinstance(own, list) and own and all(isinstance(x, int | float) and not isinstance(x, bool)
-                                                                 for x in own)
-                if not (number or numbers):
+                if not (_is_number(own) or isinstance(own, list) and own and all(_is_number(x) for x in own)):
                     raise ScenarioError(f"{p}: [draw] {key!r}: a factor multiplies a number or a list of numbers; "
                                         f"it would multiply {own!r}")
         for own in owns:
@@ -276,6 +273,10 @@ def load_sweep(path: str | Path) -> Sweep:
     digest = hashlib.sha256(p.read_bytes() + b"\0" + base.read_bytes()).hexdigest()[:16]
     return Sweep(p, base_path, head["batch"], head["threads"], first.kind, (*case_keys, *vary, *draws),
                  tuple(dict(c) for c in cases), vary, base_raw, digest, draws, count, seed)
+
+
+def _is_number(x: Any) -> bool:
+    return isinstance(x, int | float) and not isinstance(x, bool)
 
 
 def _round(x: float) -> float:
@@ -315,14 +316,8 @@ def _draws(p: Path, table: Any, base_raw: Mapping[str, Any],
         elif how == "uniform":
             out[key] = Draw(how, float(args[0]), float(args[1]))
         else:
-            t, _, name = key.partition(".")
-            base = base_raw.get(t, {}).get(name)
-            plain = isinstance(base, int | float) and not isinstance(base, bool)
-            listed = isinstance(base, list) and base and all(isinstance(x, int | float) and not isinstance(x, bool) for x in base)
-            if base is not None and not (plain or listed):
-                raise ScenarioError(f"{p}: [draw] {key!r}: a factor multiplies the variant's own value, a number or a "
-                                    f"list of numbers; the base sets {base!r}")
-            out[key] = Draw(how, float(args[0]), float(args[1]), base)
+            t, _, name = key.partition(".")  # the values it scales are checked in ``load_sweep``
+            out[key] = Draw(how, float(args[0]), float(args[1]), base_raw.get(t, {}).get(name))
     if not out:
         raise ScenarioError(f"{p}: [draw] draws no key; {usage}")
     return out, count, seed
