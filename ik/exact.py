@@ -142,8 +142,7 @@ def exact_theta12_scalar(finger: Finger, x: float, y: float) -> tuple[float, flo
     r_target = math.sqrt(r2_target)
     in_annulus = math.sqrt(r2_min) - _SLACK <= r_target <= math.sqrt(r2_max) + _SLACK
     goal = min(max(r2_target, r2_min), r2_max)
-    lo_a, hi_a, start = finger.theta2_bracket(np.array([goal]))
-    lo, hi, t2 = float(lo_a[0]), float(hi_a[0]), float(start[0])
+    lo, hi, t2 = finger.theta2_bracket_scalar(goal)
     gap = 0.0 if r2_max - goal <= _EXTENDED * r2_max else r2_max - goal
     goal_drop = math.sqrt(max(gap, 0.0))
     for _ in range(_NEWTON):  # as in exact_theta12: guarded Newton on sqrt(r²(θ2_lo) - r²(θ2))

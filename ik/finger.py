@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import bisect
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -48,6 +49,7 @@ class Finger:
     origin: np.ndarray = field(default_factory=lambda: np.zeros(3), compare=False, repr=False)
     rotation: np.ndarray = field(default_factory=lambda: np.eye(3), compare=False, repr=False)
     _r2_table: tuple[np.ndarray, np.ndarray] = field(init=False, compare=False, repr=False)  # θ2 grid, r² on it
+    _r2_lists: tuple[list[float], list[float]] = field(init=False, compare=False, repr=False)  # θ2 grid, -r² on it
 
     def __post_init__(self) -> None:
         lengths = tuple(float(v) for v in self.lengths)
@@ -72,6 +74,8 @@ class Finger:
         grid = np.linspace(lo2, hi2, _GRID)
         r2 = kinematics.tip_distance_sq(self.lengths, lam, grid)
         object.__setattr__(self, "_r2_table", (grid, r2))
+        # the same table as Python floats, for the scalar path (``theta2_bracket_scalar``)
+        object.__setattr__(self, "_r2_lists", (grid.tolist(), (-r2).tolist()))
         if not np.all(np.diff(r2) < 0):
             raise InputError(
                 f"finger {self.name!r}: the tip distance is not monotone over θ2 in [{lo2:.3f}, {hi2:.3f}] rad; "
@@ -116,6 +120,16 @@ class Finger:
         frac = np.clip((r2a - r2) / np.where(r2a > r2b, r2a - r2b, 1.0), 0.0, 1.0)
         start = grid[k - 1] + frac * (grid[k] - grid[k - 1])
         return grid[np.maximum(k - 2, 0)], grid[np.minimum(k + 1, len(grid) - 1)], start
+
+    def theta2_bracket_scalar(self, r2: float) -> tuple[float, float, float]:
+        """``theta2_bracket`` for one ``r2`` in Python floats, step for step (the same bits): the
+        planner's few-target IK, where numpy's per-call overhead would be the whole cost."""
+        grid, neg = self._r2_lists
+        k = min(max(bisect.bisect_left(neg, -r2), 1), len(grid) - 1)  # np.searchsorted(-table, -r2)
+        r2a, r2b = -neg[k - 1], -neg[k]
+        frac = min(max((r2a - r2) / (r2a - r2b if r2a > r2b else 1.0), 0.0), 1.0)
+        start = grid[k - 1] + frac * (grid[k] - grid[k - 1])
+        return grid[max(k - 2, 0)], grid[min(k + 1, len(grid) - 1)], start
 
     @property
     def reach_range(self) -> tuple[float, float]:

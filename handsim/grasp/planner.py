@@ -257,40 +257,58 @@ class _Contact:
     floor: Floor
 
 
-def _finger_contact(finger: Finger, origin: np.ndarray, rot: np.ndarray, obj: GraspObject | TurnedObject, phi: float,
-                    force: float, clearance: float, r_tip: float, floor: Floor, kp: np.ndarray,
-                    torque_limit: np.ndarray, why: Refusals) -> _Contact | None:
-    """The cheap part of a finger's plan: its contact on the object's section, its pre-contact
-    and squeeze targets within reach, torque and clear of the table; None (the reason counted in
-    ``why``) where there is none."""
+@dataclass(frozen=True)
+class _Touch:
+    """Where a finger's plane meets the object at contact angle φ, clear of the table: what does not
+    depend on the palm's height (a vertical plane cuts the object alike wherever along it the
+    palm is), worked out once per palm offset and angle (``_touch``) and shared by the heights."""
+
+    u: np.ndarray  # (3,) the plane's horizontal unit vector
+    section: Section
+    side: float  # +1 / -1: the finger on the section's +s / -s side
+    s0: float  # the plane origin's s coordinate [m]
+    p: np.ndarray  # (2,) the contact on the section (s, z) [m]
+    pre_xz: np.ndarray  # (2,) the pre-contact point (s, z) [m]
+    touch_xz: np.ndarray  # (2,) the pad just touching (s, z) [m]
+    normal_world: np.ndarray  # (3,) the outward normal at the contact
+
+
+def _touch(origin: np.ndarray, rot: np.ndarray, obj: GraspObject | TurnedObject, phi: float, clearance: float,
+           r_tip: float, floor: Floor) -> _Touch | str:
+    """The finger's contact on the object's section by its plane, or why there is none ("missed",
+    "table"): independent of the palm's height (``origin``'s z)."""
     u = horizontal(rot)
     section = obj.section(origin, u)
     if section is None:
-        why.add("missed")
-        return None
+        return "missed"
     s0 = float(origin @ u)
     side = 1.0 if s0 > section.centre[0] else -1.0
     hit = section.contact(side, phi)
     if hit is None:
-        why.add("missed")
-        return None
+        return "missed"
     p, n = hit
+    pre_xz = p + n * r_tip + np.array([side * clearance, 0.0])  # approach sideways, then press along -n
+    touch_xz = p + n * r_tip  # the pad just touching
+    up, table_at = floor
+    pts = np.array([pre_xz, touch_xz])
+    # in the world: origin + (s - s0) u + (z - origin_z) ẑ, whose height is z whatever the palm's
+    height = (origin + np.outer(pts[:, 0] - s0, u) + np.outer(pts[:, 1] - origin[2], [0.0, 0.0, 1.0])) @ up
+    if float(height.min()) - r_tip < table_at + TABLE_CLEARANCE:
+        return "table"
+    return _Touch(u, section, side, s0, p, pre_xz, touch_xz, n[0] * u + np.array([0.0, 0.0, n[1]]))
+
+
+def _finger_contact(finger: Finger, origin: np.ndarray, rot: np.ndarray, t: _Touch, force: float, r_tip: float,
+                    floor: Floor, kp: np.ndarray, torque_limit: np.ndarray, why: Refusals) -> _Contact | None:
+    """The cheap part of a finger's plan at its touch ``t``: its pre-contact and squeeze targets
+    within reach and torque; None (the reason counted in ``why``) where there are none."""
+    u, s0 = t.u, t.s0
 
     def world(sz: np.ndarray) -> np.ndarray:
         return origin + np.outer(sz[:, 0] - s0, u) + np.outer(sz[:, 1] - origin[2], [0.0, 0.0, 1.0])
 
-    def plane(sz: np.ndarray) -> np.ndarray:
-        return (world(sz) - origin) @ rot
-
-    pre_xz = p + n * r_tip + np.array([side * clearance, 0.0])  # approach sideways, then press along -n
-    touch_xz = p + n * r_tip  # the pad just touching
-    up, table_at = floor
-    if float((world(np.array([pre_xz, touch_xz])) @ up).min()) - r_tip < table_at + TABLE_CLEARANCE:
-        why.add("table")
-        return None
-    pre, touch = plane(np.array([pre_xz, touch_xz]))
-    normal_world = n[0] * u + np.array([0.0, 0.0, n[1]])
-    n_plane = normal_world @ rot  # outward normal in the finger plane
+    pre, touch = (world(np.array([t.pre_xz, t.touch_xz])) - origin) @ rot
+    n_plane = t.normal_world @ rot  # outward normal in the finger plane
     at_touch = solve_exact(finger, touch[None], best_effort=True)
     if not at_touch.converged[0]:
         why.add("reach")
@@ -310,8 +328,8 @@ def _finger_contact(finger: Finger, origin: np.ndarray, rot: np.ndarray, obj: Gr
         why.add("reach")
         return None
     margin = min(_margin(finger, ends.theta[0]), _margin(finger, ends.theta[1]))
-    return _Contact(finger, origin, rot, u, section, side, world(p[None])[0], normal_world, pre, sq, ends, margin, force,
-                    r_tip, floor)
+    return _Contact(finger, origin, rot, u, t.section, t.side, world(t.p[None])[0], t.normal_world, pre, sq, ends,
+                    margin, force, r_tip, floor)
 
 
 def _finger_path(c: _Contact, why: Refusals) -> FingerPlan | None:
@@ -573,7 +591,24 @@ def plan_grasp(sim: Simulation, obj: GraspObject | TurnedObject, fingers: list[s
         resists = obj.friction * float(f @ np.hypot(r[:, 0], r[:, 1]))
         return abs(twist) > spare * resists
 
-    def candidate(dx: float, g: float, phi: float) -> GraspPlan | None:
+    touches: dict[tuple[int, float, float], _Touch | str] = {}
+
+    def touch(k: int, dx: float, phi: float, o: np.ndarray, r: np.ndarray, f: str) -> _Touch | None:
+        """Finger ``k``'s touch at palm offset ``dx`` and angle ``phi`` (its plane at origin ``o``),
+        worked out at the first palm height asked; a refusal counted in ``why`` each time asked."""
+        key = (k, dx, phi)
+        if key not in touches:
+            touches[key] = _touch(o, r, obj, phi, clearance, r_tips[f], floor)
+        t = touches[key]
+        if isinstance(t, str):
+            why.add(t)
+            return None
+        return t
+
+    def contacts_at(dx: float, g: float, phi: float) -> tuple[np.ndarray, np.ndarray, dict[str, _Contact]] | None:
+        """The palm, its plane angles and every finger's contact at (``dx``, ``g``, ``phi``), their
+        joints within ``MIN_MARGIN`` of no limit and the grip's twist within friction's; None
+        (counted in ``why``) where not."""
         palm = np.array([centre[0] + dx, palm_y, top + g + palm_half])
         if palm @ floor[0] < palm_low:  # the palm would sink into the table
             why.add("table")
@@ -586,8 +621,9 @@ def plan_grasp(sim: Simulation, obj: GraspObject | TurnedObject, fingers: list[s
         contacts: dict[str, _Contact] = {}
         for k, f in sorted(majors, key=lambda kf: kf[1] != failing[0]):
             o, r = frames[k]
-            c = _finger_contact(sim.fingers[k], o + shift, r, obj, phi, grip_force * weights[f], clearance, r_tips[f],
-                                floor, kp[f], torque_limit[f], why)
+            t = touch(k, dx, phi, o + shift, r, f)
+            c = None if t is None else _finger_contact(sim.fingers[k], o + shift, r, t, grip_force * weights[f],
+                                                       r_tips[f], floor, kp[f], torque_limit[f], why)
             if c is None:
                 failing[0] = f
                 return None
@@ -602,8 +638,9 @@ def plan_grasp(sim: Simulation, obj: GraspObject | TurnedObject, fingers: list[s
             hit = sec.contact(sides[f], phi) if sec is not None else None
             nx = abs(hit[1][0]) if hit is not None else 1.0
             force = pushed / (len(minors) * max(nx, 1e-3))
-            c = _finger_contact(sim.fingers[k], o, r, obj, phi, force, clearance, r_tips[f], floor,
-                                kp[f], torque_limit[f], why)
+            t = touch(k, dx, phi, o, r, f)
+            c = None if t is None else _finger_contact(sim.fingers[k], o, r, t, force, r_tips[f], floor, kp[f],
+                                                       torque_limit[f], why)
             if c is None:
                 failing[0] = f
                 return None
@@ -612,17 +649,21 @@ def plan_grasp(sim: Simulation, obj: GraspObject | TurnedObject, fingers: list[s
         if beyond and twisted(contacts):
             why.add("twist")
             return None
-        margin = min(c.margin for c in contacts.values())
-        if margin < MIN_MARGIN:
+        if min(c.margin for c in contacts.values()) < MIN_MARGIN:
             why.add("margin")
             return None
+        return palm, psi, contacts
+
+    def with_paths(palm: np.ndarray, psi: np.ndarray, contacts: dict[str, _Contact], phi: float) -> GraspPlan | None:
+        """The plan of those contacts with every finger's approach path; None (counted) where a
+        finger has none."""
         plans: dict[str, FingerPlan] = {}
         for f, c in contacts.items():
             fp = _finger_path(c, why)
             if fp is None:
                 return None
             plans[f] = dataclasses.replace(fp, balancing=sides[f] != majority)
-        return GraspPlan(palm, float(phi), float(margin), plans, psi)
+        return GraspPlan(palm, float(phi), float(min(c.margin for c in contacts.values())), plans, psi)
 
     # The plan kept maximises (φ, -gap, margin) in that order, so search φ from high to low and the
     # gap from low to high: the first (φ, gap) with a feasible palm offset holds the answer. Last,
@@ -644,15 +685,18 @@ def plan_grasp(sim: Simulation, obj: GraspObject | TurnedObject, fingers: list[s
 
     def at(phi: float) -> GraspPlan | None:
         """The plan at contact angle ``phi``: the smallest palm gap with a feasible offset, its
-        offset the one of the largest margin."""
+        offset the one of the largest margin (of equal margins the first along x) whose fingers all
+        have approach paths: the paths, the costly part, searched in the order of the margins."""
         for g in gaps:
-            best: GraspPlan | None = None
+            found = []
             for dx in np.linspace(-palm_offset, palm_offset, 13):
-                plan = candidate(float(dx), float(g), phi)
-                if plan is not None and (best is None or plan.margin > best.margin):
-                    best = plan
-            if best is not None:
-                return best
+                placed = contacts_at(float(dx), float(g), phi)
+                if placed is not None:
+                    found.append(placed)
+            for palm, psi, contacts in sorted(found, key=lambda c: -min(f.margin for f in c[2].values())):
+                plan = with_paths(palm, psi, contacts, phi)
+                if plan is not None:
+                    return plan
         return None
 
     below = np.linspace(0.0, phi_max, PHI_STEPS)
