@@ -105,6 +105,18 @@ def test_scalar_path_for_a_few_targets_equals_the_vectorised_solve(paper_finger:
     assert SCALAR_ROWS >= 1
 
 
+def test_scalar_bracket_of_theta2_is_the_tables_bracket_bit_for_bit(paper_finger: Finger) -> None:
+    """The scalar path's θ2 bracket (Python floats, for the planner's few-target solves) is the
+    array bracket to the last bit: on the table's own nodes, between them, and beyond both ends."""
+    grid, table = paper_finger._r2_table
+    rng = np.random.default_rng(5)
+    r2 = np.concatenate([table, 0.5 * (table[1:] + table[:-1]), rng.uniform(0.9 * table.min(), 1.1 * table.max(), 5000)])
+    lo, hi, start = paper_finger.theta2_bracket(r2)
+    scalar = np.array([paper_finger.theta2_bracket_scalar(float(x)) for x in r2])
+    np.testing.assert_array_equal(scalar, np.column_stack([lo, hi, start]))
+    assert (scalar[:, 0] <= scalar[:, 2]).all() and (scalar[:, 2] <= scalar[:, 1]).all()  # the start inside
+
+
 def _shipped_fingers() -> list[Finger]:
     from handsim.physics.simulation import Simulation
     from tests.conftest import MODELS
