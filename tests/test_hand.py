@@ -110,9 +110,13 @@ def grasp_run(request, tmp_path_factory) -> dict:
 # a fix shows as an unexpected pass and the entry is removed.
 KNOWN_FAILURES: dict[str, str] = {}  # none now (the box turned 13° in the lift before the tips held their shape)
 # the pose errors a shipped grasp fails, by its position error (docs/grasping.md, "Known failures")
-KNOWN_SWEEP_FAILURES: dict[tuple[str, str], dict[str, str]] = {}  # none now (the pinch told the sphere 1 cm off
-# in y lost it in the lift, and in -y turned it 10-14°, with its fixed 4 N grip closed over 1.2 s; from the load,
-# closed over 0.8 s as the other grasps, it holds both)
+KNOWN_SWEEP_FAILURES: dict[tuple[str, str], dict[str, str]] = {
+    # since the pads resist rolling (their pulp's patch): the thumb, descending onto the sphere told 1 cm off in +x,
+    # presses it with up to 8 N and sets it spinning; let go, it rolls back on the table, and the grasp closes on it
+    # with the index and the thumb alone, which a twist about x turns 55° (docs/grasping.md, "Known failures")
+    ("tripod_sphere", "pose_errors"): {"[0.01, 0.0]": "twist_x"},
+}  # (the pinch told the sphere 1 cm off in y lost it in the lift, and in -y turned it 10-14°, with its fixed 4 N
+# grip closed over 1.2 s; from the load, closed over 0.8 s as the other grasps, it holds both)
 # the noise seeds a shipped grasp fails (strict: a fix shows); every other grasp fails at most one
 KNOWN_SEED_FAILURES: dict[str, set[str]] = {}  # none now (the enveloping cylinder rolled 25-34° in the lift in
 # seeds 2, 7 and 16 before its thumb, dragged away from the palm by the weight, was brought back)
@@ -233,6 +237,7 @@ def test_every_shipped_grasp_meets_the_robustness_targets(tmp_path: Path, grasp:
         known = KNOWN_SWEEP_FAILURES.get((grasp, sweep), {})
         assert len(rows) == (7 if short in ("cylinder", "envelop", "box") else 5), len(rows)
         assert {f[0] for f in failed} == set(known), (failed, known)  # strict: a fix shows
+        assert all(f"perturbation {known[f[0]]}:" in f[2] for f in failed), failed  # and for the known reason
     else:
         failed_seeds = {str(r["scenario.seed"]) for r in rows if not r["ok"]}
         why = [(r["scenario.seed"], r["reasons"]) for r in rows if not r["ok"]]
@@ -324,8 +329,8 @@ def test_object_inside_the_hands_start_pose_is_refused(tmp_path: Path) -> None:
 
 def test_changing_size_and_mass_within_range_still_grasps(tmp_path: Path) -> None:
     """A thinner, longer, heavier cylinder (2.6 cm radius, 14 cm, 0.3 kg) with the grip from its
-    load is lifted and held; a known failure under the pushes with gravity cancelled and the
-    twists: it turns past 15° in most trials (docs/grasping.md, "Known failures")."""
+    load is lifted, held and passes the perturbation test (before the pads resisted rolling it
+    turned past 15° in most pushes and twists with gravity cancelled: a known failure then)."""
     text = (ROOT / "scenarios" / "power_grasp_cylinder.toml").read_text()
     text = text.replace("size = [0.03, 0.06]", "size = [0.026, 0.07]").replace("mass = 0.2 ", "mass = 0.3 ")
     # the hand's touch noise-free: with a human's it also turns 5.4° in the hold (allowed 5°)
@@ -334,9 +339,7 @@ def test_changing_size_and_mass_within_range_still_grasps(tmp_path: Path) -> Non
     path.write_text(text.replace('model = "../models', f'model = "{MODELS}'))
     assert load_scenario(path).config.object.mass == 0.3
     s = run_scenario(path, tmp_path / "run", show_progress=False).summary
-    assert s["metrics"]["lift_m"] >= 0.10 and all(r.startswith("perturbation ") for r in s["reasons"]), s["reasons"]
-    if not s["ok"]:
-        pytest.xfail("the 0.3 kg, 2.6 cm cylinder turns past 15° when pushed or twisted: " + s["reasons"][0])
+    assert s["metrics"]["lift_m"] >= 0.10 and s["ok"], s["reasons"]
 
 
 def test_approach_paths_are_followed_by_arc_length_with_a_minimum_jerk_profile() -> None:
@@ -403,6 +406,49 @@ def test_the_fingertip_pads_touch_the_object_more_softly_than_the_bones(grasp_ru
         assert c.solref[0] == pytest.approx(expected), other
         seen += 1
     assert seen >= 2
+
+def test_the_pads_resist_rolling_with_their_pulp_patch_and_nothing_else_does(grasp_run) -> None:
+    """At the end of the hold every pad contact with the object has condim 6 and the rolling
+    lever of its pad's pulp patch (``pad_rolling_lever`` of the pad's radius); every other contact
+    of the object (the hand's bones, the palm) none: only a pulp has a patch."""
+    from handsim.physics.hand import pad_rolling_lever
+
+    task = grasp_run["task"]
+    m, d = task.sim.model, task.sim.data
+    obj = m.geom("object").id
+    pads = 0
+    for i in range(d.ncon):
+        c = d.contact[i]
+        if obj not in c.geom:
+            continue
+        other = int(c.geom[0] + c.geom[1] - obj)
+        if m.geom(other).name.endswith("_distal_collision") and m.geom_contype[other] == 2:
+            assert c.dim == 6, m.geom(other).name
+            assert c.friction[3] == pytest.approx(pad_rolling_lever(float(m.geom_size[other, 0])), rel=1e-12)
+            pads += 1
+        else:
+            assert c.dim <= 4, m.geom(other).name
+    assert pads >= 2
+
+
+def test_a_pulp_patch_carries_a_quarter_of_its_radius_in_rolling_before_an_edge_lifts() -> None:
+    """``pad_rolling_lever``'s mechanics, integrated numerically: a disc of radius a on an elastic
+    foundation tilted until the pressure at one edge is zero carries a moment N·a/4; the patch is
+    the pad sunk to its bone, a = √(2 r (r - bone half width))."""
+    from handsim.physics.hand import DISTAL_BONE_HALF_WIDTH, pad_rolling_lever
+
+    a, p0 = 0.006, 1.0
+    k_tilt = p0 / a  # the tilt's pressure gradient at which the edge x = -a unloads
+    x, y = np.meshgrid(np.linspace(-a, a, 801), np.linspace(-a, a, 801))
+    inside = x**2 + y**2 <= a * a
+    p = np.where(inside, p0 + k_tilt * x, 0.0)
+    assert p.min() >= -1e-12  # nowhere pulled: the edge just unloads
+    n, moment = p.sum(), (p * x).sum()
+    assert moment / n == pytest.approx(a / 4, rel=5e-3)
+    for r in (0.0062, 0.007, 0.0085):
+        assert pad_rolling_lever(r) == pytest.approx(np.sqrt(2 * r * (r - DISTAL_BONE_HALF_WIDTH)) / 4, rel=1e-12)
+    assert pad_rolling_lever(DISTAL_BONE_HALF_WIDTH / 2) == 0.0  # no pulp, no patch
+
 
 
 def test_rotation_during_the_hold_is_bounded_and_reported(grasp_run, tmp_path: Path) -> None:

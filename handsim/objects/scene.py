@@ -13,6 +13,7 @@ import mujoco
 import numpy as np
 
 from handsim.objects.body import GraspObject
+from handsim.physics.hand import pad_rolling_lever
 from handsim.physics.names import OBJECT_BODY, TABLE_GEOM
 
 __all__ = ["insert_object", "check_on_table", "OBJECT_BODY", "TABLE_GEOM"]
@@ -72,18 +73,20 @@ def _pad_pairs(spec: mujoco.MjSpec, obj: GraspObject) -> None:
     """The fingertip pads touch the object softly: where the model defines a default class
     ``pad`` for contact pairs (hand.xml does), each pad geom (class ``fingertip``) meets the
     object through an explicit pair of that class, with the object's friction, instead of the
-    contact the object's priority would give (its own stiffness); the pads' contacts with the
-    rest of the hand stay as stiff as the bones'."""
+    contact the object's priority would give (its own stiffness), and a rolling resistance its
+    pulp's contact patch gives (``pad_rolling_lever``); the pads' contacts with the rest of the
+    hand stay as stiff as the bones'."""
     pad = spec.find_default(PAD_CLASS)
     if pad is None:
         return
-    slide, torsion, rolling = _friction(obj)
-    friction = [slide, slide, torsion, rolling, rolling]  # a pair's five coefficients
+    slide, torsion, _ = _friction(obj)
     body = spec.body(OBJECT_BODY)
     pieces = [g.name for g in body.geoms if g.contype or g.conaffinity]  # each of its collision geoms
     for geom in spec.geoms:
         if geom.classname.name != FINGERTIP_CLASS:
             continue
         spec.add_exclude(bodyname1=OBJECT_BODY, bodyname2=geom.parent.name)
+        lever = pad_rolling_lever(float(geom.size[0]))  # its patch resists rolling (the class's condim 6)
+        friction = [slide, slide, torsion, lever, lever]  # a pair's five coefficients
         for piece in pieces:
             spec.add_pair(pad, name=f"pad_{geom.name}_{piece}", geomname1=geom.name, geomname2=piece, friction=friction)

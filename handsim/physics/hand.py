@@ -11,6 +11,8 @@ model, this is the one place that maps names to ids.
 
 from __future__ import annotations
 
+import math
+
 from dataclasses import dataclass
 
 import mujoco
@@ -21,7 +23,7 @@ from handsim.physics.names import TABLE_GEOM, TIP_SITE
 from ik import Finger, ModelError
 from ik.mjcf import chain_joints
 
-__all__ = ["HandModel", "SEGMENTS"]
+__all__ = ["HandModel", "SEGMENTS", "pad_rolling_lever"]
 
 SEGMENTS = ("proximal", "middle", "distal")  # a chain's θ1, θ2 and θ3 links (a thumb's metacarpal, proximal, distal)
 # [m] half the width of the distal phalanx's bone under the pad: its tuft is about 7 mm wide
@@ -29,6 +31,21 @@ SEGMENTS = ("proximal", "middle", "distal")  # a chain's θ1, θ2 and θ3 links 
 # Hand Surg Am 39:1068, and Wang et al. 2015, J Hand Surg Am 40:1404). A pad's pulp, what may sink
 # into an object before bone meets it, is the pad's radius less this.
 DISTAL_BONE_HALF_WIDTH = 0.0035
+
+
+def pad_rolling_lever(radius: float) -> float:
+    """[m] How far off its centre a fingertip pad's contact patch can carry its normal force: the
+    rolling moment the pad resists per newton pressed (MuJoCo's rolling friction of its pairs).
+
+    The pulp meets an object through a patch, not a point; a patch resists being rolled on, as
+    it resists being twisted (its torsional friction), until the pressure at one edge falls to
+    zero. For a circular patch of radius ``a`` on an elastic foundation (pressure p₀ + kθx under
+    a tilt θ) that is at a moment N·a/4 (N = πa²p₀, M = πa⁴kθ/4, lift-off at p₀ = kθa). The
+    patch is the pad's (radius r) sunk as deep as its pulp, to the bone, ``a = √(2 r d)`` with
+    d = r - ``DISTAL_BONE_HALF_WIDTH``: 6–9 mm for these pads, the size of a fingertip's
+    contact with a flat object pressed firmly (a print some 12–18 mm across)."""
+    pulp = max(radius - DISTAL_BONE_HALF_WIDTH, 0.0)
+    return math.sqrt(2.0 * radius * pulp) / 4.0
 
 
 def _prefix(finger: str) -> str:

@@ -90,9 +90,11 @@
       <!-- the fingertip pads against a grasped object (handsim.objects adds a pair of this class
            per pad, with the object's friction): softer than the bones' (4 ms) and the object's
            own contacts (5 ms), a 7 ms time constant and a wider impedance transition (1.5 mm
-           against 1 mm); 10 ms sank the pinch's pads 2 mm and let its sphere go when pushed -->
+           against 1 mm); 10 ms sank the pinch's pads 2 mm and let its sphere go when pushed.
+           condim 6: a pad's pulp touches through a patch, which resists rolling as well as
+           twisting (handsim.objects sets each pad's rolling lever from its radius and pulp) -->
       <default class="pad">
-        <pair condim="4" solref="0.007 1" solimp="0.9 0.95 0.0015 0.5 2"/>
+        <pair condim="6" solref="0.007 1" solimp="0.9 0.95 0.0015 0.5 2"/>
       </default>
       <default class="finger">
         <position kp="3" kv="0.05" inheritrange="1" forcerange="-1.5 1.5"/>
