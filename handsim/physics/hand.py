@@ -12,7 +12,6 @@ model, this is the one place that maps names to ids.
 from __future__ import annotations
 
 import math
-
 from dataclasses import dataclass
 
 import mujoco
