@@ -20,7 +20,7 @@ from handsim.grasp.closed_loop import (
 from handsim.grasp.fingers import FingerRows
 from handsim.grasp.grip import GRIP_SAFETY, LoadCoupling
 from handsim.grasp.health import Health
-from handsim.grasp.phases import CLOSE, HOLD, LIFT, PHASES, SQUEEZE
+from handsim.grasp.phases import CLOSE, DESCEND, HOLD, LIFT, PHASES, SQUEEZE
 from handsim.grasp.plans import PlanCache
 from handsim.grasp.schedule import WAIT_MAX, Schedule
 from handsim.objects.body import GraspObject, make_shape
@@ -406,6 +406,28 @@ def test_in_the_hold_a_grip_the_load_raised_is_regulated_and_one_it_did_not_stan
     assert changed[0] and raised.coupling is not None and raised.coupling.scale[0] == pytest.approx(2.0)
     step = min(FORCE_GAIN * 1.0, STEP_MAX)
     np.testing.assert_allclose(raised.offset, [[step, 0.0], [step, 0.0]], atol=1e-15)  # both press further in
+
+
+def test_a_hand_whose_open_finger_lands_on_the_object_in_the_descent_rises_off_it() -> None:
+    """In the descent (fingers open, no IK), a finger feeling the object with 3 N and another with
+    1 N raise the palm by FORCE_GAIN times the harder's 3 N a tick (at most STEP_MAX); touching
+    nothing, or touching in the close (where the fingers stop and the palm re-centres instead), the
+    palm stays where the schedule puts it."""
+    rows, sensors = _rows(), FakeSensors(2)
+    t = np.array([[0.05, 0.0], [0.05, 0.01]])
+    loop = _loop(rows)
+    loop.update(1, _plan(DESCEND, t), sensors, np.array([True]), _frames, _still_tips)
+    assert not loop.palm_offset.any(), "nothing felt: nothing moves"
+    sensors.found[:] = True
+    sensors.force[:] = [3.0, 1.0]
+    loop.update(2, _plan(DESCEND, t), sensors, np.array([True]), _frames, _still_tips)
+    step = min(FORCE_GAIN * 3.0, STEP_MAX)
+    np.testing.assert_allclose(loop.palm_offset[0], [0.0, 0.0, step], atol=1e-15)
+    loop.update(3, _plan(DESCEND, t), sensors, np.array([True]), _frames, _still_tips)
+    np.testing.assert_allclose(loop.palm_offset[0], [0.0, 0.0, 2 * step], atol=1e-15)  # while it presses
+    closing = _loop(rows)
+    closing.update(1, _plan(CLOSE, t), sensors, np.array([True]), _frames, _still_tips)
+    assert not closing.palm_offset.any(), "in the close a touching finger stops; the palm does not rise"
 
 
 def test_a_palm_planned_clear_of_the_object_rises_off_it_before_the_lift_and_one_planned_on_it_stays() -> None:

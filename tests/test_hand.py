@@ -110,13 +110,10 @@ def grasp_run(request, tmp_path_factory) -> dict:
 # a fix shows as an unexpected pass and the entry is removed.
 KNOWN_FAILURES: dict[str, str] = {}  # none now (the box turned 13° in the lift before the tips held their shape)
 # the pose errors a shipped grasp fails, by its position error (docs/grasping.md, "Known failures")
-KNOWN_SWEEP_FAILURES: dict[tuple[str, str], dict[str, str]] = {
-    # since the pads resist rolling (their pulp's patch): the thumb, descending onto the sphere told 1 cm off in +x,
-    # presses it with up to 8 N and sets it spinning; let go, it rolls back on the table, and the grasp closes on it
-    # with the index and the thumb alone, which a twist about x turns 55° (docs/grasping.md, "Known failures")
-    ("tripod_sphere", "pose_errors"): {"[0.01, 0.0]": "twist_x"},
-}  # (the pinch told the sphere 1 cm off in y lost it in the lift, and in -y turned it 10-14°, with its fixed 4 N
-# grip closed over 1.2 s; from the load, closed over 0.8 s as the other grasps, it holds both)
+KNOWN_SWEEP_FAILURES: dict[tuple[str, str], dict[str, str]] = {}  # none now (with the pads resisting rolling the
+# tripod told 1 cm off in +x lost its sphere while its thumb, landing on it in the descent, pressed on with up to 8 N;
+# the hand now rises off what an open finger lands on. Before: the pinch told the sphere 1 cm off in y lost it in the
+# lift, and in -y turned it 10-14°, with its fixed 4 N grip closed over 1.2 s)
 # the noise seeds a shipped grasp fails (strict: a fix shows); every other grasp fails at most one
 KNOWN_SEED_FAILURES: dict[str, set[str]] = {}  # none now (the enveloping cylinder rolled 25-34° in the lift in
 # seeds 2, 7 and 16 before its thumb, dragged away from the palm by the weight, was brought back)

@@ -26,6 +26,10 @@ Every control tick from the close on, for each simulation that runs it (``[grasp
   ``FORCE_GAIN`` per newton it presses with, as a finger rises off the table: a person does not
   crush what the fingers are about to hold (the box told 1 cm off its pose, its palm re-centred
   onto the box's top edge, pressed it into the table with 80 N through the close and the squeeze);
+- in the descent, before any finger closes, a hand whose open finger lands on the object (told
+  where it is not, the thumb comes down on a sphere's top) rises off it as the palm does, by
+  ``FORCE_GAIN`` per newton the finger presses with: pressed on through the descent, the thumb
+  pushed the tripod's sphere with up to 8 N and set it rolling;
 - a finger that feels the table is lifted off it: its target moves up (in its plane) by
   ``FORCE_GAIN`` per newton it presses the table with, as the force loop moves a finger short of
   its force (the table's planned force is none);
@@ -307,15 +311,27 @@ class ClosedLoop:
 
     def _palm_off(self, plan: Plan, sensors: Felt, live: np.ndarray) -> None:
         """A palm facing down, planned clear of the object (``palm_off``), that feels it from the
-        descent to the squeeze's end rises by ``FORCE_GAIN`` a newton (at most ``STEP_MAX`` a tick)."""
+        descent to the squeeze's end rises by ``FORCE_GAIN`` a newton (at most ``STEP_MAX`` a tick);
+        and in the descent, a hand one of whose open fingers lands on the object rises by as much
+        for the finger that presses hardest."""
         sims = np.flatnonzero(self.closed_sims & live & self.palm_off & (plan.phase >= DESCEND)
                               & (plan.phase <= SQUEEZE))
-        if not len(sims):
+        if len(sims):
+            force = sensors.palm_force(sims)
+            pressing = force > 0.0
+            if pressing.any():
+                self.palm_up[sims[pressing]] += np.minimum(FORCE_GAIN * force[pressing], STEP_MAX)
+        rows = np.flatnonzero(self.rows.closed & live[self.rows.sim] & (plan.phase[self.rows.sim] == DESCEND))
+        if not len(rows):
             return
-        force = sensors.palm_force(sims)
-        pressing = force > 0.0
-        if pressing.any():
-            self.palm_up[sims[pressing]] += np.minimum(FORCE_GAIN * force[pressing], STEP_MAX)
+        sm, fg = self.rows.sim[rows], self.rows.finger[rows]
+        landed = sensors.touching(sm, fg)
+        if not landed.any():
+            return
+        hardest = np.zeros(len(live))
+        np.maximum.at(hardest, sm[landed], sensors.normal_force(sm[landed], fg[landed]))
+        up = np.flatnonzero(hardest > 0.0)
+        self.palm_up[up] += np.minimum(FORCE_GAIN * hardest[up], STEP_MAX)
 
     def _resting(self, k: int, active: np.ndarray, phase: np.ndarray) -> bool:
         """Nothing can change this tick: every active row is in the hold (where the commands stand
