@@ -291,7 +291,7 @@ def _touch(origin: np.ndarray, rot: np.ndarray, obj: GraspObject | TurnedObject,
     touch_xz = p + n * r_tip  # the pad just touching
     up, table_at = floor
     pts = np.array([pre_xz, touch_xz])
-    # in the world: origin + (s - s0) u + (z - origin_z) ẑ, whose height is z whatever the palm's
+    # in the plan frame: origin + (s - s0) u + (z - origin_z) ẑ, in which the palm's height (origin's z) cancels
     height = (origin + np.outer(pts[:, 0] - s0, u) + np.outer(pts[:, 1] - origin[2], [0.0, 0.0, 1.0])) @ up
     if float(height.min()) - r_tip < table_at + TABLE_CLEARANCE:
         return "table"
