@@ -321,7 +321,10 @@ class ClosedLoop:
             pressing = force > 0.0
             if pressing.any():
                 self.palm_up[sims[pressing]] += np.minimum(FORCE_GAIN * force[pressing], STEP_MAX)
-        rows = np.flatnonzero(self.rows.closed & live[self.rows.sim] & (plan.phase[self.rows.sim] == DESCEND))
+        descending = live & (plan.phase == DESCEND)
+        if not descending.any():  # (every tick after the descent: nothing more to do here)
+            return
+        rows = np.flatnonzero(self.rows.closed & descending[self.rows.sim])
         if not len(rows):
             return
         sm, fg = self.rows.sim[rows], self.rows.finger[rows]

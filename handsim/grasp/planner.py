@@ -257,6 +257,13 @@ class _Contact:
     floor: Floor
 
 
+def _section_to_frame(origin: np.ndarray, u: np.ndarray, s0: float, sz: np.ndarray) -> np.ndarray:
+    """(m, 2) points (s, z) of the section of the vertical plane through ``origin`` along ``u``
+    (``s0`` = origin·u) -> (m, 3) in the plan frame: origin + (s - s0) u + (z - origin_z) ẑ, whose
+    height along any axis does not depend on the origin's z (the palm's height cancels)."""
+    return origin + np.outer(sz[:, 0] - s0, u) + np.outer(sz[:, 1] - origin[2], [0.0, 0.0, 1.0])
+
+
 @dataclass(frozen=True)
 class _Touch:
     """Where a finger's plane meets the object at contact angle φ, clear of the table: what does not
@@ -290,9 +297,7 @@ def _touch(origin: np.ndarray, rot: np.ndarray, obj: GraspObject | TurnedObject,
     pre_xz = p + n * r_tip + np.array([side * clearance, 0.0])  # approach sideways, then press along -n
     touch_xz = p + n * r_tip  # the pad just touching
     up, table_at = floor
-    pts = np.array([pre_xz, touch_xz])
-    # in the plan frame: origin + (s - s0) u + (z - origin_z) ẑ, in which the palm's height (origin's z) cancels
-    height = (origin + np.outer(pts[:, 0] - s0, u) + np.outer(pts[:, 1] - origin[2], [0.0, 0.0, 1.0])) @ up
+    height = _section_to_frame(origin, u, s0, np.array([pre_xz, touch_xz])) @ up
     if float(height.min()) - r_tip < table_at + TABLE_CLEARANCE:
         return "table"
     return _Touch(u, section, side, s0, p, pre_xz, touch_xz, n[0] * u + np.array([0.0, 0.0, n[1]]))
@@ -302,12 +307,7 @@ def _finger_contact(finger: Finger, origin: np.ndarray, rot: np.ndarray, t: _Tou
                     floor: Floor, kp: np.ndarray, torque_limit: np.ndarray, why: Refusals) -> _Contact | None:
     """The cheap part of a finger's plan at its touch ``t``: its pre-contact and squeeze targets
     within reach and torque; None (the reason counted in ``why``) where there are none."""
-    u, s0 = t.u, t.s0
-
-    def world(sz: np.ndarray) -> np.ndarray:
-        return origin + np.outer(sz[:, 0] - s0, u) + np.outer(sz[:, 1] - origin[2], [0.0, 0.0, 1.0])
-
-    pre, touch = (world(np.array([t.pre_xz, t.touch_xz])) - origin) @ rot
+    pre, touch = (_section_to_frame(origin, t.u, t.s0, np.array([t.pre_xz, t.touch_xz])) - origin) @ rot
     n_plane = t.normal_world @ rot  # outward normal in the finger plane
     at_touch = solve_exact(finger, touch[None], best_effort=True)
     if not at_touch.converged[0]:
@@ -328,8 +328,8 @@ def _finger_contact(finger: Finger, origin: np.ndarray, rot: np.ndarray, t: _Tou
         why.add("reach")
         return None
     margin = min(_margin(finger, ends.theta[0]), _margin(finger, ends.theta[1]))
-    return _Contact(finger, origin, rot, u, t.section, t.side, world(t.p[None])[0], t.normal_world, pre, sq, ends,
-                    margin, force, r_tip, floor)
+    return _Contact(finger, origin, rot, t.u, t.section, t.side, _section_to_frame(origin, t.u, t.s0, t.p[None])[0],
+                    t.normal_world, pre, sq, ends, margin, force, r_tip, floor)
 
 
 def _finger_path(c: _Contact, why: Refusals) -> FingerPlan | None:
@@ -605,10 +605,12 @@ def plan_grasp(sim: Simulation, obj: GraspObject | TurnedObject, fingers: list[s
             return None
         return t
 
-    def contacts_at(dx: float, g: float, phi: float) -> tuple[np.ndarray, np.ndarray, dict[str, _Contact]] | None:
-        """The palm, its plane angles and every finger's contact at (``dx``, ``g``, ``phi``), their
-        joints within ``MIN_MARGIN`` of no limit and the grip's twist within friction's; None
-        (counted in ``why``) where not."""
+    Placed = tuple[np.ndarray, np.ndarray, dict[str, _Contact], float]
+
+    def contacts_at(dx: float, g: float, phi: float) -> Placed | None:
+        """The palm, its plane angles, every finger's contact at (``dx``, ``g``, ``phi``) and their
+        joints' margin, at least ``MIN_MARGIN`` from every limit, the grip's twist within
+        friction's; None (counted in ``why``) where not."""
         palm = np.array([centre[0] + dx, palm_y, top + g + palm_half])
         if palm @ floor[0] < palm_low:  # the palm would sink into the table
             why.add("table")
@@ -649,21 +651,23 @@ def plan_grasp(sim: Simulation, obj: GraspObject | TurnedObject, fingers: list[s
         if beyond and twisted(contacts):
             why.add("twist")
             return None
-        if min(c.margin for c in contacts.values()) < MIN_MARGIN:
+        margin = min(c.margin for c in contacts.values())
+        if margin < MIN_MARGIN:
             why.add("margin")
             return None
-        return palm, psi, contacts
+        return palm, psi, contacts, margin
 
-    def with_paths(palm: np.ndarray, psi: np.ndarray, contacts: dict[str, _Contact], phi: float) -> GraspPlan | None:
+    def with_paths(placed: Placed, phi: float) -> GraspPlan | None:
         """The plan of those contacts with every finger's approach path; None (counted) where a
         finger has none."""
+        palm, psi, contacts, margin = placed
         plans: dict[str, FingerPlan] = {}
         for f, c in contacts.items():
             fp = _finger_path(c, why)
             if fp is None:
                 return None
             plans[f] = dataclasses.replace(fp, balancing=sides[f] != majority)
-        return GraspPlan(palm, float(phi), float(min(c.margin for c in contacts.values())), plans, psi)
+        return GraspPlan(palm, float(phi), float(margin), plans, psi)
 
     # The plan kept maximises (φ, -gap, margin) in that order, so search φ from high to low and the
     # gap from low to high: the first (φ, gap) with a feasible palm offset holds the answer. Last,
@@ -693,8 +697,8 @@ def plan_grasp(sim: Simulation, obj: GraspObject | TurnedObject, fingers: list[s
                 placed = contacts_at(float(dx), float(g), phi)
                 if placed is not None:
                     found.append(placed)
-            for palm, psi, contacts in sorted(found, key=lambda c: -min(f.margin for f in c[2].values())):
-                plan = with_paths(palm, psi, contacts, phi)
+            for placed in sorted(found, key=lambda c: -c[3]):
+                plan = with_paths(placed, phi)
                 if plan is not None:
                     return plan
         return None

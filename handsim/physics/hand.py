@@ -16,13 +16,14 @@ from dataclasses import dataclass
 
 import mujoco
 import numpy as np
+import numpy.typing as npt
 
 from handsim.errors import ScenarioError
 from handsim.physics.names import TABLE_GEOM, TIP_SITE
 from ik import Finger, ModelError
 from ik.mjcf import chain_joints
 
-__all__ = ["HandModel", "SEGMENTS", "pad_rolling_lever"]
+__all__ = ["HandModel", "SEGMENTS", "pad_rolling_lever", "pulp_depth"]
 
 SEGMENTS = ("proximal", "middle", "distal")  # a chain's θ1, θ2 and θ3 links (a thumb's metacarpal, proximal, distal)
 # [m] half the width of the distal phalanx's bone under the pad: its tuft is about 7 mm wide
@@ -30,6 +31,12 @@ SEGMENTS = ("proximal", "middle", "distal")  # a chain's θ1, θ2 and θ3 links 
 # Hand Surg Am 39:1068, and Wang et al. 2015, J Hand Surg Am 40:1404). A pad's pulp, what may sink
 # into an object before bone meets it, is the pad's radius less this.
 DISTAL_BONE_HALF_WIDTH = 0.0035
+
+
+def pulp_depth(radius: npt.ArrayLike) -> np.ndarray:
+    """[m] How deep a fingertip pad of ``radius`` may sink before bone meets the object: its
+    radius less ``DISTAL_BONE_HALF_WIDTH`` (none for a pad thinner than the bone)."""
+    return np.maximum(np.asarray(radius, dtype=float) - DISTAL_BONE_HALF_WIDTH, 0.0)
 
 
 def pad_rolling_lever(radius: float) -> float:
@@ -43,8 +50,7 @@ def pad_rolling_lever(radius: float) -> float:
     patch is the pad's (radius r) sunk as deep as its pulp, to the bone, ``a = √(2 r d)`` with
     d = r - ``DISTAL_BONE_HALF_WIDTH``: 6–9 mm for these pads, the size of a fingertip's
     contact with a flat object pressed firmly (a print some 12–18 mm across)."""
-    pulp = max(radius - DISTAL_BONE_HALF_WIDTH, 0.0)
-    return math.sqrt(2.0 * radius * pulp) / 4.0
+    return math.sqrt(2.0 * radius * float(pulp_depth(radius))) / 4.0
 
 
 def _prefix(finger: str) -> str:
@@ -203,7 +209,7 @@ class HandModel:
                       gains=m.actuator_gainprm[act, 0], torque_limits=torque, bases=bases, plane_joints=plane_j_arr,
                       plane_actuators=np.array(plane_a, dtype=int), plane_limits=plane_limits, origin_local=origin_local,
                       rot_local=rot_local, link_bodies=links, tip_radius=tip_radius,
-                      pulp=np.maximum(tip_radius - DISTAL_BONE_HALF_WIDTH, 0.0))
+                      pulp=pulp_depth(tip_radius))
         for a in arrays.values():
             a.flags.writeable = False
         return cls(source=source, finger_names=tuple(names), fingers=fingers, chains=chains, palm_body=palm,
