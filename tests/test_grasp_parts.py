@@ -145,7 +145,7 @@ def _rows(n: int = 2, force: float = 2.0) -> FingerRows:
     return FingerRows(sim=np.zeros(n, dtype=int), finger=np.arange(n), actuators=np.zeros((n, 2), dtype=int),
                       scale=np.ones((n, 2)), reach=np.tile([0.02, 0.1], (n, 1)), closed=np.ones(n, dtype=bool),
                       force=np.full(n, force), inward=np.tile([1.0, 0.0], (n, 1)), normal=np.tile([-1.0, 0.0, 0.0], (n, 1)),
-                      seeds=tuple((0, k) for k in range(n)))
+                      seeds=tuple((0, k) for k in range(n)), distal=np.full(n, 0.02))
 
 
 def _frames(sims: np.ndarray, fingers: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -168,9 +168,26 @@ def test_a_finger_touching_in_the_close_stops_at_its_last_target() -> None:
     loop = _loop(rows)
     before, now = np.array([[0.05, 0.0], [0.05, 0.01]]), np.array([[0.051, 0.0], [0.051, 0.01]])
     sensors.found[0] = True
+    sensors.points[0] = _still_tips(np.zeros(1, dtype=int), np.zeros(1, dtype=int))[0] + [0.005, 0.0, 0.0]  # on its pad
     changed, wait = loop.update(1, _plan(CLOSE, now, before), sensors, np.array([True]), _frames, _still_tips)
     assert changed[0] and not len(wait)
     np.testing.assert_array_equal(loop.targets(now), [[0.05, 0.0], [0.051, 0.01]])  # "row 0 stopped, row 1 follows the plan"
+
+
+def test_a_finger_touched_on_a_link_nearer_the_palm_closes_on_and_one_touched_on_its_pad_stops() -> None:
+    rows, sensors = _rows(), FakeSensors(2)
+    loop = _loop(rows)
+    before, now = np.array([[0.05, 0.0], [0.05, 0.01]]), np.array([[0.051, 0.0], [0.051, 0.01]])
+    tips = _still_tips(np.zeros(2, dtype=int), np.arange(2))
+    sensors.found[:] = True
+    sensors.points[0] = tips[0] + [-0.03, 0.0, 0.0]  # 3 cm from its tip, beyond its 2 cm distal phalanx: a proximal link
+    sensors.points[1] = tips[1] + [0.0, 0.0, -0.015]  # within it: the pad's phalanx
+    loop.update(1, _plan(CLOSE, now, before), sensors, np.array([True]), _frames, _still_tips)
+    np.testing.assert_array_equal(loop.targets(now), [[0.051, 0.0], [0.05, 0.01]])  # "row 0 follows its plan, row 1 stopped"
+    later = now + [0.001, 0.0]
+    sensors.points[0] = tips[0]  # the wrapping finger's pad arrives: now it stops
+    loop.update(2, _plan(CLOSE, later, now), sensors, np.array([True]), _frames, _still_tips)
+    np.testing.assert_array_equal(loop.targets(later + 0.001), [[0.051, 0.0], [0.05, 0.01]])
 
 
 def test_the_force_regulation_moves_the_target_along_the_sensed_normal_and_rests_in_its_deadband() -> None:

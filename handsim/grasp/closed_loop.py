@@ -3,7 +3,10 @@
 Every control tick from the close on, for each simulation that runs it (``[grasp] loop =
 "closed"``):
 
-- a finger that touches during the close stops where it is;
+- a finger that touches during the close with its distal phalanx (the felt point within that
+  phalanx's length of its tip: the hand knows where on a finger it is touched) stops where it is;
+  one touched on a link nearer the palm closes on, the link resting on the object as a finger
+  wraps an edge, until its pad touches too;
 - the first touch re-centres the palm on the object sensed where the planner was not told: the
   touch is read for a reaction time (``reaction`` ticks), and its mean felt point and direction
   give the object's horizontal offset from its perceived pose
@@ -271,8 +274,13 @@ class ClosedLoop:
         changed_sims = np.union1d(changed_sims, self._resume(rows[self.resuming[rows]], found[self.resuming[rows]],
                                                              plan.targets))
         phase = plan.phase[sims]
-        # touching in the close: stop where the finger is (its current target)
+        # touching in the close with its distal phalanx: stop where the finger is (its current
+        # target); a finger touched on a link nearer the palm closes on, its link resting on the
+        # object as the finger wraps it (stopped there, its pad never reaches the object)
         new = found & ~self.stopped[rows] & (phase == CLOSE)
+        if new.any():
+            far = np.linalg.norm(sensors.point(sims[new], fingers[new]) - tips(sims[new], fingers[new]), axis=1)
+            new[new] = far <= self.rows.distal[rows[new]]
         if new.any():
             r = rows[new]
             self.stop[r] = plan.before[r]

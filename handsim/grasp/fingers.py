@@ -30,6 +30,8 @@ class FingerRows:
         inward: (R, 2) its planned pressing direction (the inward surface normal) in its plane.
         normal: (R, 3) the outward surface normal where it was planned to press, in the world.
         seeds: each row's seed (its variant's seed and the finger), for the IK.
+        distal: (R,) its distal phalanx's length [m]: a contact felt within it of the fingertip is on
+            the pad's phalanx, farther on a link nearer the palm.
     """
 
     sim: np.ndarray
@@ -42,6 +44,7 @@ class FingerRows:
     inward: np.ndarray
     normal: np.ndarray
     seeds: tuple[tuple[int, int], ...]
+    distal: np.ndarray
 
     @classmethod
     def of(cls, variants: Sequence[GraspVariant]) -> FingerRows:
@@ -55,7 +58,7 @@ class FingerRows:
                    np.concatenate([np.full(len(v.active), v.closed_loop) for v in variants]),
                    np.concatenate([v.planned_force for v in variants]),
                    np.concatenate([v.planned_inward for v in variants]), normal,
-                   tuple(s for v in variants for s in v.row_seeds))
+                   tuple(s for v in variants for s in v.row_seeds), np.array([f.lengths[2] for f in fingers]))
 
     def __len__(self) -> int:
         return len(self.sim)
