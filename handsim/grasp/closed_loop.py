@@ -3,8 +3,8 @@
 Every control tick from the close on, for each simulation that runs it (``[grasp] loop =
 "closed"``):
 
-- a finger that touches during the close with its distal phalanx (the felt point within that
-  phalanx's length of its tip: the hand knows where on a finger it is touched) stops where it is;
+- a finger that touches during the close with its distal phalanx (its strongest felt point within
+  that phalanx's length of its tip: the hand knows where on a finger it is touched) stops where it is;
   one touched on a link nearer the palm closes on, the link resting on the object as a finger
   wraps an edge, until its pad touches too;
 - the first touch re-centres the palm on the object sensed where the planner was not told: the
