@@ -20,6 +20,7 @@ from handsim.grasp.closed_loop import (
 from handsim.grasp.fingers import FingerRows
 from handsim.grasp.grip import GRIP_SAFETY, LoadCoupling
 from handsim.grasp.health import Health
+from handsim.grasp.monitor import beyond
 from handsim.grasp.phases import CLOSE, DESCEND, HOLD, LIFT, PHASES, SQUEEZE
 from handsim.grasp.plans import PlanCache
 from handsim.grasp.schedule import WAIT_MAX, Schedule
@@ -464,3 +465,14 @@ def test_a_palm_planned_clear_of_the_object_rises_off_it_before_the_lift_and_one
     on = ClosedLoop(rows, [GraspObject(make_shape("sphere", (0.02,)), 0.1, 1.0)], np.array([False]), np.array([True]))
     on.update(1, _plan(SQUEEZE, t), sensors, np.array([True]), _frames, _still_tips)
     assert not on.palm_offset.any()
+
+
+def test_a_failure_message_shows_its_value_beyond_the_bound() -> None:
+    """A turn of 15.03° against 15° reads "15.03", not "15.0" (which would read as within it); a
+    clear excess keeps one decimal."""
+    assert beyond(15.03, 15.0) == "15.03"
+    assert beyond(16.62, 15.0) == "16.6"
+    assert beyond(20.0004, 20.0) == "20.0004"
+    assert beyond(5.8, 5.0) == "5.8"
+    assert float(beyond(15.000001, 15.0)) > 15.0
+

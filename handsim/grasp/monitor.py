@@ -26,6 +26,15 @@ def mm(metres: float, digits: int = 1) -> str:
     return f"{round(metres * 1e3, digits) + 0.0:.{digits}f}"
 
 
+def beyond(value: float, bound: float, digits: int = 1) -> str:
+    """``value`` for a message saying it exceeds ``bound``: rounded to ``digits``, or to as many more
+    (up to 6) as show it beyond the bound ("15.03", not "15.0", for a turn allowed 15°)."""
+    for d in range(digits, 7):
+        if round(value, d) > bound:
+            return f"{round(value, d) + 0.0:.{d}f}"
+    return f"{value + 0.0:.6f}"
+
+
 class GraspMonitor:
     """The grasp metrics of every simulation of a batch. Each tick stores the raw ``(nsim, ...)``
     state it needs (a few array copies); ``finish`` reduces the whole run at once, per simulation.
@@ -249,7 +258,7 @@ class GraspMonitor:
             reasons.append(f"object rose {mm(lift)} mm, less than min_lift = {mm(succ.min_lift, 0)} mm "
                            f"(the palm rose {mm(rise, 0)} mm; {where}{hint})")
         if v.durations["hold"] > 0 and slip > succ.max_slip:
-            reasons.append(f"object slipped {mm(slip)} mm relative to the palm during the hold "
+            reasons.append(f"object slipped {beyond(slip * 1e3, succ.max_slip * 1e3)} mm relative to the palm during the hold "
                            f"(allowed {mm(succ.max_slip)} mm)")
         if metrics.table_force_max_n > succ.max_table_force:
             reasons.append(f"the hand pressed on the table with up to {metrics.table_force_max_n:.1f} N "
@@ -267,9 +276,11 @@ class GraspMonitor:
                 if r.get("left_hand_s") is not None:
                     why = [f"lost contact with the hand, leaving it after {r['left_hand_s']:.2f} s"]
                 if r["displacement_m"] > ev.max_displacement:
-                    why.append(f"moved {mm(r['displacement_m'])} mm (allowed {mm(ev.max_displacement, 0)})")
+                    why.append(f"moved {beyond(r['displacement_m'] * 1e3, ev.max_displacement * 1e3)} mm "
+                               f"(allowed {mm(ev.max_displacement, 0)})")
                 if r["rotation_rad"] > ev.max_rotation:
-                    why.append(f"turned {np.degrees(r['rotation_rad']):.1f}° (allowed {np.degrees(ev.max_rotation):.0f}°)")
+                    why.append(f"turned {beyond(np.degrees(r['rotation_rad']), np.degrees(ev.max_rotation))}° "
+                               f"(allowed {np.degrees(ev.max_rotation):.0f}°)")
                 if r["max_penetration_m"] > succ.max_penetration:
                     why.append(f"was penetrated {mm(r['max_penetration_m'], 2)} mm by a rigid part "
                                f"(allowed {mm(succ.max_penetration)} mm)")
@@ -278,15 +289,18 @@ class GraspMonitor:
                 reasons.append(f"perturbation {name}: {load} for {ev.duration:g} s the object {', '.join(why)} "
                                "relative to the palm")
         if metrics.slip_during_lift_m is not None and metrics.slip_during_lift_m > succ.max_lift_slip:
-            reasons.append(f"object slipped up to {mm(metrics.slip_during_lift_m)} mm relative to the palm during the lift "
+            reasons.append(f"object slipped up to {beyond(metrics.slip_during_lift_m * 1e3, succ.max_lift_slip * 1e3)} mm "
+                           "relative to the palm during the lift "
                            f"(allowed {mm(succ.max_lift_slip)} mm, max_lift_slip)")
         if metrics.rotation_during_lift_rad is not None and metrics.rotation_during_lift_rad > succ.max_lift_rotation:
-            reasons.append(f"object turned up to {np.degrees(metrics.rotation_during_lift_rad):.1f}° relative to the palm "
+            lift_turn = beyond(np.degrees(metrics.rotation_during_lift_rad), np.degrees(succ.max_lift_rotation))
+            reasons.append(f"object turned up to {lift_turn}° relative to the palm "
                            f"during the lift (allowed {np.degrees(succ.max_lift_rotation):.1f}°, max_lift_rotation = "
                            f"{succ.max_lift_rotation:.4g} rad)")
         turn = metrics.rotation_during_hold_rad
         if v.durations["hold"] > 0 and turn > succ.max_rotation:
-            reasons.append(f"object turned {np.degrees(turn):.1f}° relative to the palm during the hold "
+            reasons.append(f"object turned {beyond(np.degrees(turn), np.degrees(succ.max_rotation))}° relative to the palm "
+                           "during the hold "
                            f"(allowed {np.degrees(succ.max_rotation):.1f}°, max_rotation = {succ.max_rotation:.4g} rad)")
         if deepest > succ.max_penetration:
             reasons.append(f"a rigid contact (a bone, the palm or the table) penetrated the object {mm(deepest, 2)} mm "
