@@ -3,6 +3,7 @@ the closed loop's rules, the health check's reasons, the plan cache."""
 
 from __future__ import annotations
 
+import dataclasses
 from types import SimpleNamespace
 
 import numpy as np
@@ -146,7 +147,8 @@ def _rows(n: int = 2, force: float = 2.0) -> FingerRows:
     return FingerRows(sim=np.zeros(n, dtype=int), finger=np.arange(n), actuators=np.zeros((n, 2), dtype=int),
                       scale=np.ones((n, 2)), reach=np.tile([0.02, 0.1], (n, 1)), closed=np.ones(n, dtype=bool),
                       force=np.full(n, force), inward=np.tile([1.0, 0.0], (n, 1)), normal=np.tile([-1.0, 0.0, 0.0], (n, 1)),
-                      seeds=tuple((0, k) for k in range(n)), distal=np.full(n, 0.02))
+                      seeds=tuple((0, k) for k in range(n)), distal=np.full(n, 0.02),
+                      stiffness=np.tile(1000.0 * np.eye(2), (n, 1, 1)))
 
 
 def _frames(sims: np.ndarray, fingers: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -251,6 +253,46 @@ def test_in_the_lift_opposing_fingers_carried_along_their_normals_bring_the_obje
     back = min(TANGENT_GAIN * 0.001, STEP_MAX)
     np.testing.assert_allclose(loop.offset, [[-back, 0.0], [-back, 0.0]], atol=1e-15)
     assert loop.offset[0, 0] - loop.offset[1, 0] == 0.0, "a translation: the squeeze is the force loop's"
+
+
+def test_in_the_lift_the_targets_carry_the_felt_load_each_tip_pushing_up_by_its_share() -> None:
+    """A load felt in the lift moves each target along its tip's compliance so that its servo
+    adds a purely upward force, the shares summing to the load and raising every tip alike (by the
+    sag the load would sink the object by: its weight on the tips' springs side by side); a soft,
+    anisotropic thumb moves farthest and off the vertical. A palm carrying the object takes its load,
+    and contacts below the equator lift the part of it their normals push up."""
+    n = 3
+    thumb = np.array([[300.0, 150.0], [150.0, 400.0]])  # soft and anisotropic [N/m]
+    rows = dataclasses.replace(_rows(n=n), force=np.array([2.0, 1.0, 1.0]),
+                               stiffness=np.array([thumb, 1000.0 * np.eye(2), 1000.0 * np.eye(2)]))
+    tips = np.array([[-0.025, 0.0, 0.0], [0.025, 0.0, 0.004], [0.025, 0.0, -0.004]])  # a thumb against two fingers
+    t = tips[:, [0, 2]]
+    for palm_on in (False, True):
+        loop = ClosedLoop(rows, [GraspObject(make_shape("sphere", (0.02,)), 0.1, 1.0)], np.array([False]),
+                          np.array([palm_on]))
+        sensors = FakeSensors(n)
+        sensors.found[:] = True
+        sensors.force[:] = rows.force  # at their plan: the force loop leaves them
+        sensors.net = np.array([0.0, 0.0, 3.0])  # 3 N lifted
+        loop.update(1, _plan(LIFT, t), sensors, np.array([True]), _frames, lambda s, f: tips[f])
+        moved = loop.targets(t) - t - loop.offset  # what the load moved (beside the shape's and force's loops)
+        if palm_on:
+            assert not moved.any(), "the palm carries an enveloping grasp's load"
+            continue
+        added = (rows.stiffness @ moved[:, :, None])[:, :, 0]  # the servos' added forces, in the plane (x, z) [N]
+        np.testing.assert_allclose(added[:, 0], 0.0, atol=1e-12)  # upward only
+        np.testing.assert_allclose(added[:, 1].sum(), 3.0, rtol=1e-12)  # carrying the load
+        vertical = [1.0 / np.linalg.inv(k)[1, 1] for k in rows.stiffness]  # each tip's vertical stiffness [N/m]
+        np.testing.assert_allclose(added[:, 1] / vertical, 3.0 / sum(vertical), rtol=1e-12)  # every tip up by the sag
+        assert abs(moved[0, 0]) > 0.0 and np.linalg.norm(moved[0]) > np.linalg.norm(moved[1]), "the thumb farthest"
+    # pressing below the equator (outward normals tilted 30° down: the inward pushes lift by half
+    # their force, 2 N of the 4 N planned), the grip's cage lifts that part of the load itself
+    caged = dataclasses.replace(rows, normal=np.array([[-np.cos(np.pi / 6), 0.0, -0.5], [np.cos(np.pi / 6), 0.0, -0.5],
+                                                       [np.cos(np.pi / 6), 0.0, -0.5]]))
+    loop = ClosedLoop(caged, [GraspObject(make_shape("sphere", (0.02,)), 0.1, 1.0)], np.array([False]), np.array([False]))
+    loop.update(1, _plan(LIFT, t), sensors, np.array([True]), _frames, lambda s, f: tips[f])
+    added = (rows.stiffness @ (loop.targets(t) - t - loop.offset)[:, :, None])[:, :, 0]
+    np.testing.assert_allclose(added[:, 1].sum(), 3.0 - 2.0, rtol=1e-12)
 
 
 def test_an_enveloping_grasp_lets_a_tip_settle_towards_the_hand_and_brings_back_one_dragged_away() -> None:

@@ -12,7 +12,9 @@ import pytest
 
 from handsim.config.scenario import load_scenario
 from handsim.errors import ScenarioError
+from handsim.grasp.grip import GRIP_SAFETY, grip_for_load
 from handsim.objects.body import GraspObject, make_shape
+from handsim.objects.scene import TORSION
 from handsim.physics.simulation import Simulation
 from handsim.runner import run_scenario
 from handsim.sweep import run_sweep
@@ -561,8 +563,9 @@ def test_the_hand_feels_the_held_objects_weight_as_its_load(grasp_run) -> None:
 def test_a_grip_planned_for_half_the_weight_rises_with_the_felt_load_and_holds(tmp_path: Path) -> None:
     """The pinch's planner told its sphere weighs half what it does (``[perception] mass_error =
     -0.5``) plans half the grip. With the grip coupled to the felt load (the default) the grip
-    rises in the lift, as a person's does lifting an object heavier than it looked, each finger
-    regulated to its raised force, and the sphere survives the perturbation test; without it
+    rises in the lift, as a person's does lifting an object heavier than it looked, to what the
+    true load asks of it, each finger regulated to its raised force, and the sphere survives the
+    perturbation test; without it
     (``load_coupling = false``) the grip stays as planned and a trial fails."""
     text = (ROOT / "scenarios" / "pinch_sphere.toml").read_text().replace('model = "../models', f'model = "{MODELS}')
     runs = {}
@@ -577,7 +580,10 @@ def test_a_grip_planned_for_half_the_weight_rises_with_the_felt_load_and_holds(t
     on = runs[True]
     assert on["ok"], on["reasons"]
     scale = on["metrics"]["grip_scale"]
-    assert scale >= 1.5, "felt twice the weight told: the grip rose towards twice the plan's"
+    # felt twice the weight told: the grip rose to what the true load asks of it (the plan's own
+    # force may exceed what its load asks: the twist trials' torque about the line between the pads)
+    true = grip_for_load(2.0 * on["grasp"]["load_n"], 1.0, 1)
+    assert scale > 1.0 and on["grasp"]["grip_force_n"] * scale >= 0.85 * true, (scale, on["grasp"], true)
     held = on["metrics"]["normal_force_n"]["end_of_hold"]
     for f, plan in on["plan"]["fingers"].items():
         # regulated to the raised grip: within the loop's 15 % of the lift's test above
@@ -840,6 +846,27 @@ def test_the_pinch_is_pad_to_pad(grasp_run) -> None:
     normal = {c["finger"]: np.array(c["normal"]) for c in contacts}
     angle = np.degrees(np.arccos(np.clip(-normal["index"] @ normal["thumb"], -1.0, 1.0)))
     assert angle <= 30.0, angle
+
+
+@pytest.mark.parametrize("grasp_run", ["pinch_sphere"], indirect=True)
+def test_the_pinchs_grip_resists_the_twist_trials_about_the_line_between_its_pads(grasp_run) -> None:
+    """Two pads resist a turn about the line between them by their torsional friction alone
+    (TORSION μ N each, the pads' patch): the pinch's planned grip is raised from what its load asks
+    (1.1 N a finger) until the twist trials' torque, m g × 2 cm, has GRIP_SAFETY to spare about that
+    line (1.5 N: before it, the pinch twisted with 2 × its weight spun 130° about it)."""
+    s = grasp_run["summary"]
+    torque = s["grasp"]["torque_nm"]
+    assert torque == pytest.approx(s["object"]["mass_kg"] * 9.81 * 0.02, rel=1e-6)
+    fingers = s["plan"]["fingers"]
+    p = {f: np.array(fp["contact_world_m"]) for f, fp in fingers.items()}
+    line = (p["thumb"] - p["index"]) / np.linalg.norm(p["thumb"] - p["index"])
+    along = max(abs(line[k]) for k in range(3))  # the trial axis most along the line
+    centre = np.array([*s["object"]["position_m"], np.mean([q[2] for q in p.values()])])  # contacts on the equator
+    normal = {f: (q - centre) / np.linalg.norm(q - centre) for f, q in p.items()}
+    resists = sum(fp["planned_force_N"] * TORSION * s["object"]["friction"] * abs(normal[f] @ line)
+                  for f, fp in fingers.items())
+    assert resists >= GRIP_SAFETY * torque * along * (1 - 1e-6), (resists, torque, along)
+    assert s["grasp"]["grip_force_n"] > grip_for_load(s["grasp"]["load_n"], s["object"]["friction"], 1)
 
 
 @pytest.mark.parametrize("grasp_run", ["tripod_sphere"], indirect=True)

@@ -21,6 +21,15 @@ Every control tick from the close on, for each simulation that runs it (``[grasp
   keeps its place relative to the palm across the normal, and the grasp's mean drift along the
   normals, against the servos' yield to the object's weight (``TANGENT_GAIN``; in an enveloping
   grasp only what drags a tip away from the hand: its object settles onto the palm);
+- in the lift the fingers carry the felt load without letting the object sink: each touching
+  finger's target moves along its tip's compliance (``FingerRows.stiffness``: the servo-held tip's,
+  at the planned squeeze pose) by its share of the load, so that its servo adds a purely upward
+  force and every tip rises by the sag the load would sink the object by (its weight on the tips'
+  vertical springs side by side): the load anticipated through a model of the hand, as a person's
+  grip anticipates the load it lifts (Flanagan & Wing 1997), the shape kept above correcting what
+  the model misses; of the load, what the grip's normals push up (contacts below the equator: the
+  object settles into their cage) is not friction's, and an enveloping grasp's palm carries its load
+  (none there);
 - in the lift and the hold the grip follows the load (``handsim/grasp/grip.py``): a felt lifting load
   (the upward part of the net force of the hand's contacts on the object) beyond the load the plan
   was sized for raises the whole grip, the planned forces scaled alike; in the hold, where the
@@ -175,6 +184,7 @@ class ClosedLoop:
         shift_goal: (n, 3) where each re-centring takes the palm [m].
         turn, turn_goal: (n,) the palm's turn about the vertical by the re-centring, and where it
             goes [rad]; pivot: (n, 2) the point it turns about, the object as sensed [m].
+        carry: (R, 2) each row's target offset that carries the felt load in the lift [m].
     """
 
     def __init__(self, rows: FingerRows, perceived: Sequence[GraspObject], recentre: np.ndarray,
@@ -207,6 +217,8 @@ class ClosedLoop:
         self.stop = np.zeros((r, 2))  # where it stopped [m]
         self.offset = np.zeros((r, 2))  # its offset along the sensed normal that holds its force [m]
         self.held_at = np.full((r, 2), np.nan)  # each tip where the lift found it, in its plane [m]
+        self.carry = np.zeros((r, 2))  # its target's offset that carries the felt load without sagging [m]
+        self.carry_at = np.full((r, 3), np.nan)  # each tip where the lift found it, in the world [m]
         self._unchanged, self._nobody = np.zeros(n, dtype=bool), np.zeros(0, dtype=int)  # a tick where nothing changes
 
     @staticmethod
@@ -229,10 +241,10 @@ class ClosedLoop:
         if not self.any:
             return planned
         base = np.where(self.stopped[:, None], self.stop, planned)
-        moved = self.stopped | self.offset.any(axis=1)  # the plan's own targets are reachable
+        moved = self.stopped | self.offset.any(axis=1) | self.carry.any(axis=1)  # the plan's own targets are reachable
         if not moved.any():
             return base
-        t = base + self.offset
+        t = base + self.offset + self.carry
         r = np.linalg.norm(t[moved], axis=1)
         reach = self.rows.reach[moved]
         # within reach: beyond it (a finger backed off or pressed past its straight pose) the neural
@@ -299,6 +311,8 @@ class ClosedLoop:
         lifting = found & (phase == LIFT)
         if lifting.any():
             sm, fg = sims[lifting], fingers[lifting]
+            held = (phase == LIFT) & self.touched[rows]  # the grasp as it holds the object, a contact's flicker aside
+            changed[held] |= self._carry_load(rows[held], sims[held], fingers[held], sensors, frames, tips)
             changed[lifting] |= self._keep_shape(rows[lifting], sm, fg, sensors.normal(sm, fg), frames, tips)
         on_table = sensors.table_force(sims, fingers)
         pressing = (on_table > 0.0) & (phase <= LIFT)
@@ -399,6 +413,38 @@ class ClosedLoop:
         step = np.clip(FORCE_GAIN * err, -STEP_MAX, STEP_MAX)
         self.offset[r] = np.clip(self.offset[r] + step[:, None] * push, -OFFSET_MAX, OFFSET_MAX)
         return step != 0.0
+
+    def _carry_load(self, r: np.ndarray, sims: np.ndarray, fingers: np.ndarray, sensors: Felt, frames: Frames,
+                    tips: Tips) -> np.ndarray:
+        """Rows ``r`` (holding the object in the lift) carry the felt load without letting the object
+        sink: each target moves along its tip's compliance by its share of the load (a fingertip
+        grasp; the palm carries an enveloping grasp's); (r,) whose target moved."""
+        before = self.carry[r].copy()
+        free = ~self.palm_on_object[sims]
+        if not free.any():
+            return np.zeros(len(r), dtype=bool)
+        rr, sims, fingers = r[free], sims[free], fingers[free]
+        _, axes = frames(sims, fingers)
+        up = axes[:, 2, :]  # the world's +z in each plane (r, 2)
+        compliance = np.linalg.inv(self.rows.stiffness[rr])  # (r, 2, 2) [m/N]
+        give = np.einsum("rk,rkl,rl->r", up, compliance, up)  # how far a newton up raises the tip [m/N]
+        group, inv = np.unique(sims, return_inverse=True)
+        stiff = np.zeros(len(group))  # the grasp's vertical stiffness, its tips side by side [N/m]
+        np.add.at(stiff, inv, 1.0 / np.maximum(give, 1e-12))
+        if self.coupling is not None:
+            felt = self.coupling.load[group]
+            load = np.where(np.isnan(felt), 0.0, felt)
+        else:
+            load = np.maximum(sensors.net_force(group)[:, 2], 0.0)
+        # of the load, what the grip's normals lift (contacts below the equator press the object up:
+        # it settles into their cage) is not friction's: only the rest sags the tips
+        w = self.rows.force[rr] if self.coupling is None else self.coupling.force(rr)
+        lifts = np.bincount(inv, weights=w * -self.rows.normal[rr, 2], minlength=len(group))
+        load = np.maximum(load - lifts, 0.0)
+        rise = load / np.maximum(stiff, 1e-12)  # [m] the sag the load would sink the object by
+        share = rise[inv] / np.maximum(give, 1e-12)  # [N] each tip's upward force that cancels it
+        self.carry[rr] = np.clip(share[:, None] * np.einsum("rkl,rl->rk", compliance, up), -OFFSET_MAX, OFFSET_MAX)
+        return np.any(np.abs(self.carry[r] - before) > 1e-5, axis=1)
 
     def _keep_shape(self, r: np.ndarray, sims: np.ndarray, fingers: np.ndarray, normal: np.ndarray, frames: Frames,
                     tips: Tips) -> np.ndarray:

@@ -119,7 +119,7 @@ def perturb(batch: Any, sims: Sequence[int], threads: int, check: Callable[[], N
         deep = np.where(bad, np.inf, np.where(on, np.maximum(deep, sensors.rigid_depth(sens)), deep))
         gone = on & ~bad & ~(sens[:, contact_adr] > 0).any(axis=1) & (disp > reach)
         left[gone] = k
-    touching = (sens[:, contact_adr] > 0).any(axis=1) & ~bad
+    touching = (sens[:, contact_adr] > 0).any(axis=1) & ~bad & (left < 0)  # one that left touched none of it there
     out: dict[int, dict[str, Any]] = {}
     for j, i in enumerate(sims):
         e = ev[j]

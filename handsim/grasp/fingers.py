@@ -32,6 +32,8 @@ class FingerRows:
         seeds: each row's seed (its variant's seed and the finger), for the IK.
         distal: (R,) its distal phalanx's length [m]: a contact felt within it of the fingertip is on
             the pad's phalanx, farther on a link nearer the palm.
+        stiffness: (R, 2, 2) its servo-held tip's stiffness in its plane at the planned squeeze pose
+            [N/m]: K = J^-T diag(kp) J^-1, J the coupled Jacobian there and kp its servos' gains.
     """
 
     sim: np.ndarray
@@ -45,6 +47,7 @@ class FingerRows:
     normal: np.ndarray
     seeds: tuple[tuple[int, int], ...]
     distal: np.ndarray
+    stiffness: np.ndarray
 
     @classmethod
     def of(cls, variants: Sequence[GraspVariant]) -> FingerRows:
@@ -54,11 +57,17 @@ class FingerRows:
         fingers = [v.sim.fingers[k] for v in variants for k in v.active_idx]
         reach = np.array([f.reach_range for f in fingers]) + np.array([REACH_MARGIN, -REACH_MARGIN])
         normal = np.array([v.plan.fingers[f].normal_world for v in variants for f in v.active])
+        stiffness = []
+        for v in variants:
+            for f, k in zip(v.active, v.active_idx):
+                jac = v.sim.fingers[k].jacobian(v.plan.fingers[f].theta_squeeze[:2])
+                stiffness.append(np.linalg.inv(jac @ np.diag(1.0 / hand.gains[k]) @ jac.T))
         return cls(sim, finger, hand.actuators[finger], hand.ctrl_scale[finger], reach,
                    np.concatenate([np.full(len(v.active), v.closed_loop) for v in variants]),
                    np.concatenate([v.planned_force for v in variants]),
                    np.concatenate([v.planned_inward for v in variants]), normal,
-                   tuple(s for v in variants for s in v.row_seeds), np.array([f.lengths[2] for f in fingers]))
+                   tuple(s for v in variants for s in v.row_seeds), np.array([f.lengths[2] for f in fingers]),
+                   np.array(stiffness).reshape(-1, 2, 2))
 
     def __len__(self) -> int:
         return len(self.sim)

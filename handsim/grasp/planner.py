@@ -42,15 +42,17 @@ import numpy as np
 from handsim.curves import paper_curve
 from handsim.errors import ScenarioError
 from handsim.grasp.approach import Approach, TurnedObject, approaches, floor, to_world
-from handsim.grasp.grip import GRIP_SAFETY, grip_for_load
+from handsim.grasp.grip import GRIP_MAX, GRIP_SAFETY, grip_for_load
 from handsim.grasp.phases import PALM_ON, PALM_RISE
 from handsim.objects.body import GraspObject
+from handsim.objects.scene import TORSION
 from handsim.objects.shapes import Section
 from handsim.physics.simulation import Simulation
 from ik import Finger, IKResult, solve_exact
 from ik.exact import TOLERANCE, solve_point, solve_points
 
-__all__ = ["FingerPlan", "GraspPlan", "Refusals", "GRASP_TYPES", "plan_grasp", "plan_chosen", "finger_sets", "grasp_type"]
+__all__ = ["FingerPlan", "GraspPlan", "Refusals", "GRASP_TYPES", "plan_grasp", "plan_chosen", "finger_sets", "grasp_type",
+           "twist_capacity"]
 
 # [grasp] type: how many fingers press against the others (the thumb) in each grasp a scenario can
 # name, at least and at most (None: no bound; an enveloping grasp is any number, the palm on the object)
@@ -903,7 +905,8 @@ def _pressing(sides: dict[str, float], fingers: list[str]) -> int:
 
 def plan_chosen(sim: Simulation, obj: GraspObject, fingers: list[str] | None, approach: str, grip_force: float | None,
                 clearance: float, gap: tuple[float, float], palm_offset: float, phi_max: float, source: str,
-                converge: bool = False, load: float = 0.0, kind: str = "auto", envelop_first: bool = False) -> GraspPlan:
+                converge: bool = False, load: float = 0.0, kind: str = "auto", envelop_first: bool = False,
+                torque: float = 0.0) -> GraspPlan:
     """The grasp of ``obj``: for each of its approaches (``approach.approaches``: "top", "side" or
     "auto"), best first, with ``fingers`` or, None, with each of ``finger_sets`` in turn, the
     first the planner can place (every finger's plane cuts the object and reaches its contact
@@ -912,6 +915,10 @@ def plan_chosen(sim: Simulation, obj: GraspObject, fingers: list[str] | None, ap
     refused by friction alone (``SqueezedOut``: squeezed out or twisted), else the first approach's and the first set's
     reason. ``kind`` ("auto", or a grasp type of ``GRASP_TYPES``) keeps the sets with as many
     pressing fingers as the type has (``fingers`` given: refused unless it has them).
+    ``torque`` [N m]: the twist the grip from ``load`` must also resist about every axis through
+    the object's centre of mass (``twist_capacity``) with ``GRIP_SAFETY`` to spare: a fingertip
+    grasp whose contacts resist less is planned again with its grip raised to it (at most
+    ``GRIP_MAX`` a pressing finger).
     ``envelop_first`` (``type = "auto"``, the planner choosing the fingers): each approach tries
     first the palm on the object (the gap 0 to ``PALM_RISE``) with the sets of a wrap (three or
     more pressing fingers; of each length the run nearest the thumb), an enveloping grasp, as a
@@ -961,8 +968,15 @@ def plan_chosen(sim: Simulation, obj: GraspObject, fingers: list[str] | None, ap
                 pass  # a preference, not a refusal: the fingertip grasps' reasons are the ones said
         for fs in sets:
             try:
-                return to_world(plan_grasp(sim, view, fs, grips[tuple(fs)], clearance, gap, palm_offset, phi_max, source,
+                plan = to_world(plan_grasp(sim, view, fs, grips[tuple(fs)], clearance, gap, palm_offset, phi_max, source,
                                            converge, floor=fl), a, obj.centre)
+                resists = twist_capacity(plan, obj)
+                grip = grips[tuple(fs)]
+                if not grip_force and torque > 0 and resists < GRIP_SAFETY * torque and grip < GRIP_MAX:
+                    grip = min(GRIP_MAX, grip * GRIP_SAFETY * torque / max(resists, 1e-12))
+                    plan = to_world(plan_grasp(sim, view, fs, grip, clearance, gap, palm_offset, phi_max, source,
+                                               converge, floor=fl), a, obj.centre)
+                return plan
             except MissedPlanes as exc:
                 missed = missed or exc
             except SqueezedOut as exc:
@@ -978,6 +992,31 @@ def plan_chosen(sim: Simulation, obj: GraspObject, fingers: list[str] | None, ap
     else:
         also = ", nor with fewer fingers (the thumb and every run of side-by-side fingers)"
     raise ScenarioError(f"{first} (approached {tried[0]}{also}; also tried: {', '.join(tried[1:]) or 'nothing else'})")
+
+
+def twist_capacity(plan: GraspPlan, obj: GraspObject) -> float:
+    """The least torque [N m] the plan's contacts resist by friction about any of the world's axes
+    through the object's centre of mass: at each contact its tangential friction (μ N) at its lever
+    about the axis, in the contact's tangent plane, and its pad's torsional friction
+    (``TORSION`` μ N, the patch's: ``handsim.objects.scene``) along the normal's part on the axis.
+    Two contacts resist a turn about the line between them by their pads' torsion alone (a pinch:
+    the object turns about that line, whatever the twist's axis, by the twist's part along it)."""
+    p = np.array([f.contact_world for f in plan.fingers.values()]) - obj.com
+    n = np.array([f.normal_world for f in plan.fingers.values()])
+    force = np.array([f.force for f in plan.fingers.values()])
+    line = p[1] - p[0] if len(p) == 2 else None
+    least = np.inf
+    for axis in np.eye(3):
+        arm = np.cross(axis, p)
+        arm -= np.einsum("ij,ij->i", arm, n)[:, None] * n  # in the tangent plane
+        lever = np.linalg.norm(arm, axis=1) + TORSION * np.abs(n @ axis)
+        least = min(least, obj.friction * float(force @ lever))
+        if line is not None:
+            u = line / max(float(np.linalg.norm(line)), 1e-12)
+            along = abs(float(u @ axis))
+            if along > 1e-9:
+                least = min(least, obj.friction * TORSION * float(force @ np.abs(n @ u)) / along)
+    return float(least)
 
 
 def _pressing_words(least: int, most: int | None) -> str:

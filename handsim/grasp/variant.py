@@ -127,6 +127,7 @@ class GraspVariant:
         told = self.perceived.mass  # the planner's: [perception] mass_error
         self.load = told * (g_abs * (1 + push + twist) + accel)  # [N]
         self.expected_load = told * (g_abs + accel)  # [N] what the lift itself brings: the weight, the acceleration
+        self.torque = told * g_abs * push * ev.torque_arm  # [N m] the twist trials' torque, resisted about every axis
 
         self.gap = self._gap(g, str(scenario.path))
         # type "auto" with the planner choosing the fingers and the palm's height (the default gap):
@@ -136,7 +137,7 @@ class GraspVariant:
         def plan() -> GraspPlan:
             return plan_chosen(self.sim, self.perceived, self.active if g.fingers else None, g.approach, g.grip_force,
                                g.clearance, self.gap, g.palm_offset, g.contact_angle_max, str(scenario.path),
-                               converge=g.abduction == "converge", load=self.load, kind=g.type,
+                               converge=g.abduction == "converge", load=self.load, kind=g.type, torque=self.torque,
                                envelop_first=g.type == "auto" and not g.fingers and tuple(g.gap) == DEFAULT_GAP)
 
         # The plan depends on the hand, the object's geometry and pose and the grasp table (and, its
@@ -433,7 +434,8 @@ class GraspVariant:
             "grasp": {"type": grasp_type(plan, self.gap[1]), **plan.approach.describe(),
                       "fingers": list(self.active), "chosen": not self.config.grasp.fingers,
                       "grip_force_n": float(np.mean([fp.force for fp in plan.fingers.values() if not fp.balancing])),
-                      "grip_from_load": not self.config.grasp.grip_force, "load_n": self.load},
+                      "grip_from_load": not self.config.grasp.grip_force, "load_n": self.load,
+                      "torque_nm": self.torque},
             "plan": {
                 "palm_m": self.plan.palm.tolist(),
                 "contact_angle_rad": self.plan.contact_angle,

@@ -16,11 +16,15 @@ from handsim.objects.body import GraspObject
 from handsim.physics.hand import pad_rolling_lever
 from handsim.physics.names import OBJECT_BODY, TABLE_GEOM
 
-__all__ = ["insert_object", "check_on_table", "OBJECT_BODY", "TABLE_GEOM"]
+__all__ = ["insert_object", "check_on_table", "OBJECT_BODY", "TABLE_GEOM", "TORSION"]
 
 # [s] contact time constant of the object (MuJoCo's default 0.02 lets a 10 N grip sink ~4 mm);
 # 2.5 timesteps of the grasp scene, the stiffest that stays stable at its 2 ms step.
 CONTACT_TIMECONST = 0.005
+# [m] the torsional friction's lever per unit μ (MuJoCo's default): a pad's patch of radius a pressed
+# with a Hertzian pressure resists twisting with (3π/16) μ N a, 3.5-5.3 mm for these pads' 6-9 mm
+# patches (``handsim.physics.hand.pad_rolling_lever``)
+TORSION = 0.005
 PAD_CLASS, FINGERTIP_CLASS = "pad", "fingertip"  # the hand model's default classes of pad pairs and pad geoms
 
 
@@ -103,7 +107,7 @@ def _support(spec: mujoco.MjSpec) -> None:
 
 def _friction(obj: GraspObject) -> list[float]:
     """The object's sliding, torsional and rolling friction (MuJoCo's defaults scaled by its μ)."""
-    return [obj.friction, 0.005 * obj.friction, 0.0001 * obj.friction]
+    return [obj.friction, TORSION * obj.friction, 0.0001 * obj.friction]
 
 
 def _pad_pairs(spec: mujoco.MjSpec, obj: GraspObject) -> None:
