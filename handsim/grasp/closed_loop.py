@@ -185,6 +185,8 @@ class ClosedLoop:
         turn, turn_goal: (n,) the palm's turn about the vertical by the re-centring, and where it
             goes [rad]; pivot: (n, 2) the point it turns about, the object as sensed [m].
         carry: (R, 2) each row's target offset that carries the felt load in the lift [m].
+        compliance: (R, 2, 2) each row's tip compliance in its plane, ``FingerRows.stiffness``
+            inverted [m/N].
     """
 
     def __init__(self, rows: FingerRows, perceived: Sequence[GraspObject], recentre: np.ndarray,
@@ -218,7 +220,7 @@ class ClosedLoop:
         self.offset = np.zeros((r, 2))  # its offset along the sensed normal that holds its force [m]
         self.held_at = np.full((r, 2), np.nan)  # each tip where the lift found it, in its plane [m]
         self.carry = np.zeros((r, 2))  # its target's offset that carries the felt load without sagging [m]
-        self.carry_at = np.full((r, 3), np.nan)  # each tip where the lift found it, in the world [m]
+        self.compliance = np.linalg.inv(rows.stiffness) if r else np.zeros((0, 2, 2))  # (R, 2, 2) [m/N]
         self._unchanged, self._nobody = np.zeros(n, dtype=bool), np.zeros(0, dtype=int)  # a tick where nothing changes
 
     @staticmethod
@@ -426,7 +428,7 @@ class ClosedLoop:
         rr, sims, fingers = r[free], sims[free], fingers[free]
         _, axes = frames(sims, fingers)
         up = axes[:, 2, :]  # the world's +z in each plane (r, 2)
-        compliance = np.linalg.inv(self.rows.stiffness[rr])  # (r, 2, 2) [m/N]
+        compliance = self.compliance[rr]  # (r, 2, 2) [m/N]
         give = np.einsum("rk,rkl,rl->r", up, compliance, up)  # how far a newton up raises the tip [m/N]
         group, inv = np.unique(sims, return_inverse=True)
         stiff = np.zeros(len(group))  # the grasp's vertical stiffness, its tips side by side [N/m]
