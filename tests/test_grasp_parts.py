@@ -1,5 +1,5 @@
 """The grasp controller's parts, each on small hand-made inputs: the schedule's pointers and waits,
-the closed loop's rules, the health check's reasons, the plan cache."""
+the closed loop's rules, the health check's reasons, the plan cache, the twist a plan resists."""
 
 from __future__ import annotations
 
@@ -23,9 +23,11 @@ from handsim.grasp.grip import GRIP_SAFETY, LoadCoupling
 from handsim.grasp.health import Health
 from handsim.grasp.monitor import beyond
 from handsim.grasp.phases import CLOSE, DESCEND, HOLD, LIFT, PHASES, SQUEEZE
+from handsim.grasp.planner import FingerPlan, GraspPlan, twist_capacity
 from handsim.grasp.plans import PlanCache
 from handsim.grasp.schedule import WAIT_MAX, Schedule
 from handsim.objects.body import GraspObject, make_shape
+from handsim.objects.scene import TORSION
 
 
 # -- the schedule --------------------------------------------------------------------------------
@@ -518,3 +520,31 @@ def test_a_failure_message_shows_its_value_beyond_the_bound() -> None:
     assert beyond(5.8, 5.0) == "5.8"
     assert float(beyond(15.000001, 15.0)) > 15.0
 
+
+
+# -- the twist a plan's contacts resist ------------------------------------------------------------
+def _plan_of(contacts: list[tuple[list[float], list[float], float]]) -> GraspPlan:
+    """A plan of pads at (point, outward normal, normal force)."""
+    fingers = {}
+    for k, (p, n, f) in enumerate(contacts):
+        fingers[f"f{k}"] = FingerPlan(f"f{k}", np.array(p), np.array(n), np.zeros((2, 2)), np.zeros(2), np.zeros(3),
+                                      "paper curve", f, np.zeros(2))
+    return GraspPlan(np.zeros(3), 0.0, 0.1, fingers, np.zeros(len(contacts)))
+
+
+def test_a_pinch_resists_a_twist_about_the_line_between_its_pads_by_their_torsion_alone() -> None:
+    """Two pads pressing a 2 cm sphere along x with 2 N each: about x (their line) only their
+    torsional friction (TORSION μ N each) resists, about y and z their friction at the 2 cm levers;
+    the least is the torsion's. A third pad, light and off that line, adds its friction at its lever
+    from the line: a tripod whose third finger presses lightly turns about the other two's line."""
+    sphere = GraspObject(make_shape("sphere", (0.02,)), 0.1, 0.8)
+    com = sphere.com
+    pinch = _plan_of([([com[0] + 0.02, com[1], com[2]], [1.0, 0.0, 0.0], 2.0),
+                      ([com[0] - 0.02, com[1], com[2]], [-1.0, 0.0, 0.0], 2.0)])
+    np.testing.assert_allclose(twist_capacity(pinch, sphere), 0.8 * TORSION * 4.0, rtol=1e-12)
+    third = [com[0], com[1] + 0.02, com[2]]
+    tripod = _plan_of([*[(list(f.contact_world), list(f.normal_world), f.force) for f in pinch.fingers.values()],
+                       (third, [0.0, 1.0, 0.0], 0.25)])
+    about_line = 0.8 * (TORSION * 4.0 + 0.25 * 0.02)  # the light pad's lever from the line: 2 cm
+    np.testing.assert_allclose(twist_capacity(tripod, sphere), about_line, rtol=1e-12)
+    assert about_line < 0.8 * 4.25 * 0.02, "far less than every pad at its lever about the centre"

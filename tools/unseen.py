@@ -164,9 +164,10 @@ OBJECTS = [
 #: the second set, written down 2026-12-24 before any was run: stand-ins of the YCB object set's
 #: food and sports items at its listed sizes and masses (Calli et al., "The YCB object and model set",
 #: ICAR 2015; boxes with rounded edges and cylinders, not the scans), things that lie flat, and a
-#: stemmed glass. No constant was set for them; two general rules their failures led to (no
+#: stemmed glass. No constant was set for them; three general rules their failures led to (no
 #: finger's plane across a part narrower than its pad; a finger touched on a link nearer the palm
-#: closes on to its pad) were each checked on everything else, and a rule tried for the flat ones,
+#: closes on to its pad; a grip that resists the twists about the line through two of its contacts,
+#: as a tripod with a light third finger turns) were each checked on everything else, and a rule tried for the flat ones,
 #: pads planned nearer the table, held none of them under the unseen conditions: docs/objects.md.
 SECOND = [
     LibraryObject("tuna_can", lambda: _standing_can(0.0425, 0.033), 0.171, 0.5),

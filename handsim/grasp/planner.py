@@ -995,27 +995,35 @@ def plan_chosen(sim: Simulation, obj: GraspObject, fingers: list[str] | None, ap
 
 
 def twist_capacity(plan: GraspPlan, obj: GraspObject) -> float:
-    """The least torque [N m] the plan's contacts resist by friction about any of the world's axes
-    through the object's centre of mass: at each contact its tangential friction (μ N) at its lever
-    about the axis, in the contact's tangent plane, and its pad's torsional friction
-    (``TORSION`` μ N, the patch's: ``handsim.objects.scene``) along the normal's part on the axis.
-    Two contacts resist a turn about the line between them by their pads' torsion alone (a pinch:
-    the object turns about that line, whatever the twist's axis, by the twist's part along it)."""
-    p = np.array([f.contact_world for f in plan.fingers.values()]) - obj.com
+    """The least torque [N m] the plan's contacts resist by friction about any of the world's axes:
+    turned about an axis, each contact resists with its tangential friction (μ N) at its lever about
+    the axis, in its tangent plane, and its pad's torsional friction (``TORSION`` μ N, the patch's:
+    ``handsim.objects.scene``) on the normal's part along it. The object turns about the axis that
+    resists least: a line through its centre of mass along the twist, or the line through two of
+    its contacts (whose levers vanish there: a pinch turns about the line between its pads, a
+    tripod with a light third finger nearly so), by the twist's part along that line."""
+    p = np.array([f.contact_world for f in plan.fingers.values()])
     n = np.array([f.normal_world for f in plan.fingers.values()])
     force = np.array([f.force for f in plan.fingers.values()])
-    line = p[1] - p[0] if len(p) == 2 else None
+
+    def resists(u: np.ndarray, through: np.ndarray) -> float:
+        arm = np.cross(u, p - through)
+        arm -= np.einsum("ij,ij->i", arm, n)[:, None] * n  # in the tangent plane
+        return obj.friction * float(force @ (np.linalg.norm(arm, axis=1) + TORSION * np.abs(n @ u)))
+
+    lines = []
+    for i in range(len(p)):
+        for j in range(i + 1, len(p)):
+            d = p[j] - p[i]
+            if float(np.linalg.norm(d)) > 1e-9:
+                lines.append((d / np.linalg.norm(d), p[i]))
     least = np.inf
     for axis in np.eye(3):
-        arm = np.cross(axis, p)
-        arm -= np.einsum("ij,ij->i", arm, n)[:, None] * n  # in the tangent plane
-        lever = np.linalg.norm(arm, axis=1) + TORSION * np.abs(n @ axis)
-        least = min(least, obj.friction * float(force @ lever))
-        if line is not None:
-            u = line / max(float(np.linalg.norm(line)), 1e-12)
+        least = min(least, resists(axis, obj.com))
+        for u, through in lines:
             along = abs(float(u @ axis))
             if along > 1e-9:
-                least = min(least, obj.friction * TORSION * float(force @ np.abs(n @ u)) / along)
+                least = min(least, resists(u, through) / along)
     return float(least)
 
 
