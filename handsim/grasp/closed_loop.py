@@ -314,7 +314,7 @@ class ClosedLoop:
         if lifting.any():
             sm, fg = sims[lifting], fingers[lifting]
             held = (phase == LIFT) & self.touched[rows]  # the grasp as it holds the object, a contact's flicker aside
-            changed[held] |= self._carry_load(rows[held], sims[held], fingers[held], sensors, frames, tips)
+            changed[held] |= self._carry_load(rows[held], sims[held], fingers[held], sensors, frames)
             changed[lifting] |= self._keep_shape(rows[lifting], sm, fg, sensors.normal(sm, fg), frames, tips)
         on_table = sensors.table_force(sims, fingers)
         pressing = (on_table > 0.0) & (phase <= LIFT)
@@ -416,8 +416,8 @@ class ClosedLoop:
         self.offset[r] = np.clip(self.offset[r] + step[:, None] * push, -OFFSET_MAX, OFFSET_MAX)
         return step != 0.0
 
-    def _carry_load(self, r: np.ndarray, sims: np.ndarray, fingers: np.ndarray, sensors: Felt, frames: Frames,
-                    tips: Tips) -> np.ndarray:
+    def _carry_load(self, r: np.ndarray, sims: np.ndarray, fingers: np.ndarray, sensors: Felt,
+                    frames: Frames) -> np.ndarray:
         """Rows ``r`` (holding the object in the lift) carry the felt load without letting the object
         sink: each target moves along its tip's compliance by its share of the load (a fingertip
         grasp; the palm carries an enveloping grasp's); (r,) whose target moved."""

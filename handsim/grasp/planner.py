@@ -970,12 +970,13 @@ def plan_chosen(sim: Simulation, obj: GraspObject, fingers: list[str] | None, ap
             try:
                 plan = to_world(plan_grasp(sim, view, fs, grips[tuple(fs)], clearance, gap, palm_offset, phi_max, source,
                                            converge, floor=fl), a, obj.centre)
-                resists = twist_capacity(plan, obj)
                 grip = grips[tuple(fs)]
-                if not grip_force and torque > 0 and resists < GRIP_SAFETY * torque and grip < GRIP_MAX:
-                    grip = min(GRIP_MAX, grip * GRIP_SAFETY * torque / max(resists, 1e-12))
-                    plan = to_world(plan_grasp(sim, view, fs, grip, clearance, gap, palm_offset, phi_max, source,
-                                               converge, floor=fl), a, obj.centre)
+                if not grip_force and torque > 0 and grip < GRIP_MAX:  # a grip from the load: the twists too
+                    resists = twist_capacity(plan, obj)
+                    if resists < GRIP_SAFETY * torque:
+                        grip = min(GRIP_MAX, grip * GRIP_SAFETY * torque / max(resists, 1e-12))
+                        plan = to_world(plan_grasp(sim, view, fs, grip, clearance, gap, palm_offset, phi_max, source,
+                                                   converge, floor=fl), a, obj.centre)
                 return plan
             except MissedPlanes as exc:
                 missed = missed or exc
