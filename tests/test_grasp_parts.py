@@ -477,7 +477,7 @@ def test_a_hand_whose_open_finger_lands_on_the_object_in_the_descent_rises_off_i
     palm stays where the schedule puts it."""
     rows, sensors = _rows(), FakeSensors(2)
     t = np.array([[0.05, 0.0], [0.05, 0.01]])
-    loop = _loop(rows)
+    loop = _loop(rows, recentre=True)
     loop.update(1, _plan(DESCEND, t), sensors, np.array([True]), _frames, _still_tips)
     assert not loop.palm_offset.any(), "nothing felt: nothing moves"
     sensors.found[:] = True
@@ -487,7 +487,7 @@ def test_a_hand_whose_open_finger_lands_on_the_object_in_the_descent_rises_off_i
     np.testing.assert_allclose(loop.palm_offset[0], [0.0, 0.0, step], atol=1e-15)
     loop.update(3, _plan(DESCEND, t), sensors, np.array([True]), _frames, _still_tips)
     np.testing.assert_allclose(loop.palm_offset[0], [0.0, 0.0, 2 * step], atol=1e-15)  # while it presses
-    closing = _loop(rows)
+    closing = _loop(rows, recentre=True)
     closing.update(1, _plan(CLOSE, t), sensors, np.array([True]), _frames, _still_tips)
     assert not closing.palm_offset.any(), "in the close a touching finger stops; the palm does not rise"
 
@@ -530,6 +530,33 @@ def test_a_landed_finger_halts_the_descent_and_the_re_centring_brings_the_hand_b
     assert all(a >= b for a, b in zip(heights, heights[1:])), heights  # coming down, never back up
     assert heights[-1] == 0.0 and 0.0 < heights[0] < 2 * rise, heights
     np.testing.assert_allclose(loop.palm_offset[0, :2], loop.shift_goal[0, :2], atol=1e-12)  # beside it as sensed
+
+
+def test_a_halted_hand_comes_back_down_where_the_object_is_sensed_as_planned_and_one_that_does_not_re_centre_never_halts(
+) -> None:
+    """The halted height comes back down also where the close's first touch finds the object where
+    the planner was told (no offset to correct across: the palm straight down, never left raised
+    over its plan), and a hand that does not re-centre (nothing would bring it down) follows its
+    planned descent."""
+    rows, sensors = _rows(n=1), FakeSensors(1)
+    loop = _loop(rows, recentre=True)
+    t = np.array([[0.05, 0.0]])
+    sensors.found[0], sensors.force[0] = True, 3.0
+    descent = TickPlan(np.array([DESCEND]), np.array([False]), t, t, palm_drop=np.array([0.0013]))
+    loop.update(1, descent, sensors, np.array([True]), _frames, _still_tips)
+    raised = float(loop.landed_up[0])
+    assert raised > 0.0
+    sensors.points[0], sensors.normals[0] = [-0.02, 0.0, 0.02], [1.0, 0.0, 0.0]  # the told sphere's -x side
+    loop.touched[0] = True
+    loop.update(10, _plan(CLOSE, t, before=t), sensors, np.array([True]), _frames, lambda s, f: None)
+    assert loop.recentre_at[0] == 10
+    for k in range(11, 11 + RECENTRE_TICKS):
+        loop.update(k, _plan(CLOSE, t), sensors, np.array([True]), _frames, lambda s, f: None)
+    assert loop.landed_up[0] == 0.0
+    np.testing.assert_allclose(loop.palm_offset[0], [0.0, 0.0, 0.0], atol=1e-15)  # straight back down, not across
+    still = _loop(_rows(n=1), recentre=False)
+    still.update(1, descent, sensors, np.array([True]), _frames, _still_tips)
+    assert not still.palm_offset.any()
 
 def test_a_palm_planned_clear_of_the_object_rises_off_it_before_the_lift_and_one_planned_on_it_stays() -> None:
     """A fingertip grasp's palm feeling the object with 2 N in the squeeze rises by FORCE_GAIN a

@@ -46,7 +46,8 @@ Every control tick from the close on, for each simulation that runs it (``[grasp
   newton the finger presses with (pressed on through the descent, the thumb pushed the tripod's
   sphere with up to 8 N and set it rolling; rising slower than the descent, a baseball's thumb
   pressed its top with 10 N and never came round it); the re-centring on the close's first touch
-  brings that halted height back down as the palm moves, beside the object sensed;
+  brings that halted height back down as the palm moves, beside the object sensed (or, sensed
+  where planned, straight down); a hand that does not re-centre follows its planned descent;
 - a finger that feels the table is lifted off it: its target moves up (in its plane) by
   ``FORCE_GAIN`` per newton it presses the table with, as the force loop moves a finger short of
   its force (the table's planned force is none);
@@ -381,8 +382,10 @@ class ClosedLoop:
     def _rise_off_landed_finger(self, plan: Plan, sensors: Felt, live: np.ndarray) -> None:
         """In the descent, a hand one of whose open fingers lands on the object halts and rises: by
         the schedule's step down this tick and by ``FORCE_GAIN`` a newton of the finger that
-        presses hardest (at most ``STEP_MAX``)."""
-        descending = live & (plan.phase == DESCEND)
+        presses hardest (at most ``STEP_MAX``). The close's first touch brings it back down, as it
+        re-centres the palm (``_recentre``: also where the object is sensed where planned), so a hand
+        that does not re-centre (``[grasp] recentre = false``) follows its planned descent."""
+        descending = live & (plan.phase == DESCEND) & self.recentre_on  # (without re-centring nothing would bring it down)
         if not descending.any():  # (every tick after the descent: nothing more to do here)
             return
         rows = np.flatnonzero(self.rows.closed & descending[self.rows.sim])
@@ -586,8 +589,11 @@ class ClosedLoop:
             noise = self.turn_noise[new_sims] / np.sqrt(np.maximum(self.reads[new_sims], 1))  # the mean read's [rad]
             least = np.maximum(TURN_SIGNIFICANCE * noise, RECENTRE_TURN_MIN)
             turn = np.where(np.abs(turn) > least, np.clip(turn, -RECENTRE_TURN_MAX, RECENTRE_TURN_MAX), 0.0)
-            far = (np.linalg.norm(goal, axis=1) >= RECENTRE_MIN) | (turn != 0.0)
-            self.recentre_at[new_sims[~far]] = -2  # sensed where planned: nothing to correct, ever
+            off = (np.linalg.norm(goal, axis=1) >= RECENTRE_MIN) | (turn != 0.0)
+            goal[~off] = 0.0  # sensed where planned: nothing to correct across
+            # a hand halted over a finger that landed in the descent comes back down all the same
+            far = off | (self.landed_up[new_sims] > 0.0)
+            self.recentre_at[new_sims[~far]] = -2  # nothing to correct, ever
             new_sims, goal, turn = new_sims[far], goal[far], turn[far]
             self.shift_goal[new_sims] = np.clip(goal, -RECENTRE_MAX, RECENTRE_MAX)
             self.turn_goal[new_sims] = turn
