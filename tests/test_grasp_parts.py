@@ -28,6 +28,7 @@ from handsim.grasp.plans import PlanCache
 from handsim.grasp.schedule import WAIT_MAX, Schedule
 from handsim.objects.body import GraspObject, make_shape
 from handsim.objects.scene import TORSION
+from handsim.physics.hand import stiffness_along
 
 
 # -- the schedule --------------------------------------------------------------------------------
@@ -150,7 +151,7 @@ def _rows(n: int = 2, force: float = 2.0) -> FingerRows:
                       scale=np.ones((n, 2)), reach=np.tile([0.02, 0.1], (n, 1)), closed=np.ones(n, dtype=bool),
                       force=np.full(n, force), inward=np.tile([1.0, 0.0], (n, 1)), normal=np.tile([-1.0, 0.0, 0.0], (n, 1)),
                       seeds=tuple((0, k) for k in range(n)), distal=np.full(n, 0.02),
-                      stiffness=np.tile(1000.0 * np.eye(2), (n, 1, 1)))
+                      stiffness=np.tile(1000.0 * np.eye(2), (n, 1, 1)), tip_radius=np.full(n, 0.008))
 
 
 def _frames(sims: np.ndarray, fingers: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -328,6 +329,24 @@ def test_a_finger_that_reached_its_squeeze_target_untouched_waits_and_seeks_ahea
     assert changed[0]
 
 
+def test_at_the_squeezes_end_a_finger_that_lost_its_touch_seeks_again_and_in_the_lift_a_flicker_does_not() -> None:
+    """The squeeze's end waits until every finger touches: one that touched and lost it (the object
+    pushed off its pad) closes further as one that never touched does, its target SEEK_LEAD ahead
+    of its tip (before, it waited out the wait and lifted without it: a pinched ball held by the
+    thumb alone, lost). In the lift a finger that touched and does not feel the object this tick
+    (a contact's flicker under the noise) keeps its target."""
+    t = np.array([[0.05, 0.0], [0.05, 0.01]])
+    tips = np.array([[0.05, 0.0, 0.0], [0.05, 0.0, 0.01]])
+    lead = SEEK_LEAD if SEEK_LEAD <= STEP_MAX else STEP_MAX
+    for phase, ends, seeks in ((SQUEEZE, True, True), (LIFT, False, False)):
+        rows, sensors = _rows(), FakeSensors(2)
+        loop = _loop(rows)
+        sensors.found[1] = True
+        loop.touched[:] = True  # both touched before; finger 0 feels nothing now
+        loop.update(5, _plan(phase, t, ends=ends), sensors, np.array([True]), _frames, lambda s, f: tips[f])
+        np.testing.assert_allclose(loop.offset[0], [lead if seeks else 0.0, 0.0], atol=1e-15, err_msg=str(phase))
+
+
 def test_a_first_touch_off_the_perceived_pose_re_centres_the_palm_and_backs_the_finger_off() -> None:
     rows, sensors = _rows(n=1), FakeSensors(1)
     told = GraspObject(make_shape("sphere", (0.02,)), 0.1, 1.0, (0.0, 0.0))
@@ -347,6 +366,33 @@ def test_a_first_touch_off_the_perceived_pose_re_centres_the_palm_and_backs_the_
         loop.update(k, _plan(CLOSE, t), sensors, np.array([True]), _frames, _still_tips)
     np.testing.assert_allclose(loop.shift[0], loop.shift_goal[0], atol=1e-12)  # "min-jerk to the goal"
     assert loop.recentred(0) == pytest.approx([0.005, 0.0], abs=5e-4)
+
+
+def test_a_re_centring_in_the_squeeze_backs_off_an_untouched_finger_the_palms_move_would_bring_onto_the_object(
+) -> None:
+    """In the squeeze the fingers are at the object's surface: a finger not yet touching whose pad
+    the palm's move would bring within its radius of the object sensed (its tip then lies, relative
+    to that object, where it lies now relative to the perceived one) backs off with the touching
+    one; one clear of it all along the move, and any untouched finger in the close (still on its
+    way), waits where it is."""
+    told = GraspObject(make_shape("sphere", (0.02,)), 0.1, 1.0, (0.0, 0.0))
+    c = told.centre
+    t = np.array([[0.05, 0.0], [0.05, 0.01]])
+    before = np.array([[0.049, 0.0], [0.049, 0.01]])
+    for phase, far, backed in ((SQUEEZE, 0.006, True), (SQUEEZE, 0.02, False), (CLOSE, 0.006, False)):
+        rows, sensors = _rows(), FakeSensors(2)
+        loop = _loop(rows, recentre=True, obj=told)
+        sensors.found[0] = True  # the sphere 5 mm further along +x than told: its -x side touched
+        sensors.points[0], sensors.normals[0] = [c[0] - 0.015, 0.0, c[2]], [1.0, 0.0, 0.0]
+        loop.touched[0] = True
+        # the second on the same side, 'far' off the told surface: 5 mm farther from the sphere as it
+        # is, and as far from it once the palm has moved as it is from the told one now
+        tip = np.array([[c[0] - 0.015, 0.0, c[2]], [c[0] - 0.02 - far, 0.005, c[2]]])
+        loop.update(10, _plan(phase, t, before=before), sensors, np.array([True]), _frames, lambda s, f, tip=tip: tip[f])
+        assert loop.recentre_at[0] == 10, phase
+        np.testing.assert_allclose(loop.stop[0], before[0] - [BACKOFF, 0.0], atol=1e-12)  # touching: backed off
+        expected = before[1] - [BACKOFF, 0.0] if backed else before[1]
+        np.testing.assert_allclose(loop.stop[1], expected, atol=1e-12, err_msg=f"{phase} {far}")
 
 
 def test_closed_loop_targets_stay_within_each_fingers_reach() -> None:
@@ -586,6 +632,25 @@ def test_a_failure_message_shows_its_value_beyond_the_bound() -> None:
     assert beyond(5.8, 5.0) == "5.8"
     assert float(beyond(15.000001, 15.0)) > 15.0
 
+
+
+def test_a_tips_stiffness_along_the_surface_is_its_stiffness_with_the_normal_held() -> None:
+    """``stiffness_along``: a tip whose compliance has its principal axes along the normal and the
+    surface is as stiff along the surface as that axis's compliance says (1 / c); turned, with the
+    axes coupled, it is the tangential entry of the stiffness K = C⁻¹ (the tip held along the
+    normal by the object, free along the surface), never less than 1 / C_tt (the tip free along
+    both); a finger straight along the surface (its compliance there nil) is infinitely stiff."""
+    c = np.diag([2e-3, 5e-4])  # [m/N] soft along x, stiff along y
+    assert stiffness_along(c, np.array([1.0, 0.0])) == pytest.approx(1 / 5e-4, rel=1e-12)
+    assert stiffness_along(c, np.array([0.0, -3.0])) == pytest.approx(1 / 2e-3, rel=1e-12)  # any length, either side
+    a = 0.4
+    rot = np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]])
+    turned = rot @ c @ rot.T
+    n = np.array([1.0, 0.0])
+    k = np.linalg.inv(turned)
+    assert stiffness_along(turned, n) == pytest.approx(k[1, 1], rel=1e-12)
+    assert stiffness_along(turned, n) > 1.0 / turned[1, 1]
+    assert stiffness_along(np.diag([1e-3, 0.0]), n) == np.inf
 
 
 # -- the twist a plan's contacts resist ------------------------------------------------------------

@@ -12,6 +12,7 @@ import pytest
 
 from handsim.config.scenario import load_scenario
 from handsim.errors import ScenarioError
+from handsim.grasp import GraspVariant
 from handsim.grasp.grip import GRIP_SAFETY, grip_for_load
 from handsim.objects.body import GraspObject, make_shape
 from handsim.objects.scene import TORSION
@@ -867,6 +868,42 @@ def test_the_pinchs_grip_resists_the_twist_trials_about_the_line_between_its_pad
                   for f, fp in fingers.items())
     assert resists >= GRIP_SAFETY * torque * along * (1 - 1e-6), (resists, torque, along)
     assert s["grasp"]["grip_force_n"] > grip_for_load(s["grasp"]["load_n"], s["object"]["friction"], 1)
+
+
+def test_the_pinch_takes_its_stiffest_posture_and_so_holds_a_heavier_sphere_through_the_pushes_and_twists(
+        tmp_path: Path) -> None:
+    """A pinch leaves its object free to roll between the two pads about the axis across them:
+    only the pads' stiffness along the surface resists the perturbation test's push along them and
+    its twist across them (the servos frozen). Of every palm height the planner takes the one of
+    the stiffest pads (the least of the two pads' ``stiffness_along``): no palm height it could
+    reach gives a stiffer pinch. So the 2 cm sphere of 0.2 kg (issue 21's capacity for a pinch),
+    its grip from the load, is held through the whole perturbation test; at the lowest palm its
+    fingers reach from, the one the planner took before the rule (its thumb's pad 0.47 N/mm along
+    the surface against 5.6), the push up turned it 23.1° and the twist across the pads 26.7°
+    (allowed 15°)."""
+    text = (ROOT / "scenarios" / "pinch_sphere.toml").read_text().replace('model = "../models', f'model = "{MODELS}')
+    text = re.sub(r"(?m)^mass = 0\.05 .*$", "mass = 0.2", text)
+
+    def variant(gap: str | None) -> GraspVariant:
+        path = tmp_path / f"pinch_{gap}.toml"
+        path.write_text(text if gap is None else re.sub(r"(?m)^gap = .*$", f"gap = {gap}", text))
+        return GraspVariant(load_scenario(path))
+
+    def stiffness(v: GraspVariant) -> float:
+        return min(fp.stiffness for fp in v.plan.fingers.values())
+
+    chosen = variant(None)
+    assert chosen.config.object.mass == 0.2 and np.isfinite(stiffness(chosen))
+    lowest = variant("[0.01, 0.02]")  # the lowest palm the fingers reach from (20 mm)
+    for gap in ("[0.01, 0.02]", "[0.03, 0.033]", "[0.045, 0.048]", "[0.06, 0.063]"):
+        assert stiffness(chosen) >= stiffness(variant(gap)) * (1 - 1e-12), gap
+    assert stiffness(chosen) > 5 * stiffness(lowest), (stiffness(chosen), stiffness(lowest))
+    path = tmp_path / "pinch_heavy.toml"
+    path.write_text(text)
+    s = run_scenario(path, tmp_path / "out", show_progress=False).summary
+    assert s["ok"], s["reasons"]
+    trials = s["metrics"]["perturbation"]
+    assert trials["+z"]["pass"] and trials["twist_y"]["pass"], (trials["+z"], trials["twist_y"])
 
 
 @pytest.mark.parametrize("grasp_run", ["tripod_sphere"], indirect=True)

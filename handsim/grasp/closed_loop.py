@@ -14,7 +14,7 @@ Every control tick from the close on, for each simulation that runs it (``[grasp
   lying cylinder's side), its turn about the vertical (``GraspObject.turn_from_contact``); the
   palm moves by the offset and turns by the turn about the object sensed (min-jerk over ``RECENTRE_TICKS``,
   a palm on the object rising ``PALM_RISE`` and back), every finger waiting where it is and the
-  touching ones backed off by ``BACKOFF`` along their pressing direction; then the fingers go
+  touching ones (in the squeeze every one) backed off by ``BACKOFF`` along their pressing direction; then the fingers go
   back to their plan from the moved palm, ``RESUME_STEP`` a tick;
 - in the squeeze and the lift a touching finger's target moves along the sensed contact normal
   so that its normal force approaches the planned one (``FORCE_GAIN``); in the lift it also
@@ -52,9 +52,10 @@ Every control tick from the close on, for each simulation that runs it (``[grasp
   ``FORCE_GAIN`` per newton it presses the table with, as the force loop moves a finger short of
   its force (the table's planned force is none);
 - the schedule waits while the palm re-centres or its fingers go back, and at the squeeze's end
-  until every finger touches; meanwhile, and in the lift, a finger that reached its squeeze
-  target without touching closes further along its planned pressing direction until it touches,
-  its target ``SEEK_LEAD`` ahead of its tip.
+  until every finger touches; meanwhile a finger that reached its squeeze target without touching,
+  or that lost its touch there (the object pushed off its pad), and in the lift one that never
+  touched, closes further along its planned pressing direction until it touches, its target
+  ``SEEK_LEAD`` ahead of its tip.
 
 It reads contacts only as the hand feels them (``handsim/grasp/touch.py``: thresholded, noisy,
 unlabelled), never the object's pose. Every moved target is kept within its finger's reach
@@ -74,6 +75,7 @@ from handsim.grasp.fingers import FingerRows
 from handsim.grasp.grip import LoadCoupling
 from handsim.grasp.phases import CLOSE, DESCEND, HOLD, LIFT, PALM_RISE, SQUEEZE, min_jerk
 from handsim.objects.body import GraspObject
+from handsim.objects.geometry import distances
 
 __all__ = ["ClosedLoop", "Plan", "TickPlan", "FORCE_GAIN", "STEP_MAX", "OFFSET_MAX", "FORCE_DEADBAND", "TANGENT_GAIN",
            "RECENTRE_TICKS", "RECENTRE_MAX", "PALM_RISE", "BACKOFF", "SEEK_LEAD", "RESUME_STEP", "RECENTRE_MIN"]
@@ -91,7 +93,7 @@ FORCE_DEADBAND = 0.05  # a force within 5% of the plan is left as it is
 TANGENT_GAIN = 0.2
 # re-centring on the first touch: the palm moves by where the object was sensed over
 # RECENTRE_TICKS, by at most RECENTRE_MAX [m] a side (a palm on the object rising by PALM_RISE [m]
-# meanwhile), the touching fingers backed off by BACKOFF [m] along their pressing directions
+# meanwhile), the touching fingers (in the squeeze all) backed off by BACKOFF [m] along their pressing directions
 RECENTRE_TICKS, RECENTRE_MAX, BACKOFF = 15, 0.02, 0.004
 SEEK_LEAD = 0.003  # [m] how far ahead of its tip a finger seeking the object has its target
 RESUME_STEP = 2.5e-4  # [m] a tick: how fast the fingers go back to their plan after a re-centring
@@ -299,7 +301,7 @@ class ClosedLoop:
         sims, fingers = self.rows.sim[rows], self.rows.finger[rows]
         found = sensors.touching(sims, fingers)
         self.touched[rows[found]] = True
-        changed_sims = self._recentre(k, rows, sims, fingers, found, plan, sensors)
+        changed_sims = self._recentre(k, rows, sims, fingers, found, plan, sensors, tips)
         ramping = (self.recentre_at[sims] >= 0) & (k - self.recentre_at[sims] <= RECENTRE_TICKS)
         found = found & ~ramping  # while the palm moves the fingers wait, backed off
         changed_sims = np.union1d(changed_sims, self._resume(rows[self.resuming[rows]], found[self.resuming[rows]],
@@ -339,13 +341,14 @@ class ClosedLoop:
             changed[pressing] |= self._off_table(rows[pressing], sims[pressing], fingers[pressing], on_table[pressing],
                                                  frames)
         # the schedule waits while the palm re-centres or its fingers go back, and at the squeeze's
-        # end until every finger touches; meanwhile, and in the lift, a finger that reached its
-        # squeeze target without touching seeks the object
+        # end until every finger touches; meanwhile a finger not touching (never, or no longer: the
+        # object pushed off its pad) seeks the object, and in the lift one that never touched (one
+        # that did and feels nothing this tick is a contact's flicker under the noise)
         squeezed = (phase == SQUEEZE) & plan.ends[sims]
         busy = (ramping | self.resuming[rows]) & (phase <= SQUEEZE)
         reading = (self.reading_from[sims] >= 0) & (self.recentre_at[sims] == -1)  # its first touch read: all wait
         wait = np.unique(sims[busy | reading | (squeezed & ~found)])
-        seek = ~self.touched[rows] & ((phase == LIFT) | squeezed) & ~ramping
+        seek = ((~self.touched[rows] & (phase == LIFT)) | (squeezed & ~found)) & ~ramping
         if seek.any():
             changed[seek] = self._seek(rows[seek], sims[seek], fingers[seek], plan.targets, frames, tips)
         out = np.zeros(len(live), dtype=bool)
@@ -544,7 +547,7 @@ class ClosedLoop:
         return np.any(self.offset[r] != before, axis=1)
 
     def _recentre(self, k: int, rows: np.ndarray, sims: np.ndarray, fingers: np.ndarray, found: np.ndarray,
-                  plan: Plan, sensors: Felt) -> np.ndarray:
+                  plan: Plan, sensors: Felt, tips: Tips) -> np.ndarray:
         """Re-centre the palm on an object sensed where the planner was not told (the module
         docstring); returns the simulations whose finger targets changed."""
         out: list[int] = []
@@ -608,8 +611,11 @@ class ClosedLoop:
             hold = self.rows.of_sims(new_sims)  # every finger waits where it is
             self.stop[hold] = np.where(self.stopped[hold, None], self.stop[hold], plan.before[hold])
             self.stopped[hold] = True
-            # the touching ones back off along their pressing direction (``targets`` keeps it within reach)
-            back = hold[self.touched[hold]]
+            # the touching ones back off along their pressing direction (``targets`` keeps it within
+            # reach), and so does one not yet touching that the palm's move would bring onto the
+            # object sensed (``_in_the_way``: the pinch's index, told a ball 1 cm off across its
+            # planes, caught its side as the palm moved and dragged it away rolling)
+            back = hold[self.touched[hold] | self._in_the_way(hold, plan, tips)]
             self.stop[back] -= BACKOFF * self.rows.inward[back]
             out.extend(new_sims.tolist())
         # palms moving now (a finished move keeps its last shift)
@@ -627,6 +633,32 @@ class ClosedLoop:
                 self.touched[r] = False
                 out.extend(done.tolist())
         return np.array(sorted(set(out)), dtype=int)
+
+    def _in_the_way(self, rows: np.ndarray, plan: Plan, tips: Tips) -> np.ndarray:
+        """(r,) Which of rows ``rows`` (of simulations whose palm starts moving by ``shift_goal``), not
+        touching, in the squeeze (at the object's surface; in the close a finger is still on its way,
+        clear of it), would come near the object sensed as the palm moves: their pad within
+        ``RECENTRE_MIN`` (the loop's resolution of where the object is: an offset under it is left
+        alone) of the perceived object's surface moved by the goal, at a quarter, half, three
+        quarters and the whole of the move (the object sensed where the palm goes: relative to it
+        the tip then lies where it lies now relative to the perceived one)."""
+        out = np.zeros(len(rows), dtype=bool)
+        sims = self.rows.sim[rows]
+        ask = np.flatnonzero(~self.touched[rows] & (plan.phase[sims] == SQUEEZE))
+        if not len(ask):
+            return out
+        tip = tips(sims[ask], self.rows.finger[rows[ask]])
+        if tip is None:
+            return out
+        for j, p in zip(ask, np.asarray(tip, dtype=float)):
+            i = int(sims[j])
+            obj = self.perceived[i]
+            v, f = obj.shape.world(obj.centre, obj.yaw)
+            goal = self.shift_goal[i]
+            points = p[None] - (1.0 - np.array([0.25, 0.5, 0.75, 1.0]))[:, None] * goal[None]
+            near = distances(v[f], points) < self.rows.tip_radius[rows[j]] + RECENTRE_MIN
+            out[j] = bool(near.any())
+        return out
 
     def grip(self, i: int) -> tuple[float, float | None]:
         """Simulation i's grip scale and its felt load [N] (None: never felt; ``LoadCoupling``)."""

@@ -9,6 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from handsim.grasp.variant import GraspVariant
+from handsim.physics.hand import tip_compliance
 
 __all__ = ["FingerRows", "REACH_MARGIN"]
 
@@ -34,6 +35,7 @@ class FingerRows:
             the pad's phalanx, farther on a link nearer the palm.
         stiffness: (R, 2, 2) its servo-held tip's stiffness in its plane at the planned squeeze pose
             [N/m]: K = J^-T diag(kp) J^-1, J the coupled Jacobian there and kp its servos' gains.
+        tip_radius: (R,) its fingertip pad's radius [m].
     """
 
     sim: np.ndarray
@@ -48,6 +50,7 @@ class FingerRows:
     seeds: tuple[tuple[int, int], ...]
     distal: np.ndarray
     stiffness: np.ndarray
+    tip_radius: np.ndarray
 
     @classmethod
     def of(cls, variants: Sequence[GraspVariant]) -> FingerRows:
@@ -60,14 +63,14 @@ class FingerRows:
         stiffness = []
         for v in variants:
             for f, k in zip(v.active, v.active_idx):
-                jac = v.sim.fingers[k].jacobian(v.plan.fingers[f].theta_squeeze[:2])
-                stiffness.append(np.linalg.inv(jac @ np.diag(1.0 / hand.gains[k]) @ jac.T))
+                stiffness.append(np.linalg.inv(tip_compliance(v.sim.fingers[k], v.plan.fingers[f].theta_squeeze,
+                                                              hand.gains[k])))
         return cls(sim, finger, hand.actuators[finger], hand.ctrl_scale[finger], reach,
                    np.concatenate([np.full(len(v.active), v.closed_loop) for v in variants]),
                    np.concatenate([v.planned_force for v in variants]),
                    np.concatenate([v.planned_inward for v in variants]), normal,
                    tuple(s for v in variants for s in v.row_seeds), np.array([f.lengths[2] for f in fingers]),
-                   np.array(stiffness).reshape(-1, 2, 2))
+                   np.array(stiffness).reshape(-1, 2, 2), hand.tip_radius[finger])
 
     def __len__(self) -> int:
         return len(self.sim)

@@ -25,7 +25,9 @@ The palm's offset over the object, its height gap above it and φ are searched o
 that lifts must cage the object: contacts below the equator press it up against the palm, while
 contacts at the equator open as the hand rises and the object lags. So the plan kept is the one
 with the largest φ among those whose targets keep ``MIN_MARGIN`` from every joint limit, then the
-smallest palm gap, then the largest margin; a palm off the object (above ``PALM_RISE``: a fingertip
+smallest palm gap, then the largest margin (a pinch, whose object can roll between its two pads:
+the stiffest pads along the surface instead of the smallest gap, the comment in ``at``); a palm
+off the object (above ``PALM_RISE``: a fingertip
 grasp) keeps tan φ ≤ μ / ``GRIP_SAFETY``, the grip's squeeze towards the palm held by friction with
 the grip's margin (the comment at ``rises``). A size the hand
 cannot grasp (no candidate reaches every contact) is refused before the run.
@@ -34,6 +36,7 @@ cannot grasp (no candidate reaches every contact) is refused before the run.
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass
 
 import mujoco
@@ -47,6 +50,7 @@ from handsim.grasp.phases import PALM_ON, PALM_RISE
 from handsim.objects.body import GraspObject
 from handsim.objects.scene import TORSION
 from handsim.objects.shapes import Section
+from handsim.physics.hand import stiffness_along, tip_compliance
 from handsim.physics.simulation import Simulation
 from ik import Finger, IKResult, solve_exact
 from ik.exact import TOLERANCE, solve_point, solve_points
@@ -81,6 +85,7 @@ class FingerPlan:
     force: float  # planned normal force on the object [N]
     theta_open: np.ndarray  # (2,) the open pose the approach starts from [rad]
     balancing: bool = False  # opposes the other fingers with the force that balances theirs (the thumb)
+    stiffness: float = math.nan  # [N/m] its servo-held tip's along the surface at the squeeze pose (``stiffness_along``)
 
 
 @dataclass(frozen=True)
@@ -303,6 +308,7 @@ class _Contact:
     force: float
     r_tip: float
     floor: Floor
+    stiffness: float  # [N/m] the servo-held tip's along the surface at the squeeze pose (``stiffness_along``)
 
 
 def _section_to_frame(origin: np.ndarray, u: np.ndarray, s0: float, sz: np.ndarray) -> np.ndarray:
@@ -401,8 +407,9 @@ def _finger_contact(finger: Finger, origin: np.ndarray, rot: np.ndarray, t: _Tou
         why.add("reach")
         return None
     margin = min(_margin(finger, ends.theta[0]), _margin(finger, ends.theta[1]))
+    stiffness = stiffness_along(tip_compliance(finger, ends.theta[1], kp), n_plane)
     return _Contact(finger, origin, rot, t.u, t.section, t.side, _section_to_frame(origin, t.u, t.s0, t.p[None])[0],
-                    t.normal_world, pre, sq, ends, margin, force, r_tip, floor)
+                    t.normal_world, pre, sq, ends, margin, force, r_tip, floor, stiffness)
 
 
 def _finger_path(c: _Contact, why: Refusals, clearance: float = 0.0) -> FingerPlan | None:
@@ -482,7 +489,7 @@ def _finger_path(c: _Contact, why: Refusals, clearance: float = 0.0) -> FingerPl
         return None
     kind, path, theta_open = chosen
     return FingerPlan(finger.name, c.contact_world, c.normal_world, path, c.sq, ends.theta[1], kind, float(c.force),
-                      theta_open)
+                      theta_open, stiffness=c.stiffness)
 
 
 def cage(plan: GraspPlan) -> float:
@@ -812,11 +819,14 @@ def plan_grasp(sim: Simulation, obj: GraspObject | TurnedObject, fingers: list[s
     above = -0.5 * float(np.arctan(obj.friction))
     squeeze_max = float(np.sin(-above))
     gaps = np.linspace(gap[0], gap[1], max(5, int(np.ceil((gap[1] - gap[0]) / GAP_STEP)) + 1))
+    pinch = len(majors) == 1 and len(minors) == 1
 
     def at(phi: float) -> GraspPlan | None:
         """The plan at contact angle ``phi``: the smallest palm gap with a feasible offset, its
         offset the one of the largest margin (of equal margins the first along x) whose fingers all
-        have approach paths: the paths, the costly part, searched in the order of the margins."""
+        have approach paths: the paths, the costly part, searched in the order of the margins. A
+        pinch: of every gap and offset, the stiffest whose fingers have paths."""
+        pinched: list[Placed] = []
         for g in gaps:
             if np.tan(phi) > rises and g > PALM_RISE:  # the grip would squeeze it up off the contacts (below)
                 continue
@@ -825,10 +835,25 @@ def plan_grasp(sim: Simulation, obj: GraspObject | TurnedObject, fingers: list[s
                 placed = contacts_at(float(dx), float(g), phi)
                 if placed is not None:
                     found.append(placed)
+            if pinch and g > PALM_RISE:
+                pinched += found
+                continue
             for placed in sorted(found, key=lambda c: -c[3]):
                 plan = with_paths(placed, phi)
                 if plan is not None:
                     return plan
+        # A pinch (one pad against the other, the palm off the object) leaves the object free to
+        # roll between its pads about the axis across them: only the pads' stiffness along the
+        # surface resists a push along the pads or a twist across them (the frozen servos of the
+        # perturbation test), and it varies with the posture many-fold (the thumb's 0.47 N/mm at
+        # the lowest palm above a 2 cm ball, 5.6 N/mm 40 mm higher, its fingers pointing down, as
+        # a person's tip pinch; pushed up with its weight, gravity cancelled, the ball of 0.2 kg
+        # turned 23.1° there and 0.4° here). So of every palm height and offset the pinch takes the
+        # stiffest: the largest of the two pads' least stiffness along the surface, then the margin.
+        for placed in sorted(pinched, key=lambda c: (-min(x.stiffness for x in c[2].values()), -c[3])):
+            plan = with_paths(placed, phi)
+            if plan is not None:
+                return plan
         return None
 
     below = np.linspace(0.0, phi_max, PHI_STEPS)

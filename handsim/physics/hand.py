@@ -53,6 +53,27 @@ def pad_rolling_lever(radius: float) -> float:
     return math.sqrt(2.0 * radius * float(pulp_depth(radius))) / 4.0
 
 
+def tip_compliance(finger: Finger, theta: np.ndarray, gains: np.ndarray) -> np.ndarray:
+    """(2, 2) [m/N] How a finger held by its position servos yields at the tip, in its plane, at
+    joint angles ``theta`` (θ1, θ2): C = J diag(1/kp) Jᵀ, J the coupled Jacobian and kp the MCP
+    and PIP servos' gains (``HandModel.gains``): the tip moves by C·F under a force F."""
+    jac = finger.jacobian(np.asarray(theta, dtype=float)[:2])
+    return jac @ np.diag(1.0 / np.asarray(gains, dtype=float)) @ jac.T
+
+
+def stiffness_along(compliance: np.ndarray, normal: np.ndarray) -> float:
+    """[N/m] A tip's stiffness along the surface it presses, in its plane (``normal``: the surface's
+    normal there, in the plane), the tip held on the surface along the normal (the object far
+    stiffer there than the servos): t·K·t with K = C⁻¹, 1 / (C_tt − C_tn² / C_nn) of the
+    compliance C; infinite where the finger lies straight along the surface."""
+    n = np.asarray(normal, dtype=float)
+    n = n / np.linalg.norm(n)
+    t = np.array([-n[1], n[0]])
+    c_tt, c_tn, c_nn = t @ compliance @ t, t @ compliance @ n, n @ compliance @ n
+    soft = float(c_tt - c_tn ** 2 / c_nn)
+    return 1.0 / soft if soft > 1e-12 * abs(float(c_tt)) else math.inf
+
+
 def _prefix(finger: str) -> str:
     return f"{finger}_" if finger else ""
 
