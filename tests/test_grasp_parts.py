@@ -12,6 +12,7 @@ import pytest
 from handsim.grasp.closed_loop import (
     BACKOFF,
     FORCE_GAIN,
+    RECENTRE_MIN,
     RECENTRE_TICKS,
     SEEK_LEAD,
     STEP_MAX,
@@ -368,18 +369,18 @@ def test_a_first_touch_off_the_perceived_pose_re_centres_the_palm_and_backs_the_
     assert loop.recentred(0) == pytest.approx([0.005, 0.0], abs=5e-4)
 
 
-def test_a_re_centring_in_the_squeeze_backs_off_an_untouched_finger_the_palms_move_would_bring_onto_the_object(
+def test_a_re_centring_in_the_squeeze_backs_off_an_untouched_finger_the_palms_move_would_bring_near_the_object(
 ) -> None:
     """In the squeeze the fingers are at the object's surface: a finger not yet touching whose pad
-    the palm's move would bring within its radius of the object sensed (its tip then lies, relative
-    to that object, where it lies now relative to the perceived one) backs off with the touching
-    one; one clear of it all along the move, and any untouched finger in the close (still on its
-    way), waits where it is."""
+    the palm's move would bring nearer the object sensed than RECENTRE_MIN (its tip then lies,
+    relative to that object, where it lies now relative to the perceived one) backs off by what it
+    lacks, with the touching one (BACKOFF); one clear of it all along the move, and any untouched
+    finger in the close (still on its way), waits where it is."""
     told = GraspObject(make_shape("sphere", (0.02,)), 0.1, 1.0, (0.0, 0.0))
     c = told.centre
     t = np.array([[0.05, 0.0], [0.05, 0.01]])
     before = np.array([[0.049, 0.0], [0.049, 0.01]])
-    for phase, far, backed in ((SQUEEZE, 0.006, True), (SQUEEZE, 0.02, False), (CLOSE, 0.006, False)):
+    for phase, far, backed in ((SQUEEZE, 0.008, True), (SQUEEZE, 0.02, False), (CLOSE, 0.008, False)):
         rows, sensors = _rows(), FakeSensors(2)
         loop = _loop(rows, recentre=True, obj=told)
         sensors.found[0] = True  # the sphere 5 mm further along +x than told: its -x side touched
@@ -391,8 +392,12 @@ def test_a_re_centring_in_the_squeeze_backs_off_an_untouched_finger_the_palms_mo
         loop.update(10, _plan(phase, t, before=before), sensors, np.array([True]), _frames, lambda s, f, tip=tip: tip[f])
         assert loop.recentre_at[0] == 10, phase
         np.testing.assert_allclose(loop.stop[0], before[0] - [BACKOFF, 0.0], atol=1e-12)  # touching: backed off
-        expected = before[1] - [BACKOFF, 0.0] if backed else before[1]
-        np.testing.assert_allclose(loop.stop[1], expected, atol=1e-12, err_msg=f"{phase} {far}")
+        # what it lacks of RECENTRE_MIN at the move's end, its nearest (a sphere's planning mesh: 0.5 mm)
+        lacks = RECENTRE_MIN - (np.linalg.norm(tip[1] - c) - 0.02 - rows.tip_radius[1])
+        expected = before[1] - [min(BACKOFF, lacks), 0.0] if backed else before[1]
+        np.testing.assert_allclose(loop.stop[1], expected, atol=5e-4 if backed else 1e-12, err_msg=f"{phase} {far}")
+        if backed:
+            assert 0.0 < before[1][0] - loop.stop[1][0] <= BACKOFF
 
 
 def test_closed_loop_targets_stay_within_each_fingers_reach() -> None:

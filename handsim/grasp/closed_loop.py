@@ -14,8 +14,9 @@ Every control tick from the close on, for each simulation that runs it (``[grasp
   lying cylinder's side), its turn about the vertical (``GraspObject.turn_from_contact``); the
   palm moves by the offset and turns by the turn about the object sensed (min-jerk over ``RECENTRE_TICKS``,
   a palm on the object rising ``PALM_RISE`` and back), every finger waiting where it is and the
-  touching ones (in the squeeze every one) backed off by ``BACKOFF`` along their pressing direction; then the fingers go
-  back to their plan from the moved palm, ``RESUME_STEP`` a tick;
+  touching ones backed off by ``BACKOFF`` along their pressing direction (and, in the squeeze, one
+  not yet touching that the move would bring nearer the object sensed than ``RECENTRE_MIN`` by what
+  it lacks of that); then the fingers go back to their plan from the moved palm, ``RESUME_STEP`` a tick;
 - in the squeeze and the lift a touching finger's target moves along the sensed contact normal
   so that its normal force approaches the planned one (``FORCE_GAIN``); in the lift it also
   keeps its place relative to the palm across the normal, and the grasp's mean drift along the
@@ -93,7 +94,7 @@ FORCE_DEADBAND = 0.05  # a force within 5% of the plan is left as it is
 TANGENT_GAIN = 0.2
 # re-centring on the first touch: the palm moves by where the object was sensed over
 # RECENTRE_TICKS, by at most RECENTRE_MAX [m] a side (a palm on the object rising by PALM_RISE [m]
-# meanwhile), the touching fingers (in the squeeze all) backed off by BACKOFF [m] along their pressing directions
+# meanwhile), the touching fingers backed off by BACKOFF [m] along their pressing directions
 RECENTRE_TICKS, RECENTRE_MAX, BACKOFF = 15, 0.02, 0.004
 SEEK_LEAD = 0.003  # [m] how far ahead of its tip a finger seeking the object has its target
 RESUME_STEP = 2.5e-4  # [m] a tick: how fast the fingers go back to their plan after a re-centring
@@ -612,11 +613,13 @@ class ClosedLoop:
             self.stop[hold] = np.where(self.stopped[hold, None], self.stop[hold], plan.before[hold])
             self.stopped[hold] = True
             # the touching ones back off along their pressing direction (``targets`` keeps it within
-            # reach), and so does one not yet touching that the palm's move would bring onto the
-            # object sensed (``_in_the_way``: the pinch's index, told a ball 1 cm off across its
-            # planes, caught its side as the palm moved and dragged it away rolling)
-            back = hold[self.touched[hold] | self._in_the_way(hold, plan, tips)]
-            self.stop[back] -= BACKOFF * self.rows.inward[back]
+            # reach), and one not yet touching that the palm's move would bring nearer the object
+            # sensed than ``RECENTRE_MIN`` backs off by what it lacks (``_short_of_clearance``: the
+            # pinch's index, told a ball 1 cm off across its planes, caught its side as the palm moved
+            # and dragged it away rolling)
+            amount = np.where(self.touched[hold], BACKOFF, self._short_of_clearance(hold, plan, tips))
+            back = amount > 0.0
+            self.stop[hold[back]] -= amount[back, None] * self.rows.inward[hold[back]]
             out.extend(new_sims.tolist())
         # palms moving now (a finished move keeps its last shift)
         going = np.flatnonzero((self.recentre_at >= 0) & (k - self.recentre_at <= RECENTRE_TICKS))
@@ -634,19 +637,32 @@ class ClosedLoop:
                 out.extend(done.tolist())
         return np.array(sorted(set(out)), dtype=int)
 
-    def _in_the_way(self, rows: np.ndarray, plan: Plan, tips: Tips) -> np.ndarray:
-        """(r,) Which of rows ``rows`` (of simulations whose palm starts moving by ``shift_goal``), not
-        touching, in the squeeze (at the object's surface; in the close a finger is still on its way,
-        clear of it), would come near the object sensed as the palm moves: their pad within
-        ``RECENTRE_MIN`` (the loop's resolution of where the object is: an offset under it is left
-        alone) of the perceived object's surface moved by the goal, at a quarter, half, three
-        quarters and the whole of the move (the object sensed where the palm goes: relative to it
-        the tip then lies where it lies now relative to the perceived one)."""
-        out = np.zeros(len(rows), dtype=bool)
+    def _short_of_clearance(self, rows: np.ndarray, plan: Plan, tips: Tips) -> np.ndarray:
+        """(r,) [m] How far each of rows ``rows`` (of simulations whose palm starts moving by
+        ``shift_goal``), not touching, in the squeeze (at the object's surface; in the close a finger
+        is still on its way, clear of it), would come nearer the object sensed than ``RECENTRE_MIN``
+        (the loop's resolution of where the object is: an offset under it is left alone) as the palm
+        moves, at most ``BACKOFF``: its pad's least clearance to the perceived object's surface
+        moved by the goal, at a quarter, half, three quarters and the whole of the move (the object
+        sensed where the palm goes: relative to it the tip then lies where it lies now relative to
+        the perceived one); 0 for the others."""
+        out = np.zeros(len(rows))
         sims = self.rows.sim[rows]
         ask = np.flatnonzero(~self.touched[rows] & (plan.phase[sims] == SQUEEZE))
         if not len(ask):
             return out
+        tip = tips(sims[ask], self.rows.finger[rows[ask]])
+        if tip is None:
+            return out
+        for j, p in zip(ask, np.asarray(tip, dtype=float)):
+            i = int(sims[j])
+            obj = self.perceived[i]
+            v, f = obj.shape.world(obj.centre, obj.yaw)
+            goal = self.shift_goal[i]
+            points = p[None] - (1.0 - np.array([0.25, 0.5, 0.75, 1.0]))[:, None] * goal[None]
+            clearance = float(distances(v[f], points).min()) - self.rows.tip_radius[rows[j]]
+            out[j] = min(BACKOFF, max(0.0, RECENTRE_MIN - clearance))
+        return out
         tip = tips(sims[ask], self.rows.finger[rows[ask]])
         if tip is None:
             return out
