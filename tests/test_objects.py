@@ -551,6 +551,43 @@ def test_a_stable_pose_is_computed_once_and_read_back_the_same(tmp_path: Path, m
     assert len(calls) == 2 and np.array_equal(first, third)
 
 
+def test_equally_probable_stable_poses_are_told_apart_by_their_tilt_not_by_rounding() -> None:
+    """trimesh rates the screwdriver's handle facets equally probable up to its rounding (3e-8
+    apart): the largest probability alone then picks a facet by that noise (another build of the
+    same libraries turned it onto another facet than its shipped pieces were made for). Under
+    noise of 1e-6 of the probabilities and any order of the poses, ``most_probable`` picks the
+    same pose (its downward direction within 1e-12), where the largest probability picks several."""
+    from handsim.objects.shapes.mesh import _down, most_probable
+
+    mesh = MeshShape.from_file(OBJECTS / "screwdriver.stl", rest="file").build_mesh()
+    transforms, probabilities = trimesh.poses.compute_stable_poses(mesh, n_samples=1)
+    rng = np.random.default_rng(3)
+    chosen, by_largest = [], set()
+    for _ in range(20):
+        order = rng.permutation(len(transforms))
+        noisy = probabilities[order] * (1.0 + 1e-6 * rng.standard_normal(len(order)))
+        chosen.append(_down(transforms[order][most_probable(transforms[order], noisy)]))
+        by_largest.add(tuple(np.round(_down(transforms[order][int(np.argmax(noisy))]), 6)))
+    assert np.abs(np.array(chosen) - chosen[0]).max() < 1e-12
+    assert len(by_largest) > 1  # the noise does decide the largest: the test can tell the rules apart
+
+
+def test_a_stable_pose_turns_the_object_down_by_its_least_tilt_keeping_the_files_yaw() -> None:
+    """A box of 3 × 5 × 2 cm tipped 0.4 rad about x in its file rests on its largest face turned
+    back by exactly that tilt: its edges along x and y again (extents 3, 5, 2 cm within 1e-9 m), its
+    lowest point on z = 0, the turn 0.4 rad."""
+    from handsim.objects.shapes.mesh import least_tilt, most_probable
+
+    block = trimesh.creation.box(extents=(0.03, 0.05, 0.02))
+    block.apply_transform(trimesh.transformations.rotation_matrix(0.4, [1, 0, 0]))
+    transforms, probabilities = trimesh.poses.compute_stable_poses(block, n_samples=1)
+    pose = least_tilt(block, transforms[most_probable(transforms, probabilities)])
+    rested = block.copy().apply_transform(pose)
+    assert np.allclose(rested.extents, (0.03, 0.05, 0.02), atol=1e-9), rested.extents
+    assert abs(rested.bounds[0, 2]) < 1e-12
+    assert np.isclose(np.arccos((np.trace(pose[:3, :3]) - 1) / 2), 0.4, atol=1e-9)
+
+
 def test_a_named_grasp_type_is_planned_with_its_fingers_and_a_table_that_contradicts_it_is_refused(tmp_path: Path) -> None:
     """[grasp] type names the grasp (issue 20): the fingertip wrap's cylinder, its fingers left to
     the planner, is planned as a tripod (two pressing fingers and the thumb), a pinch (one) and a

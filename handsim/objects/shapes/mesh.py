@@ -28,7 +28,7 @@ if TYPE_CHECKING:
     import mujoco
     import trimesh
 
-__all__ = ["MeshShape", "MAX_FACES", "LOADABLE", "stable_pose", "check_solid"]
+__all__ = ["MeshShape", "MAX_FACES", "LOADABLE", "POSE_TIE", "stable_pose", "most_probable", "least_tilt", "check_solid"]
 
 MAX_FACES = 20_000  # more is simplified to this: a grasp's contacts need no more, and planning stays under a second
 LOADABLE = (".stl", ".obj", ".ply", ".off", ".glb", ".gltf", ".dae", ".3mf")  # what trimesh reads (the first five tested)
@@ -184,16 +184,62 @@ def check_solid(mesh: trimesh.Trimesh, where: str) -> None:
                             "Intersect Faces, then Make Manifold)")
 
 
+# trimesh rates a symmetric object's equivalent poses (a polygonal handle's facets, a ball's
+# faces) equally up to its arithmetic's noise: up to 2.3e-6 apart relative to the largest over the
+# library and the unseen sets, where poses that differ differ by 1.6e-3 or more. Taking the
+# largest left the choice among equals to that noise: another build of the same libraries turned
+# the screwdriver onto another facet of its handle than its shipped pieces were made for.
+POSE_TIE = 1e-4  # relative: probabilities this close are the same pose's
+
+
+def _down(transform: np.ndarray) -> np.ndarray:
+    """The direction, in the file's frame, that a stable pose turns straight down (unit)."""
+    return np.asarray(transform, dtype=float)[:3, :3].T @ np.array([0.0, 0.0, -1.0])
+
+
+def most_probable(transforms: np.ndarray, probabilities: np.ndarray) -> int:
+    """The index of the stable pose to rest in: of those within ``POSE_TIE`` of the most probable
+    (equally probable but for trimesh's rounding), the one tilted least from the file's own
+    orientation (the file's pose as a hint), then the one whose downward direction comes first in
+    lexicographic order, both compared rounded, so that no difference of rounding decides."""
+    p = np.asarray(probabilities, dtype=float)
+    tied = np.flatnonzero(p >= p.max() * (1.0 - POSE_TIE))
+    downs = [_down(transforms[k]) for k in tied]
+    keys = [(round(float(np.arccos(np.clip(-d[2], -1.0, 1.0))), 6), tuple(np.round(d, 6).tolist())) for d in downs]
+    return int(tied[min(range(len(tied)), key=keys.__getitem__)])
+
+
+def least_tilt(mesh: trimesh.Trimesh, transform: np.ndarray) -> np.ndarray:
+    """The stable pose ``transform`` rests ``mesh`` in, as the least rotation that turns its
+    downward direction down (trimesh's transforms add a turn about the vertical of their own
+    making: the object's yaw stays the file's, as ``[object] yaw`` turns it), lowered onto z = 0."""
+    d = _down(transform)
+    down = np.array([0.0, 0.0, -1.0])
+    axis, c = np.cross(d, down), float(np.clip(d @ down, -1.0, 1.0))
+    s = float(np.linalg.norm(axis))
+    if s < 1e-12:  # down already, or straight up: no turn, or half a turn about x
+        rot = np.eye(3) if c > 0 else np.diag([1.0, -1.0, -1.0])
+    else:
+        k = axis / s
+        kx = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
+        rot = np.eye(3) + s * kx + (1.0 - c) * (kx @ kx)
+    pose = np.eye(4)
+    pose[:3, :3] = rot
+    pose[2, 3] = -float((np.asarray(mesh.vertices) @ rot.T)[:, 2].min())
+    return pose
+
+
 def stable_pose(mesh: trimesh.Trimesh) -> tuple[np.ndarray, float] | None:
     """trimesh's most probable stable pose of ``mesh`` (its 4×4 transform and probability; None:
-    none found), cached on disk beside the decompositions (``decompose.cache_dir()``), keyed by the
-    mesh's vertices and faces and trimesh's version: trimesh takes seconds on a hull of thousands
-    of faces (the egg's 5,888: 5 s), and every variant of a sweep makes its shape anew."""
+    none found; among equally probable ones, ``most_probable``'s, turned by ``least_tilt``), cached on disk beside the
+    decompositions (``decompose.cache_dir()``), keyed by the mesh's vertices and faces and
+    trimesh's version: trimesh takes seconds on a hull of thousands of faces (the egg's 5,888:
+    5 s), and every variant of a sweep makes its shape anew."""
     import trimesh
 
     from handsim.objects.decompose import cache_dir, mesh_key, write_npz
 
-    key = mesh_key(mesh, f"compute_stable_poses n_samples=1 trimesh {trimesh.__version__}")
+    key = mesh_key(mesh, f"compute_stable_poses n_samples=1 trimesh {trimesh.__version__} tie {POSE_TIE} least tilt")
     path = cache_dir() / "poses" / f"{key}.npz"
     try:
         with np.load(path) as data:
@@ -204,8 +250,8 @@ def stable_pose(mesh: trimesh.Trimesh) -> tuple[np.ndarray, float] | None:
     transforms, probabilities = trimesh.poses.compute_stable_poses(mesh, n_samples=1)
     if not len(transforms):
         return None
-    k = int(np.argmax(probabilities))
-    pose, probability = np.asarray(transforms[k], dtype=float), float(probabilities[k])
+    k = most_probable(transforms, probabilities)
+    pose, probability = least_tilt(mesh, transforms[k]), float(probabilities[k])
     try:
         write_npz(path, {"key": np.array(key), "pose": pose, "probability": np.array(probability)})
     except OSError:
