@@ -588,6 +588,47 @@ def test_a_stable_pose_turns_the_object_down_by_its_least_tilt_keeping_the_files
     assert np.isclose(np.arccos((np.trace(pose[:3, :3]) - 1) / 2), 0.4, atol=1e-9)
 
 
+def test_a_contact_on_a_decomposed_object_where_it_was_told_implies_no_offset() -> None:
+    """The hand's contacts and their normals are those of the surface MuJoCo collides (a decomposed
+    mesh's convex pieces), which stands off the drawn mesh where the pieces bridge its hollows (the
+    banana's inner curve, 12.6 mm under its hull). Matched against that surface, a contact on the
+    banana lying where it was told (exact point and normal, 40 points on its pieces' outer
+    surface) implies no offset (within 1e-9 m); matched against the drawn mesh, the same contacts
+    implied offsets past ``RECENTRE_MIN`` (the re-centring moved the palm 6–20 mm along the banana in
+    7 of 8 seeds of its library scenario, losing 4)."""
+    from handsim.grasp.closed_loop import RECENTRE_MIN
+    from handsim.objects.geometry import surface_match
+
+    shape = MeshShape.from_file(OBJECTS / "banana.stl", rest="stable")
+    told = GraspObject(shape, 0.12, 0.7, (0.0, 0.0))
+    v, f = shape.touched_world(told.centre, 0.0)
+    drawn_v, drawn_f = shape.world(told.centre, 0.0)
+    planes = []  # each convex piece's faces as half-spaces: (normals, offsets)
+    for pv, pf in shape.collision[0]:
+        hull = trimesh.Trimesh(pv, pf).convex_hull
+        planes.append((np.asarray(hull.face_normals), np.einsum("ij,ij->i", hull.face_normals, hull.triangles[:, 0])))
+    tri = v[f]
+    n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    area = np.linalg.norm(n, axis=1)
+    n /= np.maximum(area, 1e-30)[:, None]
+    rng = np.random.default_rng(5)
+    drawn, checked = [], 0
+    for k in rng.choice(len(f), 400, p=area / area.sum()):
+        point = rng.dirichlet([1, 1, 1]) @ tri[k]
+        local = point - told.centre - shape.body_shift  # in the pieces' frame: on the outer surface, just outside
+        # it lies outside every piece
+        if n[k, 2] > 0.5 or any(np.all(fn @ (local + 5e-4 * n[k]) <= d) for fn, d in planes):
+            continue  # a top (fingers touch sides and undersides) or a face between two pieces
+        np.testing.assert_allclose(told.offset_from_contact(point, -n[k]), 0.0, atol=1e-9)
+        q = surface_match(drawn_v, drawn_f, point, n[k])
+        drawn.append(float(np.linalg.norm((point - q)[:2])))
+        checked += 1
+        if checked == 40:
+            break
+    assert checked == 40
+    assert max(drawn) > RECENTRE_MIN, max(drawn)  # the drawn mesh would have moved the palm
+
+
 def test_a_named_grasp_type_is_planned_with_its_fingers_and_a_table_that_contradicts_it_is_refused(tmp_path: Path) -> None:
     """[grasp] type names the grasp (issue 20): the fingertip wrap's cylinder, its fingers left to
     the planner, is planned as a tripod (two pressing fingers and the thumb), a pinch (one) and a

@@ -128,6 +128,17 @@ class Shape(ABC):
         return np.asarray(self._meshes[1].vertices, dtype=float)
 
     @functools.cached_property
+    def _collision_arrays(self) -> tuple[np.ndarray, np.ndarray]:
+        m = self._meshes[1]
+        return np.asarray(m.vertices, dtype=float), np.asarray(m.faces, dtype=int)
+
+    def touched_world(self, centre: np.ndarray, yaw: float) -> tuple[np.ndarray, np.ndarray]:
+        """The surface a finger touches, placed as ``world``: what MuJoCo collides it as (a decomposed
+        mesh's convex pieces, a cylinder's facets), whose normals are the ones a contact reports."""
+        v, f = self._collision_arrays
+        return (v @ _yaw(yaw).T if yaw else v) + np.asarray(centre, dtype=float), f
+
+    @functools.cached_property
     def center_mass(self) -> np.ndarray:
         """(3,) its centre of mass in its body frame, of uniform density [m]."""
         return np.asarray(self._mesh.center_mass, dtype=float)
@@ -177,7 +188,7 @@ class Shape(ABC):
         surface is flat along some direction, the nearest along it) to the contact. A sphere's centre, a cylinder's axis across it
         (nothing learned along it), a box's face along its normal (nothing learned along the face;
         a touch on the top face beyond the perceived box: the box reaches at least that far)."""
-        v, f = self.world(centre, yaw)
+        v, f = self.touched_world(centre, yaw)
         q = surface_match(v, f, np.asarray(point, dtype=float), -np.asarray(normal, dtype=float))
         out = np.asarray(point, dtype=float) - q
         out[2] = 0.0
@@ -197,7 +208,7 @@ class Shape(ABC):
         ``offset``: ``offset_from_contact`` of the same contact, where the caller has it."""
         if self.radial:
             return 0.0
-        v, f = self.world(centre, yaw)
+        v, f = self.touched_world(centre, yaw)
         p = np.asarray(point, dtype=float)
         m = -np.asarray(normal, dtype=float)  # the surface's outward normal, sensed
         shift = self.offset_from_contact(centre, yaw, p, normal) if offset is None else np.asarray(offset, dtype=float)
