@@ -4,6 +4,7 @@ same test command, and every scenario file shipped is valid."""
 from __future__ import annotations
 
 import re
+from pathlib import Path
 
 import pytest
 
@@ -79,3 +80,20 @@ def test_a_built_wheel_runs_every_command_outside_the_source_tree(tmp_path) -> N
     assess = handsim("assess", "pinch.toml", "--out", "assess", "--masses", "1", "--draws", "1")
     assert assess.returncode == 0 and "Traceback" not in assess.stderr, assess.stderr
     assert (elsewhere / "assess" / "assessment.json").is_file() and (elsewhere / "assess" / "strength.toml").is_file()
+
+
+@pytest.mark.parametrize("tool", ["unseen", "assessments", "capacity"])
+def test_a_tools_unknown_option_is_refused_not_taken_for_its_output_directory(tool: str, tmp_path: Path,
+                                                                              monkeypatch, capsys) -> None:
+    """``python -m tools.X --bogus`` once created a directory named ``--bogus`` and ran: each tool
+    that takes an output directory refuses an option it does not know (exit 2, naming it and its
+    usage) and prints its docstring for ``--help`` (exit 0), creating nothing."""
+    import importlib
+
+    module = importlib.import_module(f"tools.{tool}")
+    monkeypatch.chdir(tmp_path)
+    assert module.main(["--bogus"]) == 2
+    assert "unknown option '--bogus'" in capsys.readouterr().err
+    assert module.main(["--help"]) == 0
+    assert capsys.readouterr().out.strip() == (module.__doc__ or "").strip()
+    assert list(tmp_path.iterdir()) == []

@@ -16,12 +16,16 @@ import time
 from pathlib import Path
 
 from handsim.sweep.assess import assess
+from tools.options import checked
 
 ROOT = Path(__file__).resolve().parents[1]
 SHIPPED = ("power_grasp_cylinder", "envelop_cylinder", "box_grasp", "pinch_sphere", "tripod_sphere")
 
 
 def main(argv: list[str]) -> int:
+    code = checked(argv, __doc__, "tools.assessments", "python -m tools.assessments [OUT]")
+    if code is not None:
+        return code
     out = Path(argv[0]) if argv else Path(tempfile.mkdtemp(prefix="assessments-"))
     out.mkdir(parents=True, exist_ok=True)
     paths = [*sorted((ROOT / "scenarios" / "objects").glob("*.toml")), *(ROOT / "scenarios" / f"{n}.toml" for n in SHIPPED)]

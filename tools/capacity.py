@@ -15,12 +15,16 @@ from pathlib import Path
 
 from handsim.config.scenario import read_toml, scenario_from_tables
 from handsim.runner import run_scenario
+from tools.options import checked
 
 ROOT = Path(__file__).resolve().parents[1]
 TARGETS = {"power_grasp_cylinder": 0.5, "envelop_cylinder": 1.0, "box_grasp": 0.5, "pinch_sphere": 0.2, "tripod_sphere": 0.3}
 
 
 def main(argv: list[str]) -> int:
+    code = checked(argv, __doc__, "tools.capacity", "python -m tools.capacity [OUT]")
+    if code is not None:
+        return code
     out = Path(argv[0]) if argv else Path(tempfile.mkdtemp(prefix="capacity-"))
     out.mkdir(parents=True, exist_ok=True)
     print("| grasp | mass [kg] | push [× weight] | grip [N/finger] | verdict |")

@@ -25,6 +25,7 @@ import trimesh
 
 from handsim.errors import ScenarioError
 from tools.objects import LibraryObject, revolve
+from tools.options import checked
 
 if TYPE_CHECKING:
     from handsim.sweep.spec import Sweep
@@ -360,6 +361,10 @@ def _draws(obj: LibraryObject, sweep: Sweep, out: Path) -> tuple[int, list[str]]
 def main(argv: list[str]) -> int:
     """``[--conditions] [--set N] [OUT]``: every set, or the N-th (1, 2, 3), once each or under the conditions."""
     argv = list(argv)
+    code = checked(argv, __doc__, "tools.unseen", "python -m tools.unseen [--conditions] [--set N] [OUT]",
+                   ("--conditions", "--set"))
+    if code is not None:
+        return code
     conditions = "--conditions" in argv
     if conditions:
         argv.remove("--conditions")
