@@ -663,18 +663,6 @@ class ClosedLoop:
             clearance = float(distances(v[f], points).min()) - self.rows.tip_radius[rows[j]]
             out[j] = min(BACKOFF, max(0.0, RECENTRE_MIN - clearance))
         return out
-        tip = tips(sims[ask], self.rows.finger[rows[ask]])
-        if tip is None:
-            return out
-        for j, p in zip(ask, np.asarray(tip, dtype=float)):
-            i = int(sims[j])
-            obj = self.perceived[i]
-            v, f = obj.shape.world(obj.centre, obj.yaw)
-            goal = self.shift_goal[i]
-            points = p[None] - (1.0 - np.array([0.25, 0.5, 0.75, 1.0]))[:, None] * goal[None]
-            near = distances(v[f], points) < self.rows.tip_radius[rows[j]] + RECENTRE_MIN
-            out[j] = bool(near.any())
-        return out
 
     def grip(self, i: int) -> tuple[float, float | None]:
         """Simulation i's grip scale and its felt load [N] (None: never felt; ``LoadCoupling``)."""
