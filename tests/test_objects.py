@@ -9,6 +9,7 @@ import shutil
 import subprocess
 import sys
 import tempfile
+import warnings
 from pathlib import Path
 
 import mujoco
@@ -178,6 +179,9 @@ def _bad(tmp_path: Path, name: str, content: bytes | None) -> Path:
     ("flat.stl", "holds 1 triangle(s) on 3 vertices, no closed surface"),
     ("two.stl", "is 2 separate parts (of 50%, 50% of its volume), which no rigid object is"),
     ("crossed.stl", "passes through itself: its centre of mass"),
+    ("nan.obj", "is degenerate: it encloses no volume (after it dropped 3 triangle(s) with non-finite"),
+    ("obj_text.stl", "not in the .stl format its name says"),
+    ("inches.stl", "is it in centimetres or inches? (scale = 0.01 or 0.0254)"),
 ])
 def test_a_bad_mesh_file_is_refused_naming_what_is_wrong_and_what_is_allowed(tmp_path: Path, case: str, expect: str) -> None:
     if case == "dir":
@@ -213,10 +217,18 @@ def test_a_bad_mesh_file_is_refused_naming_what_is_wrong_and_what_is_allowed(tmp
         bulb.apply_transform(trimesh.transformations.rotation_matrix(np.pi / 2, [0, 1, 0]))
         assert bulb.is_watertight  # closed, each edge two faces': only its mass properties tell
         path = _bad(tmp_path, case, bulb.apply_translation(-bulb.bounds[0]).export(file_type="stl"))
+    elif case == "nan.obj":  # a tetrahedron one of whose corners is NaN: three faces dropped, one left, no volume
+        path = _bad(tmp_path, case, b"v 0 0 0\nv 0.05 0 0\nv 0 0.05 0\nv 0 0 nan\nf 1 2 3\nf 1 2 4\nf 1 3 4\nf 2 3 4\n")
+    elif case == "obj_text.stl":  # an OBJ file named .stl
+        path = _bad(tmp_path, case, trimesh.creation.box((0.05, 0.05, 0.05)).export(file_type="obj").encode())
+    elif case == "inches.stl":  # a 3-inch ball written in inches
+        path = _bad(tmp_path, case, trimesh.creation.icosphere(2, 1.5).export(file_type="stl"))
     else:
         path = _bad(tmp_path, case, trimesh.creation.box((0.002, 0.002, 0.002)).export(file_type="stl"))
-    with pytest.raises(ScenarioError) as err:
-        MeshShape.from_file(path)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)  # one line, nothing printed before it
+        with pytest.raises(ScenarioError) as err:
+            MeshShape.from_file(path)
     assert expect in str(err.value) and "\n" not in str(err.value)
 
 

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import functools
 import hashlib
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -308,8 +309,17 @@ class MeshShape(Shape):
         if not isinstance(loaded, trimesh.Trimesh) or len(loaded.faces) == 0 or len(loaded.vertices) < 4:
             what = (f"{len(loaded.faces)} triangle(s) on {len(loaded.vertices)} vertices"
                     if isinstance(loaded, trimesh.Trimesh) and len(loaded.faces) else "no triangles")
-            raise ScenarioError(f"{where} holds {what}, no closed surface (an empty, flat or point-cloud file); "
-                                "give a closed surface")
+            fmt = Path(self.path).suffix.lower()
+            raise ScenarioError(f"{where} holds {what}, no closed surface (an empty, flat or point-cloud file, or one "
+                                f"not in the {fmt} format its name says); give a closed surface")
+        with warnings.catch_warnings():  # a degenerate mesh's mass properties divide by 0: refused below, in one line
+            warnings.simplefilter("ignore", RuntimeWarning)
+            return self._checked(loaded, where)
+
+    def _checked(self, loaded: trimesh.Trimesh, where: str) -> tuple[trimesh.Trimesh, tuple[str, ...], np.ndarray]:
+        """The loaded mesh scaled, mended where it can be, checked, and posed (``_loaded``)."""
+        import trimesh
+
         mesh = loaded.copy()
         mesh.apply_scale(self.scale)
         notes: list[str] = []
@@ -345,14 +355,16 @@ class MeshShape(Shape):
             trimesh.repair.fix_inversion(mesh)
             notes.append("wound its faces outward")
         if not mesh.volume > 0:
-            raise ScenarioError(f"{where} is degenerate: it encloses no volume")
+            dropped = f" (after it {notes[0]})" if notes and "non-finite" in notes[0] else ""
+            raise ScenarioError(f"{where} is degenerate: it encloses no volume{dropped}")
         mesh = _one_body(mesh, where, notes)
         check_solid(mesh, where)
         if len(mesh.faces) > MAX_FACES:
             mesh = _simplified(mesh, where, notes)
         ext = mesh.extents
         if ext.max() > LARGEST:
-            hint = "; is it in millimetres? (scale = 0.001)" if ext.max() > 5 else ""
+            hint = ("; is it in millimetres? (scale = 0.001)" if ext.max() > 5
+                    else "; is it in centimetres or inches? (scale = 0.01 or 0.0254)")
             raise ScenarioError(f"{where} is {np.round(ext, 4).tolist()} m across, larger than a hand holds (at most "
                                 f"{LARGEST} m in any direction){hint}")
         if ext.max() < SMALLEST:
