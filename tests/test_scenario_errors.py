@@ -51,6 +51,10 @@ CASES = {
     "NaN in a target": (edit("x_start = 0.100 ", "x_start = nan "), "[path] x_start must be a finite number"),
     "missing required key": (edit(MODEL_LINE, ""), "[scenario] model is missing"),
     "unknown kind": (edit('kind = "finger_path"', 'kind = "dance"'), "kind must be one of"),
+    "a grasp on a model with no hand": (
+        '[scenario]\nkind = "grasp"\n' + MODEL_LINE + '\n[object]\nshape = "sphere"\nsize = [0.03]\nmass = 0.1\n',
+        "has no palm (a body welded to a mocap target), no table (a geom named 'table'): kind 'grasp' needs a hand's "
+        "grasp scene"),
 }
 
 

@@ -267,8 +267,9 @@ class GraspMonitor:
                     f"{grip:.1f} N, is below the object's weight, {weight:.1f} N: raise [grasp] grip_force or the "
                     "friction, or lower [object] mass" if grip < weight else "")
             rise = v.motion.lift_height
-            where = (f"the object stayed in the hand, {mm(rise - lift)} mm lower than it was held" if metrics.contacts
-                     else "the hand lost it")
+            where = ("the hand lost it" if not metrics.contacts
+                     else f"the object stayed in the hand, {mm(rise - lift)} mm lower than it was held" if rise > lift
+                     else "the object stayed in the hand")
             reasons.append(f"object rose {mm(lift)} mm, less than min_lift = {mm(succ.min_lift, 0)} mm "
                            f"(the palm rose {mm(rise, 0)} mm; {where}{hint})")
         if v.durations["hold"] > 0 and slip > succ.max_slip:

@@ -21,7 +21,7 @@ from handsim.objects.shapes.mesh import MeshShape
 from handsim.physics.batching import STATE
 from handsim.physics.budget import MASS_RATIO, check_memory, check_steps, check_timestep, mass_range
 from handsim.physics.names import OBJECT_BODY, TABLE_GEOM
-from handsim.physics.sensors import ContactSensors, add_contact_sensors
+from handsim.physics.sensors import ContactSensors, add_contact_sensors, palm_name
 from handsim.physics.simulation import Simulation, load_spec
 from handsim.tasks.schemas import GraspConfig, GraspTable
 from ik.mjcf import finger_names
@@ -79,6 +79,23 @@ def grasp_words(grasp: dict[str, Any]) -> str:
             f"{', '.join(grasp['fingers'])}; grip {grip}")
 
 
+def _check_hand_scene(spec: mujoco.MjSpec, scenario: Scenario) -> None:
+    """A grasp needs a hand's scene: fingers, a palm welded to a mocap target, a table
+    (``ScenarioError`` naming what the model lacks, and the scenes that have them)."""
+    missing = []
+    if not finger_names(spec):
+        missing.append("no finger")
+    try:
+        palm_name(spec)
+    except ValueError:
+        missing.append("no palm (a body welded to a mocap target)")
+    if spec.geom(TABLE_GEOM) is None:
+        missing.append(f"no table (a geom named {TABLE_GEOM!r})")
+    if missing:
+        raise ScenarioError(f"{scenario.path}: [scenario] model {str(scenario.model)!r} has {', '.join(missing)}: kind "
+                            "'grasp' needs a hand's grasp scene (models/hand/scene_grasp.xml, or scene_grasp_tendon.xml)")
+
+
 class GraspVariant:
     """One grasp scenario, planned and scheduled; validated here (exit 2 on bad input).
 
@@ -126,6 +143,7 @@ class GraspVariant:
         except ScenarioError as exc:
             raise ScenarioError(f"{scenario.path}: [object] {exc}") from exc
         spec = load_spec(scenario.model)
+        _check_hand_scene(spec, scenario)
         # the physics has the true object; the planner's frame is the perceived one, its axes
         # aligned: relative to it the true object is turned by minus the perceived yaw
         self.true_obj = (dataclasses.replace(self.obj, yaw=self.obj.yaw - self.perception_error[2]) if self.perception_error[2]
