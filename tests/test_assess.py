@@ -55,6 +55,37 @@ def test_the_assessment_is_what_its_two_sweeps_rows_say(tmp_path: Path) -> None:
     assert again.report == r and (tmp_path / "a" / "sureness" / "results.csv").read_bytes() == before
 
 
+def test_a_signal_while_the_second_sweep_plans_keeps_the_first_and_says_how_to_continue(
+        tmp_path: Path, monkeypatch, capsys) -> None:
+    """SIGINT arriving while the sureness sweep plans its first window (``run_sweep`` raises
+    ``Interrupted`` there, before it writes anything of its own): the assessment stops with 130,
+    saying its finished rows are kept and how to continue, not that nothing was written (the
+    strength sweep and both sweep files are on disk)."""
+    import signal
+
+    import handsim.sweep.assess as assess_module
+    from handsim.errors import Interrupted
+    from handsim.sweep.run import SweepOutcome
+
+    calls: list[str] = []
+
+    def sweep(file: Path, out_dir: Path, **kw: object) -> SweepOutcome:
+        calls.append(Path(file).name)
+        if len(calls) == 2:
+            raise Interrupted(signal.SIGINT)
+        Path(out_dir).mkdir(parents=True)
+        (Path(out_dir) / "results.csv").write_text("index,ok\n")
+        return SweepOutcome(Path(out_dir), 0, False, {})
+
+    monkeypatch.setattr(assess_module, "run_sweep", sweep)
+    code = main(["assess", str(PINCH), "--out", str(tmp_path / "a")])
+    out, err = capsys.readouterr()
+    assert code == 130 and calls == ["strength.toml", "sureness.toml"], (code, calls, err)
+    assert "INTERRUPTED; the finished rows are kept in" in out and "--resume" in out, out
+    assert "nothing written" not in err, err
+    assert (tmp_path / "a" / "strength" / "results.csv").is_file() and (tmp_path / "a" / "sureness.toml").is_file()
+
+
 def test_the_wilson_interval_matches_its_closed_form_and_holds_the_rate() -> None:
     lo, hi = wilson(19, 20)  # (p + z²/2n ± z √(p(1-p)/n + z²/4n²)) / (1 + z²/n), z = 1.96
     assert lo == pytest.approx(0.7639, abs=1e-4) and hi == pytest.approx(0.9911, abs=1e-4)

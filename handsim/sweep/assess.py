@@ -26,6 +26,7 @@ from __future__ import annotations
 import json
 import math
 import re
+import signal
 from collections import Counter
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -33,7 +34,7 @@ from pathlib import Path
 from typing import Any
 
 from handsim.config.scenario import load_scenario
-from handsim.errors import HandsimError, ScenarioError
+from handsim.errors import EXIT_INTERRUPTED, HandsimError, Interrupted, ScenarioError
 from handsim.io.output import atomic_write_json, check_output, clear_outputs, prepare_output
 from handsim.sweep.run import SweepOutcome, run_sweep
 from handsim.tasks import KINDS
@@ -135,7 +136,10 @@ def assess(scenario_path: str | Path, out_dir: str | Path, factors: Sequence[flo
          f'[draw]\ncount = {draws}\nseed = {seed}\n"scenario.seed" = {{integers = [0, 1000000]}}'])
     runs: dict[str, SweepOutcome] = {}
     for name, file in (("strength", strength_file), ("sureness", sureness_file)):
-        runs[name] = run_sweep(file, out / name, force=force, resume=resume, show_progress=show_progress)
+        try:
+            runs[name] = run_sweep(file, out / name, force=force, resume=resume, show_progress=show_progress)
+        except Interrupted as exc:  # while a sweep planned: its sweep files, and any sweep before it, are kept
+            return Assessment(out, EXIT_INTERRUPTED[signal.Signals(exc.signum)], True, {})
         if runs[name].interrupted:
             return Assessment(out, runs[name].exit_code, True, {})
     strong = runs["strength"].rows
