@@ -22,7 +22,7 @@ from handsim.grasp.closed_loop import (
 from handsim.grasp.fingers import FingerRows
 from handsim.grasp.grip import GRIP_SAFETY, LoadCoupling
 from handsim.grasp.health import Health
-from handsim.grasp.monitor import beyond, sustained
+from handsim.grasp.monitor import beyond, seating, sustained
 from handsim.grasp.phases import CLOSE, DESCEND, HOLD, LIFT, PHASES, SQUEEZE
 from handsim.grasp.planner import FingerPlan, GraspPlan, twist_capacity
 from handsim.grasp.plans import PlanCache
@@ -700,4 +700,37 @@ def test_a_pads_depth_counts_where_it_lasts_the_window_not_for_a_spike() -> None
     assert sustained(depth, 1)[0, 0] == 9  # a window of one tick: every tick counts
     assert sustained(depth[:2], 5)[0, 0] == 0  # shorter than the window: its least
     assert sustained(depth[:0], 3).shape == (2, 2)
+
+
+
+def test_an_object_drawn_into_a_palm_that_bears_on_it_is_seated_not_slipped() -> None:
+    """``seating``: relative to the palm an object moves 8 mm towards it (against its facing
+    direction) and 3 mm along it. With the palm bearing on it at the lift's end the 8 mm are the
+    grasp seating it and only the 3 mm slip; without, all of it slips (8.5 mm) and none is seated;
+    a motion away from the palm (out of the hand) slips in full either way."""
+    faces = np.zeros((2, 3, 3))
+    faces[..., 0] = 1.0  # the palm faces +x: the object lies at +x of it
+    disp = np.zeros((2, 3, 3))
+    disp[1, 0] = disp[1, 1] = [-0.008, 0.003, 0.0]  # towards the palm and across
+    disp[1, 2] = [0.008, 0.003, 0.0]  # away from the palm and across
+    slipped, seated = seating(disp, faces, np.array([True, False, True]))
+    assert slipped[1] == pytest.approx([0.003, np.hypot(0.008, 0.003), np.hypot(0.008, 0.003)], abs=1e-15)
+    assert seated[1] == pytest.approx([0.008, 0.0, 0.0], abs=1e-15)
+    assert (slipped[0] == 0).all() and (seated[0] == 0).all()
+
+
+def test_a_vector_turned_by_a_quaternion_is_turned_as_mujoco_turns_it() -> None:
+    """``quat_rotate`` against ``mujoco.mju_rotVecQuat``, row by row, on random unit quaternions."""
+    import mujoco
+
+    from handsim.physics.quat import quat_rotate
+
+    rng = np.random.default_rng(0)
+    q = rng.normal(size=(8, 4))
+    q /= np.linalg.norm(q, axis=1, keepdims=True)
+    v = rng.normal(size=(8, 3))
+    ref = np.zeros((8, 3))
+    for k in range(8):
+        mujoco.mju_rotVecQuat(ref[k], v[k], q[k])
+    assert np.abs(quat_rotate(q, v) - ref).max() < 1e-14
 

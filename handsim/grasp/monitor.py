@@ -13,10 +13,10 @@ import numpy as np
 from handsim.grasp.phases import HOLD, LIFT, SQUEEZE
 from handsim.grasp.state import BatchState
 from handsim.grasp.variant import GraspVariant
-from handsim.physics.quat import quat_angle, quat_relative
+from handsim.physics.quat import quat_angle, quat_relative, quat_rotate
 from handsim.physics.sensors import ContactSensors
 
-__all__ = ["GraspMonitor", "GraspMetrics", "GraspOutcome", "LIFT_WINDOW", "PAD_DEPTH_WINDOW", "mm", "sustained"]
+__all__ = ["GraspMonitor", "GraspMetrics", "GraspOutcome", "LIFT_WINDOW", "PAD_DEPTH_WINDOW", "mm", "seating", "sustained"]
 
 LIFT_WINDOW = 0.3  # [s] the end of the lift over which the regulated forces are averaged
 PAD_DEPTH_WINDOW = 0.07  # [s] a pad's depth counts where it lasts this long, a reaction time (the grip's reflex
@@ -32,6 +32,15 @@ def sustained(depth: np.ndarray, ticks: int) -> np.ndarray:
         return np.zeros(depth.shape[1:])
     w = max(1, min(int(ticks), depth.shape[0]))
     return np.lib.stride_tricks.sliding_window_view(depth, w, axis=0).min(axis=-1).max(axis=0)
+
+
+def seating(disp: np.ndarray, faces: np.ndarray, bears: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(T, n) How far an object moved relative to the palm, ``disp`` (T, n, 3) [m], other than
+    towards a palm that bears on it (``bears`` (n,); ``faces`` (T, n, 3): the palm's unit facing
+    direction, from the palm towards the object), and (T, n) how far towards that palm: a power
+    grasp drawing its object into the palm seats it; it does not slide through the fingers."""
+    towards = np.where(bears[None, :], np.minimum(np.einsum("tni,tni->tn", disp, faces), 0.0), 0.0)  # (T, n) <= 0
+    return np.linalg.norm(disp - towards[..., None] * faces, axis=2), -towards
 
 
 def mm(metres: float, digits: int = 1) -> str:
@@ -120,10 +129,21 @@ class GraspMonitor:
         recorded = ~np.isnan(self.obj[..., 0])  # (T, n): the tick ran (not after a divergence)
         lift, hold = (self.phase == LIFT) & recorded, (self.phase == HOLD) & recorded
         has_lift, lift0, lift1 = first_and_last(lift)
-        # the object's largest displacement relative to the palm over the lift, from the lift's first tick [m]
+        # the object's largest displacement relative to the palm over the lift, from the lift's first tick [m];
+        # where the palm bears on it at the lift's end, its motion towards the palm (along the palm's facing
+        # direction, turned with the palm) is the grasp seating it, as a power grasp draws an object into
+        # the palm, not the object sliding through the fingers: reported apart (``lift_seated``)
         lift_ref = rel[lift0, cols]  # (n, 3)
-        lift_disp = np.linalg.norm(rel - lift_ref[None], axis=2)  # (T, n)
-        self.lift_slip = np.where(has_lift, np.where(lift, np.nan_to_num(lift_disp), 0.0).max(axis=0), np.nan)
+        disp = np.nan_to_num(rel - lift_ref[None])  # (T, n, 3)
+        faces0 = np.array([-v.plan.approach.away for v in self.variants], dtype=float)  # (n, 3) as planned: at the start
+        start_q = np.ascontiguousarray(self.palm_quat[0])  # (n, 4) the palm as it started, turned as planned
+        local = quat_rotate(start_q * np.array([1.0, -1.0, -1.0, -1.0]), faces0)  # in the palm's frame
+        faces = quat_rotate(np.nan_to_num(np.ascontiguousarray(self.palm_quat)).reshape(-1, 4),
+                            np.broadcast_to(local, (t, n, 3)).reshape(-1, 3)).reshape(t, n, 3)
+        bears = has_lift & (self.forces[lift1, cols, -1] > 0.0)  # (n,) the palm's sensor at the lift's end
+        slipped, seated = seating(disp, faces, bears)
+        self.lift_slip = np.where(has_lift, np.where(lift, slipped, 0.0).max(axis=0), np.nan)
+        self.lift_seated = np.where(has_lift, np.where(lift, seated, 0.0).max(axis=0), np.nan)
         # the object's turn relative to the palm over the lift, from the lift's first tick [rad]
         lift_q = rel_q[lift0, cols]  # (n, 4)
         lift_turn = quat_angle(rel_q.reshape(-1, 4), np.broadcast_to(lift_q, (t, n, 4)).reshape(-1, 4)).reshape(t, n)
@@ -214,6 +234,7 @@ class GraspMonitor:
         lifted = not np.isnan(self.lift_slip[i])
         lift_slip = float(self.lift_slip[i]) if lifted else None
         lift_turn = float(self.lift_rotation[i]) if lifted else None
+        lift_seated = float(self.lift_seated[i]) if lifted else None
         links: dict[str, int] = {}
         for c in self.contacts[i]:
             links[c["link"]] = links.get(c["link"], 0) + 1
@@ -234,6 +255,7 @@ class GraspMonitor:
             fingers_without_contact=sorted(set(v.active) - {c["finger"] for c in self.contacts[i]}),
             slip_during_lift_m=lift_slip,
             rotation_during_lift_rad=lift_turn,
+            seated_during_lift_m=lift_seated,
             table_force_max_n=float(self.table_force[i]),
             finger_force_max_n=self._finger_force(i),
             object_pressed_max_n=float(self.pressed[i]),
@@ -343,9 +365,13 @@ class GraspMetrics:
             squeeze, the lift and the hold, and averaged over the lift's last ``LIFT_WINDOW``.
         contacts_per_link: those contacts counted by link.
         fingers_without_contact: planned fingers off the object at the end of the hold.
-        slip_during_lift_m: its motion relative to the palm over the lift [m] (None: no lift).
+        slip_during_lift_m: its largest motion relative to the palm over the lift, from the lift's
+            start [m] (None: no lift), less any motion towards a palm that bears on it at the lift's end.
         rotation_during_lift_rad: its largest turn relative to the palm over the lift, from the
             lift's start [rad] (None: no lift).
+        seated_during_lift_m: how far the lift drew it towards a palm that bears on it at the
+            lift's end [m]: the grasp seating it, as a power grasp draws an object into the palm,
+            not the object sliding through the fingers (0: the palm does not bear on it; None: no lift).
         table_force_max_n: the hand's largest total normal force on the table over the run [N].
         finger_force_max_n: every two fingers that pressed each other, their largest total normal
             force on each other over the run [N] ("index and middle": 1.2, say; none: they never touched).
@@ -377,6 +403,7 @@ class GraspMetrics:
     fingers_without_contact: list[str]
     slip_during_lift_m: float | None
     rotation_during_lift_rad: float | None
+    seated_during_lift_m: float | None
     table_force_max_n: float
     finger_force_max_n: dict[str, float]
     object_pressed_max_n: float

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["quat_multiply", "quat_relative", "quat_angle"]
+__all__ = ["quat_multiply", "quat_relative", "quat_angle", "quat_rotate"]
 
 
 def quat_multiply(qa: np.ndarray, qb: np.ndarray) -> np.ndarray:
@@ -23,3 +23,11 @@ def quat_relative(qa: np.ndarray, qb: np.ndarray) -> np.ndarray:
 def quat_angle(qa: np.ndarray, qb: np.ndarray) -> np.ndarray:
     """(k,) the rotation angle [rad] between (k, 4) unit quaternions (either sign)."""
     return 2.0 * np.arccos(np.clip(np.abs(np.einsum("ki,ki->k", qa, qb)), 0.0, 1.0))
+
+
+def quat_rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """(k, 3) each vector of ``v`` (k, 3) turned by its unit quaternion of ``q`` (k, 4), wxyz
+    (MuJoCo's ``mju_rotVecQuat``, row by row): v + 2 w (u × v) + 2 u × (u × v), u the vector part."""
+    w, u = q[:, :1], q[:, 1:]
+    c = np.cross(u, v)
+    return v + 2.0 * w * c + 2.0 * np.cross(u, c)
