@@ -232,6 +232,21 @@ def test_a_bad_mesh_file_is_refused_naming_what_is_wrong_and_what_is_allowed(tmp
     assert expect in str(err.value) and "\n" not in str(err.value)
 
 
+def test_a_gltf_file_stands_up_its_own_way_and_an_stl_as_its_coordinates_say(tmp_path: Path) -> None:
+    """glTF's up axis is +y (the glTF 2.0 specification), and trimesh reads its coordinates as
+    stored: a bottle-shaped cylinder 20 cm tall along +y, as an upright bottle is written to a .glb,
+    loads standing along +z, saying so in ``mended``; the same coordinates in an STL (no up axis but
+    +z) load lying along +y, turned nowhere."""
+    bottle = trimesh.creation.cylinder(radius=0.033, height=0.2, sections=32)
+    bottle.apply_transform(trimesh.transformations.rotation_matrix(-np.pi / 2, [1, 0, 0]))  # its axis along +y
+    assert bottle.extents[1] == pytest.approx(0.2)
+    bottle.export(tmp_path / "bottle.glb")
+    bottle.export(tmp_path / "bottle.stl")
+    standing, lying = MeshShape.from_file(tmp_path / "bottle.glb"), MeshShape.from_file(tmp_path / "bottle.stl")
+    assert standing.mesh().extents[2] == pytest.approx(0.2, rel=1e-6) and "turned from glTF's +y up to +z up" in standing.mended
+    assert lying.mesh().extents[1] == pytest.approx(0.2, rel=1e-6) and not any("glTF" in n for n in lying.mended)
+
+
 def test_an_open_scan_is_capped_into_a_closed_surface() -> None:
     """A tube (a cylinder whose two ends are gone, each a hole of 32 edges, too large for
     trimesh's hole filling), as a scan of an object standing on a table leaves its base open, is

@@ -1,7 +1,8 @@
 """An object a user brings: a mesh file (any format trimesh reads: STL, OBJ, PLY, OFF, GLB/GLTF).
 
 ``[object] shape = "mesh"``, ``mesh = "FILE"`` (relative to the scenario file), ``scale`` (the
-file's units to metres), ``rest`` ("file": as the file stands, +z up; "stable": its most probable
+file's units to metres), ``rest`` ("file": as the file stands, +z up, or +y for glTF, whose own up
+that is; "stable": its most probable
 stable pose, trimesh's ``compute_stable_poses``; "auto", the default: as the file stands where it
 rests so, else stable, which the grasp variant decides by letting it stand). The mesh is checked and, where it can be, mended
 (vertices merged, holes filled, faces wound outward: said in the summary); a mesh of more faces
@@ -32,6 +33,11 @@ if TYPE_CHECKING:
 __all__ = ["MeshShape", "MAX_FACES", "LOADABLE", "POSE_TIE", "stable_pose", "most_probable", "least_tilt", "check_solid"]
 
 MAX_FACES = 20_000  # more is simplified to this: a grasp's contacts need no more, and planning stays under a second
+#: Formats whose own up axis is +y: glTF's (the glTF 2.0 specification, "Coordinate System and Units": +Y is up),
+#: as Blender and the Objaverse's files write it; trimesh reads their coordinates as stored, so an upright bottle
+#: would lie. Turned by +90° about x: +y to +z, +z to -y (as Genesis imports glTF, its pull request 2237).
+Y_UP = (".glb", ".gltf")
+Y_UP_TO_Z_UP = np.array([[1.0, 0.0, 0.0, 0.0], [0.0, 0.0, -1.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0]])
 LOADABLE = (".stl", ".obj", ".ply", ".off", ".glb", ".gltf", ".dae", ".3mf")  # what trimesh reads (the first five tested)
 # a mesh smaller than this across (in every direction) or larger (in any) is not an object for a hand [m]
 SMALLEST, LARGEST = 0.005, 0.5
@@ -323,6 +329,9 @@ class MeshShape(Shape):
         mesh = loaded.copy()
         mesh.apply_scale(self.scale)
         notes: list[str] = []
+        if Path(self.path).suffix.lower() in Y_UP:  # its own up is +y: stood up the file's way, on the table's +z
+            mesh.apply_transform(Y_UP_TO_Z_UP)
+            notes.append("turned from glTF's +y up to +z up")
         finite: np.ndarray = np.isfinite(np.asarray(mesh.vertices)).all(axis=1)
         if not finite.all():
             bad = ~finite[mesh.faces].all(axis=1)
