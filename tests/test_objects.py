@@ -247,6 +247,37 @@ def test_a_gltf_file_stands_up_its_own_way_and_an_stl_as_its_coordinates_say(tmp
     assert lying.mesh().extents[1] == pytest.approx(0.2, rel=1e-6) and not any("glTF" in n for n in lying.mended)
 
 
+def test_a_closed_surfaces_winding_number_is_one_inside_and_zero_outside() -> None:
+    """``winding_numbers`` on an icosphere of radius 3 cm: 1 at points within 2.9 cm of its centre,
+    0 beyond 3.1 cm (its facets lie between 2.97 and 3 cm), whatever the direction."""
+    from handsim.objects.shapes.mesh import winding_numbers
+
+    ball = trimesh.creation.icosphere(3, 0.03)
+    rng = np.random.default_rng(0)
+    u = rng.normal(size=(40, 3))
+    u /= np.linalg.norm(u, axis=1, keepdims=True)
+    r = np.concatenate([rng.uniform(0.0, 0.029, 20), rng.uniform(0.031, 0.1, 20)])
+    w = winding_numbers(np.asarray(ball.triangles), u * r[:, None], budget=5000)  # several passes
+    np.testing.assert_allclose(w[:20], 1.0, atol=1e-9)
+    np.testing.assert_allclose(w[20:], 0.0, atol=1e-9)
+
+
+def test_an_open_sheet_inside_a_closed_surface_is_dropped_and_one_outside_it_refused(tmp_path: Path) -> None:
+    """A CAD export's leftover partition, a square sheet inside a closed box, is dropped (the box's
+    volume, said in ``mended``); the same sheet beside the box, where a hand could touch it, leaves
+    the mesh open and refused as before."""
+    box = trimesh.creation.box((0.05, 0.05, 0.08))
+    square = np.array([[-0.02, -0.02, 0.0], [0.02, -0.02, 0.0], [0.02, 0.02, 0.0], [-0.02, 0.02, 0.0]])
+    for name, shift in (("inside.stl", 0.0), ("beside.stl", 0.06)):
+        sheet = trimesh.Trimesh(square + [shift, 0.0, 0.0], [[0, 1, 2], [0, 2, 3]])
+        trimesh.util.concatenate([box, sheet]).export(tmp_path / name)
+    inner = MeshShape.from_file(tmp_path / "inside.stl")
+    assert "dropped 1 open sheet(s) lying inside it (a model's leftover inner faces)" in inner.mended
+    assert inner.mesh().volume == pytest.approx(0.05 * 0.05 * 0.08, rel=1e-6)
+    with pytest.raises(ScenarioError, match="is not a closed surface"):
+        MeshShape.from_file(tmp_path / "beside.stl")
+
+
 def test_an_open_scan_is_capped_into_a_closed_surface() -> None:
     """A tube (a cylinder whose two ends are gone, each a hole of 32 edges, too large for
     trimesh's hole filling), as a scan of an object standing on a table leaves its base open, is

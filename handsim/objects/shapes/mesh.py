@@ -126,6 +126,56 @@ def _hull_gaps(main: trimesh.Trimesh, parts: list[trimesh.Trimesh]) -> list[floa
     return [float(mujoco.mj_geomDistance(model, data, 0, k, 1.0, None)) for k in range(1, len(parts) + 1)]
 
 
+SHEET_SAMPLES = 256  # vertices of an open sheet tested for lying inside the closed parts (all, where it has fewer)
+
+
+def winding_numbers(tris: np.ndarray, points: np.ndarray, budget: int = 2_000_000) -> np.ndarray:
+    """(P,) The winding number of a closed surface (T, 3, 3) about each point (P, 3): 1 inside, 0
+    outside (the sum of its triangles' signed solid angles over 4π, Van Oosterom & Strackee, IEEE
+    Trans. Biomed. Eng. 30 (1983) 125–126), with no spatial index (trimesh's ``contains`` needs rtree)."""
+    out = np.empty(len(points))
+    chunk = max(1, budget // max(1, len(tris)))  # points a pass: about ``budget`` point-triangle pairs (150 MB)
+    for i in range(0, len(points), chunk):
+        d = tris[None] - points[i:i + chunk, None, None]  # (c, T, 3, 3): each corner from each point
+        a, b, c = d[..., 0, :], d[..., 1, :], d[..., 2, :]
+        la, lb, lc = (np.linalg.norm(x, axis=-1) for x in (a, b, c))
+        det = np.einsum("ptk,ptk->pt", a, np.cross(b, c))
+        den = la * lb * lc + np.einsum("ptk,ptk->pt", a, b) * lc + np.einsum("ptk,ptk->pt", b, c) * la \
+            + np.einsum("ptk,ptk->pt", c, a) * lb
+        out[i:i + chunk] = 2.0 * np.arctan2(det, den).sum(axis=1) / (4.0 * np.pi)
+    return out
+
+
+def _without_inner_sheets(mesh: trimesh.Trimesh) -> tuple[trimesh.Trimesh, int]:
+    """The mesh without its open parts that lie wholly inside its closed ones (a CAD export's
+    leftover partition, a scan's inner faces: the surface a hand touches is the closed parts'), and
+    how many it dropped; unchanged where no open part lies wholly inside (it is refused or filled)."""
+    import trimesh
+
+    parts = mesh.split(only_watertight=False)
+    closed = [p for p in parts if p.is_watertight and p.volume > 0]
+    sheets = [p for p in parts if not p.is_watertight]
+    if not closed or not sheets:
+        return mesh, 0
+    tris = np.concatenate([np.asarray(p.triangles) for p in closed])
+    lo, hi = tris.reshape(-1, 3).min(axis=0), tris.reshape(-1, 3).max(axis=0)
+
+    def inside(sheet: trimesh.Trimesh) -> bool:
+        v = np.asarray(sheet.vertices)
+        if (v < lo).any() or (v > hi).any():
+            return False  # reaches out of the closed parts' bounds
+        v = v[np.linspace(0, len(v) - 1, min(len(v), SHEET_SAMPLES)).astype(int)]  # a connected sheet: its spread
+        return bool((winding_numbers(tris, v) > 0.5).all())
+
+    inner = [q for q in sheets if inside(q)]
+    if not inner:
+        return mesh, 0
+    kept = [p for p in parts if not any(p is q for q in inner)]
+    joined = trimesh.util.concatenate(kept)
+    assert isinstance(joined, trimesh.Trimesh)
+    return joined, len(inner)
+
+
 def _one_body(mesh: trimesh.Trimesh, where: str, notes: list[str]) -> trimesh.Trimesh:
     """The mesh as one rigid body: its loose fragments (separate closed parts of less than
     ``FRAGMENT`` of the volume, a scan's specks) dropped, noted; refused if two or more parts of
@@ -347,6 +397,10 @@ class MeshShape(Shape):
         mesh.remove_unreferenced_vertices()
         if len(mesh.faces) == 0:
             raise ScenarioError(f"{where} is degenerate: every triangle has no area")
+        if not mesh.is_watertight:
+            mesh, inner = _without_inner_sheets(mesh)
+            if inner:
+                notes.append(f"dropped {inner} open sheet(s) lying inside it (a model's leftover inner faces)")
         if not mesh.is_watertight:
             trimesh.repair.fill_holes(mesh)
             capped = 0 if mesh.is_watertight else _cap_holes(mesh)
