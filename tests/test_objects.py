@@ -232,6 +232,27 @@ def test_a_bad_mesh_file_is_refused_naming_what_is_wrong_and_what_is_allowed(tmp
     assert expect in str(err.value) and "\n" not in str(err.value)
 
 
+@pytest.mark.parametrize("raised, package", [(ImportError("missing `pip install pycollada`"), "pycollada"),
+                                             (ModuleNotFoundError("No module named 'lxml'"), "lxml")])
+def test_a_format_whose_reader_is_not_installed_names_the_package(tmp_path: Path, monkeypatch, raised: ImportError,
+                                                                  package: str) -> None:
+    """trimesh reads .dae and .3mf through optional packages (pycollada, lxml) and raises ImportError
+    without them, as it words it: the refusal names the package to install and the formats that need
+    none, in one line."""
+    path = tmp_path / "part.dae"
+    path.write_text("<COLLADA/>")
+
+    def load(*args: object, **kwargs: object) -> None:
+        raise raised
+
+    monkeypatch.setattr(trimesh, "load", load)
+    with pytest.raises(ScenarioError) as err:
+        MeshShape.from_file(path)
+    message = str(err.value)
+    assert f"reading .dae needs the {package} package, which is not installed (pip install {package})" in message
+    assert ".stl, .obj, .ply, .off, .glb, .gltf" in message and "\n" not in message
+
+
 def test_a_gltf_file_stands_up_its_own_way_and_an_stl_as_its_coordinates_say(tmp_path: Path) -> None:
     """glTF's up axis is +y (the glTF 2.0 specification), and trimesh reads its coordinates as
     stored: a bottle-shaped cylinder 20 cm tall along +y, as an upright bottle is written to a .glb,

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import functools
 import hashlib
+import re
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
@@ -38,7 +39,7 @@ MAX_FACES = 20_000  # more is simplified to this: a grasp's contacts need no mor
 #: would lie. Turned by +90° about x: +y to +z, +z to -y (as Genesis imports glTF, its pull request 2237).
 Y_UP = (".glb", ".gltf")
 Y_UP_TO_Z_UP = np.array([[1.0, 0.0, 0.0, 0.0], [0.0, 0.0, -1.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0]])
-LOADABLE = (".stl", ".obj", ".ply", ".off", ".glb", ".gltf", ".dae", ".3mf")  # what trimesh reads (the first five tested)
+LOADABLE = (".stl", ".obj", ".ply", ".off", ".glb", ".gltf", ".dae", ".3mf")  # trimesh reads (.dae, .3mf: with pycollada, lxml)
 # a mesh smaller than this across (in every direction) or larger (in any) is not an object for a hand [m]
 SMALLEST, LARGEST = 0.005, 0.5
 
@@ -360,6 +361,12 @@ class MeshShape(Shape):
         where = f"mesh {self.path!r}"
         try:
             loaded = trimesh.load(self.path, force="mesh", process=False)
+        except ImportError as exc:  # a format whose reader is an optional package of trimesh's (.dae, .3mf)
+            named = re.search(r"pip install ([\w.-]+)|No module named '([\w.-]+)'", str(exc))
+            package = getattr(exc, "name", None) or (next(g for g in named.groups() if g) if named else "its reader")
+            raise ScenarioError(f"{where}: reading {Path(self.path).suffix.lower()} needs the {package!s} package, "
+                                f"which is not installed (pip install {package}); or convert it to one of "
+                                f"{', '.join(LOADABLE[:6])}") from None
         except Exception as exc:  # trimesh raises many kinds on a file that is not a mesh
             raise ScenarioError(f"{where} is not a mesh trimesh can read: {str(exc).splitlines()[0][:160]}") from None
         if not isinstance(loaded, trimesh.Trimesh) or len(loaded.faces) == 0 or len(loaded.vertices) < 4:
