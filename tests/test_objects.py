@@ -1056,3 +1056,27 @@ def test_no_finger_is_set_on_a_part_narrower_than_its_pad_so_a_wine_glass_is_hel
     assert "cached beside the mesh" in s["object"]["collision"], ("tests/data/wine.stl.pieces.npz is stale: "
                                                                    "python -m tests.data.regenerate", s["object"]["collision"])
     assert s["ok"], s["reasons"]
+
+
+def test_a_thing_too_flat_for_the_pads_is_refused_with_its_height_and_the_lowest_side_a_pad_touches(tmp_path: Path) -> None:
+    """A domino, 5 × 2.5 × 1 cm, lying flat: no placement keeps every pad 3 mm above the table, and
+    the refusal says why in numbers a user can act on: how tall it stands, where its middle is, and
+    how low on a vertical side the smallest pad of the fingers it names (radii read from the model)
+    can touch."""
+    from handsim.physics.simulation import Simulation
+
+    box = trimesh.creation.box((0.05, 0.025, 0.01))
+    box.apply_translation([0.0, 0.0, 0.005])
+    box.export(tmp_path / "domino.stl")
+    hand = Simulation(ROOT / "models/hand/scene_grasp.xml").hand
+    with pytest.raises(ScenarioError) as err:
+        GraspVariant(load_scenario(_minimal(tmp_path / "domino.toml", "domino.stl", 0.015)))
+    message = str(err.value)
+    named = re.search(r"no palm placement lets ([a-z, ]+) grasp it", message)
+    assert named, message
+    radius = dict(zip(hand.finger_names, hand.tip_radius))
+    pad = float(min(radius[f] for f in named.group(1).split(", ")))
+    assert "its contacts lie too low: a fingertip would come within 3 mm of the table" in message, message
+    assert (f"(it stands 10 mm tall, its middle 5 mm up; a pad of {pad * 1e3:.1f} mm radius kept 3 mm above the table "
+            f"touches a vertical side no lower than {(pad + 0.003) * 1e3:.0f} mm up)") in message, message
+    assert "\n" not in message

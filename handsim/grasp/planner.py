@@ -507,8 +507,9 @@ def table_top(sim: Simulation) -> float:
     return float(sim.data.geom_xpos[table][2] + sim.model.geom_size[table][2]) if table >= 0 else -np.inf
 
 
-def _refusal(why: Refusals, grip_force: float, friction: float) -> str:
-    """What stopped every candidate, in words, with what to change."""
+def _refusal(why: Refusals, grip_force: float, friction: float, height: float = math.nan, pad: float = math.nan) -> str:
+    """What stopped every candidate, in words, with what to change (``height``: the object's [m];
+    ``pad``: the smallest fingertip pad's radius [m])."""
     reason = why.main()
     if reason == "torque":
         f = min(why.strongest, key=lambda k: why.strongest[k] / max(why.asked[k], 1e-12))
@@ -523,7 +524,13 @@ def _refusal(why: Refusals, grip_force: float, friction: float) -> str:
                 f"can hold beside the load (the thumb's plane beyond the pressing fingers', mu {friction:g}): "
                 "other [grasp] fingers, or a grip on its middle")
     if reason == "table":
-        return f"its contacts lie too low: a fingertip would come within {TABLE_CLEARANCE * 1e3:.0f} mm of the table"
+        out = f"its contacts lie too low: a fingertip would come within {TABLE_CLEARANCE * 1e3:.0f} mm of the table"
+        if math.isfinite(height) and math.isfinite(pad):  # a pad presses a side at its own centre's height at best
+            low = (pad + TABLE_CLEARANCE) * 1e3
+            out += (f" (it stands {height * 1e3:.0f} mm tall, its middle {height * 5e2:.0f} mm up; a pad of {pad * 1e3:.1f} mm "
+                    f"radius kept {TABLE_CLEARANCE * 1e3:.0f} mm above the table touches a vertical side no lower than "
+                    f"{low:.0f} mm up)")
+        return out
     if reason == "path":
         return "no approach path of the fingertips passes clear of it (it is too large for the open hand)"
     if reason == "missed":
@@ -875,7 +882,8 @@ def plan_grasp(sim: Simulation, obj: GraspObject | TurnedObject, fingers: list[s
         return best
     error = SqueezedOut if "squeeze" in why.counts or "twist" in why.counts else ScenarioError
     raise error(f"{source}: [object] {what}: no palm placement lets "
-                f"{', '.join(fingers)} grasp it: {_refusal(why, grip_force, obj.friction)}")
+                f"{', '.join(fingers)} grasp it: "
+                f"{_refusal(why, grip_force, obj.friction, 2.0 * obj.half_height, min(r_tips.values()))}")
 
 
 
