@@ -507,9 +507,9 @@ def table_top(sim: Simulation) -> float:
     return float(sim.data.geom_xpos[table][2] + sim.model.geom_size[table][2]) if table >= 0 else -np.inf
 
 
-def _refusal(why: Refusals, grip_force: float, friction: float, height: float = math.nan, pad: float = math.nan) -> str:
+def _refusal(why: Refusals, grip_force: float, friction: float, height: float, pad: float) -> str:
     """What stopped every candidate, in words, with what to change (``height``: the object's [m];
-    ``pad``: the smallest fingertip pad's radius [m])."""
+    ``pad``: the smallest radius of the fingers' pads [m])."""
     reason = why.main()
     if reason == "torque":
         f = min(why.strongest, key=lambda k: why.strongest[k] / max(why.asked[k], 1e-12))
@@ -524,13 +524,11 @@ def _refusal(why: Refusals, grip_force: float, friction: float, height: float = 
                 f"can hold beside the load (the thumb's plane beyond the pressing fingers', mu {friction:g}): "
                 "other [grasp] fingers, or a grip on its middle")
     if reason == "table":
-        out = f"its contacts lie too low: a fingertip would come within {TABLE_CLEARANCE * 1e3:.0f} mm of the table"
-        if math.isfinite(height) and math.isfinite(pad):  # a pad presses a side at its own centre's height at best
-            low = (pad + TABLE_CLEARANCE) * 1e3
-            out += (f" (it stands {height * 1e3:.0f} mm tall, its middle {height * 5e2:.0f} mm up; a pad of {pad * 1e3:.1f} mm "
-                    f"radius kept {TABLE_CLEARANCE * 1e3:.0f} mm above the table touches a vertical side no lower than "
-                    f"{low:.0f} mm up)")
-        return out
+        low = pad + TABLE_CLEARANCE  # a pad touches a vertical side at its own centre's height, at best this low
+        return (f"its contacts lie too low: a fingertip would come within {TABLE_CLEARANCE * 1e3:.0f} mm of the table "
+                f"(it stands {height * 1e3:.0f} mm tall, its middle {height / 2 * 1e3:.0f} mm up; a pad of {pad * 1e3:.1f} mm "
+                f"radius kept {TABLE_CLEARANCE * 1e3:.0f} mm above the table touches a vertical side no lower than "
+                f"{low * 1e3:.0f} mm up)")
     if reason == "path":
         return "no approach path of the fingertips passes clear of it (it is too large for the open hand)"
     if reason == "missed":

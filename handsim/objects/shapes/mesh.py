@@ -364,7 +364,7 @@ class MeshShape(Shape):
         except ImportError as exc:  # a format whose reader is an optional package of trimesh's (.dae, .3mf)
             named = re.search(r"pip install ([\w.-]+)|No module named '([\w.-]+)'", str(exc))
             package = getattr(exc, "name", None) or (next(g for g in named.groups() if g) if named else "its reader")
-            raise ScenarioError(f"{where}: reading {Path(self.path).suffix.lower()} needs the {package!s} package, "
+            raise ScenarioError(f"{where}: reading {Path(self.path).suffix.lower()} needs the {package} package, "
                                 f"which is not installed (pip install {package}); or convert it to one of "
                                 f"{', '.join(LOADABLE[:6])}") from None
         except Exception as exc:  # trimesh raises many kinds on a file that is not a mesh
@@ -425,7 +425,7 @@ class MeshShape(Shape):
             trimesh.repair.fix_inversion(mesh)
             notes.append("wound its faces outward")
         if not mesh.volume > 0:
-            dropped = f" (after it {notes[0]})" if notes and "non-finite" in notes[0] else ""
+            dropped = next((f" (after it {n})" for n in notes if "non-finite" in n), "")
             raise ScenarioError(f"{where} is degenerate: it encloses no volume{dropped}")
         mesh = _one_body(mesh, where, notes)
         check_solid(mesh, where)
