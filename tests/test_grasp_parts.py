@@ -413,7 +413,7 @@ def test_closed_loop_targets_stay_within_each_fingers_reach() -> None:
 def test_health_names_a_reset_a_non_finite_state_and_a_deep_contact() -> None:
     h = Health(np.array([0.02, 0.02, 0.02, 0.02]), timestep=0.002, steps=5)
     h.start(np.zeros(4))
-    h.stepped(slice(None), None, None)  # type: ignore[arg-type]
+    h.stepped(slice(None), {})
     clock = np.array([0.01, 0.0, 0.01, 0.01])  # simulation 1 was reset by MuJoCo
     q = np.zeros((4, 2))
     q[2, 0] = np.nan
@@ -427,7 +427,7 @@ def test_health_names_a_reset_a_non_finite_state_and_a_deep_contact() -> None:
 def test_health_passes_a_sound_batch() -> None:
     h = Health(np.full(2, 0.02), timestep=0.002, steps=5)
     h.start(np.zeros(2))
-    h.stepped(slice(None), None, None)  # type: ignore[arg-type]
+    h.stepped(slice(None), {})
     assert h.check(np.arange(2), slice(None), np.full(2, 0.01), np.zeros((2, 3)), np.zeros((2, 3)),
                    np.ones(2, dtype=bool), np.full(2, 0.001)) == []
 
@@ -734,3 +734,30 @@ def test_a_vector_turned_by_a_quaternion_is_turned_as_mujoco_turns_it() -> None:
         mujoco.mju_rotVecQuat(ref[k], v[k], q[k])
     assert np.abs(quat_rotate(q, v) - ref).max() < 1e-14
 
+
+
+@pytest.mark.parametrize("angle", [0.01, 0.09, 0.5])
+def test_a_blended_orientation_turns_its_fraction_of_the_way_the_shorter_way(angle: float) -> None:
+    """``quat_nlerp`` from a random orientation to it turned by ``angle`` [rad] about a random axis:
+    the ends exact, every blend a unit quaternion, turned a fraction f of the way within the
+    normalised blend's error against the slerp: 2 atan(f sin(θ/2) / (1 - f + f cos(θ/2))) against
+    f θ differs by at most θ³/249 (its maximum over f, computed), 0.003 % of a 5° (0.09 rad) turn;
+    the far sign of the end quaternion gives the same blends."""
+    from handsim.physics.quat import quat_angle, quat_multiply, quat_nlerp
+
+    rng = np.random.default_rng(1)
+    qa = rng.normal(size=(1, 4))
+    qa /= np.linalg.norm(qa)
+    axis = rng.normal(size=3)
+    axis /= np.linalg.norm(axis)
+    turn = np.concatenate([[np.cos(angle / 2)], np.sin(angle / 2) * axis])[None]
+    qb = quat_multiply(qa, turn)
+    np.testing.assert_allclose(quat_nlerp(qa, qb, 0.0), qa, atol=1e-15)
+    np.testing.assert_allclose(quat_nlerp(qa, qb, 1.0), qb, atol=1e-15)
+    bound = angle**3 / 240 + 1e-12  # the blend's error, and quat_angle's arccos near 1
+    for f in np.linspace(0.05, 0.95, 19):
+        q = quat_nlerp(qa, qb, f)
+        assert np.linalg.norm(q) == pytest.approx(1.0, abs=1e-15)
+        assert quat_angle(qa, q)[0] == pytest.approx(f * angle, abs=bound)
+        assert quat_angle(q, qb)[0] == pytest.approx((1 - f) * angle, abs=bound)
+        np.testing.assert_allclose(quat_nlerp(qa, -qb, f), q, atol=1e-15)

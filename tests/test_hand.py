@@ -21,6 +21,7 @@ from handsim.runner import run_scenario
 from handsim.sweep import run_sweep
 from ik import Finger
 from tests.conftest import MODELS, ROOT, random_theta12
+from tools.lift_load import LiftLoad
 
 HAND = MODELS / "hand" / "scene_grasp.xml"
 FINGERS = ("index", "middle", "ring", "little", "thumb")
@@ -611,6 +612,21 @@ def test_the_hand_feels_the_held_objects_weight_as_its_load(grasp_run) -> None:
     weight = s["object"]["mass_kg"] * 9.81
     assert s["metrics"]["felt_load_n"] == pytest.approx(weight, rel=0.10)
     assert s["metrics"]["grip_scale"] >= 1.0
+
+
+@pytest.mark.parametrize("scenario", ["pinch_sphere.toml", "objects/can.toml"])
+def test_the_load_the_hand_feels_in_the_lift_is_what_it_carries(scenario: str, tmp_path: Path) -> None:
+    """Through the lift, while the object is clear of the table (2 mm up), the felt load is the load
+    the hand carries, m (g + a), the object's acceleration from its measured heights: summed over
+    those ticks within 10 % (the felt load lags a rising load by the grip's 70 ms reflex and is
+    felt with 7 % noise). The palm's target moves at every physics step, as an arm moves a hand:
+    written once a tick it jumped a millimetre at a time, the contacts relaxed between the jumps,
+    and the touch read at each tick's end felt 51-73 % of the load (docs/grasping.md)."""
+    hook = LiftLoad()
+    assert run_scenario(ROOT / "scenarios" / scenario, tmp_path / "out", show_progress=False, hooks=[hook]).exit_code == 0
+    felt, carried, lift = hook.felt_and_carried()
+    assert len(felt) > 0.5 * lift
+    assert felt.sum() == pytest.approx(carried.sum(), rel=0.10)
 
 
 def test_a_grip_planned_for_half_the_weight_rises_with_the_felt_load_and_holds(tmp_path: Path) -> None:

@@ -31,7 +31,7 @@ from handsim.grasp.state import BatchState
 from handsim.grasp.touch import Sensing, Touch, sensing_key
 from handsim.grasp.variant import GraspVariant
 from handsim.physics.batching import batch_of, start_from
-from handsim.physics.quat import quat_multiply
+from handsim.physics.quat import quat_multiply, quat_nlerp
 from handsim.physics.sensors import ContactSensors
 from ik import make_solver
 
@@ -143,6 +143,7 @@ class GraspBatch:
                     read = self.touch.spent - read
                     timing.touch += read
                     timing.loop += time.perf_counter() - t0 - read
+            self._palm_was = st.mocap_pos[:, 0].copy(), st.mocap_quat[:, 0].copy()
             if live.all():
                 st.mocap_pos[:, 0] = sched.palm_now() + loop.palm_offset
             else:
@@ -252,27 +253,43 @@ class GraspBatch:
 
     def _step(self, live: np.ndarray, timing: Any, check: Callable[[], None]) -> None:
         """One tick of physics for the live simulations, then their health (diverged ones retired).
-        A tick of more than ``STEP_CHUNK`` steps (a tiny timestep) is stepped in chunks, ``check``
-        between them: a signal is honoured within a chunk."""
+
+        The palm's target goes from where it was to this tick's over the tick's physics steps,
+        a step at a time, as an arm carries a hand: written once a tick, the target jumps ~1 mm
+        in the lift, the palm's weld yanks the hand at each jump and the grip's contacts relax
+        over the rest of the tick, so that the touch read at the tick's end felt about half the
+        load the hand carried (measured on the can: 1.95 N for 3.4 N through the lift;
+        docs/grasping.md). ``check`` runs every ``STEP_CHUNK`` steps of a long tick (a tiny
+        timestep): a signal is honoured within a chunk."""
         st, every = self.state, bool(live.all())
         sims = np.flatnonzero(live)
         ids: Any = slice(None) if every else sims  # a view when every simulation steps
         t0 = time.perf_counter()
-        error = None
-        left = self.steps_per_tick
-        try:
-            while left > 0:
-                n = min(left, STEP_CHUNK)
-                self.batch.step(None if every else sims, nstep=n, stage=mujoco.mjtStage.mjSTAGE_VEL)
-                left -= n
-                if left:
-                    check()
-        except mujoco.batch.SimulationError as exc:
-            error = exc
+        errors: dict[int, str] = {}
+        stepping: Any = None if every else sims
+        p0, q0 = self._palm_was
+        p1, q1 = st.mocap_pos[:, 0].copy(), st.mocap_quat[:, 0].copy()
+        turns = bool((q0 != q1).any())
+        n = self.steps_per_tick
+        for j in range(1, n + 1):
+            f = j / n
+            st.mocap_pos[:, 0] = p0 + f * (p1 - p0)
+            if turns:
+                st.mocap_quat[:, 0] = quat_nlerp(q0, q1, f)
+            if stepping is not None and not len(stepping):
+                break
+            try:
+                self.batch.step(stepping, nstep=1, stage=mujoco.mjtStage.mjSTAGE_VEL)
+            except mujoco.batch.SimulationError as exc:  # the others stepped on: they go on
+                for i in exc.ids:
+                    errors[int(i)] = self.batch.error(int(i)).strip()
+                stepping = np.setdiff1d(sims, list(errors))
+            if j % STEP_CHUNK == 0 and j < n:
+                check()
         t1 = time.perf_counter()
         if timing is not None:
             timing.step += t1 - t0
-        self.health.stepped(ids, error, self.batch)
+        self.health.stepped(ids, errors)
         any_deep = self.sensors.any_deepest
         sens = st.sensordata
         bad = self.health.check(sims, ids, st.time[ids], st.qpos[ids], st.qvel[ids], sens[ids, any_deep] > 0,

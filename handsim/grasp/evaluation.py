@@ -86,7 +86,10 @@ def perturb(batch: Any, sims: Sequence[int], threads: int, check: Callable[[], N
     amplitude = np.array([ev[j].shake for j in per])
     frequency = np.array([ev[j].shake_frequency for j in per])
     steps = v0.steps_per_tick
-    dt = steps * v0.sim.timestep
+    timestep = v0.sim.timestep
+    dt = steps * timestep
+    shaking = shake_axis >= 0
+    calls = steps if shaking.any() else 1  # the batch's steps a tick: one at a time while a palm shakes
     n_ticks = max(1, round(max(e.duration for e in ev) / dt))
     disp = np.zeros(len(models))
     rot = np.zeros(len(models))
@@ -102,13 +105,14 @@ def perturb(batch: Any, sims: Sequence[int], threads: int, check: Callable[[], N
     for k in range(1, n_ticks + 1):
         if check is not None:
             check()
-        shaking = shake_axis >= 0
-        offset = amplitude * np.sin(2 * np.pi * frequency * k * dt)
-        mocap[shaking, 0, shake_axis[shaking]] = palm0[shaking, shake_axis[shaking]] + offset[shaking]
-        try:
-            b.step(None, nstep=steps, stage=mujoco.mjtStage.mjSTAGE_VEL)
-        except mujoco.batch.SimulationError as exc:
-            bad[list(exc.ids)] = True
+        for j in range(1, calls + 1):
+            if calls > 1:  # a shake's palm follows its sine at every physics step, as an arm would
+                offset = amplitude * np.sin(2 * np.pi * frequency * ((k - 1) * dt + j * timestep))
+                mocap[shaking, 0, shake_axis[shaking]] = palm0[shaking, shake_axis[shaking]] + offset[shaking]
+            try:
+                b.step(None, nstep=steps // calls, stage=mujoco.mjtStage.mjSTAGE_VEL)
+            except mujoco.batch.SimulationError as exc:
+                bad[list(exc.ids)] = True
         rel = xpos[:, ob] - xpos[:, pb]
         ok = np.isfinite(rel).all(axis=1)
         bad |= ~ok

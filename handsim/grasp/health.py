@@ -37,13 +37,12 @@ class Health:
         self.failed = {}
         self.expected = np.array(clocks, dtype=float)
 
-    def stepped(self, ids: np.ndarray | slice, error: mujoco.batch.SimulationError | None, batch: mujoco.batch.Batch) -> None:
-        """The simulations ``ids`` took a tick (``error``: what the batch's step raised, if it did)."""
-        if error is not None:
-            for i in error.ids:
-                t = self.expected[i]
-                self.failed[int(i)] = (f"physics diverged at t = {t:.4f}..{t + self.tick_s:.4f} s: "
-                                       f"MuJoCo error ({batch.error(int(i)).strip()})")
+    def stepped(self, ids: np.ndarray | slice, errors: dict[int, str]) -> None:
+        """The simulations ``ids`` took a tick; ``errors``: MuJoCo's error, by simulation, of those
+        whose step raised one (``mujoco.batch.Batch.error``)."""
+        for i, message in errors.items():
+            t = self.expected[i]
+            self.failed[int(i)] = f"physics diverged at t = {t:.4f}..{t + self.tick_s:.4f} s: MuJoCo error ({message})"
         self.expected[ids] += self.tick_s
 
     def check(self, sims: np.ndarray, ids: np.ndarray | slice, clock: np.ndarray, q: np.ndarray, v: np.ndarray,

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["quat_multiply", "quat_relative", "quat_angle", "quat_rotate"]
+__all__ = ["quat_multiply", "quat_relative", "quat_angle", "quat_rotate", "quat_nlerp"]
 
 
 def quat_multiply(qa: np.ndarray, qb: np.ndarray) -> np.ndarray:
@@ -31,3 +31,13 @@ def quat_rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
     w, u = q[:, :1], q[:, 1:]
     c = np.cross(u, v)
     return v + 2.0 * w * c + 2.0 * np.cross(u, c)
+
+
+def quat_nlerp(qa: np.ndarray, qb: np.ndarray, f: float) -> np.ndarray:
+    """(k, 4) the unit quaternions a fraction ``f`` of the way from ``qa`` to ``qb`` (k, 4), along
+    the shorter way (``qb``'s sign flipped where the two are more than a half turn apart): the
+    normalised linear blend, off the slerp's angle by at most θ³/249 for a turn of θ (0.003% of
+    a 5° turn; a re-centring turns the palm at most 0.35 rad, over many ticks)."""
+    qb = np.where(np.einsum("ki,ki->k", qa, qb)[:, None] < 0.0, -qb, qb)
+    q = qa + f * (qb - qa)
+    return q / np.linalg.norm(q, axis=1, keepdims=True)
