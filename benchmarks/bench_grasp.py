@@ -22,7 +22,7 @@ sys.path.insert(0, str(ROOT))  # the repository: its packages, benchmarks includ
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
-from benchmarks.inputs import InputLog  # noqa: E402
+from benchmarks.inputs import InputLog, replay_ticks  # noqa: E402
 from handsim.config.scenario import load_scenario  # noqa: E402
 from handsim.grasp import GraspTask  # noqa: E402
 from handsim.paths import SCENARIOS_DIR  # noqa: E402
@@ -52,24 +52,21 @@ def start_state(task: GraspTask) -> np.ndarray:
     return state
 
 
-def replay(m: mujoco.MjModel, d: mujoco.MjData, state: np.ndarray, inputs: list, steps_per_tick: int) -> float:
+def replay(m: mujoco.MjModel, d: mujoco.MjData, state: np.ndarray, inputs: list) -> float:
     """The bare loop: from ``state``, a run's (mocap, ctrl) of every control tick and nothing else; wall [s]."""
     mujoco.mj_setState(m, d, state, FULL)
     mujoco.mj_forward(m, d)
     t0 = time.perf_counter()
-    for mocap, ctrl in inputs:
-        d.mocap_pos[:] = mocap[0]
-        d.ctrl[:] = ctrl[0]
-        mujoco.mj_step(m, d, nstep=steps_per_tick)
+    replay_ticks(m, d, inputs)
     return time.perf_counter() - t0
 
 
-def bare_loop(name: str, inputs: list, steps_per_tick: int, repeats: int = REPEATS) -> tuple[float, float]:
+def bare_loop(name: str, inputs: list, repeats: int = REPEATS) -> tuple[float, float]:
     """Replay a run's inputs in a fresh copy of its scene; returns (best wall [s], final object z [m])."""
     task = GraspTask(load_scenario(SCENARIOS_DIR / f"{name}.toml"))
     m, d = task.sim.model, task.sim.data
     state = start_state(task)
-    wall = min(replay(m, d, state, inputs, steps_per_tick) for _ in range(repeats))
+    wall = min(replay(m, d, state, inputs) for _ in range(repeats))
     return wall, float(d.xpos[task.variant.object_body][2])
 
 
@@ -93,7 +90,7 @@ def main() -> None:
             s = out.summary
             tm = s["timing"]
             ik = s["metrics"]["ik_per_tick_us"]
-            bare, z = bare_loop(name, log.ticks, out.task.variant.steps_per_tick)
+            bare, z = bare_loop(name, log.ticks)
             # the replay reproduces the run (to round-off: the run also calls mj_kinematics each tick)
             assert abs(z - s["targets"][-1]["object_m"][2]) < 1e-4, "the replay must reproduce the run"
             wall = tm["wall_s"]

@@ -23,7 +23,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))  # the repository: its packages, benchmarks included
 
 from benchmarks.bench_grasp import replay, start_state  # noqa: E402
-from benchmarks.inputs import InputLog  # noqa: E402
+from benchmarks.inputs import InputLog, replay_ticks  # noqa: E402
 from handsim.config.scenario import load_scenario, read_toml, scenario_from_tables  # noqa: E402
 from handsim.grasp import GraspTask  # noqa: E402
 from handsim.grasp.planner import GraspPlan  # noqa: E402
@@ -78,11 +78,9 @@ def held_alike(tasks: list[GraspTask], inputs: list) -> int:
         mujoco.mj_setState(t.sim.model, d, start_state(t), FULL)
         mujoco.mj_forward(t.sim.model, d)
         datas.append(d)
-    for k, (mocap, ctrl) in enumerate(inputs):
+    for k, tick in enumerate(inputs):
         for t, d in zip(tasks, datas):
-            d.mocap_pos[:] = mocap[0]
-            d.ctrl[:] = ctrl[0]
-            mujoco.mj_step(t.sim.model, d, nstep=t.variant.steps_per_tick)
+            replay_ticks(t.sim.model, d, [tick])
         where = [d.xpos[t.variant.object_body] for t, d in zip(tasks, datas)]
         if max(float(abs(w - where[0]).max()) for w in where) > APART:
             return k
@@ -96,7 +94,7 @@ def bare(tasks: list[GraspTask], inputs: list) -> list[float]:
     walls: list[list[float]] = [[] for _ in tasks]
     for _ in range(REPEATS):
         for t, state, w in zip(tasks, starts, walls):
-            w.append(replay(t.sim.model, t.sim.data, state, inputs, t.variant.steps_per_tick))
+            w.append(replay(t.sim.model, t.sim.data, state, inputs))
     return [min(w) for w in walls]
 
 

@@ -34,20 +34,20 @@ STAGES = ("mjTIMER_POSITION", "mjTIMER_POS_COLLISION", "mjTIMER_VELOCITY", "mjTI
           "mjTIMER_ADVANCE")
 
 
-def replay(m: mujoco.MjModel, d: mujoco.MjData, state: np.ndarray, inputs: list, steps: int) -> tuple[float, float]:
+def replay(m: mujoco.MjModel, d: mujoco.MjData, state: np.ndarray, inputs: list) -> tuple[float, float]:
     """The bare loop from ``state``: (wall [s], mean solver iterations a step, noslip's included).
     MuJoCo's timers accumulate over calls: the caller reads them as differences."""
     mujoco.mj_setState(m, d, state, FULL)
     mujoco.mj_forward(m, d)
     iterations = 0
     t0 = time.perf_counter()
-    for mocap, ctrl in inputs:
-        d.mocap_pos[:] = mocap[0]
+    for pos, quat, ctrl in inputs:
         d.ctrl[:] = ctrl[0]
-        for _ in range(steps):
+        for p, q in zip(pos[:, 0], quat[:, 0]):
+            d.mocap_pos[0], d.mocap_quat[0] = p, q
             mujoco.mj_step(m, d)
             iterations += int(d.solver_niter[0])
-    return time.perf_counter() - t0, iterations / (len(inputs) * steps)
+    return time.perf_counter() - t0, iterations / sum(len(pos) for pos, _, _ in inputs)
 
 
 def main(names: list[str]) -> None:
@@ -57,17 +57,16 @@ def main(names: list[str]) -> None:
     with tempfile.TemporaryDirectory() as tmp:
         for name in names:
             log = InputLog()
-            out = run_scenario(grasp_only(name, Path(tmp)), Path(tmp) / name, show_progress=False, hooks=[log])
-            steps = out.task.variant.steps_per_tick
+            run_scenario(grasp_only(name, Path(tmp)), Path(tmp) / name, show_progress=False, hooks=[log])
             task = GraspTask(load_scenario(SCENARIOS_DIR / f"{name}.toml"))
             m, d = task.sim.model, task.sim.data
             state = start_state(task)
             before = {s: d.timer[getattr(mujoco.mjtTimer, s)].duration for s in (*STAGES, "mjTIMER_STEP")}
-            wall, its = min(replay(m, d, state, log.ticks, steps) for _ in range(REPEATS))
+            wall, its = min(replay(m, d, state, log.ticks) for _ in range(REPEATS))
             spent = {s: d.timer[getattr(mujoco.mjtTimer, s)].duration - before[s] for s in before}
             noslip = m.opt.noslip_iterations
             m.opt.noslip_iterations = 0
-            bare = min(replay(m, d, state, log.ticks, steps)[0] for _ in range(REPEATS))
+            bare = min(replay(m, d, state, log.ticks)[0] for _ in range(REPEATS))
             m.opt.noslip_iterations = noslip
             shares = " | ".join(f"{spent[s] / spent['mjTIMER_STEP']:.0%}" for s in STAGES)
             print(f"| {name} | {shares} | {its:.1f} | {bare / wall:.2f} |")

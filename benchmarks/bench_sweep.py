@@ -50,12 +50,14 @@ def bare(batch: GraspBatch, inputs: InputLog, threads: int) -> float:
     """Wall [s] of a batch of the same models replaying the recorded inputs: physics only."""
     b = batch_of([v.sim.model for v in batch.variants], threads)
     start_from(b, [(v.sim.model, v.start) for v in batch.variants])
-    mocap, ctrl = b.bind("mocap_pos"), b.bind("ctrl")
+    mocap, quat, ctrl = b.bind("mocap_pos"), b.bind("mocap_quat"), b.bind("ctrl")
     t0 = time.perf_counter()
-    for palm, c in inputs.ticks:
-        mocap[:] = palm
+    for pos, q, c in inputs.ticks:
         ctrl[:] = c
-        b.step(None, nstep=batch.steps_per_tick)
+        for p_step, q_step in zip(pos, q):  # the palm's target at each physics step, as the controller moves it
+            mocap[:, 0] = p_step
+            quat[:, 0] = q_step
+            b.step(None, nstep=1)
     return time.perf_counter() - t0
 
 

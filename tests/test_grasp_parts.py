@@ -761,3 +761,27 @@ def test_a_blended_orientation_turns_its_fraction_of_the_way_the_shorter_way(ang
         assert quat_angle(qa, q)[0] == pytest.approx(f * angle, abs=bound)
         assert quat_angle(q, qb)[0] == pytest.approx((1 - f) * angle, abs=bound)
         np.testing.assert_allclose(quat_nlerp(qa, -qb, f), q, atol=1e-15)
+
+
+def test_a_palm_target_moves_on_its_straight_line_and_a_row_that_does_not_turn_keeps_its_orientation() -> None:
+    """``mocap_between``: the position a fraction f along the straight line, the ends exact; a row
+    whose orientation does not change keeps it to the bit while another row turns (a sweep's
+    simulation moved as its own run), and the turning row is blended."""
+    from handsim.physics.batching import mocap_between
+    from handsim.physics.quat import quat_nlerp
+
+    p0, p1 = np.array([[0.0, 0.0, 0.1], [0.01, -0.02, 0.2]]), np.array([[0.001, 0.0, 0.1012], [0.01, -0.02, 0.2]])
+    still = np.array([0.3, 0.1, -0.2, 0.9])
+    still /= np.linalg.norm(still)
+    q0 = np.array([still, [1.0, 0.0, 0.0, 0.0]])
+    q1 = np.array([still, [np.cos(0.01), 0.0, 0.0, np.sin(0.01)]])
+    for f in (0.2, 0.6, 1.0):
+        p, q = mocap_between(p0, q0, p1, q1, f)
+        np.testing.assert_allclose(p, p0 + f * (p1 - p0), rtol=0, atol=1e-18)
+        assert (q[0] == still).all()
+        np.testing.assert_array_equal(q[1], quat_nlerp(q0[1:], q1[1:], f)[0])
+    p, q = mocap_between(p0, q0, p1, q1, 1.0)
+    np.testing.assert_allclose(p, p1, rtol=0, atol=1e-18)
+    np.testing.assert_allclose(q, q1, rtol=0, atol=1e-15)
+    _, q = mocap_between(p0, q1[:1].repeat(2, 0), p1, q1[:1].repeat(2, 0), 0.5)  # nothing turns: the targets themselves
+    assert (q == still).all()

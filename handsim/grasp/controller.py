@@ -30,8 +30,8 @@ from handsim.grasp.schedule import Schedule
 from handsim.grasp.state import BatchState
 from handsim.grasp.touch import Sensing, Touch, sensing_key
 from handsim.grasp.variant import GraspVariant
-from handsim.physics.batching import batch_of, start_from
-from handsim.physics.quat import quat_multiply, quat_nlerp
+from handsim.physics.batching import batch_of, mocap_between, start_from
+from handsim.physics.quat import quat_multiply
 from handsim.physics.sensors import ContactSensors
 from ik import make_solver
 
@@ -269,13 +269,9 @@ class GraspBatch:
         stepping: Any = None if every else sims
         p0, q0 = self._palm_was
         p1, q1 = st.mocap_pos[:, 0].copy(), st.mocap_quat[:, 0].copy()
-        turns = bool((q0 != q1).any())
         n = self.steps_per_tick
         for j in range(1, n + 1):
-            f = j / n
-            st.mocap_pos[:, 0] = p0 + f * (p1 - p0)
-            if turns:
-                st.mocap_quat[:, 0] = quat_nlerp(q0, q1, f)
+            st.mocap_pos[:, 0], st.mocap_quat[:, 0] = mocap_between(p0, q0, p1, q1, j / n)
             if stepping is not None and not len(stepping):
                 break
             try:
