@@ -18,6 +18,7 @@ import trimesh
 from handsim.config.scenario import scenario_from_tables
 from handsim.errors import ScenarioError
 from handsim.grasp.variant import GraspVariant
+from tools.options import checked
 
 ROOT = Path(__file__).resolve().parents[1]
 MODEL = str(ROOT / "models" / "hand" / "scene_grasp.xml")
@@ -58,6 +59,12 @@ def plan(obj: dict[str, Any], where: Path) -> tuple[bool, str]:
 
 
 def main(argv: list[str]) -> int:
+    code = checked(argv, __doc__, "tools.grasp_range", "python -m tools.grasp_range")
+    if code is not None:
+        return code
+    if argv:
+        print(f"tools.grasp_range takes no arguments (it writes nothing): {argv[0]!r}", file=sys.stderr)
+        return 2
     with tempfile.TemporaryDirectory() as tmp:
         rows = [(name, *plan(obj, Path(tmp))) for name, obj in objects(Path(tmp))]
     print("| object | planned | chosen (set-up and planning time), or why not |")

@@ -17,6 +17,8 @@ from pathlib import Path
 
 import numpy as np
 
+from tools.options import checked
+
 ROOT = Path(__file__).resolve().parents[1]
 
 
@@ -44,6 +46,9 @@ def contact_sheet(runs: list[tuple[str, str, Path]], path: Path, columns: int = 
 
 
 def main(argv: list[str]) -> int:
+    code = checked(argv, __doc__, "tools.library", "python -m tools.library [OUT] [--sheet PNG]", ("--sheet",))
+    if code is not None:
+        return code
     sheet = None
     if "--sheet" in argv:
         k = argv.index("--sheet")

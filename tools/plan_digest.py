@@ -24,6 +24,7 @@ from handsim.grasp import GraspVariant
 from handsim.grasp.planner import GraspPlan
 from handsim.grasp.plans import PlanCache
 from handsim.sweep.spec import load_sweep
+from tools.options import checked
 
 ROOT = Path(__file__).resolve().parents[1]
 UNSEEN_VARIANTS = 12  # of each *_unseen sweep
@@ -70,6 +71,10 @@ def scenarios(tmp: Path) -> list[tuple[str, Scenario, PlanCache | None]]:
 
 
 def main(argv: list[str]) -> int:
+    code = checked(argv, __doc__, "tools.plan_digest", "python -m tools.plan_digest OUT.json [--against BEFORE.json]",
+                   ("--against",))
+    if code is not None:
+        return code
     if not argv or argv[0].startswith("-"):
         print("usage: python -m tools.plan_digest OUT.json [--against BEFORE.json]", file=sys.stderr)
         return 2
