@@ -275,7 +275,9 @@ class GraspBatch:
             if stepping is not None and not len(stepping):
                 break
             try:
-                self.batch.step(stepping, nstep=1, stage=mujoco.mjtStage.mjSTAGE_VEL)
+                # the sensors current after the tick's last step only (as mj_step1 makes them): a stage
+                # computed after an earlier step would be computed again, the palm's target having moved
+                self.batch.step(stepping, nstep=1, stage=mujoco.mjtStage.mjSTAGE_VEL if j == n else mujoco.mjtStage.mjSTAGE_NONE)
             except mujoco.batch.SimulationError as exc:  # the others stepped on: they go on
                 for i in exc.ids:
                     errors[int(i)] = self.batch.error(int(i)).strip()

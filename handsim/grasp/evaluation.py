@@ -110,7 +110,8 @@ def perturb(batch: Any, sims: Sequence[int], threads: int, check: Callable[[], N
                 offset = amplitude * np.sin(2 * np.pi * frequency * ((k - 1) * dt + j * timestep))
                 mocap[shaking, 0, shake_axis[shaking]] = palm0[shaking, shake_axis[shaking]] + offset[shaking]
             try:
-                b.step(None, nstep=steps // calls, stage=mujoco.mjtStage.mjSTAGE_VEL)
+                b.step(None, nstep=steps // calls,
+                       stage=mujoco.mjtStage.mjSTAGE_VEL if j == calls else mujoco.mjtStage.mjSTAGE_NONE)
             except mujoco.batch.SimulationError as exc:
                 bad[list(exc.ids)] = True
         rel = xpos[:, ob] - xpos[:, pb]
