@@ -22,9 +22,17 @@ FINGERS = [
 
 def joint_bound(finger: Finger, *thetas: np.ndarray) -> np.ndarray:
     """(N,) joint-space distance [rad] a tip error of TOL can account for: TOL / σ_min(J), at the
-    worse of the given configurations, with a factor 2 for the curvature between them."""
+    worse of the given configurations, with a factor 2 for the curvature between them; where the
+    finger is nearly straight (σ_min → 0 at PIP = 0, its joint limit) the reach's own curvature
+    bounds it instead: bending PIP by δ from straight shortens the reach by k δ² (k from the
+    kinematics, ~0.024 m/rad² for these fingers), so δ ≤ √(TOL / k), again with a factor 2."""
     smin = np.min([np.linalg.svd(finger.jacobian(t[:, :2]), compute_uv=False)[:, -1] for t in thetas], axis=0)
-    return 2 * TOL / smin
+    h = 1e-3  # [rad] the reach's second difference about the straight finger
+    reach = np.hypot(*finger.tip(np.array([[0.0, -h], [0.0, 0.0], [0.0, h]])).T)
+    k = -(reach[0] - 2 * reach[1] + reach[2]) / (2 * h * h)
+    with np.errstate(divide="ignore"):
+        first_order = 2 * TOL / smin
+    return np.minimum(first_order, 2 * np.sqrt(TOL / k))
 
 
 def assert_agrees_with_exact(finger: Finger, res, targets: np.ndarray) -> None:
