@@ -49,6 +49,9 @@ class LiftLoad:
         self.rows.append((int(b.schedule.phase_now[0]), float(b.state.xpos[0, self.body, 2]),
                           float(b.loop.coupling.load[0])))
 
+    def finish(self) -> None:
+        pass
+
     def felt_and_carried(self) -> tuple[np.ndarray, np.ndarray, int]:
         """The felt and the carried load [N] over the lift's ticks with the object clear, and the lift's length [ticks]."""
         phase, z, felt = np.array(self.rows).T
@@ -98,9 +101,6 @@ class WithinTick(LiftLoad):
             if bias:
                 out[name] = (float(np.mean(bias)), float(np.mean(swing)), len(bias))
         return out
-
-    def finish(self) -> None:
-        pass
 
 
 def main(argv: list[str]) -> int:
