@@ -115,8 +115,12 @@ def main() -> None:
     print(f"\nLearning rate, neural batched cold on the first {len(sub)} targets (cap 2000 iterations)")
     print(f"| {'learning rate':<22}| {'µs/target':>9} | {'mean iter':>9} | {'max iter':>8} | {'solved':>7} |")
     print(f"|{'-' * 23}|{'-' * 11}|{'-' * 11}|{'-' * 10}|{'-' * 9}|")
-    for lr in ["dynamic", 10.0, 30.0, 100.0, 300.0]:
-        res, dt = timed(lambda lr=lr: NeuralIK(finger, tol, seed=0, learning_rate=lr).solve(sub))
+    rates: list[str | float] = ["dynamic", 10.0, 30.0, 100.0, 300.0]
+    for lr in rates:
+        def solve(lr: str | float = lr) -> IKResult:
+            return NeuralIK(finger, tol, seed=0, learning_rate=lr).solve(sub)
+
+        res, dt = timed(solve)
         label = "dynamic (β, σ, P, Q)" if lr == "dynamic" else f"fixed η = {lr:g}"
         print(f"| {label:<22}| {dt / len(sub) * 1e6:>9.1f} | {res.iterations.mean():>9.1f} | {res.iterations.max():>8d} | "
               f"{100 * res.converged.mean():>6.1f}% |")

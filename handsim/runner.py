@@ -15,7 +15,7 @@ import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import mujoco
 import numpy as np
@@ -30,6 +30,9 @@ from handsim.io.recording import Recorder
 from handsim.physics.warnings import WarningLog
 from handsim.tasks import KINDS
 from handsim.tasks.base import RunContext, Timing
+
+if TYPE_CHECKING:
+    from handsim.grasp.controller import BatchHook
 
 __all__ = ["RunOutcome", "Interrupted", "run_scenario"]
 
@@ -71,7 +74,7 @@ def run_scenario(
     video: bool = False,
     live: str | None = None,
     show_progress: bool | None = None,
-    hooks: Sequence[Any] = (),
+    hooks: Sequence[BatchHook] = (),
     write: bool = True,
 ) -> RunOutcome:
     """Run a scenario headless; writes ``out_dir/recording.rrd`` and ``out_dir/summary.json``.
@@ -106,7 +109,7 @@ def run_scenario(
 
 
 def _run(path: str | Path | Scenario, out_dir: str | Path, force: bool, camera: bool | None, show_progress: bool | None,
-         flag: list[int], video: bool = False, live: str | None = None, hooks: tuple[Any, ...] = ()) -> RunOutcome:
+         flag: list[int], video: bool = False, live: str | None = None, hooks: tuple[BatchHook, ...] = ()) -> RunOutcome:
     def check() -> None:
         if flag:
             raise Interrupted(flag[0])

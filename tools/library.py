@@ -36,7 +36,7 @@ def contact_sheet(runs: list[tuple[str, str, Path]], path: Path, columns: int = 
         ax.axis("off")
     for ax, (name, title, video) in zip(axes.flat, runs):
         with Image.open(video) as im:
-            im.seek(im.n_frames - 1)  # the end of the hold
+            im.seek(getattr(im, "n_frames", 1) - 1)  # the end of the hold
             ax.imshow(np.asarray(im.convert("RGB")))
         ax.set_title(f"{name}\n{title}", fontsize=9)
     fig.tight_layout()

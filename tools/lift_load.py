@@ -36,7 +36,8 @@ class LiftLoad:
     filtered felt load [N], of the batch's first simulation."""
 
     def start(self, b: Any) -> None:
-        self.b, self.rows = b, []
+        self.b = b
+        self.rows: list[tuple[int, float, float]] = []
         v = b.variants[0]
         self.body, self.mass, self.tick = v.object_body, float(v.obj.mass), v.steps_per_tick * v.sim.timestep
         self.g = float(np.linalg.norm(v.sim.model.opt.gravity))
