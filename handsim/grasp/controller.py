@@ -259,8 +259,9 @@ class GraspBatch:
         in the lift, the palm's weld yanks the hand at each jump and the grip's contacts relax
         over the rest of the tick, so that the touch read at the tick's end felt about half the
         load the hand carried (measured on the can: 1.95 N for 3.4 N through the lift;
-        docs/grasping.md). ``check`` runs every ``STEP_CHUNK`` steps of a long tick (a tiny
-        timestep): a signal is honoured within a chunk."""
+        docs/grasping.md). A tick where no palm moves is stepped in calls of up to ``STEP_CHUNK``
+        steps (the same steps, fewer calls). ``check`` runs every ``STEP_CHUNK`` steps of a long
+        tick (a tiny timestep): a signal is honoured within a chunk."""
         st, every = self.state, bool(live.all())
         sims = np.flatnonzero(live)
         ids: Any = slice(None) if every else sims  # a view when every simulation steps
@@ -270,19 +271,27 @@ class GraspBatch:
         p0, q0 = self._palm_was
         p1, q1 = st.mocap_pos[:, 0].copy(), st.mocap_quat[:, 0].copy()
         n = self.steps_per_tick
-        for j in range(1, n + 1):
-            st.mocap_pos[:, 0], st.mocap_quat[:, 0] = mocap_between(p0, q0, p1, q1, j / n)
+        # where no palm moves this tick (the close, the squeeze, the hold) the steps go in calls of up
+        # to STEP_CHUNK: the same steps, fewer calls; else one step a call, the target moved between
+        still = bool((p0[sims] == p1[sims]).all() and (q0[sims] == q1[sims]).all())
+        done = 0
+        while done < n:
             if stepping is not None and not len(stepping):
                 break
+            k = min(n - done, STEP_CHUNK) if still else 1
+            if not still:
+                st.mocap_pos[:, 0], st.mocap_quat[:, 0] = mocap_between(p0, q0, p1, q1, (done + 1) / n)
             try:
                 # the sensors current after the tick's last step only (as mj_step1 makes them): a stage
                 # computed after an earlier step would be computed again, the palm's target having moved
-                self.batch.step(stepping, nstep=1, stage=mujoco.mjtStage.mjSTAGE_VEL if j == n else mujoco.mjtStage.mjSTAGE_NONE)
+                self.batch.step(stepping, nstep=k,
+                                stage=mujoco.mjtStage.mjSTAGE_VEL if done + k == n else mujoco.mjtStage.mjSTAGE_NONE)
             except mujoco.batch.SimulationError as exc:  # the others stepped on: they go on
                 for i in exc.ids:
                     errors[int(i)] = self.batch.error(int(i)).strip()
                 stepping = np.setdiff1d(sims, list(errors))
-            if j % STEP_CHUNK == 0 and j < n:
+            done += k
+            if done % STEP_CHUNK == 0 and done < n:
                 check()
         t1 = time.perf_counter()
         if timing is not None:
