@@ -28,7 +28,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from benchmarks.inputs import InputLog  # noqa: E402
+from benchmarks.inputs import InputLog, still  # noqa: E402
 from handsim.grasp import GraspBatch  # noqa: E402
 from handsim.physics.batching import batch_of, start_from  # noqa: E402
 from handsim.sweep import load_sweep  # noqa: E402
@@ -54,6 +54,9 @@ def bare(batch: GraspBatch, inputs: InputLog, threads: int) -> float:
     t0 = time.perf_counter()
     for pos, q, c in inputs.ticks:
         ctrl[:] = c
+        if still(pos, q):  # as the controller steps a tick where no palm moves: one call
+            b.step(None, nstep=len(pos))
+            continue
         for p_step, q_step in zip(pos, q):  # the palm's target at each physics step, as the controller moves it
             mocap[:, 0] = p_step
             quat[:, 0] = q_step

@@ -43,10 +43,20 @@ class InputLog:
 
 def replay_ticks(m: mujoco.MjModel, d: mujoco.MjData, ticks: list, sim: int = 0) -> None:
     """Simulation ``sim``'s logged inputs replayed in ``d``: the palm's target set before each
-    physics step, the servo commands once a tick."""
+    physics step, the servo commands once a tick; a tick whose target stands stepped in one call,
+    as the controller steps it."""
     for pos, quat, ctrl in ticks:
         d.ctrl[:] = ctrl[sim]
+        if still(pos[:, sim], quat[:, sim]):
+            d.mocap_pos[0], d.mocap_quat[0] = pos[-1, sim], quat[-1, sim]
+            mujoco.mj_step(m, d, nstep=len(pos))
+            continue
         for p, q in zip(pos[:, sim], quat[:, sim]):
             d.mocap_pos[0] = p
             d.mocap_quat[0] = q
             mujoco.mj_step(m, d)
+
+
+def still(pos: np.ndarray, quat: np.ndarray) -> bool:
+    """Whether a tick's palm targets (steps, ..., 3) and (steps, ..., 4) stand where they start."""
+    return bool((pos == pos[-1]).all() and (quat == quat[-1]).all())
