@@ -11,12 +11,11 @@ of its pose told with noise σ 7 mm and 0.15 rad: how many held, the Wilson 95% 
 from __future__ import annotations
 
 import sys
-import tempfile
 import time
 from pathlib import Path
 
 from handsim.sweep.assess import assess
-from tools.options import checked
+from tools.options import checked, output_dir
 
 ROOT = Path(__file__).resolve().parents[1]
 SHIPPED = ("power_grasp_cylinder", "envelop_cylinder", "box_grasp", "pinch_sphere", "tripod_sphere")
@@ -26,8 +25,7 @@ def main(argv: list[str]) -> int:
     code = checked(argv, __doc__, "tools.assessments", "python -m tools.assessments [OUT]")
     if code is not None:
         return code
-    out = Path(argv[0]) if argv else Path(tempfile.mkdtemp(prefix="assessments-"))
-    out.mkdir(parents=True, exist_ok=True)
+    out = output_dir(argv, "assessments-")
     paths = [*sorted((ROOT / "scenarios" / "objects").glob("*.toml")), *(ROOT / "scenarios" / f"{n}.toml" for n in SHIPPED)]
     print("| object | grasp | its mass [kg] | held up to | first not held | pushed at 2× its weight "
           "| pose noise: ok of 20 (95% interval) |")

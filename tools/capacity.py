@@ -10,12 +10,11 @@ Markdown (the README holds the last ones).
 from __future__ import annotations
 
 import sys
-import tempfile
 from pathlib import Path
 
 from handsim.config.scenario import read_toml, scenario_from_tables
 from handsim.runner import run_scenario
-from tools.options import checked
+from tools.options import checked, output_dir
 
 ROOT = Path(__file__).resolve().parents[1]
 TARGETS = {"power_grasp_cylinder": 0.5, "envelop_cylinder": 1.0, "box_grasp": 0.5, "pinch_sphere": 0.2, "tripod_sphere": 0.3}
@@ -25,8 +24,7 @@ def main(argv: list[str]) -> int:
     code = checked(argv, __doc__, "tools.capacity", "python -m tools.capacity [OUT]")
     if code is not None:
         return code
-    out = Path(argv[0]) if argv else Path(tempfile.mkdtemp(prefix="capacity-"))
-    out.mkdir(parents=True, exist_ok=True)
+    out = output_dir(argv, "capacity-")
     print("| grasp | mass [kg] | push [× weight] | grip [N/finger] | verdict |")
     print("|---|---|---|---|---|")
     held = pushed = 0

@@ -12,12 +12,11 @@ perturbation trials come after it, unrendered), goes into a contact sheet with t
 from __future__ import annotations
 
 import sys
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
-from tools.options import checked
+from tools.options import checked, output_dir
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -67,7 +66,7 @@ def main(argv: list[str]) -> int:
             return 2
     from handsim.runner import run_scenario
 
-    out = Path(argv[0]) if argv else Path(tempfile.mkdtemp(prefix="library-"))
+    out = output_dir(argv, "library-")
     rows = []
     frames = []
     for path in sorted((ROOT / "scenarios" / "objects").glob("*.toml")):

@@ -13,7 +13,6 @@ docs/grasping.md ("The palm between control ticks").
 from __future__ import annotations
 
 import sys
-import tempfile
 from pathlib import Path
 from typing import Any
 
@@ -23,7 +22,7 @@ import numpy as np
 from handsim.grasp.phases import LIFT, PHASES
 from handsim.physics.batching import mocap_between
 from handsim.runner import run_scenario
-from tools.options import checked
+from tools.options import checked, output_dir
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = ("power_grasp_cylinder", "envelop_cylinder", "box_grasp", "pinch_sphere", "tripod_sphere", "objects/can")
@@ -108,8 +107,7 @@ def main(argv: list[str]) -> int:
     code = checked(argv, __doc__, "tools.lift_load", "python -m tools.lift_load [OUT]")
     if code is not None:
         return code
-    out = Path(argv[0]) if argv else Path(tempfile.mkdtemp(prefix="lift-load-"))
-    out.mkdir(parents=True, exist_ok=True)
+    out = output_dir(argv, "lift-load-")
     hooks = {}
     print("| grasp | ticks clear of the table | felt / carried | worst tick |")
     print("|---|---|---|---|")

@@ -4,6 +4,8 @@ not know is refused (it would otherwise be taken for the output directory and cr
 from __future__ import annotations
 
 import sys
+import tempfile
+from pathlib import Path
 
 
 def checked(argv: list[str], doc: str | None, prog: str, usage: str, known: tuple[str, ...] = ()) -> int | None:
@@ -17,3 +19,10 @@ def checked(argv: list[str], doc: str | None, prog: str, usage: str, known: tupl
         print(f"{prog}: unknown option {unknown[0]!r}; usage: {usage}", file=sys.stderr)
         return 2
     return None
+
+
+def output_dir(argv: list[str], prefix: str) -> Path:
+    """The tool's output directory: its first argument, else a new temporary one named ``prefix``…; made."""
+    out = Path(argv[0]) if argv else Path(tempfile.mkdtemp(prefix=prefix))
+    out.mkdir(parents=True, exist_ok=True)
+    return out

@@ -16,7 +16,6 @@ Each set prints its own table; ``--set N`` runs the N-th alone.
 from __future__ import annotations
 
 import sys
-import tempfile
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -25,7 +24,7 @@ import trimesh
 
 from handsim.errors import ScenarioError
 from tools.objects import LibraryObject, revolve
-from tools.options import checked
+from tools.options import checked, output_dir
 
 if TYPE_CHECKING:
     from handsim.sweep.spec import Sweep
@@ -380,8 +379,7 @@ def main(argv: list[str]) -> int:
             return 2
         sets = [SETS[n - 1]]
         del argv[k:k + 2]
-    out = Path(argv[0]) if argv else Path(tempfile.mkdtemp(prefix="unseen-"))
-    out.mkdir(parents=True, exist_ok=True)
+    out = output_dir(argv, "unseen-")
     if conditions:
         return under_conditions(out, sets)
     for title, objects in sets:

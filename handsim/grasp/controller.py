@@ -143,7 +143,7 @@ class GraspBatch:
                     read = self.touch.spent - read
                     timing.touch += read
                     timing.loop += time.perf_counter() - t0 - read
-            self._palm_was = st.mocap_pos[:, 0].copy(), st.mocap_quat[:, 0].copy()
+            palm_was = st.mocap_pos[:, 0].copy(), st.mocap_quat[:, 0].copy()  # the last tick's target
             if live.all():
                 st.mocap_pos[:, 0] = sched.palm_now() + loop.palm_offset
             else:
@@ -155,7 +155,7 @@ class GraspBatch:
             self._command(moving, timing)
             for h in hooks:
                 h.before_step(k)
-            self._step(live, timing, check)
+            self._step(live, timing, check, palm_was)
             t0 = time.perf_counter()
             self.monitor.record(k, live, sched.phase_now, st, self.sensors)
             if timing is not None:
@@ -251,10 +251,12 @@ class GraspBatch:
         self.ik_ticks.append(dt)
         self.ik_moving.append(True)
 
-    def _step(self, live: np.ndarray, timing: Any, check: Callable[[], None]) -> None:
+    def _step(self, live: np.ndarray, timing: Any, check: Callable[[], None],
+              palm_was: tuple[np.ndarray, np.ndarray]) -> None:
         """One tick of physics for the live simulations, then their health (diverged ones retired).
 
-        The palm's target goes from where it was to this tick's over the tick's physics steps,
+        The palm's target goes from where it was (``palm_was``: positions and orientations) to this
+        tick's over the tick's physics steps,
         a step at a time, as an arm carries a hand: written once a tick, the target jumps ~1 mm
         in the lift, the palm's weld yanks the hand at each jump and the grip's contacts relax
         over the rest of the tick, so that the touch read at the tick's end felt about half the
@@ -268,7 +270,7 @@ class GraspBatch:
         t0 = time.perf_counter()
         errors: dict[int, str] = {}
         stepping: Any = None if every else sims
-        p0, q0 = self._palm_was
+        p0, q0 = palm_was
         p1, q1 = st.mocap_pos[:, 0].copy(), st.mocap_quat[:, 0].copy()
         n = self.steps_per_tick
         # where no palm moves this tick (the close, the squeeze, the hold) the steps go in calls of up
