@@ -9,7 +9,8 @@ the library (read from it), and prints how many each holds.
 The first set was written down, with its sizes, masses and frictions, before any of them was run;
 the first run found one rule missing (the dome, whose grip pressed it out of the hand, is refused
 now, naming why) and nothing was changed for the others. The second (``SECOND``) and the third
-(``THIRD``) were written down the same way on 2026-12-24: what they found is in docs/objects.md.
+(``THIRD``) were written down the same way on 2026-12-24, the fourth (``FOURTH``) on 2026-12-25:
+what they found is in docs/objects.md.
 Each set prints its own table; ``--set N`` runs the N-th alone.
 """
 
@@ -225,6 +226,88 @@ def coffee_cup_scan() -> trimesh.Trimesh:
     return trimesh.Trimesh(verts, faces, process=True)
 
 
+def _noisy_ellipsoid(a: float, b: float, c: float, noise: float, seed: int) -> trimesh.Trimesh:
+    """An ellipsoid of semi-axes ``a``, ``b``, ``c`` [m] whose surface is displaced by smooth noise of
+    about ±``noise`` [m] along its radius: a tuber's lumps."""
+    m = trimesh.creation.icosphere(subdivisions=5, radius=1.0)
+    rng = np.random.default_rng(seed)
+    k = rng.normal(size=(6, 3))
+    bumps = np.sin(m.vertices @ k.T * 3.0).sum(axis=1) / 6.0
+    m.vertices *= (1 + noise / c * bumps)[:, None]
+    m.apply_scale([a, b, c])
+    return m.apply_translation([0, 0, -m.bounds[0][2]])
+
+
+def avocado() -> trimesh.Trimesh:
+    """An avocado: 10 cm long, 7 cm across its base, narrowing to 4.4 cm at its neck (it rests in its stable pose)."""
+    t = np.linspace(0, np.pi, 40)
+    z = 0.05 * (1 - np.cos(t))
+    r = 0.035 * np.sin(t) * (1 - 0.38 * np.clip((z - 0.045) / 0.055, 0, 1))
+    return revolve([(0.0, 0.0)] + [(float(a), float(b)) for a, b in zip(r[1:-1], z[1:-1])] + [(0.0, float(z[-1]))])
+
+
+def chess_king() -> trimesh.Trimesh:
+    """A wooden chess king standing: a 4 cm base, a waist of 1.6 cm, a 2.8 cm collar, 9.5 cm tall."""
+    return revolve([(0, 0), (0.02, 0), (0.02, 0.006), (0.016, 0.012), (0.009, 0.03), (0.008, 0.055),
+                    (0.014, 0.062), (0.014, 0.066), (0.009, 0.07), (0.012, 0.085), (0.006, 0.088),
+                    (0.006, 0.095), (0, 0.095)])
+
+
+def spice_jar() -> trimesh.Trimesh:
+    """A hexagonal spice jar standing: 5 cm across its corners, 10 cm tall."""
+    return trimesh.creation.cylinder(radius=0.025, height=0.10, sections=6).apply_translation([0, 0, 0.05])
+
+
+def tape_roll() -> trimesh.Trimesh:
+    """A roll of masking tape lying flat: 7.6 cm across, its core 5 cm, 2.5 cm wide."""
+    return trimesh.creation.annulus(r_min=0.025, r_max=0.038, height=0.025, sections=64).apply_translation(
+        [0, 0, 0.0125])
+
+
+def ramekin() -> trimesh.Trimesh:
+    """A ramekin standing, open: 9 cm across, 5 cm tall, its wall 5 mm and its floor 6 mm."""
+    return revolve([(0, 0), (0.043, 0), (0.045, 0.003), (0.045, 0.05), (0.04, 0.05), (0.04, 0.006), (0, 0.006)])
+
+
+def toy_car() -> trimesh.Trimesh:
+    """A toy car: a body 10 × 4.4 × 2.6 cm on four wheels 2.4 cm across, its roof 3.5 cm up."""
+    body = trimesh.creation.box(extents=[0.10, 0.044, 0.02]).apply_translation([0, 0, 0.016])
+    cabin = trimesh.creation.box(extents=[0.05, 0.04, 0.01]).apply_translation([-0.005, 0, 0.031])
+    parts = [body, cabin]
+    for x in (-0.032, 0.032):
+        for y in (-0.02, 0.02):
+            w = trimesh.creation.cylinder(radius=0.012, height=0.008, sections=32)
+            w.apply_transform(trimesh.transformations.rotation_matrix(np.pi / 2, [1, 0, 0]))
+            parts.append(w.apply_translation([x, y, 0.012]))
+    m = parts[0]
+    for q in parts[1:]:
+        m = m.union(q)
+    return m.apply_translation([0, 0, -m.bounds[0][2]])
+
+
+def toblerone() -> trimesh.Trimesh:
+    """A bar of chocolate in a triangular box lying on a face: 20 cm long, its sides 3.6 cm."""
+    s = 0.036
+    tri = np.array([[-s / 2, 0.0], [s / 2, 0.0], [0.0, s * np.sqrt(3) / 2]])
+    verts = np.array([[x, y, z] for x in (-0.1, 0.1) for y, z in tri])
+    return trimesh.convex.convex_hull(verts)
+
+
+def computer_mouse() -> trimesh.Trimesh:
+    """A computer mouse: the top half of an ellipsoid 11 × 6.2 cm, 3.8 cm high."""
+    v = trimesh.creation.icosphere(subdivisions=4, radius=1.0).vertices
+    v = v[v[:, 2] >= 0] * [0.055, 0.031, 0.038]
+    a = np.linspace(0, 2 * np.pi, 96, endpoint=False)
+    rim = np.c_[0.055 * np.cos(a), 0.031 * np.sin(a), np.zeros_like(a)]
+    return trimesh.convex.convex_hull(np.vstack([v, rim]))
+
+
+def water_bottle() -> trimesh.Trimesh:
+    """A 1 l bottle of water standing: 8 cm across, 24 cm tall, its shoulder from 18 cm to a 2.8 cm neck."""
+    return revolve([(0, 0), (0.038, 0), (0.04, 0.003), (0.04, 0.18), (0.03, 0.2), (0.014, 0.215),
+                    (0.014, 0.24), (0, 0.24)])
+
+
 #: written down before any was run
 OBJECTS = [
     LibraryObject("pear", pear, 0.18, 0.7), LibraryObject("lemon", lemon, 0.10, 0.7),
@@ -286,9 +369,31 @@ THIRD = [
     LibraryObject("stapler", lambda: _rounded_box((0.15, 0.04, 0.055), 0.008), 0.25, 0.5),
 ]
 
+
+#: the fourth set, written down 2026-12-25 (the twenty-fourth session) before any was run: a lump,
+#: an egg-like fruit, a turned piece with a narrow waist, a prism of six and of three faces, a can
+#: lying, a ring wider than the hand's pad is deep, an open dish, a toy on wheels, a half ellipsoid,
+#: a 1 kg bottle (issue 21: "a human hand holds a 1 kg bottle"), at everyday sizes, masses and frictions.
+FOURTH = [
+    LibraryObject("lime", lambda: _ball(0.026), 0.065, 0.7),
+    LibraryObject("potato", lambda: _noisy_ellipsoid(0.045, 0.03, 0.026, 0.002, 7), 0.20, 0.6, rest="stable"),
+    LibraryObject("avocado", avocado, 0.20, 0.6, rest="stable"),
+    LibraryObject("chess_king", chess_king, 0.04, 0.6),
+    LibraryObject("spice_jar", spice_jar, 0.12, 0.5),
+    LibraryObject("soda_can_lying", lambda: _lying_rod(0.033, 0.122, 64), 0.35, 0.5),
+    LibraryObject("tape_roll", tape_roll, 0.09, 0.7),
+    LibraryObject("ramekin", ramekin, 0.20, 0.5),
+    LibraryObject("toy_car", toy_car, 0.08, 0.6),
+    LibraryObject("toblerone", toblerone, 0.10, 0.5),
+    LibraryObject("computer_mouse", computer_mouse, 0.09, 0.5),
+    LibraryObject("water_bottle", water_bottle, 1.05, 0.6),
+]
+
 SETS = [("The first set (fourteen everyday things)", OBJECTS),
         ("The second set (YCB-sized stand-ins, flat things, a stemmed glass)", SECOND),
-        ("The third set (a scan's bumps, cones, capsules, blobs, overhangs, an open scan)", THIRD)]
+        ("The third set (a scan's bumps, cones, capsules, blobs, overhangs, an open scan)", THIRD),
+        ("The fourth set (a lump, a waist, prisms, a can lying, a tape roll, a dish, a toy car, a 1 kg bottle)",
+         FOURTH)]
 
 
 def reason(exc: ScenarioError) -> str:
@@ -358,7 +463,7 @@ def _draws(obj: LibraryObject, sweep: Sweep, out: Path) -> tuple[int, list[str]]
 
 
 def main(argv: list[str]) -> int:
-    """``[--conditions] [--set N] [OUT]``: every set, or the N-th (1, 2, 3), once each or under the conditions."""
+    """``[--conditions] [--set N] [OUT]``: every set, or the N-th (1 to 4), once each or under the conditions."""
     argv = list(argv)
     code = checked(argv, __doc__, "tools.unseen", "python -m tools.unseen [--conditions] [--set N] [OUT]",
                    ("--conditions", "--set"))
