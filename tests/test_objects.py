@@ -667,6 +667,44 @@ def test_a_stable_pose_turns_the_object_down_by_its_least_tilt_keeping_the_files
     assert np.isclose(np.arccos((np.trace(pose[:3, :3]) - 1) / 2), 0.4, atol=1e-9)
 
 
+
+def test_a_stable_pose_on_a_slope_is_let_down_to_where_the_object_rests_and_it_rests_there(tmp_path: Path) -> None:
+    """A lumpy potato (tools.unseen's, 20,480 faces): trimesh's most probable stable pose is a facet
+    on a slope that keeps falling (a tilt of ``SETTLE_STEP`` lowers its centre of mass by 9 µm, past 1 µm; left alone
+    there in MuJoCo it rolled 15.6° and 7.2 mm, and the run was refused). ``settled_down`` lets it
+    down to a pose no tilt of 0.05°, 0.5° or 2° in 16 directions lowers (to 1e-12 m), and the
+    grasp's own rest check, the physics, finds it at rest there: the minimal scenario plans.
+    On a face that bears it (a box's) the pose is trimesh's to the bit."""
+    from handsim.objects.shapes.mesh import SETTLE_STEP, _down, most_probable, settled_down
+    from tools.unseen import FOURTH
+
+    potato = next(o for o in FOURTH if o.name == "potato")
+    mesh = potato.build()
+    hull = np.asarray(mesh.convex_hull.vertices) - mesh.center_mass
+
+    def lowest_tilt(d: np.ndarray, step: float) -> float:  # the least height of the tilts by step about d
+        e1 = np.cross(d, [1.0, 0.0, 0.0])
+        e1 /= np.linalg.norm(e1)
+        e2 = np.cross(d, e1)
+        return min(float((hull @ (np.cos(step) * d + np.sin(step) * (np.cos(a) * e1 + np.sin(a) * e2))).max())
+                   for a in np.linspace(0, 2 * np.pi, 16, endpoint=False))
+
+    transforms, probabilities = trimesh.poses.compute_stable_poses(mesh, n_samples=1)
+    d0 = _down(transforms[most_probable(transforms, probabilities)])
+    assert lowest_tilt(d0, SETTLE_STEP) < float((hull @ d0).max()) - 1e-6  # trimesh's is on a slope (9 µm lower)
+    d = settled_down(mesh, d0)
+    for step in np.radians([0.05, 0.5, 2.0]):
+        assert lowest_tilt(d, step) >= float((hull @ d).max()) - 1e-12, np.degrees(step)
+    mesh.export(tmp_path / "potato.stl")
+    (tmp_path / "potato.toml").write_text(
+        f'[scenario]\nkind = "grasp"\nmodel = "{ROOT / "models" / "hand" / "scene_grasp.xml"}"\n\n'
+        f'[object]\nshape = "mesh"\nmesh = "potato.stl"\nmass = 0.2\nfriction = 0.6\nrest = "stable"\n')
+    GraspVariant(load_scenario(tmp_path / "potato.toml"))  # the rest check would raise NotAtRest
+    block = trimesh.creation.box(extents=(0.03, 0.05, 0.02))
+    bt, bp = trimesh.poses.compute_stable_poses(block, n_samples=1)
+    bd = _down(bt[most_probable(bt, bp)])
+    assert np.array_equal(settled_down(block, bd), bd)
+
 def test_a_contact_on_a_decomposed_object_where_it_was_told_implies_no_offset() -> None:
     """The hand's contacts and their normals are those of the surface MuJoCo collides (a decomposed
     mesh's convex pieces), which stands off the drawn mesh where the pieces bridge its hollows (the

@@ -271,7 +271,52 @@ def least_tilt(mesh: trimesh.Trimesh, transform: np.ndarray) -> np.ndarray:
     """The stable pose ``transform`` rests ``mesh`` in, as the least rotation that turns its
     downward direction down (trimesh's transforms add a turn about the vertical of their own
     making: the object's yaw stays the file's, as ``[object] yaw`` turns it), lowered onto z = 0."""
-    d = _down(transform)
+    return _turned_down(mesh, _down(transform))
+
+
+# trimesh's stable poses are its hull's facets on which the centre of mass stands; on a finely
+# faceted rounded hull (a scan of a potato, a revolved avocado: thousands of facets) the most
+# probable can be a facet a fraction of a degree wide on a slope that keeps falling: left alone on
+# the table the object rolled 15.6° and 7.2 mm off it. From that facet the object is let down the
+# slope as it rocks when a person puts it down: tilted step by step while a tilt lowers its centre
+# of mass, from SETTLE_STEP (twice the rest check's nudge, REST_NUDGE in handsim.grasp.variant: a
+# well narrower than that is a balance, not a rest) down to SETTLE_END. On a facet that bears it
+# (a box's face, a handle's flat) no tilt lowers it and the pose is trimesh's to the bit.
+SETTLE_STEP, SETTLE_END = np.radians(2.0), np.radians(0.01)
+SETTLE_DIRECTIONS = 8  # tilt axes in the horizontal plane, evenly spaced
+
+
+def settled_down(mesh: trimesh.Trimesh, down: np.ndarray) -> np.ndarray:
+    """The downward direction (unit, in ``mesh``'s frame) in which ``mesh`` comes to rest when put
+    down with ``down`` pointing down and let rock: the local minimum of its centre of mass's height
+    above its lowest point, descended from ``down`` over tilts (``SETTLE_STEP`` comment)."""
+    hull = np.asarray(mesh.convex_hull.vertices, dtype=float) - np.asarray(mesh.center_mass, dtype=float)
+    d = np.asarray(down, dtype=float)  # unit already (``_down``): kept to the bit where no tilt lowers it
+
+    def height(u: np.ndarray) -> float:  # the centre of mass above the lowest point, u pointing down
+        return float((hull @ u).max())
+
+    h, step = height(d), float(SETTLE_STEP)
+    while step >= SETTLE_END:
+        e1 = np.cross(d, [1.0, 0.0, 0.0] if abs(d[0]) < 0.9 else [0.0, 1.0, 0.0])
+        e1 /= np.linalg.norm(e1)
+        e2 = np.cross(d, e1)
+        best = None
+        for k in range(SETTLE_DIRECTIONS):
+            a = 2 * np.pi * k / SETTLE_DIRECTIONS
+            u = np.cos(step) * d + np.sin(step) * (np.cos(a) * e1 + np.sin(a) * e2)
+            hu = height(u)
+            if hu < h - 1e-12 and (best is None or hu < best[0]):
+                best = (hu, u)
+        if best is None:
+            step /= 2
+        else:
+            h, d = best[0], best[1] / np.linalg.norm(best[1])
+    return d
+
+
+def _turned_down(mesh: trimesh.Trimesh, d: np.ndarray) -> np.ndarray:
+    """The least rotation turning ``d`` (in the file's frame) straight down, lowered onto z = 0."""
     down = np.array([0.0, 0.0, -1.0])
     axis, c = np.cross(d, down), float(np.clip(d @ down, -1.0, 1.0))
     s = float(np.linalg.norm(axis))
@@ -287,9 +332,10 @@ def least_tilt(mesh: trimesh.Trimesh, transform: np.ndarray) -> np.ndarray:
     return pose
 
 
-def stable_pose(mesh: trimesh.Trimesh) -> tuple[np.ndarray, float] | None:
-    """trimesh's most probable stable pose of ``mesh`` (its 4×4 transform and probability; None:
-    none found; among equally probable ones, ``most_probable``'s, turned by ``least_tilt``), cached on disk beside the
+def stable_pose(mesh: trimesh.Trimesh) -> tuple[np.ndarray, float, float] | None:
+    """trimesh's most probable stable pose of ``mesh`` (its 4×4 transform, probability, and the
+    angle [rad] ``settled_down`` let it down from trimesh's facet; None:
+    none found; among equally probable ones, ``most_probable``'s, let down its slope by ``settled_down`` and turned by ``least_tilt``), cached on disk beside the
     decompositions (``decompose.cache_dir()``), keyed by the mesh's vertices and faces and
     trimesh's version: trimesh takes seconds on a hull of thousands of faces (the egg's 5,888:
     5 s), and every variant of a sweep makes its shape anew."""
@@ -297,24 +343,29 @@ def stable_pose(mesh: trimesh.Trimesh) -> tuple[np.ndarray, float] | None:
 
     from handsim.objects.decompose import cache_dir, mesh_key, write_npz
 
-    key = mesh_key(mesh, f"compute_stable_poses n_samples=1 trimesh {trimesh.__version__} tie {POSE_TIE} least tilt")
+    key = mesh_key(mesh, f"compute_stable_poses n_samples=1 trimesh {trimesh.__version__} tie {POSE_TIE} least tilt"
+                         f" settled {SETTLE_STEP:.6g} {SETTLE_END:.6g} {SETTLE_DIRECTIONS}")
     path = cache_dir() / "poses" / f"{key}.npz"
     try:
         with np.load(path) as data:
             if str(data["key"]) == key:
-                return np.asarray(data["pose"], dtype=float), float(data["probability"])
+                return np.asarray(data["pose"], dtype=float), float(data["probability"]), float(data["settled"])
     except (OSError, KeyError, ValueError):
         pass  # not cached, or a damaged file: computed again
     transforms, probabilities = trimesh.poses.compute_stable_poses(mesh, n_samples=1)
     if not len(transforms):
         return None
     k = most_probable(transforms, probabilities)
-    pose, probability = least_tilt(mesh, transforms[k]), float(probabilities[k])
+    d0 = _down(transforms[k])
+    d = settled_down(mesh, d0)
+    pose, probability = _turned_down(mesh, d), float(probabilities[k])
+    settled = float(np.arccos(np.clip(d @ d0, -1.0, 1.0)))
     try:
-        write_npz(path, {"key": np.array(key), "pose": pose, "probability": np.array(probability)})
+        write_npz(path, {"key": np.array(key), "pose": pose, "probability": np.array(probability),
+                         "settled": np.array(settled)})
     except OSError:
         pass  # a cache that cannot be written: computed again next time
-    return pose, probability
+    return pose, probability, settled
 
 
 @dataclass(frozen=True)
@@ -445,9 +496,10 @@ class MeshShape(Shape):
         if self.rest == "stable":
             stable = stable_pose(mesh)
             if stable is not None:
-                pose, probability = stable
+                pose, probability, settled = stable
                 mesh.apply_transform(pose)
-                notes.append(f"rests in its most probable stable pose (p = {probability:.2f})")
+                down = f", let down its slope {np.degrees(settled):.1f}° from trimesh's facet" if settled > 0 else ""
+                notes.append(f"rests in its most probable stable pose (p = {probability:.2f}{down})")
         elif self.rest not in ("file", "auto"):
             raise ScenarioError(f"[object] rest must be 'auto', 'file' (as the file stands, +z up) or 'stable' (its most "
                                 f"probable stable pose), got {self.rest!r}")
