@@ -98,8 +98,8 @@ class ObjectTable:
     rest: str = key("string", "auto", check=one_of("auto", "file", "stable"),
                     doc="shape = 'mesh': 'file' rests it as the file stands (+z up; a glTF file's own +y up turned to +z), "
                         "'stable' in its most probable stable pose (of equally probable ones the least tilted; let down "
-                        "the slope where trimesh's facet lies on one; its yaw the file's), 'auto' as the file stands where it rests so, else in its stable pose (said in the "
-                        "summary)")
+                        "the slope where trimesh's facet lies on one; its yaw the file's), 'auto' as the file stands "
+                        "where it rests so, else in its stable pose (said in the summary)")
     max_pieces: int = key("integer", 32, check=between(1, 256),
                           doc="shape = 'mesh': at most this many convex pieces when it must be decomposed (1: its "
                               "convex hull, not decomposed)")

@@ -334,11 +334,11 @@ def _turned_down(mesh: trimesh.Trimesh, d: np.ndarray) -> np.ndarray:
 
 def stable_pose(mesh: trimesh.Trimesh) -> tuple[np.ndarray, float, float] | None:
     """trimesh's most probable stable pose of ``mesh`` (its 4×4 transform, probability, and the
-    angle [rad] ``settled_down`` let it down from trimesh's facet; None:
-    none found; among equally probable ones, ``most_probable``'s, let down its slope by ``settled_down`` and turned by ``least_tilt``), cached on disk beside the
-    decompositions (``decompose.cache_dir()``), keyed by the mesh's vertices and faces and
-    trimesh's version: trimesh takes seconds on a hull of thousands of faces (the egg's 5,888:
-    5 s), and every variant of a sweep makes its shape anew."""
+    angle [rad] ``settled_down`` let it down from trimesh's facet; None: none found; among equally
+    probable ones, ``most_probable``'s, let down its slope by ``settled_down`` and turned by
+    ``least_tilt``), cached on disk beside the decompositions (``decompose.cache_dir()``), keyed
+    by the mesh's vertices and faces and trimesh's version: trimesh takes seconds on a hull of
+    thousands of faces (the egg's 5,888: 5 s), and every variant of a sweep makes its shape anew."""
     import trimesh
 
     from handsim.objects.decompose import cache_dir, mesh_key, write_npz
