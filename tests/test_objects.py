@@ -434,6 +434,36 @@ def test_a_fingertip_grasp_below_the_equator_squeezes_no_harder_than_friction_ho
         assert np.tan(plan.contact_angle) > 0.5 / GRIP_SAFETY, "lower contacts where friction allows them"
 
 
+
+def test_a_cage_squeezes_and_a_push_towards_the_palm_come_together_within_frictions_margin(tmp_path: Path) -> None:
+    """Below the equator friction carries the grip's squeeze towards the palm and the perturbation
+    test's push that way (its weight, gravity cancelled) at once: μ Σ N cos φ ≥ GRIP_SAFETY (Σ N
+    sin φ + m g), Σ N twice the pressing side's planned force. A lime (a 2.45 cm sphere of 67 g at
+    μ 0.535, tools.unseen's draw that left the hand pushed up) planned without the push is set at
+    tan φ ≤ μ / GRIP_SAFETY alone (19.1°), where the squeeze spends the whole margin; with it,
+    lower, within the combined bound."""
+    from handsim.grasp.grip import GRIP_SAFETY
+
+    def planned(perturbation: bool) -> tuple[float, float, float]:
+        path = tmp_path / f"lime-{perturbation}.toml"
+        path.write_text(f'[scenario]\nkind = "grasp"\nmodel = "{ROOT / "models/hand/scene_grasp.xml"}"\n'
+                        '[object]\nshape = "sphere"\nsize = [0.0245]\nmass = 0.067\nfriction = 0.535\n'
+                        f'[evaluation]\nperturbation = {str(perturbation).lower()}\n')
+        v = GraspVariant(load_scenario(path))
+        pressing = [fp.force for fp in v.plan.fingers.values() if not fp.balancing]
+        assert v.plan.gap is None and v.plan.approach.name == "top", "a fingertip grasp from above"
+        return v.plan.contact_angle, 2.0 * float(np.sum(pressing)), v.obj.mass * 9.81
+
+    def margin(phi: float, total: float, push: float) -> float:  # friction over what it must carry, / GRIP_SAFETY
+        return 0.535 * total * np.cos(phi) / (GRIP_SAFETY * (total * np.sin(phi) + push))
+
+    phi, total, weight = planned(True)
+    assert phi > 0, "still below the equator: caged against its weight"
+    assert margin(phi, total, weight) >= 1.0 - 1e-9, (np.degrees(phi), total)
+    phi0, _, _ = planned(False)
+    assert np.tan(phi0) <= 0.535 / GRIP_SAFETY and phi0 > phi
+    assert margin(phi0, total, weight) < 1.0, "that bound, at the same grip, leaves too little for the push"
+
 def _twist_ratio(plan, obj) -> float:  # type: ignore[no-untyped-def]
     """The planned normal forces' twist about the palm's normal over what friction resists (each
     contact's μ F at its lever about the axis through the centre of mass)."""

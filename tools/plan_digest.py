@@ -1,7 +1,7 @@
 """A digest of every grasp plan the repository makes, to check that a change to the planner keeps
 its plans: ``python -m tools.plan_digest OUT.json`` writes, for every shipped grasp scenario,
 library object, sweep variant (the ``*_unseen`` sweeps' first twelve, whose every variant draws a
-new size) and unseen object (``tools.unseen``'s two sets, built into a temporary directory), a hash of its
+new size) and unseen object (``tools.unseen``'s sets, built into a temporary directory), a hash of its
 plan's arrays to the last bit, or its refusal's message; and prints how many and the time the
 variants took. ``python -m tools.plan_digest OUT.json --against BEFORE.json`` also names every
 entry that differs from an earlier digest (exit 1 if any does).
@@ -49,7 +49,7 @@ def digest(plan: GraspPlan) -> str:
 
 def scenarios(tmp: Path) -> list[tuple[str, Scenario, PlanCache | None]]:
     """(name, scenario, the plan cache it shares) of everything the repository plans."""
-    from tools.unseen import OBJECTS, SECOND
+    from tools.unseen import SETS
 
     out: list[tuple[str, Scenario, PlanCache | None]] = []
     for p in sorted((ROOT / "scenarios").glob("*.toml")) + sorted((ROOT / "scenarios" / "objects").glob("*.toml")):
@@ -61,7 +61,7 @@ def scenarios(tmp: Path) -> list[tuple[str, Scenario, PlanCache | None]]:
         n = min(len(sweep), UNSEEN_VARIANTS) if p.name.endswith("_unseen.toml") else len(sweep)
         out += [(f"{p.name}[{i}]", sweep.scenario(i), plans) for i in range(n)]
     model = str(ROOT / "models" / "hand" / "scene_grasp.xml")
-    for obj in [*OBJECTS, *SECOND]:
+    for obj in [o for _, objects in SETS for o in objects]:
         obj.build().export(tmp / f"{obj.name}.stl")
         tables = {"scenario": {"kind": "grasp", "model": model},
                   "object": {"shape": "mesh", "mesh": f"{obj.name}.stl", "mass": obj.mass, "friction": obj.friction,

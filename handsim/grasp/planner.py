@@ -560,8 +560,12 @@ def _torque_weights(origin: np.ndarray, idx: list[int], fingers: list[str], side
 
 def plan_grasp(sim: Simulation, obj: GraspObject | TurnedObject, fingers: list[str], grip_force: float,
                clearance: float, gap: tuple[float, float], palm_offset: float, phi_max: float, source: str,
-               converge: bool = False, floor: Floor | None = None) -> GraspPlan:
+               converge: bool = False, floor: Floor | None = None, toward: float = 0.0) -> GraspPlan:
     """Search palm placements and contact angles for a grasp of ``obj`` with ``fingers``.
+
+    ``toward`` [N]: the load that pushes the object towards the palm on top of the grip's own
+    squeeze (the perturbation test's push along the palm's normal, gravity cancelled); below the
+    equator friction carries both (the comment at ``rises``).
 
     ``converge``: around a sphere, each finger whose plane turns about the vertical (MCP
     abduction) turns it through the sphere's centre (clipped to its range), so that its contact
@@ -820,7 +824,21 @@ def plan_grasp(sim: Simulation, obj: GraspObject | TurnedObject, fingers: list[s
     # grows with it, stays within 1 / GRIP_SAFETY of friction's reach as the load does, tan φ ≤
     # μ / GRIP_SAFETY (an egg at μ 0.5 planned at 19° below its equator, its palm 22 mm above it,
     # rose out of the tripod pushed up in 4 of 20 draws of pose noise and held 9 of 20; at 9.5°, 19).
+    # A push towards the palm (``toward``: the +z push, gravity cancelled) comes on top of the
+    # squeeze, and friction carries both at once: μ Σ N cos φ ≥ GRIP_SAFETY (Σ N sin φ + toward),
+    # with Σ N the grip's normal forces on both sides (twice the pressing side's, as
+    # ``grip_for_load`` takes them). At tan φ = μ / GRIP_SAFETY the squeeze alone spends the margin:
+    # a lime, a kiwi and a rubber bear at μ 0.54 (tools.unseen under the unseen conditions) planned
+    # there (19.1°) each left the hand pushed up with its weight, where the same at μ 0.8 held.
     rises = obj.friction / GRIP_SAFETY
+    total = 2.0 * len(majors) * grip_force
+    lifts = GRIP_SAFETY * toward / total if toward > 0 and total > 0 else 0.0
+
+    def squeezed_up(phi: float) -> bool:
+        """Below the equator, the squeeze and the push towards the palm beyond friction's margin."""
+        if np.tan(phi) > rises:
+            return True
+        return lifts > 0 and phi > 0 and obj.friction * np.cos(phi) - GRIP_SAFETY * np.sin(phi) < lifts
     above = -0.5 * float(np.arctan(obj.friction))
     squeeze_max = float(np.sin(-above))
     gaps = np.linspace(gap[0], gap[1], max(5, int(np.ceil((gap[1] - gap[0]) / GAP_STEP)) + 1))
@@ -833,7 +851,7 @@ def plan_grasp(sim: Simulation, obj: GraspObject | TurnedObject, fingers: list[s
         pinch: of every gap and offset, the stiffest whose fingers have paths."""
         pinched: list[Placed] = []
         for g in gaps:
-            if np.tan(phi) > rises and g > PALM_RISE:  # the grip would squeeze it up off the contacts (below)
+            if g > PALM_RISE and squeezed_up(phi):  # the grip would squeeze it up off the contacts (above)
                 continue
             found = []
             for dx in np.linspace(-palm_offset, palm_offset, 13):
@@ -937,7 +955,7 @@ def _pressing(sides: dict[str, float], fingers: list[str]) -> int:
 def plan_chosen(sim: Simulation, obj: GraspObject, fingers: list[str] | None, approach: str, grip_force: float | None,
                 clearance: float, gap: tuple[float, float], palm_offset: float, phi_max: float, source: str,
                 converge: bool = False, load: float = 0.0, kind: str = "auto", envelop_first: bool = False,
-                torque: float = 0.0) -> GraspPlan:
+                torque: float = 0.0, toward: float = 0.0) -> GraspPlan:
     """The grasp of ``obj``: for each of its approaches (``approach.approaches``: "top", "side" or
     "auto"), best first, with ``fingers`` or, None, with each of ``finger_sets`` in turn, the
     first the planner can place (every finger's plane cuts the object and reaches its contact
@@ -950,6 +968,7 @@ def plan_chosen(sim: Simulation, obj: GraspObject, fingers: list[str] | None, ap
     the object's centre of mass (``twist_capacity``) with ``GRIP_SAFETY`` to spare: a fingertip
     grasp whose contacts resist less is planned again with its grip raised to it (at most
     ``GRIP_MAX`` a pressing finger).
+    ``toward`` [N]: the push towards the palm on top of a cage's squeeze (``plan_grasp``).
     ``envelop_first`` (``type = "auto"``, the planner choosing the fingers): each approach tries
     first the palm on the object (the gap 0 to ``PALM_RISE``) with the sets of a wrap (three or
     more pressing fingers; of each length the run nearest the thumb), an enveloping grasp, as a
@@ -993,21 +1012,21 @@ def plan_chosen(sim: Simulation, obj: GraspObject, fingers: list[str] | None, ap
         for fs in wraps:  # the palm on the object, as a person takes what fills the hand: a power grasp
             try:
                 plan = plan_grasp(sim, view, fs, grips[tuple(fs)], clearance, PALM_ON, palm_offset, phi_max, source,
-                                  converge, floor=fl)
+                                  converge, floor=fl, toward=toward)
                 return to_world(dataclasses.replace(plan, gap=PALM_ON), a, obj.centre)
             except ScenarioError:
                 pass  # a preference, not a refusal: the fingertip grasps' reasons are the ones said
         for fs in sets:
             try:
                 plan = to_world(plan_grasp(sim, view, fs, grips[tuple(fs)], clearance, gap, palm_offset, phi_max, source,
-                                           converge, floor=fl), a, obj.centre)
+                                           converge, floor=fl, toward=toward), a, obj.centre)
                 grip = grips[tuple(fs)]
                 if not grip_force and torque > 0 and grip < GRIP_MAX:  # a grip from the load: the twists too
                     resists = twist_capacity(plan, obj)
                     if resists < GRIP_SAFETY * torque:
                         grip = min(GRIP_MAX, grip * GRIP_SAFETY * torque / max(resists, 1e-12))
                         plan = to_world(plan_grasp(sim, view, fs, grip, clearance, gap, palm_offset, phi_max, source,
-                                                   converge, floor=fl), a, obj.centre)
+                                                   converge, floor=fl, toward=toward), a, obj.centre)
                 return plan
             except MissedPlanes as exc:
                 missed = missed or exc

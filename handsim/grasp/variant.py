@@ -174,6 +174,7 @@ class GraspVariant:
         self.load = told * (g_abs * (1 + push + twist) + accel)  # [N]
         self.expected_load = told * (g_abs + accel)  # [N] what the lift itself brings: the weight, the acceleration
         self.torque = told * g_abs * push * ev.torque_arm  # [N m] the twist trials' torque, resisted about every axis
+        self.toward = told * g_abs * push  # [N] the push towards the palm (gravity cancelled), on top of a cage's squeeze
 
         self.gap = self._gap(g, str(scenario.path))
         # type "auto" with the planner choosing the fingers and the palm's height (the default gap):
@@ -184,13 +185,14 @@ class GraspVariant:
             return plan_chosen(self.sim, self.perceived, self.active if g.fingers else None, g.approach, g.grip_force,
                                g.clearance, self.gap, g.palm_offset, g.contact_angle_max, str(scenario.path),
                                converge=g.abduction == "converge", load=self.load, kind=g.type, torque=self.torque,
+                               toward=self.toward,
                                envelop_first=g.type == "auto" and not g.fingers and tuple(g.gap) == DEFAULT_GAP)
 
         # The plan depends on the hand, the object's geometry and pose and the grasp table (and, its
         # grip from the load, on the load and the friction), not on the seed: a sweep plans once.
         key = (str(scenario.model), float(self.sim.timestep), self.perceived.shape, self.perceived.position,
                tuple(g.fingers) or "chosen", g.approach, g.grip_force or (self.load, o.friction), g.clearance,
-               self.gap, g.palm_offset, g.contact_angle_max, g.abduction, g.type)
+               self.gap, g.palm_offset, g.contact_angle_max, g.abduction, g.type, self.toward)
         self.plan: GraspPlan = plan() if plans is None else plans.get(key, plan)
         if self.plan.gap is not None:
             self.gap = self.plan.gap  # the palm on the object, chosen by the planner
