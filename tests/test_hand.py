@@ -552,6 +552,32 @@ def test_every_shipped_grasp_survives_the_perturbation_test(grasp_run) -> None:
         assert "pass" not in p[name] and np.isfinite(p[name]["displacement_m"])
 
 
+
+def test_a_trial_whose_object_comes_to_rest_ends_there_with_the_measures_of_its_whole_duration(
+        tmp_path: Path, monkeypatch) -> None:
+    """The hand's commands frozen and the push constant, a trial at rest stays so: ended where its
+    pose relative to the palm, extrapolated at its last REST_WINDOW's rate, would move less than
+    REST_MOVE and turn less than REST_TURN in the time left. The pinch's nine trials all come to
+    rest within their 1 s (``at_rest_s``), and each measure is the one the whole second gives (the
+    rule off) within REST_MOVE and REST_TURN, its verdict the same."""
+    import handsim.grasp.evaluation as evaluation
+
+    text = (ROOT / "scenarios" / "pinch_sphere.toml").read_text().replace('model = "../models', f'model = "{MODELS}')
+    path = tmp_path / "pinch.toml"
+    path.write_text(text + "\n[evaluation]\nshake = 0\n")
+    ended = run_scenario(path, tmp_path / "ended", show_progress=False).summary["metrics"]["perturbation"]
+    move, turn = evaluation.REST_MOVE, evaluation.REST_TURN
+    monkeypatch.setattr(evaluation, "REST_MOVE", 0.0)  # never at rest: every trial its whole second
+    whole = run_scenario(path, tmp_path / "whole", show_progress=False).summary["metrics"]["perturbation"]
+    assert set(ended) == set(whole) == {*evaluation.DIRECTIONS, *evaluation.TORQUES}
+    for name, r in ended.items():
+        w = whole[name]
+        assert w["at_rest_s"] is None and r["at_rest_s"] is not None and 0 < r["at_rest_s"] < 1.0, (name, r)
+        assert abs(r["displacement_m"] - w["displacement_m"]) <= move, (name, r, w)
+        assert abs(r["rotation_rad"] - w["rotation_rad"]) <= turn, (name, r, w)
+        assert abs(r["max_penetration_m"] - w["max_penetration_m"]) <= move, (name, r, w)
+        assert r["pass"] == w["pass"] and r["contact"] == w["contact"], (name, r, w)
+
 def test_a_grasp_that_only_holds_still_fails_the_perturbation_test(tmp_path: Path) -> None:
     """The cylinder wrap (its grip fixed at 2.5 N a finger) lifts and holds still, but pushed with
     a net 5 × its weight (gravity cancelled) it turns or slides out of the hand: not ok, and the

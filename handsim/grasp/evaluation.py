@@ -14,6 +14,13 @@ the push would be metres away by the trial's end). Beside them, reported but not
 ``shake_frequency`` Hz along each axis for the same duration, under gravity (``shake = 0``: no
 shake trials; ``torque_arm = 0``: no twists).
 
+A push or twist trial whose object has come to rest in the hand ends there: the hand's commands
+are frozen and the push constant, so a grasp at rest stays so, and its measures are final. At rest
+means that over the last ``REST_WINDOW`` s its pose relative to the palm moved so little that,
+kept up for the rest of the trial, it would add less than ``REST_MOVE`` and ``REST_TURN``;
+``at_rest_s`` says when (None: it ran its whole duration). A trial whose object has left the hand
+is not stepped on either. A shake's palm moves: it runs its whole duration.
+
 All the trials of all the simulations of a batch run together in one ``mujoco.batch.Batch``.
 """
 
@@ -30,12 +37,17 @@ from handsim.physics.batching import STATE, batch_of, start_from
 from handsim.physics.quat import quat_angle, quat_relative
 from handsim.physics.sensors import contact_addresses
 
-__all__ = ["DIRECTIONS", "TORQUES", "SHAKES", "perturb"]
+__all__ = ["DIRECTIONS", "TORQUES", "SHAKES", "REST_WINDOW", "REST_MOVE", "REST_TURN", "perturb"]
 
 DIRECTIONS: dict[str, tuple[float, float, float]] = {
     "+x": (1, 0, 0), "-x": (-1, 0, 0), "+y": (0, 1, 0), "-y": (0, -1, 0), "+z": (0, 0, 1), "-z": (0, 0, -1)}
 TORQUES: dict[str, tuple[float, float, float]] = {"twist_x": (1, 0, 0), "twist_y": (0, 1, 0), "twist_z": (0, 0, 1)}
 SHAKES: dict[str, int] = {"shake_x": 0, "shake_y": 1, "shake_z": 2}
+# A trial at rest (the module's docstring): what it may still move, extrapolated at the rate of its
+# last REST_WINDOW, is within these (0.5% of the default max_displacement, 20 mm; 0.7% of
+# max_rotation, 15°), so that ending it leaves its measures as they would be, to about that much.
+REST_WINDOW = 0.1  # [s]
+REST_MOVE, REST_TURN = 1e-4, float(np.radians(0.1))  # [m], [rad]
 
 
 def perturb(batch: Any, sims: Sequence[int], threads: int, check: Callable[[], None] | None = None) -> dict[int, dict[str, Any]]:
@@ -102,28 +114,45 @@ def perturb(batch: Any, sims: Sequence[int], threads: int, check: Callable[[], N
     # acceleration: metres in a second), so its measures stop where it left
     reach = np.array([ev[j].max_displacement for j in per])
     left = np.full(len(models), -1)  # the tick each trial's object left the hand (-1: never)
+    rested = np.full(len(models), -1)  # the tick each trial's object was found at rest (-1: never)
+    window = max(1, round(REST_WINDOW / dt))
+    past_rel = np.repeat(rel0[None], window + 1, axis=0)  # the last window's poses relative to the palm, a ring
+    past_q = np.repeat(q0[None], window + 1, axis=0)
     for k in range(1, n_ticks + 1):
         if check is not None:
             check()
+        stepping = (left < 0) & (rested < 0) & ~bad
+        if not stepping.any():
+            break
+        ids = None if stepping.all() else np.flatnonzero(stepping)
         for j in range(1, calls + 1):
             if calls > 1:  # a shake's palm follows its sine at every physics step, as an arm would
                 offset = amplitude * np.sin(2 * np.pi * frequency * ((k - 1) * dt + j * timestep))
                 mocap[shaking, 0, shake_axis[shaking]] = palm0[shaking, shake_axis[shaking]] + offset[shaking]
             try:
-                b.step(None, nstep=steps // calls,
+                b.step(ids, nstep=steps // calls,
                        stage=mujoco.mjtStage.mjSTAGE_VEL if j == calls else mujoco.mjtStage.mjSTAGE_NONE)
             except mujoco.batch.SimulationError as exc:
                 bad[list(exc.ids)] = True
         rel = xpos[:, ob] - xpos[:, pb]
         ok = np.isfinite(rel).all(axis=1)
         bad |= ~ok
-        on = left < 0  # still measured
+        on = stepping  # still measured: this tick stepped it
         disp = np.where(bad, np.inf, np.where(on, np.maximum(disp, np.linalg.norm(rel - rel0, axis=1)), disp))
         rot = np.where(bad, np.inf, np.where(on, np.maximum(rot, quat_angle(quat_relative(xquat[:, pb], xquat[:, ob]), q0)),
                                              rot))
         deep = np.where(bad, np.inf, np.where(on, np.maximum(deep, sensors.rigid_depth(sens)), deep))
         gone = on & ~bad & ~(sens[:, contact_adr] > 0).any(axis=1) & (disp > reach)
         left[gone] = k
+        q = quat_relative(xquat[:, pb], xquat[:, ob])
+        then = k % (window + 1)  # the ring's oldest: the pose window + 1 ticks ago
+        if k > window:
+            rate = (n_ticks - k) / (window + 1)  # the ticks still to come over those the ring spans
+            moved = np.linalg.norm(rel - past_rel[then], axis=1) * rate
+            turned = quat_angle(q, past_q[then]) * rate
+            still = on & ~gone & ~bad & ~shaking & (moved < REST_MOVE) & (turned < REST_TURN)
+            rested[still] = k
+        past_rel[then], past_q[then] = rel, q
     touching = (sens[:, contact_adr] > 0).any(axis=1) & ~bad & (left < 0)  # one that left touched none of it there
     out: dict[int, dict[str, Any]] = {}
     for j, i in enumerate(sims):
@@ -133,7 +162,8 @@ def perturb(batch: Any, sims: Sequence[int], threads: int, check: Callable[[], N
             r = j * len(trials) + t
             entry: dict[str, Any] = {"displacement_m": float(disp[r]), "rotation_rad": float(rot[r]),
                                      "max_penetration_m": float(deep[r]), "contact": bool(touching[r]),
-                                     "left_hand_s": float(left[r] * dt) if left[r] > 0 else None}
+                                     "left_hand_s": float(left[r] * dt) if left[r] > 0 else None,
+                                     "at_rest_s": float(rested[r] * dt) if rested[r] > 0 else None}
             if name in DIRECTIONS:
                 entry["net_force_n"] = applied[r, :3].tolist()
             elif name in TORQUES:
