@@ -10,6 +10,8 @@ and rows stay in DIR, so that each answer can be rerun and read row by row:
   unless it fixes ``[grasp] grip_force``), and at its own mass pushed and twisted with twice its
   weight (``[evaluation] perturbation_g = 2``). The answer is the heaviest mass held with every
   lighter one held too: a grasp that holds 0.8 kg but drops 0.6 kg is not called strong to 0.8.
+  Only the masses tried are known, and holding is not monotonic in the mass between them (the
+  shipped cylinder wrap holds 1.0 and 1.6 kg and drops 1.3 kg): the answer names the masses tried.
 - **sureness** (``DIR/sureness.toml``, ``DIR/sureness/``): ``draws`` variants whose planner is told
   the object's pose with noise (``noise``: σ of the position [m] and of the yaw [rad]; default
   issue 21's unseen conditions, 7 mm and 0.15 rad), each its own seed; the answer is how many held,
@@ -189,7 +191,9 @@ def lines(a: Assessment) -> list[str]:
         out.append(f"strength: not held at its own mass (the grip {s['grip']})")
     else:
         top = s["held_up_to_factor"]
-        out.append(f"strength: held at every mass up to {s['held_up_to_kg']:g} kg ({top:g} × its own; the grip {s['grip']})"
+        tried = ", ".join(f"{m:g}" for m in s["masses_kg"])
+        out.append(f"strength: held at each mass tried up to {s['held_up_to_kg']:g} kg ({top:g} × its own; tried {tried} kg, "
+                   f"none between; the grip {s['grip']})"
                    + ("" if s["first_not_held"] is None else
                       f"; at {s['first_not_held']['mass_kg']:g} kg: {s['first_not_held']['reasons'].split('; ')[0]}"))
         p = s["pushed_with_twice_its_weight"]
