@@ -577,6 +577,13 @@ def test_a_trial_whose_object_comes_to_rest_ends_there_with_the_measures_of_its_
         assert abs(r["rotation_rad"] - w["rotation_rad"]) <= turn, (name, r, w)
         assert abs(r["max_penetration_m"] - w["max_penetration_m"]) <= move, (name, r, w)
         assert r["pass"] == w["pass"] and r["contact"] == w["contact"], (name, r, w)
+    # nor is a trial called at rest at its last tick, where no time is left to extrapolate over: with
+    # the window as long as the trial but a tick, the last tick is the only one the rule could act on
+    monkeypatch.setattr(evaluation, "REST_MOVE", move)
+    monkeypatch.setattr(evaluation, "REST_WINDOW", 0.19)
+    path.write_text(text + "\n[evaluation]\nshake = 0\nduration = 0.2\n")
+    short = run_scenario(path, tmp_path / "short", show_progress=False).summary["metrics"]["perturbation"]
+    assert all(r["at_rest_s"] is None for r in short.values()), short
 
 def test_a_grasp_that_only_holds_still_fails_the_perturbation_test(tmp_path: Path) -> None:
     """The cylinder wrap (its grip fixed at 2.5 N a finger) lifts and holds still, but pushed with

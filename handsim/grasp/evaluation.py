@@ -146,7 +146,7 @@ def perturb(batch: Any, sims: Sequence[int], threads: int, check: Callable[[], N
         left[gone] = k
         q = quat_relative(xquat[:, pb], xquat[:, ob])
         then = k % (window + 1)  # the ring's oldest: the pose window + 1 ticks ago
-        if k > window:
+        if window < k < n_ticks:  # (at the last tick the trial ends anyway: not called at rest for that)
             rate = (n_ticks - k) / (window + 1)  # the ticks still to come over those the ring spans
             moved = np.linalg.norm(rel - past_rel[then], axis=1) * rate
             turned = quat_angle(q, past_q[then]) * rate
