@@ -29,7 +29,8 @@ smallest palm gap, then the largest margin (a pinch, whose object can roll betwe
 the stiffest pads along the surface instead of the smallest gap, the comment in ``at``); a palm
 off the object (above ``PALM_RISE``: a fingertip
 grasp) keeps tan φ ≤ μ / ``GRIP_SAFETY``, the grip's squeeze towards the palm held by friction with
-the grip's margin (the comment at ``rises``). A size the hand
+the grip's margin, and that squeeze with the perturbation test's push towards the palm on top of it
+(the comment at ``rises``). A size the hand
 cannot grasp (no candidate reaches every contact) is refused before the run.
 """
 
