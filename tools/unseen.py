@@ -9,7 +9,7 @@ the library (read from it), and prints how many each holds.
 The first set was written down, with its sizes, masses and frictions, before any of them was run;
 the first run found one rule missing (the dome, whose grip pressed it out of the hand, is refused
 now, naming why) and nothing was changed for the others. The second (``SECOND``) and the third
-(``THIRD``) were written down the same way on 2026-12-24, the fourth (``FOURTH``) on 2026-12-25:
+(``THIRD``) were written down the same way on 2026-12-24, the fourth (``FOURTH``) and the fifth (``FIFTH``) on 2026-12-25:
 what they found is in docs/objects.md.
 Each set prints its own table; ``--set N`` runs the N-th alone.
 """
@@ -308,6 +308,96 @@ def water_bottle() -> trimesh.Trimesh:
                     (0.014, 0.24), (0, 0.24)])
 
 
+def _lying(m: trimesh.Trimesh, axis: tuple[float, float, float] = (0.0, 1.0, 0.0)) -> trimesh.Trimesh:
+    """``m`` turned a quarter about ``axis`` and put on the table."""
+    m.apply_transform(trimesh.transformations.rotation_matrix(np.pi / 2, axis))
+    return m.apply_translation([0, 0, -m.bounds[0][2]])
+
+
+def dumbbell() -> trimesh.Trimesh:
+    """A 0.5 kg dumbbell lying: two 5.5 cm heads on a 2.6 cm bar, 15 cm long."""
+    bar = trimesh.creation.cylinder(radius=0.013, height=0.15, sections=48)
+    heads = [trimesh.creation.cylinder(radius=0.0275, height=0.035, sections=48).apply_translation([0, 0, z])
+             for z in (-0.0575, 0.0575)]
+    return _lying(bar.union(heads[0]).union(heads[1]))
+
+
+def flashlight() -> trimesh.Trimesh:
+    """A flashlight lying: a 2.6 cm body 11 cm long and a 4 cm head 3.5 cm long."""
+    return _lying(revolve([(0, 0), (0.013, 0), (0.013, 0.11), (0.02, 0.125), (0.02, 0.145), (0, 0.145)]))
+
+
+def glue_stick() -> trimesh.Trimesh:
+    """A glue stick standing: 2.5 cm across, 10 cm tall, its cap 2.7 cm."""
+    return revolve([(0, 0), (0.0125, 0), (0.0125, 0.07), (0.0135, 0.071), (0.0135, 0.1), (0, 0.1)])
+
+
+def padlock() -> trimesh.Trimesh:
+    """A padlock lying on its face: a 5 × 4 × 2 cm body and a shackle loop 3 cm wide (its hole 2 cm)."""
+    body = trimesh.creation.box(extents=[0.05, 0.04, 0.02]).apply_translation([0, 0, 0.01])
+    loop = trimesh.creation.torus(major_radius=0.0125, minor_radius=0.0035, major_sections=48, minor_sections=16)
+    loop.apply_translation([0.033, 0, 0.01])
+    return body.union(loop)
+
+
+def toy_cone() -> trimesh.Trimesh:
+    """A toy traffic cone standing: a 7 cm square base 6 mm thick under a cone 5.6 cm across and 10 cm tall."""
+    base = trimesh.creation.box(extents=[0.07, 0.07, 0.006]).apply_translation([0, 0, 0.003])
+    cone = revolve([(0, 0), (0.028, 0), (0.005, 0.094), (0, 0.094)]).apply_translation([0, 0, 0.006])
+    return base.union(cone)
+
+
+def hex_nut() -> trimesh.Trimesh:
+    """A large hexagonal nut lying flat: 4.6 cm across its corners, 2 cm thick, its hole 2 cm."""
+    outer = trimesh.creation.cylinder(radius=0.023, height=0.02, sections=6)
+    hole = trimesh.creation.cylinder(radius=0.01, height=0.03, sections=48)
+    return outer.difference(hole).apply_translation([0, 0, 0.01])
+
+
+def door_wedge() -> trimesh.Trimesh:
+    """A rubber door wedge lying on its long face: 13 cm long, 4 cm wide, 3 cm high at its back, one face upright."""
+    tri = np.array([[0.0, 0.0], [0.13, 0.0], [0.0, 0.03]])  # (x, z)
+    verts = np.array([[x, y, z] for y in (-0.02, 0.02) for x, z in tri])
+    return trimesh.convex.convex_hull(verts).apply_translation([-0.04, 0, 0])
+
+
+def tetrahedron() -> trimesh.Trimesh:
+    """A wooden tetrahedron on a face: 6 cm edges."""
+    a = 0.06
+    verts = np.array([[0, 0, 0], [a, 0, 0], [a / 2, a * np.sqrt(3) / 2, 0],
+                      [a / 2, a * np.sqrt(3) / 6, a * np.sqrt(2 / 3)]])
+    return trimesh.convex.convex_hull(verts).apply_translation([-a / 2, -a * np.sqrt(3) / 6, 0])
+
+
+def mug_lying() -> trimesh.Trimesh:
+    """The library's kind of mug knocked over: on its side, 8.2 cm across, 9.5 cm long, its handle up."""
+    from tools.objects import mug
+
+    m = mug()
+    m.apply_transform(trimesh.transformations.rotation_matrix(-np.pi / 2, [0, 1, 0]))  # its rim towards -x, the handle up
+    return m.apply_translation([0, 0, -m.bounds[0][2]])
+
+
+def pencil_case() -> trimesh.Trimesh:
+    """A square pencil case lying: 20 × 5 × 5 cm, its edges rounded 5 mm."""
+    return _rounded_box((0.20, 0.05, 0.05), 0.005)
+
+
+def baby_bottle() -> trimesh.Trimesh:
+    """A baby bottle standing: 6.4 cm across, a 5.5 cm collar and a teat, 17 cm tall."""
+    return revolve([(0, 0), (0.03, 0), (0.032, 0.004), (0.032, 0.12), (0.0275, 0.125), (0.0275, 0.14),
+                    (0.012, 0.15), (0.008, 0.165), (0.004, 0.17), (0, 0.17)])
+
+
+def pump_bottle() -> trimesh.Trimesh:
+    """A soap pump bottle standing: a 7 × 4.5 cm body with rounded edges, 14 cm tall, a pump head 4 cm
+    long reaching 2 cm past its side, 19 cm in all."""
+    body = _rounded_box((0.07, 0.045, 0.14), 0.012)
+    stem = trimesh.creation.cylinder(radius=0.008, height=0.035, sections=32).apply_translation([0, 0, 0.155])
+    head = trimesh.creation.box(extents=[0.045, 0.018, 0.015]).apply_translation([0.015, 0, 0.18])
+    return body.union(stem).union(head)
+
+
 #: written down before any was run
 OBJECTS = [
     LibraryObject("pear", pear, 0.18, 0.7), LibraryObject("lemon", lemon, 0.10, 0.7),
@@ -389,11 +479,32 @@ FOURTH = [
     LibraryObject("water_bottle", water_bottle, 1.05, 0.6),
 ]
 
+
+#: the fifth set, written down 2026-12-25 (the twenty-fourth session) before any was run: a bar
+#: between two heads, a body with a wider head lying, a thin stick standing, a body with a loop, a
+#: cone on a square base, a nut with its hole, a wedge with one upright face, a tetrahedron, a mug
+#: knocked over, a long square case lying, a bottle with a teat, a pump bottle whose head overhangs.
+FIFTH = [
+    LibraryObject("dumbbell", dumbbell, 0.5, 0.7),
+    LibraryObject("flashlight", flashlight, 0.12, 0.5),
+    LibraryObject("glue_stick", glue_stick, 0.04, 0.5),
+    LibraryObject("padlock", padlock, 0.2, 0.4),
+    LibraryObject("toy_cone", toy_cone, 0.06, 0.7),
+    LibraryObject("hex_nut", hex_nut, 0.2, 0.4),
+    LibraryObject("door_wedge", door_wedge, 0.08, 0.9),
+    LibraryObject("tetrahedron", tetrahedron, 0.05, 0.6),
+    LibraryObject("mug_lying", mug_lying, 0.32, 0.6),
+    LibraryObject("pencil_case", pencil_case, 0.15, 0.6),
+    LibraryObject("baby_bottle", baby_bottle, 0.25, 0.5),
+    LibraryObject("pump_bottle", pump_bottle, 0.35, 0.5),
+]
+
 SETS = [("The first set (fourteen everyday things)", OBJECTS),
         ("The second set (YCB-sized stand-ins, flat things, a stemmed glass)", SECOND),
         ("The third set (a scan's bumps, cones, capsules, blobs, overhangs, an open scan)", THIRD),
         ("The fourth set (a lump, a waist, prisms, a can lying, a tape roll, a dish, a toy car, a 1 kg bottle)",
-         FOURTH)]
+         FOURTH),
+        ("The fifth set (a dumbbell, a flashlight, a padlock, a cone, a nut, a wedge, a mug knocked over, ...)", FIFTH)]
 
 
 def reason(exc: ScenarioError) -> str:
@@ -463,7 +574,7 @@ def _draws(obj: LibraryObject, sweep: Sweep, out: Path) -> tuple[int, list[str]]
 
 
 def main(argv: list[str]) -> int:
-    """``[--conditions] [--set N] [OUT]``: every set, or the N-th (1 to 4), once each or under the conditions."""
+    """``[--conditions] [--set N] [OUT]``: every set, or the N-th (1 to 5), once each or under the conditions."""
     argv = list(argv)
     code = checked(argv, __doc__, "tools.unseen", "python -m tools.unseen [--conditions] [--set N] [OUT]",
                    ("--conditions", "--set"))
