@@ -552,7 +552,6 @@ def test_every_shipped_grasp_survives_the_perturbation_test(grasp_run) -> None:
         assert "pass" not in p[name] and np.isfinite(p[name]["displacement_m"])
 
 
-
 def test_a_trial_whose_object_comes_to_rest_ends_there_with_the_measures_of_its_whole_duration(
         tmp_path: Path, monkeypatch) -> None:
     """The hand's commands frozen and the push constant, a trial at rest stays so: ended where its
@@ -584,6 +583,7 @@ def test_a_trial_whose_object_comes_to_rest_ends_there_with_the_measures_of_its_
     path.write_text(text + "\n[evaluation]\nshake = 0\nduration = 0.2\n")
     short = run_scenario(path, tmp_path / "short", show_progress=False).summary["metrics"]["perturbation"]
     assert all(r["at_rest_s"] is None for r in short.values()), short
+
 
 def test_a_grasp_that_only_holds_still_fails_the_perturbation_test(tmp_path: Path) -> None:
     """The cylinder wrap (its grip fixed at 2.5 N a finger) lifts and holds still, but pushed with

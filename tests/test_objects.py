@@ -434,7 +434,6 @@ def test_a_fingertip_grasp_below_the_equator_squeezes_no_harder_than_friction_ho
         assert np.tan(plan.contact_angle) > 0.5 / GRIP_SAFETY, "lower contacts where friction allows them"
 
 
-
 def test_a_cage_squeezes_and_a_push_towards_the_palm_come_together_within_frictions_margin(tmp_path: Path) -> None:
     """Below the equator friction carries the grip's squeeze towards the palm and the perturbation
     test's push that way (its weight, gravity cancelled) at once: μ Σ N cos φ ≥ GRIP_SAFETY (Σ N
@@ -452,7 +451,7 @@ def test_a_cage_squeezes_and_a_push_towards_the_palm_come_together_within_fricti
         v = GraspVariant(load_scenario(path))
         pressing = [fp.force for fp in v.plan.fingers.values() if not fp.balancing]
         assert v.plan.gap is None and v.plan.approach.name == "top", "a fingertip grasp from above"
-        return v.plan.contact_angle, 2.0 * float(np.sum(pressing)), v.obj.mass * 9.81
+        return v.plan.contact_angle, 2.0 * float(np.sum(pressing)), v.obj.mass * float(np.linalg.norm(v.sim.model.opt.gravity))
 
     def margin(phi: float, total: float, push: float) -> float:  # friction over what it must carry, / GRIP_SAFETY
         return 0.535 * total * np.cos(phi) / (GRIP_SAFETY * (total * np.sin(phi) + push))
@@ -463,6 +462,7 @@ def test_a_cage_squeezes_and_a_push_towards_the_palm_come_together_within_fricti
     phi0, _, _ = planned(False)
     assert np.tan(phi0) <= 0.535 / GRIP_SAFETY and phi0 > phi
     assert margin(phi0, total, weight) < 1.0, "that bound, at the same grip, leaves too little for the push"
+
 
 def _twist_ratio(plan, obj) -> float:  # type: ignore[no-untyped-def]
     """The planned normal forces' twist about the palm's normal over what friction resists (each
@@ -697,7 +697,6 @@ def test_a_stable_pose_turns_the_object_down_by_its_least_tilt_keeping_the_files
     assert np.isclose(np.arccos((np.trace(pose[:3, :3]) - 1) / 2), 0.4, atol=1e-9)
 
 
-
 def test_a_stable_pose_on_a_slope_is_let_down_to_where_the_object_rests_and_it_rests_there(tmp_path: Path) -> None:
     """A lumpy potato (tools.unseen's, 20,480 faces): trimesh's most probable stable pose is a facet
     on a slope that keeps falling (a tilt of ``SETTLE_STEP`` lowers its centre of mass by 9 µm, past 1 µm; left alone
@@ -726,14 +725,13 @@ def test_a_stable_pose_on_a_slope_is_let_down_to_where_the_object_rests_and_it_r
     for step in np.radians([0.05, 0.5, 2.0]):
         assert lowest_tilt(d, step) >= float((hull @ d).max()) - 1e-12, np.degrees(step)
     mesh.export(tmp_path / "potato.stl")
-    (tmp_path / "potato.toml").write_text(
-        f'[scenario]\nkind = "grasp"\nmodel = "{ROOT / "models" / "hand" / "scene_grasp.xml"}"\n\n'
-        f'[object]\nshape = "mesh"\nmesh = "potato.stl"\nmass = 0.2\nfriction = 0.6\nrest = "stable"\n')
-    GraspVariant(load_scenario(tmp_path / "potato.toml"))  # the rest check would raise NotAtRest
+    scenario = _minimal(tmp_path / "potato.toml", "potato.stl", 0.2, 'friction = 0.6\nrest = "stable"\n')
+    GraspVariant(load_scenario(scenario))  # the rest check would raise NotAtRest
     block = trimesh.creation.box(extents=(0.03, 0.05, 0.02))
     bt, bp = trimesh.poses.compute_stable_poses(block, n_samples=1)
     bd = _down(bt[most_probable(bt, bp)])
     assert np.array_equal(settled_down(block, bd), bd)
+
 
 def test_a_contact_on_a_decomposed_object_where_it_was_told_implies_no_offset() -> None:
     """The hand's contacts and their normals are those of the surface MuJoCo collides (a decomposed

@@ -35,9 +35,16 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def pear() -> trimesh.Trimesh:
     """A pear standing: 6.2 cm across, 9 cm tall, narrowing to its neck."""
-    t = np.linspace(0, np.pi, 48)
-    z = 0.045 * (1 - np.cos(t))
-    r = 0.033 * np.sin(t) * (1 - 0.45 * np.clip((z - 0.03) / 0.06, 0, 1))
+    return _necked(0.045, 0.033, 0.45, 0.03, 0.06, 48)
+
+
+def _necked(half_height: float, radius: float, narrowing: float, from_z: float, over: float,
+            samples: int) -> trimesh.Trimesh:
+    """A fruit standing: a body of revolution ``2 half_height`` tall and ``2 radius`` across (a
+    sine profile), narrowed by ``narrowing`` of its radius over ``over`` [m] from ``from_z`` up."""
+    t = np.linspace(0, np.pi, samples)
+    z = half_height * (1 - np.cos(t))
+    r = radius * np.sin(t) * (1 - narrowing * np.clip((z - from_z) / over, 0, 1))
     return revolve([(0.0, 0.0)] + [(float(a), float(b)) for a, b in zip(r[1:-1], z[1:-1])] + [(0.0, float(z[-1]))])
 
 
@@ -128,9 +135,7 @@ def _rounded_box(extents: tuple[float, float, float], radius: float) -> trimesh.
 
 def _lying_rod(radius: float, length: float, sections: int) -> trimesh.Trimesh:
     """A rod of ``sections`` sides lying along x on the table."""
-    m = trimesh.creation.cylinder(radius=radius, height=length, sections=sections)
-    m.apply_transform(trimesh.transformations.rotation_matrix(np.pi / 2, [0, 1, 0]))
-    return m.apply_translation([0, 0, -m.bounds[0][2]])
+    return _lying(trimesh.creation.cylinder(radius=radius, height=length, sections=sections))
 
 
 def _standing_can(radius: float, height: float) -> trimesh.Trimesh:
@@ -152,12 +157,16 @@ def wine_glass() -> trimesh.Trimesh:
 
 def _noisy_ball(radius: float, noise: float, seed: int) -> trimesh.Trimesh:
     """A ball whose surface is displaced radially by smooth noise of ±``noise`` [m]: a scan's bumps."""
-    m = trimesh.creation.icosphere(subdivisions=5, radius=1.0)
-    rng = np.random.default_rng(seed)
-    k = rng.normal(size=(6, 3))
-    bumps = np.sin(m.vertices @ k.T * 3.0).sum(axis=1) / 6.0
+    m, bumps = _bumps(seed)
     m.vertices *= (radius + noise * bumps)[:, None]
     return m.apply_translation([0, 0, -m.bounds[0][2]])
+
+
+def _bumps(seed: int) -> tuple[trimesh.Trimesh, np.ndarray]:
+    """A unit sphere of 20,480 faces and a smooth noise field on its vertices, within ±1."""
+    m = trimesh.creation.icosphere(subdivisions=5, radius=1.0)
+    k = np.random.default_rng(seed).normal(size=(6, 3))
+    return m, np.sin(m.vertices @ k.T * 3.0).sum(axis=1) / 6.0
 
 
 def _ellipsoid(a: float, b: float, c: float) -> trimesh.Trimesh:
@@ -184,9 +193,7 @@ def lightbulb() -> trimesh.Trimesh:
     globe = [(float(0.03 * np.sin(a)), float(0.075 - 0.03 * np.cos(a))) for a in t]
     profile = [(0, 0), (0.0105, 0), (0.0135, 0.004), (0.0135, 0.03), (0.016, 0.045)]
     profile += [(r, z) for r, z in globe if z > 0.05] + [(0, 0.105)]
-    m = revolve(profile)
-    m.apply_transform(trimesh.transformations.rotation_matrix(np.pi / 2, [0, 1, 0]))
-    return m.apply_translation([0, 0, -m.bounds[0][2]])
+    return _lying(revolve(profile))
 
 
 def bear_toy() -> trimesh.Trimesh:
@@ -229,10 +236,7 @@ def coffee_cup_scan() -> trimesh.Trimesh:
 def _noisy_ellipsoid(a: float, b: float, c: float, noise: float, seed: int) -> trimesh.Trimesh:
     """An ellipsoid of semi-axes ``a``, ``b``, ``c`` [m] whose surface is displaced by smooth noise of
     about ±``noise`` [m] along its radius: a tuber's lumps."""
-    m = trimesh.creation.icosphere(subdivisions=5, radius=1.0)
-    rng = np.random.default_rng(seed)
-    k = rng.normal(size=(6, 3))
-    bumps = np.sin(m.vertices @ k.T * 3.0).sum(axis=1) / 6.0
+    m, bumps = _bumps(seed)
     m.vertices *= (1 + noise / c * bumps)[:, None]
     m.apply_scale([a, b, c])
     return m.apply_translation([0, 0, -m.bounds[0][2]])
@@ -240,10 +244,7 @@ def _noisy_ellipsoid(a: float, b: float, c: float, noise: float, seed: int) -> t
 
 def avocado() -> trimesh.Trimesh:
     """An avocado: 10 cm long, 7 cm across its base, narrowing to 4.4 cm at its neck (it rests in its stable pose)."""
-    t = np.linspace(0, np.pi, 40)
-    z = 0.05 * (1 - np.cos(t))
-    r = 0.035 * np.sin(t) * (1 - 0.38 * np.clip((z - 0.045) / 0.055, 0, 1))
-    return revolve([(0.0, 0.0)] + [(float(a), float(b)) for a, b in zip(r[1:-1], z[1:-1])] + [(0.0, float(z[-1]))])
+    return _necked(0.05, 0.035, 0.38, 0.045, 0.055, 40)
 
 
 def chess_king() -> trimesh.Trimesh:

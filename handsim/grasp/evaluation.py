@@ -138,13 +138,12 @@ def perturb(batch: Any, sims: Sequence[int], threads: int, check: Callable[[], N
         ok = np.isfinite(rel).all(axis=1)
         bad |= ~ok
         on = stepping  # still measured: this tick stepped it
+        q = quat_relative(xquat[:, pb], xquat[:, ob])
         disp = np.where(bad, np.inf, np.where(on, np.maximum(disp, np.linalg.norm(rel - rel0, axis=1)), disp))
-        rot = np.where(bad, np.inf, np.where(on, np.maximum(rot, quat_angle(quat_relative(xquat[:, pb], xquat[:, ob]), q0)),
-                                             rot))
+        rot = np.where(bad, np.inf, np.where(on, np.maximum(rot, quat_angle(q, q0)), rot))
         deep = np.where(bad, np.inf, np.where(on, np.maximum(deep, sensors.rigid_depth(sens)), deep))
         gone = on & ~bad & ~(sens[:, contact_adr] > 0).any(axis=1) & (disp > reach)
         left[gone] = k
-        q = quat_relative(xquat[:, pb], xquat[:, ob])
         then = k % (window + 1)  # the ring's oldest: the pose window + 1 ticks ago
         if window < k < n_ticks:  # (at the last tick the trial ends anyway: not called at rest for that)
             rate = (n_ticks - k) / (window + 1)  # the ticks still to come over those the ring spans

@@ -173,8 +173,8 @@ class GraspVariant:
         told = self.perceived.mass  # the planner's: [perception] mass_error
         self.load = told * (g_abs * (1 + push + twist) + accel)  # [N]
         self.expected_load = told * (g_abs + accel)  # [N] what the lift itself brings: the weight, the acceleration
-        self.torque = told * g_abs * push * ev.torque_arm  # [N m] the twist trials' torque, resisted about every axis
         self.toward = told * g_abs * push  # [N] the push towards the palm (gravity cancelled), on top of a cage's squeeze
+        self.torque = self.toward * ev.torque_arm  # [N m] the twist trials' torque, resisted about every axis
 
         self.gap = self._gap(g, str(scenario.path))
         # type "auto" with the planner choosing the fingers and the palm's height (the default gap):
