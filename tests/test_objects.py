@@ -464,6 +464,69 @@ def test_a_cage_squeezes_and_a_push_towards_the_palm_come_together_within_fricti
     assert margin(phi0, total, weight) < 1.0, "that bound, at the same grip, leaves too little for the push"
 
 
+def test_a_tapered_surface_leans_the_grip_along_the_fingers_planes_and_a_grip_from_the_load_carries_that_too(
+        tmp_path: Path) -> None:
+    """A pad presses along the surface's own normal, which on a taper leans out of the finger's plane
+    (the planner's sections see only its part in the plane): a frustum 6 → 4.4 cm across over 10 cm,
+    taken from the side, is pushed towards its wide end by sin α of the grip, every pad alike
+    (α its half angle; exact on the mesh's facets to 1%). The grip from the load is raised so that
+    friction carries the load and that lean with GRIP_SAFETY to spare, μ 2 n G = GRIP_SAFETY
+    (load + s G); on a cylinder of the same size the leans are nothing and the grip is
+    ``grip_for_load``'s to the bit."""
+    from handsim.grasp.grip import GRIP_SAFETY, grip_for_load
+    from handsim.grasp.planner import squeeze_off_plane
+
+    frustum = trimesh.creation.revolve(np.array([[0, 0], [0.030, 0], [0.022, 0.10], [0, 0.10]]), sections=64)
+    frustum.export(tmp_path / "frustum.stl")
+    cylinder = trimesh.creation.cylinder(radius=0.026, height=0.10, sections=64).apply_translation([0, 0, 0.05])
+    cylinder.export(tmp_path / "cylinder.stl")
+    for name, alpha in (("frustum", np.arctan(0.008 / 0.10)), ("cylinder", 0.0)):
+        v = GraspVariant(load_scenario(_minimal(tmp_path / f"{name}.toml", f"{name}.stl", 0.15, "friction = 0.7\n")))
+        plan = v.plan
+        assert plan.approach.name == "side", "an upright object of this size is taken from the side"
+        total = sum(fp.force for fp in plan.fingers.values())
+        lean = squeeze_off_plane(plan, v.perceived, plan.approach)
+        pressing = sum(not fp.balancing for fp in plan.fingers.values())
+        grip = float(np.mean([fp.force for fp in plan.fingers.values() if not fp.balancing]))
+        if alpha:
+            assert lean == pytest.approx(np.sin(alpha) * total, rel=0.01)
+            assert grip > grip_for_load(v.load, 0.7, pressing)
+            assert 0.7 * 2 * pressing * grip == pytest.approx(GRIP_SAFETY * (v.load + lean), rel=1e-6)
+        else:
+            assert lean <= 1e-9 * total
+            assert grip == grip_for_load(v.load, 0.7, pressing)
+
+
+def test_a_palm_that_would_bear_only_beyond_the_fingers_is_kept_off_the_object(tmp_path: Path) -> None:
+    """The palm on the object bears on what comes within PALM_RISE of it, and that must lie between
+    the fingers' planes, where their grip balances its push: a cylinder on a square base 7 mm
+    wider than it (a toy cone's, which turned 15.9° in the lift and fell with its palm on the
+    base) is taken with the palm off it, a plain cylinder with the palm on it (an enveloping
+    grasp); planned on the object regardless, it is refused with that reason."""
+    from handsim.grasp.approach import TurnedObject, approaches, floor
+    from handsim.grasp.phases import PALM_ON
+    from handsim.grasp.planner import plan_grasp, table_top
+
+    base = trimesh.creation.box((0.07, 0.07, 0.006)).apply_translation([0, 0, 0.003])
+    body = trimesh.creation.cylinder(radius=0.026, height=0.09, sections=64).apply_translation([0, 0, 0.051])
+    base.union(body).export(tmp_path / "based.stl")
+    body.apply_translation([0, 0, -0.006]).export(tmp_path / "plain.stl")
+    gaps = {}
+    for name in ("based", "plain"):
+        v = GraspVariant(load_scenario(_minimal(tmp_path / f"{name}.toml", f"{name}.stl", 0.1, "friction = 0.7\n")))
+        assert v.plan.approach.name == "side"
+        gaps[name] = v.plan.gap
+    assert gaps == {"based": None, "plain": PALM_ON}, gaps
+    v = GraspVariant(load_scenario(tmp_path / "based.toml"))
+    sim, obj, g = v.sim, v.perceived, v.config.grasp
+    side = next(a for a in approaches(obj, "side"))
+    mujoco.mj_resetData(sim.model, sim.data)  # the hand at its model pose, as the planner reads it
+    mujoco.mj_forward(sim.model, sim.data)
+    with pytest.raises(ScenarioError, match="bear only beyond the fingers' planes"):
+        plan_grasp(sim, TurnedObject(obj, side.rotation), list(v.plan.fingers), 1.0, g.clearance, PALM_ON, g.palm_offset,
+                   g.contact_angle_max, "based", floor=floor(side, obj.centre, table_top(sim)))
+
+
 def _twist_ratio(plan, obj) -> float:  # type: ignore[no-untyped-def]
     """The planned normal forces' twist about the palm's normal over what friction resists (each
     contact's μ F at its lever about the axis through the centre of mass)."""

@@ -37,7 +37,9 @@ cannot grasp (no candidate reaches every contact) is refused before the run.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import mujoco
@@ -46,9 +48,10 @@ import numpy as np
 from handsim.curves import paper_curve
 from handsim.errors import ScenarioError
 from handsim.grasp.approach import Approach, TurnedObject, approaches, floor, to_world
-from handsim.grasp.grip import GRIP_MAX, GRIP_SAFETY, grip_for_load
+from handsim.grasp.grip import GRIP_MAX, GRIP_MIN, GRIP_SAFETY, grip_for_load
 from handsim.grasp.phases import PALM_ON, PALM_RISE
 from handsim.objects.body import GraspObject
+from handsim.objects.geometry import surface_normal
 from handsim.objects.scene import TORSION
 from handsim.objects.shapes import Section
 from handsim.physics.hand import stiffness_along, tip_compliance
@@ -72,6 +75,8 @@ SQUARE_HIGHER = (0.5, 0.7)  # sin |φ| of the contacts tried above the friction 
 SHIFT_STEP, SHIFT_MAX = 0.002, 0.08  # [m] the palm's shifts across the fingers tried to set every pad on a part as
 # wide as it (at most the hand's width)
 PHI_STEPS = 7  # contact angles searched from contact_angle_max down to 0 (every 1/6 of it)
+PALM_PROBE = 0.005  # [m] the planes probing where the palm bears are this far apart at most (a fingertip's width)
+X_AXIS = np.array([1.0, 0.0, 0.0])
 
 
 @dataclass(frozen=True)
@@ -530,6 +535,9 @@ def _refusal(why: Refusals, grip_force: float, friction: float, height: float, p
                 f"(it stands {height * 1e3:.0f} mm tall, its middle {height / 2 * 1e3:.0f} mm up; a pad of {pad * 1e3:.1f} mm "
                 f"radius kept {TABLE_CLEARANCE * 1e3:.0f} mm above the table touches a vertical side no lower than "
                 f"{low * 1e3:.0f} mm up)")
+    if reason == "palm":
+        return ("the palm on it would bear only beyond the fingers' planes (on a part wider than where they hold it), "
+                "a lever about their line: the palm off it, a fingertip grasp ([grasp] gap above 4 mm)")
     if reason == "path":
         return "no approach path of the fingertips passes clear of it (it is too large for the open hand)"
     if reason == "missed":
@@ -654,6 +662,16 @@ def plan_grasp(sim: Simulation, obj: GraspObject | TurnedObject, fingers: list[s
         raise MissedPlanes(f"{source}: [object] {what} is missed by the plane of finger(s) "
                             f"{', '.join(missed)} (at y = {ys} m; the object spans y {centre[1] - half_y:.3g} .. "
                             f"{centre[1] + half_y:.3g} m across the fingers): a larger object, or fewer [grasp] fingers")
+    # The palm on the object (a gap within PALM_RISE) bears on what comes within PALM_RISE of it: that
+    # must reach between the fingers' planes (along the palm, across them), where the grip balances
+    # the palm's push. A palm that bears only beyond them (a toy cone's square base, 7 mm wider than
+    # the cone, under a side grasp of the cone) pushes on a lever about the fingers' line: the cone
+    # turned 15.9° in the lift and fell, where the same grasp with its palm off the object held.
+    # Probed by the object's sections by planes along x across the fingers' span, PALM_PROBE apart.
+    planes_y = origin0[idx, 1] + (palm_y - palm0[1])
+    probes = np.linspace(planes_y.min(), planes_y.max(), int(np.ceil(np.ptp(planes_y) / PALM_PROBE)) + 1)
+    tops = [sec.top for y in probes if (sec := obj.section(np.array([centre[0], y, centre[2]]), X_AXIS)) is not None]
+    bears_between = bool(tops) and max(tops) >= top - PALM_RISE
     order = sorted(zip(idx, fingers), key=lambda kf: sides[kf[1]] != majority)  # majority first
     majors = [(k, f) for k, f in order if sides[f] == majority]
     minors = [(k, f) for k, f in order if sides[f] != majority]
@@ -854,6 +872,9 @@ def plan_grasp(sim: Simulation, obj: GraspObject | TurnedObject, fingers: list[s
         for g in gaps:
             if g > PALM_RISE and squeezed_up(phi):  # the grip would squeeze it up off the contacts (above)
                 continue
+            if g <= PALM_RISE and not bears_between:  # the palm would bear on it beyond the fingers (above)
+                why.add("palm")
+                continue
             found = []
             for dx in np.linspace(-palm_offset, palm_offset, 13):
                 placed = contacts_at(float(dx), float(g), phi)
@@ -1006,29 +1027,47 @@ def plan_chosen(sim: Simulation, obj: GraspObject, fingers: list[str] | None, ap
     for fs in sets:
         first_of.setdefault(pressing[tuple(fs)], fs)
     wraps = [fs for n, fs in first_of.items() if n >= GRASP_TYPES["wrap"][0]] if envelop_first else []
+    def planned(a: Approach, view: GraspObject | TurnedObject, fl: Floor, fs: list[str], grip: float,
+                palm_gap: tuple[float, float]) -> GraspPlan:
+        return to_world(plan_grasp(sim, view, fs, grip, clearance, palm_gap, palm_offset, phi_max, source, converge,
+                                   floor=fl, toward=toward), a, obj.centre)
+
+    def off_plane(plan: GraspPlan, fs: list[str], grip: float, again: Callable[[float], GraspPlan]) -> GraspPlan:
+        """A grip from the load raised for its squeeze along the planes' normal (``squeeze_off_plane``),
+        planned ``again`` at the grip it needs; refused where no grip carries it."""
+        if grip_force:
+            return plan
+        need = grip_with_squeeze(load, obj.friction, pressing[tuple(fs)],
+                                 squeeze_off_plane(plan, obj, plan.approach) / grip)
+        if math.isinf(need):
+            raise SqueezedOut(f"{source}: [object] its surface slopes along the fingers' planes' normal where "
+                              f"{', '.join(fs)} would touch it: their squeeze along it would take more than friction "
+                              f"carries at mu {obj.friction:g}, whatever the grip")
+        return again(need) if need > grip * (1 + 1e-9) else plan
+
     for a in approaches(obj, approach):
         view = obj if a.name == "top" and a.yaw == 0 else TurnedObject(obj, a.rotation)
         fl = floor(a, obj.centre, table_top(sim))
         tried.append(f"{'from above' if a.name == 'top' else 'from the side'} at yaw {np.degrees(a.yaw):.0f}°")
+
         for fs in wraps:  # the palm on the object, as a person takes what fills the hand: a power grasp
             try:
-                plan = plan_grasp(sim, view, fs, grips[tuple(fs)], clearance, PALM_ON, palm_offset, phi_max, source,
-                                  converge, floor=fl, toward=toward)
-                return to_world(dataclasses.replace(plan, gap=PALM_ON), a, obj.centre)
+                plan = planned(a, view, fl, fs, grips[tuple(fs)], PALM_ON)
+                plan = off_plane(plan, fs, grips[tuple(fs)], functools.partial(planned, a, view, fl, fs, palm_gap=PALM_ON))
+                return dataclasses.replace(plan, gap=PALM_ON)
             except ScenarioError:
                 pass  # a preference, not a refusal: the fingertip grasps' reasons are the ones said
         for fs in sets:
             try:
-                plan = to_world(plan_grasp(sim, view, fs, grips[tuple(fs)], clearance, gap, palm_offset, phi_max, source,
-                                           converge, floor=fl, toward=toward), a, obj.centre)
+                again = functools.partial(planned, a, view, fl, fs, palm_gap=gap)
                 grip = grips[tuple(fs)]
+                plan = again(grip)
                 if not grip_force and torque > 0 and grip < GRIP_MAX:  # a grip from the load: the twists too
                     resists = twist_capacity(plan, obj)
                     if resists < GRIP_SAFETY * torque:
                         grip = min(GRIP_MAX, grip * GRIP_SAFETY * torque / max(resists, 1e-12))
-                        plan = to_world(plan_grasp(sim, view, fs, grip, clearance, gap, palm_offset, phi_max, source,
-                                                   converge, floor=fl, toward=toward), a, obj.centre)
-                return plan
+                        plan = again(grip)
+                return off_plane(plan, fs, grip, again)
             except MissedPlanes as exc:
                 missed = missed or exc
             except SqueezedOut as exc:
@@ -1044,6 +1083,38 @@ def plan_chosen(sim: Simulation, obj: GraspObject, fingers: list[str] | None, ap
     else:
         also = ", nor with fewer fingers (the thumb and every run of side-by-side fingers)"
     raise ScenarioError(f"{first} (approached {tried[0]}{also}; also tried: {', '.join(tried[1:]) or 'nothing else'})")
+
+
+def squeeze_off_plane(plan: GraspPlan, obj: GraspObject, approach: Approach) -> float:
+    """[N] The net push of the plan's grip along its fingers' planes' normal: each pad presses
+    along the surface's own normal at its contact (``surface_normal``, on the object's mesh),
+    where the planner, working in each finger's plane, saw only that normal's part in the plane.
+    On a tapered surface (a cone, a tumbler taken from the side, a bottle's shoulder) every pad's
+    push leans the same way, towards the wider end, and friction must carry it beside the load;
+    round an object the planes cut off its centre (a sphere's) the leans oppose and cancel."""
+    up = approach.rotation[:, 2]  # every finger's plane stands upright in the plan frame: it holds its z
+    net = np.zeros(3)
+    for fp in plan.fingers.values():
+        across = np.cross(fp.normal_world, up)
+        across /= max(float(np.linalg.norm(across)), 1e-12)  # the finger's plane's normal
+        true = surface_normal(obj.triangles, fp.contact_world, fp.normal_world)
+        net += fp.force * float(true @ across) * across  # the pad pushes along -true: the sign cancels in the norm
+    return float(np.linalg.norm(net))
+
+
+def grip_with_squeeze(load: float, friction: float, pressing: int, squeeze_per_newton: float) -> float:
+    """The grip from the load (``grip_for_load``) when the grip also pushes the object by
+    ``squeeze_per_newton`` [N/N] of its own force along the planes' normal (``squeeze_off_plane``
+    over the grip): friction, μ × the normal forces (twice the pressing side's), carries the load
+    and that push with ``GRIP_SAFETY`` to spare, μ 2 n G ≥ GRIP_SAFETY (load + s G), within
+    ``GRIP_MIN`` .. ``GRIP_MAX`` as ``grip_for_load`` (s = 0: its grip to the bit); inf where no
+    grip does (the push grows with the grip as fast as friction's reach)."""
+    if not friction > 0:
+        return grip_for_load(load, friction, pressing)
+    spare = 2.0 * friction * max(1, pressing) - GRIP_SAFETY * squeeze_per_newton
+    if spare <= 0:
+        return math.inf
+    return float(np.clip(GRIP_SAFETY * load / spare, GRIP_MIN, GRIP_MAX))
 
 
 def twist_capacity(plan: GraspPlan, obj: GraspObject) -> float:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -96,6 +97,12 @@ class GraspObject:
         if key not in cache:
             cache[key] = self.shape.section(self.centre, self.yaw, point, u)
         return cache[key]
+
+    @functools.cached_property
+    def triangles(self) -> np.ndarray:
+        """(T, 3, 3) its mesh's triangles resting on the table [m] (the surface its sections cut)."""
+        v, f = self.shape.world(self.centre, self.yaw)
+        return v[f]
 
     def turn_from_contact(self, point: np.ndarray, normal: np.ndarray, offset: np.ndarray | None = None) -> float:
         """How far the object is turned about the vertical from this (perceived) one, from one

@@ -10,7 +10,7 @@ import numpy as np
 
 CREASE = np.radians(30.0)  # boundary segments meeting at less than this are one smooth curve (smoothing groups)
 
-__all__ = ["Section", "MeshSection", "plane_section", "surface_match", "closest_on_triangles", "distances",
+__all__ = ["Section", "MeshSection", "plane_section", "surface_match", "surface_normal", "closest_on_triangles", "distances",
            "revolution_twist", "closest_points", "face_normals"]
 
 
@@ -32,6 +32,9 @@ class Section:
         raise NotImplementedError
 
     def outside(self, sz: np.ndarray, margin: float) -> np.ndarray:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def distance(self, sz: np.ndarray) -> tuple[np.ndarray, np.ndarray]:  # pragma: no cover - abstract
         raise NotImplementedError
 
 
@@ -112,7 +115,12 @@ class MeshSection(Section):
         return result
 
     def _outside(self, sz: np.ndarray, margin: float) -> np.ndarray:
-        p = sz[:, None, :]  # (M, 1, 2)
+        dist, inside = self.distance(sz)
+        return ~inside & (dist >= margin)
+
+    def distance(self, sz: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(M,) each point's (M, 2) distance from the boundary [m], and (M,) whether it lies inside."""
+        p = np.asarray(sz, dtype=float)[:, None, :]  # (M, 1, 2)
         a, e = self._a[None], self._d[None]  # (1, S, 2)
         ee = np.maximum(np.einsum("...i,...i->...", e, e), 1e-30)
         w = np.clip(np.einsum("...i,...i->...", p - a, e) / ee, 0.0, 1.0)
@@ -125,7 +133,7 @@ class MeshSection(Section):
         with np.errstate(divide="ignore", invalid="ignore"):
             x_at = x0 + (py - y0) * (x1 - x0) / (y1 - y0)
         crossings = np.count_nonzero(straddles & (x_at > px), axis=1)
-        return (crossings % 2 == 0) & (dist >= margin)
+        return dist, crossings % 2 == 1
 
 
 def plane_section(vertices: np.ndarray, faces: np.ndarray, origin: np.ndarray, u: np.ndarray) -> MeshSection | None:
@@ -198,14 +206,29 @@ def surface_match(vertices: np.ndarray, faces: np.ndarray, point: np.ndarray, no
     to the contact, scored by its distance from the contact (``SIGMA_POINT``) and the face's normal
     from the sensed one (``SIGMA_NORMAL``). On a sphere the point whose normal is the sensed one;
     on a cylinder the same around the axis and the nearest along it; on a box's face the nearest."""
+    tri = vertices[faces]
+    q, _ = _matched(tri, point, normal)
+    return q
+
+
+def surface_normal(tris: np.ndarray, point: np.ndarray, normal: np.ndarray) -> np.ndarray:
+    """(3,) the outward unit normal of the face of the triangles (T, 3, 3) that best explains a
+    contact at ``point`` (3,) with roughly the outward normal ``normal`` (3,), as ``surface_match``
+    scores them: the surface's own normal there, in 3D (where a plane's section gives only the
+    normal's part in the plane)."""
+    _, n = _matched(tris, point, normal)
+    return n
+
+
+def _matched(tri: np.ndarray, point: np.ndarray, normal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     p = np.asarray(point, dtype=float)
     m = np.asarray(normal, dtype=float)
     m = m / np.linalg.norm(m)
-    tri = vertices[faces]
     fn = face_normals(tri)
     q = _closest_points(tri, p)  # (F, 3)
     cost = np.einsum("fi,fi->f", q - p, q - p) / SIGMA_POINT**2 + np.einsum("fi,fi->f", fn - m, fn - m) / SIGMA_NORMAL**2
-    return q[int(np.argmin(cost))]
+    k = int(np.argmin(cost))
+    return q[k], fn[k]
 
 
 def face_normals(tris: np.ndarray) -> np.ndarray:
