@@ -94,7 +94,6 @@ class TurnedObject:
         self.footprint = (float(hi[0] - lo[0]) / 2, float(hi[1] - lo[1]) / 2)
         self._sections: dict[tuple[float, ...], Section | None] = {}
         self.radial = revolution_twist(self._v, self._faces, self.centre) <= RADIAL_TWIST
-        self.triangles = self._v[self._faces]  # (T, 3, 3) in the plan frame [m]
 
     def section(self, point: np.ndarray, u: np.ndarray) -> Section | None:
         u = np.asarray(u, dtype=float)

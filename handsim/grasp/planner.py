@@ -1027,6 +1027,7 @@ def plan_chosen(sim: Simulation, obj: GraspObject, fingers: list[str] | None, ap
     for fs in sets:
         first_of.setdefault(pressing[tuple(fs)], fs)
     wraps = [fs for n, fs in first_of.items() if n >= GRASP_TYPES["wrap"][0]] if envelop_first else []
+
     def planned(a: Approach, view: GraspObject | TurnedObject, fl: Floor, fs: list[str], grip: float,
                 palm_gap: tuple[float, float]) -> GraspPlan:
         return to_world(plan_grasp(sim, view, fs, grip, clearance, palm_gap, palm_offset, phi_max, source, converge,
@@ -1049,7 +1050,6 @@ def plan_chosen(sim: Simulation, obj: GraspObject, fingers: list[str] | None, ap
         view = obj if a.name == "top" and a.yaw == 0 else TurnedObject(obj, a.rotation)
         fl = floor(a, obj.centre, table_top(sim))
         tried.append(f"{'from above' if a.name == 'top' else 'from the side'} at yaw {np.degrees(a.yaw):.0f}°")
-
         for fs in wraps:  # the palm on the object, as a person takes what fills the hand: a power grasp
             try:
                 plan = planned(a, view, fl, fs, grips[tuple(fs)], PALM_ON)

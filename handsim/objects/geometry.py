@@ -10,8 +10,8 @@ import numpy as np
 
 CREASE = np.radians(30.0)  # boundary segments meeting at less than this are one smooth curve (smoothing groups)
 
-__all__ = ["Section", "MeshSection", "plane_section", "surface_match", "surface_normal", "closest_on_triangles", "distances",
-           "revolution_twist", "closest_points", "face_normals"]
+__all__ = ["Section", "MeshSection", "plane_section", "surface_match", "surface_normal", "closest_on_triangles",
+           "distances", "revolution_twist", "closest_points", "face_normals"]
 
 
 class Section:
@@ -32,9 +32,6 @@ class Section:
         raise NotImplementedError
 
     def outside(self, sz: np.ndarray, margin: float) -> np.ndarray:  # pragma: no cover - abstract
-        raise NotImplementedError
-
-    def distance(self, sz: np.ndarray) -> tuple[np.ndarray, np.ndarray]:  # pragma: no cover - abstract
         raise NotImplementedError
 
 
@@ -115,12 +112,7 @@ class MeshSection(Section):
         return result
 
     def _outside(self, sz: np.ndarray, margin: float) -> np.ndarray:
-        dist, inside = self.distance(sz)
-        return ~inside & (dist >= margin)
-
-    def distance(self, sz: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(M,) each point's (M, 2) distance from the boundary [m], and (M,) whether it lies inside."""
-        p = np.asarray(sz, dtype=float)[:, None, :]  # (M, 1, 2)
+        p = sz[:, None, :]  # (M, 1, 2)
         a, e = self._a[None], self._d[None]  # (1, S, 2)
         ee = np.maximum(np.einsum("...i,...i->...", e, e), 1e-30)
         w = np.clip(np.einsum("...i,...i->...", p - a, e) / ee, 0.0, 1.0)
@@ -133,7 +125,7 @@ class MeshSection(Section):
         with np.errstate(divide="ignore", invalid="ignore"):
             x_at = x0 + (py - y0) * (x1 - x0) / (y1 - y0)
         crossings = np.count_nonzero(straddles & (x_at > px), axis=1)
-        return dist, crossings % 2 == 1
+        return (crossings % 2 == 0) & (dist >= margin)
 
 
 def plane_section(vertices: np.ndarray, faces: np.ndarray, origin: np.ndarray, u: np.ndarray) -> MeshSection | None:
@@ -206,8 +198,7 @@ def surface_match(vertices: np.ndarray, faces: np.ndarray, point: np.ndarray, no
     to the contact, scored by its distance from the contact (``SIGMA_POINT``) and the face's normal
     from the sensed one (``SIGMA_NORMAL``). On a sphere the point whose normal is the sensed one;
     on a cylinder the same around the axis and the nearest along it; on a box's face the nearest."""
-    tri = vertices[faces]
-    q, _ = _matched(tri, point, normal)
+    q, _ = _matched(vertices[faces], point, normal)
     return q
 
 
@@ -221,6 +212,7 @@ def surface_normal(tris: np.ndarray, point: np.ndarray, normal: np.ndarray) -> n
 
 
 def _matched(tri: np.ndarray, point: np.ndarray, normal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The point and the unit normal of the face of ``tri`` (T, 3, 3) that best explains the contact."""
     p = np.asarray(point, dtype=float)
     m = np.asarray(normal, dtype=float)
     m = m / np.linalg.norm(m)
