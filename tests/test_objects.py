@@ -527,6 +527,41 @@ def test_a_palm_that_would_bear_only_beyond_the_fingers_is_kept_off_the_object(t
                    g.contact_angle_max, "based", floor=floor(side, obj.centre, table_top(sim)))
 
 
+def test_no_plan_sets_two_fingers_into_each_other_with_their_pads_touching(tmp_path: Path) -> None:
+    """With every pad just touching its contact (the exact IK of the pad's centre, in the hand at
+    the planned palm and plane angles), no two of the plan's fingers' links overlap: a chess king
+    (tools.unseen's, at its conditions' draw 1: scale 0.94, 41 g, μ 0.54, the pose told with noise)
+    was planned with its thumb 6.4 mm into its index round the neck, and they pressed each other
+    with 7.3 N; a placement no hand can take is now refused and the next one taken."""
+    from ik.exact import solve_point
+    from tools.unseen import FOURTH
+
+    next(o for o in FOURTH if o.name == "chess_king").build().export(tmp_path / "chess_king.stl")
+    path = tmp_path / "king.toml"
+    path.write_text(f'[scenario]\nkind = "grasp"\nmodel = "{ROOT / "models/hand/scene_grasp.xml"}"\nseed = 669626\n'
+                    '[object]\nshape = "mesh"\nmesh = "chess_king.stl"\nfriction = 0.535362\nmass = 0.041208\n'
+                    'scale = 0.940914\n[perception]\nnoise = [0.007, 0.15]\n')
+    v = GraspVariant(load_scenario(path))
+    plan, sim = v.plan, v.sim
+    m, d = sim.model, sim.data
+    v.reset_to_start()  # the planned plane angles, the palm turned for the approach
+    d.qpos[v._palm_qadr:v._palm_qadr + 3] = plan.palm
+    mujoco.mj_kinematics(m, d)
+    origin, rot = sim.plane_frames()
+    pose = v.open.copy()
+    for i, f in enumerate(sim.finger_names):
+        if f in plan.fingers:
+            fp = plan.fingers[f]
+            pad = (fp.contact_world + fp.normal_world * sim.hand.tip_radius[i] - origin[i]) @ rot[i]
+            t1, t2, _, err, reachable = solve_point(sim.hand.fingers[i], float(pad[0]), float(pad[1]))
+            assert reachable and err < 1e-6, f
+            pose[i] = (t1, t2)
+    sim.set_pose(pose)
+    mujoco.mj_kinematics(m, d)
+    rows = [sim.finger_names.index(f) for f in plan.fingers]
+    assert sim.hand.finger_gap(m, d, 0.01, rows) >= 0.0
+
+
 def _twist_ratio(plan, obj) -> float:  # type: ignore[no-untyped-def]
     """The planned normal forces' twist about the palm's normal over what friction resists (each
     contact's μ F at its lever about the axis through the centre of mass)."""

@@ -315,6 +315,7 @@ class _Contact:
     r_tip: float
     floor: Floor
     stiffness: float  # [N/m] the servo-held tip's along the surface at the squeeze pose (``stiffness_along``)
+    at_touch: np.ndarray  # (2,) (θ1, θ2) [rad] with the pad just touching
 
 
 def _section_to_frame(origin: np.ndarray, u: np.ndarray, s0: float, sz: np.ndarray) -> np.ndarray:
@@ -415,7 +416,7 @@ def _finger_contact(finger: Finger, origin: np.ndarray, rot: np.ndarray, t: _Tou
     margin = min(_margin(finger, ends.theta[0]), _margin(finger, ends.theta[1]))
     stiffness = stiffness_along(tip_compliance(finger, ends.theta[1], kp), n_plane)
     return _Contact(finger, origin, rot, t.u, t.section, t.side, _section_to_frame(origin, t.u, t.s0, t.p[None])[0],
-                    t.normal_world, pre, sq, ends, margin, force, r_tip, floor, stiffness)
+                    t.normal_world, pre, sq, ends, margin, force, r_tip, floor, stiffness, at_touch)
 
 
 def _finger_path(c: _Contact, why: Refusals, clearance: float = 0.0) -> FingerPlan | None:
@@ -538,6 +539,8 @@ def _refusal(why: Refusals, grip_force: float, friction: float, height: float, p
     if reason == "palm":
         return ("the palm on it would bear only beyond the fingers' planes (on a part wider than where they hold it), "
                 "a lever about their line: the palm off it, a fingertip grasp ([grasp] gap above 4 mm)")
+    if reason == "crossed":
+        return "wherever the fingertips reach it, two fingers would overlap, each pad touching it"
     if reason == "path":
         return "no approach path of the fingertips passes clear of it (it is too large for the open hand)"
     if reason == "missed":
@@ -806,10 +809,30 @@ def plan_grasp(sim: Simulation, obj: GraspObject | TurnedObject, fingers: list[s
             return None
         return palm, psi, contacts, margin
 
+    posed = mujoco.MjData(sim.model)  # the hand at a candidate's touch, for its fingers' gap (``crossed``)
+    posed.qpos[:] = sim.data.qpos
+    turning = hand.plane_joints >= 0
+    active = [k for k, _ in zip(idx, fingers)]
+
+    def crossed(palm: np.ndarray, psi: np.ndarray, contacts: dict[str, _Contact]) -> bool:
+        """Whether two of the fingers' links overlap with every pad just touching its contact: a
+        placement no hand can take (a chess king's thumb and index, planned 6.4 mm into each other
+        round its neck, pressed each other with 7–20 N)."""
+        posed.qpos[hand.palm_qpos:hand.palm_qpos + 3] = palm
+        posed.qpos[sim.model.jnt_qposadr[hand.plane_joints[turning]]] = psi[turning]
+        for k, f in zip(idx, fingers):
+            t = contacts[f].at_touch
+            posed.qpos[hand.qpos[k]] = (t[0], t[1], hand.couplings[k] * t[1])
+        mujoco.mj_kinematics(sim.model, posed)
+        return hand.finger_gap(sim.model, posed, 0.0, active) < 0.0
+
     def with_paths(placed: Placed, phi: float) -> GraspPlan | None:
         """The plan of those contacts with every finger's approach path; None (counted) where a
-        finger has none."""
+        finger has none, or where the fingers would overlap at their touch."""
         palm, psi, contacts, margin = placed
+        if crossed(palm, psi, contacts):
+            why.add("crossed")
+            return None
         plans: dict[str, FingerPlan] = {}
         for f, c in contacts.items():
             fp = _finger_path(c, why, clearance)

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import copy
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import mujoco
@@ -286,14 +287,17 @@ class HandModel:
             listed = ", ".join(repr(n) for n in self.finger_names)
             raise ScenarioError(f"{self.source}: no finger {finger!r}; fingers are: {listed}") from None
 
-    def finger_gap(self, model: mujoco.MjModel, data: mujoco.MjData, cutoff: float = 0.01) -> float:
+    def finger_gap(self, model: mujoco.MjModel, data: mujoco.MjData, cutoff: float = 0.01,
+                   fingers: Sequence[int] | None = None) -> float:
         """[m] The least distance between two different fingers' links at ``data``'s pose (its
         kinematics computed by the caller): negative where they overlap; ``cutoff`` where every
-        pair is farther apart than that (MuJoCo's ``mj_geomDistance`` on their colliding geoms)."""
+        pair is farther apart than that (MuJoCo's ``mj_geomDistance`` on their colliding geoms).
+        ``fingers``: the rows of the fingers measured (None: all)."""
         geoms = self.link_geoms
+        rows = list(range(len(geoms))) if fingers is None else list(fingers)
         least = cutoff
-        for a in range(len(geoms)):
-            for b in range(a + 1, len(geoms)):
+        for i, a in enumerate(rows):
+            for b in rows[i + 1:]:
                 for ga in geoms[a]:
                     for gb in geoms[b]:
                         least = min(least, float(mujoco.mj_geomDistance(model, data, ga, gb, cutoff, None)))
