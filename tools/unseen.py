@@ -9,7 +9,8 @@ the library (read from it), and prints how many each holds.
 The first set was written down, with its sizes, masses and frictions, before any of them was run;
 the first run found one rule missing (the dome, whose grip pressed it out of the hand, is refused
 now, naming why) and nothing was changed for the others. The second (``SECOND``) and the third
-(``THIRD``) were written down the same way on 2026-12-24, the fourth (``FOURTH``) and the fifth (``FIFTH``) on 2026-12-25:
+(``THIRD``) were written down the same way on 2026-12-24, the fourth (``FOURTH``), the fifth (``FIFTH``) and the
+sixth (``SIXTH``) on 2026-12-25:
 what they found is in docs/objects.md.
 Each set prints its own table; ``--set N`` runs the N-th alone.
 """
@@ -398,6 +399,54 @@ def pump_bottle() -> trimesh.Trimesh:
     head = trimesh.creation.box(extents=[0.045, 0.018, 0.015]).apply_translation([0.015, 0, 0.18])
     return body.union(stem).union(head)
 
+def beer_bottle() -> trimesh.Trimesh:
+    """A 330 ml beer bottle standing: 6 cm across, its shoulder from 13 cm to a 2.6 cm neck, 23 cm tall."""
+    return revolve([(0, 0), (0.029, 0), (0.03, 0.004), (0.03, 0.13), (0.024, 0.155), (0.013, 0.18),
+                    (0.013, 0.225), (0.0145, 0.23), (0, 0.23)])
+
+
+def spray_can() -> trimesh.Trimesh:
+    """An aerosol can standing: 5.3 cm across, 15.5 cm to its domed top, a 4 cm cap, 19 cm in all."""
+    return revolve([(0, 0), (0.026, 0), (0.0265, 0.003), (0.0265, 0.155), (0.022, 0.162), (0.02, 0.163),
+                    (0.02, 0.19), (0, 0.19)])
+
+
+def pepper_grinder() -> trimesh.Trimesh:
+    """A wooden pepper grinder standing: 5 cm across at its foot, 4 cm under its top, 15 cm tall, a knob."""
+    return revolve([(0, 0), (0.025, 0), (0.025, 0.01), (0.02, 0.13), (0.022, 0.135), (0.022, 0.142),
+                    (0.008, 0.145), (0.008, 0.155), (0, 0.155)])
+
+
+def cupcake() -> trimesh.Trimesh:
+    """A cupcake: a paper case 5 cm across at its foot and 6.5 cm at its rim, 4 cm tall, under a 3 cm dome."""
+    t = np.linspace(0, np.pi / 2, 10)[1:]
+    dome = [(float(0.034 * np.cos(a)), float(0.04 + 0.03 * np.sin(a))) for a in t[:-1]]
+    return revolve([(0, 0), (0.025, 0), (0.0325, 0.04), (0.034, 0.04), *dome, (0, 0.07)])
+
+
+def espresso_cup() -> trimesh.Trimesh:
+    """An espresso cup standing: 6 cm across, 5.5 cm tall, its walls 4 mm, a handle loop 2.6 cm high."""
+    cup = revolve([(0, 0), (0.026, 0), (0.03, 0.01), (0.03, 0.055), (0.026, 0.055), (0.026, 0.014), (0, 0.01)])
+    handle = trimesh.creation.torus(major_radius=0.011, minor_radius=0.003, major_sections=48, minor_sections=16)
+    handle.apply_transform(trimesh.transformations.rotation_matrix(np.pi / 2, [1, 0, 0]))
+    return cup.union(handle.apply_translation([0.038, 0, 0.032]))
+
+
+def flower_pot() -> trimesh.Trimesh:
+    """An empty terracotta pot: 6 cm across at its foot, 8 cm at its rim, 7 cm tall, its walls 6 mm."""
+    return revolve([(0, 0), (0.03, 0), (0.04, 0.07), (0.034, 0.07), (0.025, 0.008), (0, 0.008)])
+
+
+def toothpaste_tube() -> trimesh.Trimesh:
+    """A toothpaste tube lying: 3.6 cm round at its cap, flattening to a 5 × 0.6 cm crimp, 18 cm long."""
+    rings = []
+    for s in np.linspace(0, 1, 13):
+        a, b = 0.018 + s * (0.025 - 0.018), 0.018 + s * (0.003 - 0.018)  # half width, half height
+        t = np.linspace(0, 2 * np.pi, 48, endpoint=False)
+        rings.append(np.c_[np.full_like(t, 0.18 * s), a * np.cos(t), b * np.sin(t)])
+    m = trimesh.convex.convex_hull(np.concatenate(rings))
+    return m.apply_translation([-0.09, 0, -m.bounds[0][2]])
+
 
 #: written down before any was run
 OBJECTS = [
@@ -500,12 +549,34 @@ FIFTH = [
     LibraryObject("pump_bottle", pump_bottle, 0.35, 0.5),
 ]
 
+
+#: the sixth set, written down 2026-12-25 (the twenty-fifth session) before any was run, after that
+#: session's rules (a taper's lean, the palm's bearing, the fingers' overlap): a bottle with a long
+#: neck, a smooth heavy ball of low friction, a can with a cap, a tapered grinder with a knob, a
+#: cupcake wider at its rim under a dome, a small cup with a handle, a rounded block, a flat block
+#: lying, a lumpy pepper, an open pot wider at its rim, a tube flattening to a crimp, a thin stick.
+SIXTH = [
+    LibraryObject("beer_bottle", beer_bottle, 0.55, 0.5),
+    LibraryObject("billiard_ball", lambda: _ball(0.0286), 0.17, 0.3),
+    LibraryObject("spray_can", spray_can, 0.30, 0.4),
+    LibraryObject("pepper_grinder", pepper_grinder, 0.15, 0.6),
+    LibraryObject("cupcake", cupcake, 0.06, 0.6),
+    LibraryObject("espresso_cup", espresso_cup, 0.10, 0.5),
+    LibraryObject("tape_measure", lambda: _rounded_box((0.07, 0.07, 0.035), 0.008), 0.20, 0.6),
+    LibraryObject("power_bank", lambda: _rounded_box((0.09, 0.06, 0.022), 0.005), 0.20, 0.5),
+    LibraryObject("bell_pepper", lambda: _noisy_ball(0.04, 0.004, 11), 0.15, 0.6, rest="stable"),
+    LibraryObject("flower_pot", flower_pot, 0.30, 0.7),
+    LibraryObject("toothpaste_tube", toothpaste_tube, 0.12, 0.5),
+    LibraryObject("lipstick", lambda: _standing_can(0.01, 0.075), 0.03, 0.4),
+]
+
 SETS = [("The first set (fourteen everyday things)", OBJECTS),
         ("The second set (YCB-sized stand-ins, flat things, a stemmed glass)", SECOND),
         ("The third set (a scan's bumps, cones, capsules, blobs, overhangs, an open scan)", THIRD),
         ("The fourth set (a lump, a waist, prisms, a can lying, a tape roll, a dish, a toy car, a 1 kg bottle)",
          FOURTH),
-        ("The fifth set (a dumbbell, a flashlight, a padlock, a cone, a nut, a wedge, a mug knocked over, ...)", FIFTH)]
+        ("The fifth set (a dumbbell, a flashlight, a padlock, a cone, a nut, a wedge, a mug knocked over, ...)", FIFTH),
+        ("The sixth set (a beer bottle, a billiard ball, a spray can, a grinder, a cupcake, an espresso cup, ...)", SIXTH)]
 
 
 def reason(exc: ScenarioError) -> str:
@@ -575,7 +646,7 @@ def _draws(obj: LibraryObject, sweep: Sweep, out: Path) -> tuple[int, list[str]]
 
 
 def main(argv: list[str]) -> int:
-    """``[--conditions] [--set N] [OUT]``: every set, or the N-th (1 to 5), once each or under the conditions."""
+    """``[--conditions] [--set N] [OUT]``: every set, or the N-th (1 to 6), once each or under the conditions."""
     argv = list(argv)
     code = checked(argv, __doc__, "tools.unseen", "python -m tools.unseen [--conditions] [--set N] [OUT]",
                    ("--conditions", "--set"))
