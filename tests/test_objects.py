@@ -485,7 +485,7 @@ def test_a_tapered_surface_leans_the_grip_along_the_fingers_planes_and_a_grip_fr
         plan = v.plan
         assert plan.approach.name == "side", "an upright object of this size is taken from the side"
         total = sum(fp.force for fp in plan.fingers.values())
-        lean = squeeze_off_plane(plan, v.perceived, plan.approach)
+        lean = squeeze_off_plane(plan, v.perceived)
         pressing = sum(not fp.balancing for fp in plan.fingers.values())
         grip = float(np.mean([fp.force for fp in plan.fingers.values() if not fp.balancing]))
         if alpha:

@@ -178,16 +178,11 @@ def _apart(sim: Simulation, psi0: np.ndarray, psi: np.ndarray, steps: int = 8) -
     Bisected over the scale; ``psi0`` itself where even a small turn closes them."""
     if np.array_equal(psi, psi0):
         return psi
-    hand, m = sim.hand, sim.model
-    d = mujoco.MjData(m)
-    d.qpos[:] = sim.data.qpos
-    has = hand.plane_joints >= 0
-    adr = m.jnt_qposadr[hand.plane_joints[has]]
+    d = _scratch(sim)
 
     def gap(scale: float) -> float:
-        d.qpos[adr] = (psi0 + scale * (psi - psi0))[has]
-        mujoco.mj_kinematics(m, d)
-        return hand.finger_gap(m, d)
+        _pose(sim, d, psi0 + scale * (psi - psi0))
+        return sim.hand.finger_gap(sim.model, d)
 
     if gap(1.0) >= 0.0:
         return psi
@@ -196,6 +191,29 @@ def _apart(sim: Simulation, psi0: np.ndarray, psi: np.ndarray, steps: int = 8) -
         mid = 0.5 * (lo + hi)
         lo, hi = (mid, hi) if gap(mid) >= 0.0 else (lo, mid)
     return psi0 + lo * (psi - psi0)
+
+
+def _scratch(sim: Simulation) -> mujoco.MjData:
+    """A data of ``sim``'s model at its current state, to pose the hand in without touching ``sim``."""
+    d = mujoco.MjData(sim.model)
+    d.qpos[:] = sim.data.qpos
+    return d
+
+
+def _pose(sim: Simulation, d: mujoco.MjData, psi: np.ndarray, palm: np.ndarray | None = None,
+          rows: list[int] | None = None, theta: np.ndarray | None = None) -> None:
+    """Pose the hand in ``d`` and compute its kinematics: every plane joint at ``psi`` (F,) [rad],
+    the palm at ``palm`` (3,) [m] (None: where it is), the fingers ``rows`` at ``theta`` (R, 2)
+    (θ1, θ2) [rad], the DIP coupled to the PIP."""
+    hand = sim.hand
+    turning = hand.plane_joints >= 0
+    d.qpos[sim.model.jnt_qposadr[hand.plane_joints[turning]]] = psi[turning]
+    if palm is not None:
+        d.qpos[hand.palm_qpos:hand.palm_qpos + 3] = palm
+    if rows:
+        t = np.asarray(theta, dtype=float)
+        d.qpos[hand.qpos[rows]] = np.column_stack([t, hand.couplings[rows] * t[:, 1]])
+    mujoco.mj_kinematics(sim.model, d)
 
 
 def plane_joints(sim: Simulation) -> list[_PlaneJoint]:
@@ -671,10 +689,12 @@ def plan_grasp(sim: Simulation, obj: GraspObject | TurnedObject, fingers: list[s
     # the cone, under a side grasp of the cone) pushes on a lever about the fingers' line: the cone
     # turned 15.9° in the lift and fell, where the same grasp with its palm off the object held.
     # Probed by the object's sections by planes along x across the fingers' span, PALM_PROBE apart.
-    planes_y = origin0[idx, 1] + (palm_y - palm0[1])
-    probes = np.linspace(planes_y.min(), planes_y.max(), int(np.ceil(np.ptp(planes_y) / PALM_PROBE)) + 1)
-    tops = [sec.top for y in probes if (sec := obj.section(np.array([centre[0], y, centre[2]]), X_AXIS)) is not None]
-    bears_between = bool(tops) and max(tops) >= top - PALM_RISE
+    bears_between = True
+    if gap[0] <= PALM_RISE:  # a palm that may be planned on it
+        planes_y = origin0[idx, 1] + (palm_y - palm0[1])
+        probes = np.linspace(planes_y.min(), planes_y.max(), int(np.ceil(np.ptp(planes_y) / PALM_PROBE)) + 1)
+        tops = [sec.top for y in probes if (sec := obj.section(np.array([centre[0], y, centre[2]]), X_AXIS)) is not None]
+        bears_between = bool(tops) and max(tops) >= top - PALM_RISE
     order = sorted(zip(idx, fingers), key=lambda kf: sides[kf[1]] != majority)  # majority first
     majors = [(k, f) for k, f in order if sides[f] == majority]
     minors = [(k, f) for k, f in order if sides[f] != majority]
@@ -809,22 +829,14 @@ def plan_grasp(sim: Simulation, obj: GraspObject | TurnedObject, fingers: list[s
             return None
         return palm, psi, contacts, margin
 
-    posed = mujoco.MjData(sim.model)  # the hand at a candidate's touch, for its fingers' gap (``crossed``)
-    posed.qpos[:] = sim.data.qpos
-    turning = hand.plane_joints >= 0
-    active = [k for k, _ in zip(idx, fingers)]
+    posed = _scratch(sim)  # the hand at a candidate's touch, for its fingers' gap (``crossed``)
 
     def crossed(palm: np.ndarray, psi: np.ndarray, contacts: dict[str, _Contact]) -> bool:
         """Whether two of the fingers' links overlap with every pad just touching its contact: a
         placement no hand can take (a chess king's thumb and index, planned 6.4 mm into each other
         round its neck, pressed each other with 7–20 N)."""
-        posed.qpos[hand.palm_qpos:hand.palm_qpos + 3] = palm
-        posed.qpos[sim.model.jnt_qposadr[hand.plane_joints[turning]]] = psi[turning]
-        for k, f in zip(idx, fingers):
-            t = contacts[f].at_touch
-            posed.qpos[hand.qpos[k]] = (t[0], t[1], hand.couplings[k] * t[1])
-        mujoco.mj_kinematics(sim.model, posed)
-        return hand.finger_gap(sim.model, posed, 0.0, active) < 0.0
+        _pose(sim, posed, psi, palm, idx, np.array([contacts[f].at_touch for f in fingers]))
+        return hand.finger_gap(sim.model, posed, 0.0, idx) < 0.0
 
     def with_paths(placed: Placed, phi: float) -> GraspPlan | None:
         """The plan of those contacts with every finger's approach path; None (counted) where a
@@ -1062,7 +1074,7 @@ def plan_chosen(sim: Simulation, obj: GraspObject, fingers: list[str] | None, ap
         if grip_force:
             return plan
         need = grip_with_squeeze(load, obj.friction, pressing[tuple(fs)],
-                                 squeeze_off_plane(plan, obj, plan.approach) / grip)
+                                 squeeze_off_plane(plan, obj) / grip)
         if math.isinf(need):
             raise SqueezedOut(f"{source}: [object] its surface slopes along the fingers' planes' normal where "
                               f"{', '.join(fs)} would touch it: their squeeze along it would take more than friction "
@@ -1108,14 +1120,14 @@ def plan_chosen(sim: Simulation, obj: GraspObject, fingers: list[str] | None, ap
     raise ScenarioError(f"{first} (approached {tried[0]}{also}; also tried: {', '.join(tried[1:]) or 'nothing else'})")
 
 
-def squeeze_off_plane(plan: GraspPlan, obj: GraspObject, approach: Approach) -> float:
+def squeeze_off_plane(plan: GraspPlan, obj: GraspObject) -> float:
     """[N] The net push of the plan's grip along its fingers' planes' normal: each pad presses
     along the surface's own normal at its contact (``surface_normal``, on the object's mesh),
     where the planner, working in each finger's plane, saw only that normal's part in the plane.
     On a tapered surface (a cone, a tumbler taken from the side, a bottle's shoulder) every pad's
     push leans the same way, towards the wider end, and friction must carry it beside the load;
     round an object the planes cut off its centre (a sphere's) the leans oppose and cancel."""
-    up = approach.rotation[:, 2]  # every finger's plane stands upright in the plan frame: it holds its z
+    up = plan.approach.rotation[:, 2]  # every finger's plane stands upright in the plan frame: it holds its z
     net = np.zeros(3)
     for fp in plan.fingers.values():
         across = np.cross(fp.normal_world, up)
