@@ -268,6 +268,58 @@ def test_a_gltf_file_stands_up_its_own_way_and_an_stl_as_its_coordinates_say(tmp
     assert lying.mesh().extents[1] == pytest.approx(0.2, rel=1e-6) and not any("glTF" in n for n in lying.mended)
 
 
+
+def _exported(tmp_path: Path, how: str) -> Path:
+    """A 5 × 4 × 6 cm box written as a user's exporter might write it (``how``)."""
+    box = trimesh.creation.box(extents=[0.05, 0.04, 0.06])
+    if how == "glb scaled by its node":  # a CAD model in centimetres under a node scaling it to metres
+        scene = trimesh.Scene()
+        scene.add_geometry(trimesh.creation.box(extents=[5.0, 4.0, 6.0]), transform=np.diag([0.01, 0.01, 0.01, 1.0]))
+        path = tmp_path / "box.glb"
+        scene.export(path)
+        return path
+    if how == "obj of quads":
+        path = tmp_path / "box.obj"
+        path.write_text("v 0 0 0\nv 0.05 0 0\nv 0.05 0.04 0\nv 0 0.04 0\nv 0 0 0.06\nv 0.05 0 0.06\nv 0.05 0.04 0.06\n"
+                        "v 0 0.04 0.06\nf 1 4 3 2\nf 5 6 7 8\nf 1 2 6 5\nf 2 3 7 6\nf 3 4 8 7\nf 4 1 5 8\n")
+        return path
+    if how == "off":
+        path = tmp_path / "box.off"
+    elif how == "far from its origin":  # a scan in its scanner's frame, a kilometre off
+        box.apply_translation([1000.0, -500.0, 200.0])
+        path = tmp_path / "far.stl"
+    else:  # "a name with a space and umlauts"
+        path = tmp_path / "küche tasse.stl"
+    box.export(path)
+    return path
+
+
+@pytest.mark.parametrize("how", ["glb scaled by its node", "obj of quads", "off", "far from its origin",
+                                 "a name with a space and umlauts"])
+def test_a_mesh_exported_as_users_exporters_write_it_is_read_as_the_object_it_is(tmp_path: Path, how: str) -> None:
+    """The same 5 × 4 × 6 cm box, as exporters write it: a glTF scene whose node scales a model in
+    centimetres (the node's transform applied), an OBJ of quadrilaterals (split into triangles), an
+    OFF file, an STL a kilometre from its origin (put down at ``position`` all the same), a file
+    name with a space and non-ASCII letters: each is read at its size, closed, and planned on the
+    table (found among unusual inputs tried by hand on 2026-12-25, every one of which ran or was
+    refused in one line)."""
+    path = _exported(tmp_path, how)
+    shape = MeshShape.from_file(path)
+    mesh = shape.mesh()
+    # STL and glTF store float32: 6e-8 of a coordinate's size, 6e-5 m a kilometre out (two of its steps)
+    tol = 1.2e-4 if how == "far from its origin" else 1e-8
+    np.testing.assert_allclose(sorted(mesh.extents), [0.04, 0.05, 0.06], atol=tol)
+    assert mesh.is_watertight and mesh.volume == pytest.approx(0.05 * 0.04 * 0.06, rel=50 * tol)
+    scenario = tmp_path / "s.toml"
+    model = ROOT / "models" / "hand" / "scene_grasp.xml"
+    scenario.write_text(f'[scenario]\nkind = "grasp"\nmodel = "{model}"\n[object]\n'
+                        f'shape = "mesh"\nmesh = "{path.name}"\nmass = 0.1\nfriction = 0.6\n')
+    v = GraspVariant(load_scenario(scenario))
+    v.reset_to_start()
+    body = v.sim.data.xpos[v.object_body]  # its centre (a box's: its footprint's and its mass's) at position (0, 0)
+    np.testing.assert_allclose(body, [0.0, 0.0, mesh.extents[2] / 2], atol=1e-4)  # resting on the table top (z = 0)
+    assert v.plan.fingers
+
 def test_a_closed_surfaces_winding_number_is_one_inside_and_zero_outside() -> None:
     """``winding_numbers`` on an icosphere of radius 3 cm: 1 at points within 2.9 cm of its centre,
     0 beyond 3.1 cm (its facets lie between 2.97 and 3 cm), whatever the direction."""

@@ -82,7 +82,8 @@ def test_a_built_wheel_runs_every_command_outside_the_source_tree(tmp_path) -> N
     assert (elsewhere / "assess" / "assessment.json").is_file() and (elsewhere / "assess" / "strength.toml").is_file()
 
 
-@pytest.mark.parametrize("tool", ["unseen", "assessments", "capacity", "library", "lift_load", "grasp_range", "plan_digest"])
+@pytest.mark.parametrize("tool", ["unseen", "assessments", "capacity", "library", "lift_load", "grasp_range", "plan_digest",
+                                  "landing"])
 def test_a_tools_unknown_option_is_refused_not_taken_for_its_output_directory(tool: str, tmp_path: Path,
                                                                               monkeypatch, capsys) -> None:
     """``python -m tools.X --bogus`` once created a directory named ``--bogus`` and ran: each tool
