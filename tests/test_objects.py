@@ -1296,3 +1296,42 @@ def test_a_thing_too_flat_for_the_pads_is_refused_with_its_height_and_the_lowest
     assert (f"(it stands 10 mm tall, its middle 5 mm up; a pad of {pad * 1e3:.1f} mm radius kept 3 mm above the table "
             f"touches a vertical side no lower than {(pad + 0.003) * 1e3:.0f} mm up)") in message, message
     assert "\n" not in message
+
+
+def _unseen(name: str, tmp_path: Path) -> Path:
+    """One of ``tools.unseen``'s objects written beside a minimal scenario of it (its mass and friction)."""
+    from tools.unseen import SETS
+
+    obj = next(o for _, objects in SETS for o in objects if o.name == name)
+    obj.build().export(tmp_path / f"{name}.stl")
+    return _minimal(tmp_path / f"{name}.toml", f"{name}.stl", obj.mass, f"friction = {obj.friction}\n")
+
+
+def test_a_pad_that_would_land_over_a_low_objects_top_edge_is_squeezed_onto_its_touch_first(tmp_path: Path) -> None:
+    """A power bank lying flat (9 × 6 × 2.2 cm, 200 g, μ 0.5; ``tools.unseen``'s): its thumb's
+    straight squeeze line, the compliance-weighted press beyond its touch, meets the bank 5.5 mm
+    above its touch, the pad's centre within its radius of the top, and in the run its pad met the
+    rounded top edge 5.8 mm above its planned contact, facing 11° up, and pressed the bank down out
+    of the grip as the lift began. Squeezed onto its touch first (by the squeeze's middle, then
+    pressing), it meets the bank's flat side (2.7 mm above its planned contact: the pad lags its
+    target, which by then presses in and up), the fingers within 1 mm of theirs, and holds it through the perturbation
+    test. The box of the shipped grasp (6 cm tall) keeps every straight line."""
+    from tools.landing import run_landings
+
+    path = _unseen("power_bank", tmp_path)
+    v = GraspVariant(load_scenario(path))
+    through = {f for f, fp in v.plan.fingers.items() if fp.touch is not None}
+    assert "thumb" in through, through
+    thumb = v.active.index("thumb")
+    squeeze = next(paths for phase, _, paths in v.schedule if phase.name == "squeeze")  # (T, A, 2), s = 1/T .. 1
+    assert len(squeeze) % 2 == 0, len(squeeze)  # the default 0.4 s at 100 Hz: its middle a tick of its own
+    np.testing.assert_allclose(squeeze[len(squeeze) // 2 - 1, thumb], v.plan.fingers["thumb"].touch, atol=1e-12)
+    np.testing.assert_allclose(squeeze[-1, thumb], v.plan.fingers["thumb"].squeeze, atol=1e-12)
+    ok, first = run_landings(path, tmp_path / "run")
+    assert ok
+    dz, facing = first["thumb"]  # above its planned contact [m], the surface's elevation there [°]
+    flat_top = 0.022 - 0.005  # the bank's side is flat up to its 5 mm rounded edge
+    assert v.plan.fingers["thumb"].contact_world[2] + dz < flat_top and abs(facing) <= 1.0, first  # 5.8 mm, 11° before
+    assert all(abs(dz) <= 1e-3 for f, (dz, _) in first.items() if f != "thumb"), first
+    box = GraspVariant(load_scenario(ROOT / "scenarios" / "box_grasp.toml"))
+    assert all(fp.touch is None for fp in box.plan.fingers.values())
