@@ -9,8 +9,8 @@ the library (read from it), and prints how many each holds.
 The first set was written down, with its sizes, masses and frictions, before any of them was run;
 the first run found one rule missing (the dome, whose grip pressed it out of the hand, is refused
 now, naming why) and nothing was changed for the others. The second (``SECOND``) and the third
-(``THIRD``) were written down the same way on 2026-12-24, the fourth (``FOURTH``), the fifth (``FIFTH``) and the
-sixth (``SIXTH``) on 2026-12-25:
+(``THIRD``) were written down the same way on 2026-12-24, the fourth (``FOURTH``), the fifth (``FIFTH``), the
+sixth (``SIXTH``) and the seventh (``SEVENTH``) on 2026-12-25:
 what they found is in docs/objects.md.
 Each set prints its own table; ``--set N`` runs the N-th alone.
 """
@@ -448,6 +448,64 @@ def toothpaste_tube() -> trimesh.Trimesh:
     return m.apply_translation([-0.09, 0, -m.bounds[0][2]])
 
 
+
+def coffee_mug() -> trimesh.Trimesh:
+    """A coffee mug standing: 8.2 cm across, 9.5 cm tall, its walls 5 mm, a handle loop 6 cm high."""
+    cup = revolve([(0, 0), (0.038, 0), (0.041, 0.008), (0.041, 0.095), (0.036, 0.095), (0.036, 0.012), (0, 0.008)])
+    handle = trimesh.creation.torus(major_radius=0.024, minor_radius=0.006, major_sections=48, minor_sections=16)
+    handle.apply_transform(trimesh.transformations.rotation_matrix(np.pi / 2, [1, 0, 0]))
+    handle.apply_scale([0.8, 1.0, 1.25])  # taller than it stands out
+    return cup.union(handle.apply_translation([0.047, 0, 0.05]))
+
+
+def wine_bottle() -> trimesh.Trimesh:
+    """A 750 ml wine bottle standing: 7.5 cm across, its shoulder from 19 to 23 cm, a 3 cm neck, 30 cm tall."""
+    return revolve([(0, 0), (0.036, 0), (0.0375, 0.005), (0.0375, 0.19), (0.03, 0.215), (0.016, 0.235),
+                    (0.015, 0.295), (0.0165, 0.3), (0, 0.3)])
+
+
+def ketchup_bottle() -> trimesh.Trimesh:
+    """A squeeze bottle of ketchup standing on its cap: 5.5 cm across at the cap widening to 6.5 cm, 19 cm tall."""
+    return revolve([(0, 0), (0.022, 0), (0.022, 0.025), (0.028, 0.04), (0.0325, 0.12), (0.03, 0.175),
+                    (0.02, 0.19), (0, 0.19)])
+
+
+def hammer() -> trimesh.Trimesh:
+    """A claw hammer lying: a 2.8 cm handle 30 cm long and a steel head 11 × 2.6 × 3 cm across its end."""
+    handle = _lying_rod(0.014, 0.30, 32).apply_translation([0.0, 0.0, 0.001])
+    head = trimesh.creation.box(extents=[0.026, 0.11, 0.03]).apply_translation([0.15 + 0.013, 0.0, 0.015])
+    return handle.union(head)
+
+
+def onion() -> trimesh.Trimesh:
+    """An onion: 8 cm across, flattened to 7 cm tall, drawn up to a point at its top."""
+    m = trimesh.creation.icosphere(subdivisions=4, radius=1.0)
+    v = np.array(m.vertices, dtype=float)
+    up = np.clip(v[:, 2], 0.0, 1.0)
+    v *= np.array([0.04, 0.04, 0.035])
+    v[:, 0:2] *= (1 - 0.35 * up ** 3)[:, None]  # narrowing towards its top
+    v[:, 2] += 0.01 * up ** 6  # its point
+    m = trimesh.Trimesh(v, m.faces)
+    return m.apply_translation([0, 0, -m.bounds[0][2]])
+
+
+def thermos() -> trimesh.Trimesh:
+    """A thermos flask standing: 7 cm across, 25 cm tall, its cup-lid 7.4 cm across on top."""
+    return revolve([(0, 0), (0.034, 0), (0.035, 0.005), (0.035, 0.2), (0.037, 0.202), (0.037, 0.25), (0, 0.25)])
+
+
+def carrot() -> trimesh.Trimesh:
+    """A carrot lying: 3 cm across at its crown tapering to a 5 mm tip over 18 cm."""
+    m = revolve([(0, 0), (0.0025, 0.0), (0.015, 0.17), (0.014, 0.18), (0, 0.18)])
+    return _lying(m)
+
+
+def nail_polish() -> trimesh.Trimesh:
+    """A bottle of nail polish: a 3.6 × 3.6 × 3 cm glass block under a 1.4 cm cap 3 cm tall."""
+    block = _rounded_box((0.036, 0.036, 0.03), 0.004)
+    cap = trimesh.creation.cylinder(radius=0.007, height=0.03, sections=32).apply_translation([0, 0, 0.044])
+    return block.union(cap)
+
 #: written down before any was run
 OBJECTS = [
     LibraryObject("pear", pear, 0.18, 0.7), LibraryObject("lemon", lemon, 0.10, 0.7),
@@ -570,13 +628,28 @@ SIXTH = [
     LibraryObject("lipstick", lambda: _standing_can(0.01, 0.075), 0.03, 0.4),
 ]
 
+SEVENTH = [
+    LibraryObject("coffee_mug", coffee_mug, 0.35, 0.6),
+    LibraryObject("wine_bottle", wine_bottle, 1.25, 0.5),
+    LibraryObject("juice_box", lambda: _rounded_box((0.063, 0.04, 0.105), 0.002), 0.22, 0.6),
+    LibraryObject("ketchup_bottle", ketchup_bottle, 0.45, 0.5),
+    LibraryObject("hammer", hammer, 0.55, 0.6, rest="stable"),
+    LibraryObject("sponge", lambda: _rounded_box((0.09, 0.06, 0.03), 0.003), 0.015, 1.0),
+    LibraryObject("deck_of_cards", lambda: _rounded_box((0.089, 0.064, 0.018), 0.001), 0.10, 0.5),
+    LibraryObject("onion", onion, 0.20, 0.6),
+    LibraryObject("thermos", thermos, 0.60, 0.5),
+    LibraryObject("rubiks_cube", lambda: _rounded_box((0.057, 0.057, 0.057), 0.003), 0.10, 0.5),
+    LibraryObject("carrot", carrot, 0.07, 0.7, rest="stable"),
+    LibraryObject("nail_polish", nail_polish, 0.05, 0.4),
+]
 SETS = [("The first set (fourteen everyday things)", OBJECTS),
         ("The second set (YCB-sized stand-ins, flat things, a stemmed glass)", SECOND),
         ("The third set (a scan's bumps, cones, capsules, blobs, overhangs, an open scan)", THIRD),
         ("The fourth set (a lump, a waist, prisms, a can lying, a tape roll, a dish, a toy car, a 1 kg bottle)",
          FOURTH),
         ("The fifth set (a dumbbell, a flashlight, a padlock, a cone, a nut, a wedge, a mug knocked over, ...)", FIFTH),
-        ("The sixth set (a beer bottle, a billiard ball, a spray can, a grinder, a cupcake, an espresso cup, ...)", SIXTH)]
+        ("The sixth set (a beer bottle, a billiard ball, a spray can, a grinder, a cupcake, an espresso cup, ...)", SIXTH),
+        ("The seventh set (a coffee mug, a wine bottle, a juice box, a hammer, a sponge, a deck of cards, ...)", SEVENTH)]
 
 
 def reason(exc: ScenarioError) -> str:
@@ -646,7 +719,7 @@ def _draws(obj: LibraryObject, sweep: Sweep, out: Path) -> tuple[int, list[str]]
 
 
 def main(argv: list[str]) -> int:
-    """``[--conditions] [--set N] [OUT]``: every set, or the N-th (1 to 6), once each or under the conditions."""
+    """``[--conditions] [--set N] [OUT]``: every set, or the N-th (1 to 7), once each or under the conditions."""
     argv = list(argv)
     code = checked(argv, __doc__, "tools.unseen", "python -m tools.unseen [--conditions] [--set N] [OUT]",
                    ("--conditions", "--set"))
