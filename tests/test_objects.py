@@ -1335,3 +1335,24 @@ def test_a_pad_that_would_land_over_a_low_objects_top_edge_is_squeezed_onto_its_
     assert all(abs(dz) <= 1e-3 for f, (dz, _) in first.items() if f != "thumb"), first
     box = GraspVariant(load_scenario(ROOT / "scenarios" / "box_grasp.toml"))
     assert all(fp.touch is None for fp in box.plan.fingers.values())
+
+
+def test_the_fingers_squeeze_lines_pass_through_their_touch_and_the_thumbs_above_it() -> None:
+    """``tools.landing`` on the shipped grasps from above: each pressing finger's straight squeeze
+    line (its compliance-weighted press nearly along the way its pad comes in) meets the object
+    within 1 mm of its planned touch (measured: at most 0.47 mm, the enveloping grasp's middle);
+    the thumb's, whose press points 30-50° off its approach, 1-8 mm above it (measured 1.7-7.0 mm;
+    docs/objects.md, "Where the pads land"), the offset the squeeze onto the touch
+    (``planner._over_the_top``) answers where it would take the pad over a low object's top edge."""
+    from tools.landing import landings
+
+    for name in ("power_grasp_cylinder", "envelop_cylinder", "pinch_sphere", "box_grasp", "tripod_sphere"):
+        got = landings(ROOT / "scenarios" / f"{name}.toml")
+        assert not isinstance(got, str), (name, got)
+        _, fingers = got
+        assert set(fingers) >= {"thumb", "index"}, (name, fingers)
+        for f, (dz, _, _) in fingers.items():
+            if f == "thumb":
+                assert 1e-3 <= dz <= 8e-3, (name, f, dz)
+            else:
+                assert abs(dz) <= 1e-3, (name, f, dz)
