@@ -1320,12 +1320,12 @@ def test_a_pad_that_would_land_over_a_low_objects_top_edge_is_squeezed_onto_its_
 
     path = _unseen("power_bank", tmp_path)
     v = GraspVariant(load_scenario(path))
-    through = {f for f, fp in v.plan.fingers.items() if fp.touch is not None}
+    through = {f for f, fp in v.plan.fingers.items() if fp.touch_first is not None}
     assert "thumb" in through, through
     thumb = v.active.index("thumb")
     squeeze = next(paths for phase, _, paths in v.schedule if phase.name == "squeeze")  # (T, A, 2), s = 1/T .. 1
     assert len(squeeze) % 2 == 0, len(squeeze)  # the default 0.4 s at 100 Hz: its middle a tick of its own
-    np.testing.assert_allclose(squeeze[len(squeeze) // 2 - 1, thumb], v.plan.fingers["thumb"].touch, atol=1e-12)
+    np.testing.assert_allclose(squeeze[len(squeeze) // 2 - 1, thumb], v.plan.fingers["thumb"].touch_first, atol=1e-12)
     np.testing.assert_allclose(squeeze[-1, thumb], v.plan.fingers["thumb"].squeeze, atol=1e-12)
     ok, first = run_landings(path, tmp_path / "run")
     assert ok
@@ -1334,7 +1334,7 @@ def test_a_pad_that_would_land_over_a_low_objects_top_edge_is_squeezed_onto_its_
     assert v.plan.fingers["thumb"].contact_world[2] + dz < flat_top and abs(facing) <= 1.0, first  # 5.8 mm, 11° before
     assert all(abs(dz) <= 1e-3 for f, (dz, _) in first.items() if f != "thumb"), first
     box = GraspVariant(load_scenario(ROOT / "scenarios" / "box_grasp.toml"))
-    assert all(fp.touch is None for fp in box.plan.fingers.values())
+    assert all(fp.touch_first is None for fp in box.plan.fingers.values())
 
 
 def test_the_fingers_squeeze_lines_pass_through_their_touch_and_the_thumbs_above_it() -> None:

@@ -399,6 +399,7 @@ def pump_bottle() -> trimesh.Trimesh:
     head = trimesh.creation.box(extents=[0.045, 0.018, 0.015]).apply_translation([0.015, 0, 0.18])
     return body.union(stem).union(head)
 
+
 def beer_bottle() -> trimesh.Trimesh:
     """A 330 ml beer bottle standing: 6 cm across, its shoulder from 13 cm to a 2.6 cm neck, 23 cm tall."""
     return revolve([(0, 0), (0.029, 0), (0.03, 0.004), (0.03, 0.13), (0.024, 0.155), (0.013, 0.18),

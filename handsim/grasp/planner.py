@@ -94,7 +94,7 @@ class FingerPlan:
     theta_open: np.ndarray  # (2,) the open pose the approach starts from [rad]
     balancing: bool = False  # opposes the other fingers with the force that balances theirs (the thumb)
     stiffness: float = math.nan  # [N/m] its servo-held tip's along the surface at the squeeze pose (``stiffness_along``)
-    touch: np.ndarray | None = None  # (2,) its squeeze goes through this touch first [m] (``_over_the_top``); None: straight
+    touch_first: np.ndarray | None = None  # (2,) its squeeze goes onto this touch first [m] (``_over_the_top``); None: straight
 
 
 @dataclass(frozen=True)
@@ -337,7 +337,7 @@ class _Contact:
     floor: Floor
     stiffness: float  # [N/m] the servo-held tip's along the surface at the squeeze pose (``stiffness_along``)
     at_touch: np.ndarray  # (2,) (θ1, θ2) [rad] with the pad just touching
-    through: np.ndarray | None  # (2,) the touch its squeeze goes through first (``_over_the_top``), or None: straight
+    touch: np.ndarray  # (2,) the pad just touching its contact, in the finger plane [m]
 
 
 def _section_to_frame(origin: np.ndarray, u: np.ndarray, s0: float, sz: np.ndarray) -> np.ndarray:
@@ -437,10 +437,8 @@ def _finger_contact(finger: Finger, origin: np.ndarray, rot: np.ndarray, t: _Tou
         return None
     margin = min(_margin(finger, ends.theta[0]), _margin(finger, ends.theta[1]))
     stiffness = stiffness_along(tip_compliance(finger, ends.theta[1], kp), n_plane)
-    over = _over_the_top(origin, rot, pre, touch, sq, n_plane, t.section, r_tip, floor)
     return _Contact(finger, origin, rot, t.u, t.section, t.side, _section_to_frame(origin, t.u, t.s0, t.p[None])[0],
-                    t.normal_world, pre, sq, ends, margin, force, r_tip, floor, stiffness, at_touch,
-                    touch if over else None)
+                    t.normal_world, pre, sq, ends, margin, force, r_tip, floor, stiffness, at_touch, touch)
 
 
 def _over_the_top(origin: np.ndarray, rot: np.ndarray, pre: np.ndarray, touch: np.ndarray, sq: np.ndarray,
@@ -452,11 +450,12 @@ def _over_the_top(origin: np.ndarray, rot: np.ndarray, pre: np.ndarray, touch: n
     The squeeze target lies a compliance-weighted press beyond the touch (``J C Jᵀ (-n) f``), and
     for a thumb that press points 30-50° off the way its pad comes in: its straight line meets the
     object 1-8 mm above its touch in every plan from above (``tools/landing.py``; the fingers' lines
-    within 2 mm). On an object 2-3.6 cm tall lying flat the pad then met the top edge's slope, facing
-    up by 11-24°, and pressed the object down out of the grip as the lift began (the hex nut, the
-    padlock, the power bank, the TV remote of ``tools.unseen``). Where it lands clear of the top the
-    straight line is kept: the round objects' grasps hold better with it (the enveloping cylinder's
-    thumb, squeezed onto its touch, slipped 5.3 mm in the lift and turned 9.5°, against 0.3 mm and 0.9°).
+    within 1 mm, their first contacts in the run within 2 mm). On an object 2-3.6 cm tall lying
+    flat the pad then met the top edge's slope, facing up by 11-24°, and pressed the object down out
+    of the grip as the lift began (the hex nut, the padlock, the power bank, the TV remote of
+    ``tools.unseen``). Where it lands clear of the top the straight line is kept: the round objects'
+    grasps hold better with it (the enveloping cylinder's thumb, squeezed onto its touch, slipped
+    5.3 mm in the lift and turned 9.5°, against 0.3 mm and 0.9°).
     The landing is where the line crosses the surface's tangent at the touch (a face's own plane)."""
     if abs(float(floor[0][2])) <= 0.5:  # the table beside the palm (a side approach): its top is not the object's
         return False
@@ -543,8 +542,9 @@ def _finger_path(c: _Contact, why: Refusals, clearance: float = 0.0) -> FingerPl
         why.add("path")
         return None
     kind, path, theta_open = chosen
+    over = _over_the_top(origin, rot, pre, c.touch, c.sq, c.normal_world @ rot, section, r_tip, c.floor)
     return FingerPlan(finger.name, c.contact_world, c.normal_world, path, c.sq, ends.theta[1], kind, float(c.force),
-                      theta_open, stiffness=c.stiffness, touch=c.through)
+                      theta_open, stiffness=c.stiffness, touch_first=c.touch if over else None)
 
 
 def cage(plan: GraspPlan) -> float:

@@ -281,11 +281,12 @@ class GraspVariant:
                 out[:, a] = fp.approach[0]
             elif kind == "approach":
                 out[:, a] = along(fp.approach, self._arc[f], min_jerk(s))
-            elif kind == "squeeze" and fp.touch is not None:  # onto its touch by the middle, then pressing
+            elif kind == "squeeze" and fp.touch_first is not None:  # onto its touch by the middle, then pressing
                 # (a pad whose straight line would land it over the object's top edge: planner._over_the_top)
                 w = min_jerk(s)[:, None]
                 meet, press = np.clip(2 * w, 0, 1), np.clip(2 * w - 1, 0, 1)
-                out[:, a] = fp.approach[-1] + meet * (fp.touch - fp.approach[-1]) + press * (fp.squeeze - fp.touch)
+                t = fp.touch_first
+                out[:, a] = fp.approach[-1] + meet * (t - fp.approach[-1]) + press * (fp.squeeze - t)
             elif kind == "squeeze":
                 out[:, a] = fp.approach[-1] + min_jerk(s)[:, None] * (fp.squeeze - fp.approach[-1])
             else:
